@@ -1,0 +1,64 @@
+"""Options and helpers shared by subcommands."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Any
+
+from setup_assist.fileio import dumps_json, write_text_atomic
+
+
+def add_model_arguments(parser: argparse.ArgumentParser, *, robot: bool = True) -> None:
+    """``ROBOT``, ``--xacro-arg`` and ``--package-path``."""
+    if robot:
+        parser.add_argument("robot", metavar="ROBOT", help="URDF or xacro file of the robot")
+    g = parser.add_argument_group("robot model")
+    g.add_argument(
+        "--xacro-arg",
+        action="append",
+        default=[],
+        metavar="NAME:=VALUE",
+        help="xacro argument (repeatable)",
+    )
+    g.add_argument(
+        "--package-path",
+        action="append",
+        default=[],
+        metavar="NAME=DIR|DIR",
+        help="where ROS package NAME lives, or a directory to scan for package.xml (repeatable); "
+        "ROS_PACKAGE_PATH and AMENT_PREFIX_PATH are also used",
+    )
+
+
+def load_options_from_args(args: argparse.Namespace, *, load_meshes: bool = True):
+    """Build :class:`setup_assist.model.LoadOptions` from parsed model arguments."""
+    from setup_assist.model import LoadOptions, parse_xacro_args
+
+    return LoadOptions(
+        xacro_args=parse_xacro_args(args.xacro_arg),
+        package_paths=tuple(args.package_path),
+        load_meshes=load_meshes,
+    )
+
+
+def load_robot_from_args(args: argparse.Namespace, *, load_meshes: bool = True):
+    """Load ``args.robot`` with the model options."""
+    from setup_assist.model import load_robot
+
+    return load_robot(args.robot, load_options_from_args(args, load_meshes=load_meshes))
+
+
+def emit_json(obj: Any, dest: str) -> None:
+    """Write ``obj`` as JSON to ``dest`` (``-`` for stdout), atomically for files."""
+    text = dumps_json(obj)
+    if dest == "-":
+        sys.stdout.write(text)
+        sys.stdout.flush()
+    else:
+        write_text_atomic(dest, text)
+
+
+def show_progress(args: argparse.Namespace) -> bool:
+    """Whether a progress bar may be drawn (not with ``--quiet``)."""
+    return not getattr(args, "quiet", False)

@@ -1,0 +1,113 @@
+"""Expand xacro without ROS, with ``$(find pkg)`` resolved by our :class:`PackageMap`."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import logging
+import re
+import xml.parsers.expat
+from collections.abc import Iterator, Mapping
+from pathlib import Path
+
+from lxml import etree
+
+from setup_assist.errors import PackageNotFoundError, XacroError
+from setup_assist.model.packages import PackageMap
+
+log = logging.getLogger(__name__)
+
+XACRO_NS = "http://www.ros.org/wiki/xacro"
+_SUBST_RE = re.compile(r"\$\{|\$\(")
+
+
+def needs_xacro(path: Path, tree: etree._ElementTree) -> bool:
+    """Whether a description must go through xacro.
+
+    True for ``*.xacro`` files, or when an element is in the xacro namespace or an attribute
+    or text uses ``${...}`` / ``$(...)`` (comments do not count: many URDFs mention xacro there).
+    """
+    if path.suffix == ".xacro":
+        return True
+    for el in tree.getroot().iter():
+        if not isinstance(el.tag, str):
+            continue  # comments, processing instructions
+        if el.tag.startswith(f"{{{XACRO_NS}}}") or el.tag.startswith("xacro:"):
+            return True
+        if any(_SUBST_RE.search(v) for v in el.attrib.values()):
+            return True
+        if el.text and _SUBST_RE.search(el.text):
+            return True
+    return False
+
+
+@contextlib.contextmanager
+def _find_hook(packages: PackageMap, source: Path) -> Iterator[None]:
+    from xacro import substitution_args
+
+    def eval_find(pkg: str) -> str:
+        return str(packages.require(pkg, path=str(source)))
+
+    old_fn = substitution_args._eval_find
+    old_dict = substitution_args._eval_dict.get("find")
+    substitution_args._eval_find = eval_find
+    substitution_args._eval_dict["find"] = eval_find
+    try:
+        yield
+    finally:
+        substitution_args._eval_find = old_fn
+        substitution_args._eval_dict["find"] = old_dict
+
+
+def _current_file(default: Path) -> str:
+    import xacro
+
+    stack = [f for f in (getattr(xacro, "filestack", None) or []) if f]
+    return str(stack[-1]) if stack else str(default)
+
+
+def expand_xacro(path: Path, args: Mapping[str, str], packages: PackageMap) -> str:
+    """Run xacro on ``path`` with ``args`` and return the URDF text.
+
+    Raises:
+        XacroError: undefined property, missing argument, bad include, ... with the file
+            xacro was processing.
+        PackageNotFoundError: a ``$(find pkg)`` names an unknown package.
+    """
+    import xacro
+    from xacro import substitution_args
+
+    stderr = io.StringIO()
+    try:
+        with _find_hook(packages, path), contextlib.redirect_stderr(stderr), contextlib.redirect_stdout(stderr):
+            doc = xacro.process_file(str(path), mappings=dict(args))
+            text = doc.toprettyxml(indent="  ")
+    except PackageNotFoundError:
+        raise
+    except substitution_args.ArgException as e:
+        raise XacroError(
+            f"xacro argument '{e}' is not set and has no default; pass --xacro-arg {e}:=VALUE",
+            path=_current_file(path),
+        ) from e
+    except xml.parsers.expat.ExpatError as e:
+        raise XacroError(f"malformed XML while expanding xacro: {e}", path=_current_file(path), line=e.lineno) from e
+    except xacro.XacroException as e:
+        inner = e.exc if isinstance(e.exc, PackageNotFoundError) else None
+        if inner is not None:
+            raise inner from e
+        macros = [m.body.getAttribute("name") for m in (getattr(xacro, "macrostack", None) or []) if m.body]
+        where = f" (in macro {' <- '.join(reversed(macros))})" if macros else ""
+        raise XacroError(f"xacro error{where}: {e}", path=_current_file(path)) from e
+    except (NameError, KeyError, TypeError, ValueError, SyntaxError, ZeroDivisionError) as e:
+        raise XacroError(f"xacro error: {type(e).__name__}: {e}", path=_current_file(path)) from e
+    except RecursionError as e:
+        raise XacroError("xacro recursion too deep (a macro or include calls itself?)", path=path) from e
+    finally:
+        import xacro as _x
+
+        _x.filestack = []
+        _x.macrostack = []
+    for line in stderr.getvalue().splitlines():
+        if line.strip():
+            log.warning("xacro: %s", line.strip())
+    return text
