@@ -10,7 +10,7 @@
     camera_link    visual only (no collision), fixed on top of the forearm
     wrist_1_link   forearm-roll housing with a fork (concave STL, relative mesh path)
     wrist_2_link   box between the fork prongs
-    wrist_3_link   flange cylinder R0.028
+    wrist_3_link   flange cylinder R0.025
     tool0          frame only (no geometry), z out of the flange
 
   Adjacent links overlap by 1-3 mm at their joints; non-adjacent links are apart at zero.
@@ -177,17 +177,17 @@
       <visual>
         <origin xyz="0.0215 0 0" rpy="0 ${pi/2} 0"/>
         <geometry>
-          <cylinder radius="0.028" length="0.047"/>
+          <cylinder radius="0.025" length="0.047"/>
         </geometry>
         <material name="demo_arm/dark_grey"><color rgba="0.25 0.25 0.27 1.0"/></material>
       </visual>
       <collision>
         <origin xyz="0.0215 0 0" rpy="0 ${pi/2} 0"/>
         <geometry>
-          <cylinder radius="0.028" length="0.047"/>
+          <cylinder radius="0.025" length="0.047"/>
         </geometry>
       </collision>
-      <xacro:demo_cylinder_inertial m="0.3" r="0.028" l="0.047">
+      <xacro:demo_cylinder_inertial m="0.3" r="0.025" l="0.047">
         <origin xyz="0.0215 0 0" rpy="0 ${pi/2} 0"/>
       </xacro:demo_cylinder_inertial>
     </link>
