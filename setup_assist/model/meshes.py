@@ -5,6 +5,7 @@ from __future__ import annotations
 import hashlib
 import logging
 import os
+import struct
 from dataclasses import dataclass, field
 from pathlib import Path
 from urllib.parse import unquote
@@ -118,6 +119,9 @@ def _load_mesh_file(
         raise MeshLoadError(str(path), e.strerror or str(e), path=source, line=line, element=element) from e
     if not data:
         raise MeshLoadError(str(path), "the file is empty", path=source, line=line, element=element)
+    problem = _format_problem(suffix, data)
+    if problem:
+        raise MeshLoadError(str(path), problem, path=source, line=line, element=element)
     digest = hashlib.sha256(data).hexdigest()
     try:
         loaded = trimesh.load(str(path), file_type=suffix[1:], force="mesh", process=True)
@@ -138,6 +142,28 @@ def _load_mesh_file(
     if np.prod(np.sign(s)) < 0:  # a mirroring scale flips the winding: restore outward normals
         f = f[:, ::-1]
     return MeshData(vertices=frozen_array(v), faces=frozen_array(f, np.int64), path=str(path), sha256=digest)
+
+
+def _format_problem(suffix: str, data: bytes) -> str | None:
+    """A reason why ``data`` is not a file of type ``suffix``, or None if it looks right."""
+    if suffix == ".stl":
+        if len(data) >= 84:
+            (n,) = struct.unpack_from("<I", data, 80)
+            if len(data) == 84 + 50 * n:
+                return None  # binary STL
+        if data.lstrip()[:5].lower() == b"solid":
+            return None  # ASCII STL
+        return "neither a binary STL (size does not match its triangle count) nor an ASCII STL ('solid ...')"
+    if suffix == ".obj":
+        head = data[: 1 << 20]
+        if b"\x00" in head[:4096]:
+            return "binary data in an OBJ (text) file"
+        if not any(ln.lstrip().startswith((b"v ", b"f ")) for ln in head.splitlines()):
+            return "no 'v' or 'f' records: not a Wavefront OBJ file"
+        return None
+    if suffix == ".dae" and b"<COLLADA" not in data[:4096] and b"<collada" not in data[:4096].lower():
+        return "no <COLLADA> root element: not a COLLADA file"
+    return None
 
 
 def is_probably_mesh_path(p: str) -> bool:

@@ -267,7 +267,14 @@ def _parse_joint(ctx: _Ctx, el: etree._Element) -> Joint:
     m = el.find("mimic")
     if m is not None:
         if jtype not in ("revolute", "continuous", "prismatic"):
-            raise ctx.error(m, what, f"<mimic> is only valid on single-DOF joints, not {jtype}")
+            ctx.diag(
+                "warning",
+                "mimic-ignored",
+                f"{what}: <mimic> on a {jtype} joint has no effect (it has no variable); MoveIt ignores it too",
+                m,
+            )
+            m = None
+    if m is not None:
         if not m.get("joint"):
             raise ctx.error(m, what, "<mimic> has no joint attribute")
         mimic = Mimic(m.get("joint"), _float(ctx, m, "multiplier", what, 1.0), _float(ctx, m, "offset", what, 0.0))
@@ -376,11 +383,13 @@ def parse_urdf_tree(
     if not isinstance(robot.tag, str) or robot.tag != "robot":
         raise ctx.error(robot, str(robot.tag), f"root element is <{robot.tag}>, expected <robot>")
     name = robot.get("name")
-    if not name:
-        raise ctx.error(robot, "robot", "<robot> has no name attribute")
     link_els = robot.findall("link")
     if not link_els:
-        raise ctx.error(robot, f"robot '{name}'", "the <robot> element has no <link>: the description is empty")
+        raise ctx.error(
+            robot, f"robot '{name or ''}'", "the <robot> element has no <link>: the description is empty; pass the real URDF"
+        )
+    if not name:
+        raise ctx.error(robot, "robot", "<robot> has no name attribute")
     _check_unique(ctx, robot, "link")
     _check_unique(ctx, robot, "joint")
     links = []

@@ -84,6 +84,8 @@ def expand_xacro(path: Path, args: Mapping[str, str], packages: PackageMap) -> s
             text = doc.toprettyxml(indent="  ")
     except PackageNotFoundError:
         raise
+    except RecursionError as e:
+        raise XacroError("xacro recursion too deep (a macro or include calls itself?)", path=path) from e
     except substitution_args.ArgException as e:
         raise XacroError(
             f"xacro argument '{e}' is not set and has no default; pass --xacro-arg {e}:=VALUE",
@@ -92,16 +94,18 @@ def expand_xacro(path: Path, args: Mapping[str, str], packages: PackageMap) -> s
     except xml.parsers.expat.ExpatError as e:
         raise XacroError(f"malformed XML while expanding xacro: {e}", path=_current_file(path), line=e.lineno) from e
     except xacro.XacroException as e:
-        inner = e.exc if isinstance(e.exc, PackageNotFoundError) else None
-        if inner is not None:
-            raise inner from e
+        if isinstance(e.exc, PackageNotFoundError):
+            raise e.exc from e
+        if isinstance(e.exc, substitution_args.ArgException):
+            raise XacroError(
+                f"xacro argument '{e.exc}' is not set and has no default; pass --xacro-arg {e.exc}:=VALUE",
+                path=_current_file(path),
+            ) from e
         macros = [m.body.getAttribute("name") for m in (getattr(xacro, "macrostack", None) or []) if m.body]
         where = f" (in macro {' <- '.join(reversed(macros))})" if macros else ""
         raise XacroError(f"xacro error{where}: {e}", path=_current_file(path)) from e
-    except (NameError, KeyError, TypeError, ValueError, SyntaxError, ZeroDivisionError) as e:
+    except (NameError, KeyError, TypeError, ValueError, SyntaxError, ZeroDivisionError, RuntimeError) as e:
         raise XacroError(f"xacro error: {type(e).__name__}: {e}", path=_current_file(path)) from e
-    except RecursionError as e:
-        raise XacroError("xacro recursion too deep (a macro or include calls itself?)", path=path) from e
     finally:
         import xacro as _x
 
