@@ -1,0 +1,254 @@
+"""Mesh preparation for decomposition: cleaning, analysis, simplification, sampling.
+
+Everything here is deterministic (no global random state) and works on plain
+``(n, 3) float`` vertex / ``(m, 3) int64`` face arrays in metres.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+
+from setup_assist.geometry.hull import ConvexPiece, convex_hull
+
+#: Meshes whose largest extent is below this [m] get a ``mesh-tiny`` warning (likely a scale error).
+TINY_EXTENT_M = 1e-3
+#: Meshes whose largest extent is above this [m] get a ``mesh-huge`` warning (likely millimetres).
+HUGE_EXTENT_M = 10.0
+#: A hull thinner than this fraction of its largest extent is treated as flat.
+FLAT_RELATIVE_THICKNESS = 1e-4
+#: At most this many vertices are tested for convexity of open (non-watertight) meshes.
+_DEPTH_TEST_VERTICES = 20000
+
+
+class UnusableMeshError(ValueError):
+    """The mesh cannot be turned into any convex geometry (fewer than 4 points, collinear)."""
+
+
+@dataclass(frozen=True, slots=True)
+class MeshAnalysis:
+    """What :func:`analyze_mesh` found out about a cleaned mesh.
+
+    Attributes:
+        vertices: ``(n, 3) float`` [m] cleaned vertices (merged duplicates).
+        faces: ``(m, 3) int64`` cleaned faces (no degenerate triangles), outward if closed.
+        watertight: Every edge is shared by exactly two consistently wound faces.
+        volume: Enclosed volume [m³] when watertight, else None.
+        inside_out: The closed mesh's signed volume was negative (faces were flipped).
+        hull: Convex hull of the vertices.
+        hull_volume: Its volume [m³].
+        extent: ``(3,) float`` [m] axis-aligned bounding-box size.
+        flat: The hull has (almost) no thickness: decomposition is meaningless.
+        concavity: ``hull_volume / volume`` for watertight meshes, else None.
+        max_depth: Largest depth of a vertex below the hull surface, relative to the hull's
+            largest extent (open meshes; 0 for convex sets), else None.
+    """
+
+    vertices: np.ndarray
+    faces: np.ndarray
+    watertight: bool
+    volume: float | None
+    inside_out: bool
+    hull: ConvexPiece
+    hull_volume: float
+    extent: np.ndarray
+    flat: bool
+    concavity: float | None
+    max_depth: float | None
+
+    def is_convex(self, tolerance: float) -> bool:
+        """Whether the mesh is convex within ``tolerance`` (``hull/volume <= 1 + tol``).
+
+        Open meshes have no volume; they count as convex when no vertex lies deeper than
+        ``tolerance`` times the largest extent below the hull surface.
+        """
+        if self.flat:
+            return True
+        if self.concavity is not None:
+            return self.concavity <= 1.0 + tolerance
+        return self.max_depth is not None and self.max_depth <= tolerance
+
+
+def check_usable(vertices: np.ndarray) -> None:
+    """Raise :class:`UnusableMeshError` unless the points span at least a plane.
+
+    Args:
+        vertices: ``(n, 3) float`` [m].
+    """
+    pts = np.unique(np.asarray(vertices, dtype=np.float64), axis=0)
+    if len(pts) < 4:
+        raise UnusableMeshError(f"it has only {len(pts)} distinct vertices; a convex shape needs at least 4")
+    centered = pts - pts.mean(axis=0)
+    s = np.linalg.svd(centered, compute_uv=False)
+    if s[0] <= 0.0 or s[1] <= 1e-9 * s[0]:
+        raise UnusableMeshError("all its vertices lie on one line (or one point)")
+
+
+def clean_mesh(vertices: np.ndarray, faces: np.ndarray):
+    """Merge coincident vertices (also across normals/UV seams) and drop degenerate faces.
+
+    Returns:
+        A ``trimesh.Trimesh`` (not processed further).
+    """
+    import trimesh
+
+    tm = trimesh.Trimesh(np.asarray(vertices, dtype=np.float64), np.asarray(faces, dtype=np.int64), process=False)
+    with warnings.catch_warnings(), np.errstate(all="ignore"):
+        warnings.simplefilter("ignore", RuntimeWarning)
+        tm.merge_vertices(merge_tex=True, merge_norm=True)
+        tm.update_faces(tm.nondegenerate_faces())
+        tm.update_faces(tm.unique_faces())
+        tm.remove_unreferenced_vertices()
+    return tm
+
+
+def analyze_mesh(vertices: np.ndarray, faces: np.ndarray) -> MeshAnalysis:
+    """Clean the mesh and measure what the decomposition needs to decide.
+
+    Args:
+        vertices: ``(n, 3) float`` [m], scale applied.
+        faces: ``(m, 3) int64``.
+
+    Raises:
+        UnusableMeshError: fewer than 4 distinct vertices, or all collinear.
+    """
+    check_usable(vertices)
+    tm = clean_mesh(vertices, faces)
+    v = np.asarray(tm.vertices, dtype=np.float64)
+    f = np.asarray(tm.faces, dtype=np.int64)
+    hull = convex_hull(v if len(v) >= 4 else np.asarray(vertices, dtype=np.float64))
+    hull_volume = hull.volume
+    extent = np.ptp(hull.vertices, axis=0)
+    watertight = bool(len(f) > 0 and tm.is_watertight and tm.is_winding_consistent)
+    volume: float | None = None
+    inside_out = False
+    if watertight:
+        signed = _signed_volume(v, f)
+        if signed < 0.0:
+            inside_out = True
+            f = f[:, ::-1].copy()
+            signed = -signed
+        volume = float(signed)
+    thickness = _min_width(hull)
+    flat = bool(thickness <= FLAT_RELATIVE_THICKNESS * max(float(extent.max()), 1e-300))
+    concavity = None
+    if volume is not None and volume > 0.0 and not flat:
+        concavity = hull_volume / volume
+    max_depth = None
+    if not watertight and not flat:
+        max_depth = _max_depth_below_hull(v, hull) / float(extent.max())
+    return MeshAnalysis(v, f, watertight, volume, inside_out, hull, hull_volume, extent, flat, concavity, max_depth)
+
+
+def _signed_volume(v: np.ndarray, f: np.ndarray) -> float:
+    t = v[f]
+    return float(np.einsum("ij,ij->i", t[:, 0], np.cross(t[:, 1], t[:, 2])).sum() / 6.0)
+
+
+def hull_planes(piece: ConvexPiece) -> tuple[np.ndarray, np.ndarray]:
+    """Outward unit normals ``(k, 3)`` and offsets ``(k,)`` of a hull's faces (``n·x <= d`` inside)."""
+    t = piece.vertices[piece.faces]
+    n = np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0])
+    norm = np.linalg.norm(n, axis=1)
+    ok = norm > 0.0
+    n = n[ok] / norm[ok, None]
+    d = np.einsum("ij,ij->i", n, t[ok, 0])
+    return n, d
+
+
+def _min_width(hull: ConvexPiece) -> float:
+    """Smallest width of the hull over its face normals (0 for a flat hull) [m]."""
+    n, d = hull_planes(hull)
+    if len(n) == 0:
+        return 0.0
+    proj = hull.vertices @ n.T  # (n_vertices, n_faces)
+    return float((d - proj.min(axis=0)).min())
+
+
+def _max_depth_below_hull(v: np.ndarray, hull: ConvexPiece) -> float:
+    """Largest distance of a vertex inside the hull to the hull's boundary [m]."""
+    n, d = hull_planes(hull)
+    if len(n) == 0:
+        return 0.0
+    step = max(1, len(v) // _DEPTH_TEST_VERTICES)
+    pts = v[::step]
+    best = 0.0
+    for i in range(0, len(pts), 2048):
+        depth = (d[None, :] - pts[i : i + 2048] @ n.T).min(axis=1)
+        best = max(best, float(depth.max()))
+    return best
+
+
+def simplify_to_cap(vertices: np.ndarray, faces: np.ndarray, face_cap: int) -> tuple[np.ndarray, np.ndarray]:
+    """Quadric decimation (fast-simplification) down to about ``face_cap`` faces.
+
+    Returns the input unchanged when it already has at most ``face_cap`` faces.
+    """
+    if len(faces) <= face_cap:
+        return vertices, faces
+    import fast_simplification
+
+    v, f = fast_simplification.simplify(
+        np.ascontiguousarray(vertices, dtype=np.float64),
+        np.ascontiguousarray(faces, dtype=np.int32),
+        target_count=int(face_cap),
+    )
+    return np.asarray(v, dtype=np.float64), np.asarray(f, dtype=np.int64)
+
+
+def normalization(vertices: np.ndarray) -> tuple[np.ndarray, float]:
+    """Centre ``(3,)`` and scale of the bounding box, to map a mesh into the unit cube."""
+    lo, hi = vertices.min(axis=0), vertices.max(axis=0)
+    scale = float((hi - lo).max())
+    return 0.5 * (lo + hi), scale if scale > 0.0 else 1.0
+
+
+def sample_surface(vertices: np.ndarray, faces: np.ndarray, count: int, rng: np.random.Generator) -> np.ndarray:
+    """``(count, 3) float`` points uniformly distributed over the triangles' area."""
+    t = vertices[faces]
+    area = 0.5 * np.linalg.norm(np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]), axis=1)
+    total = float(area.sum())
+    if total <= 0.0 or count <= 0:
+        return np.zeros((0, 3))
+    idx = rng.choice(len(faces), size=count, p=area / total)
+    r1 = np.sqrt(rng.random(count))
+    r2 = rng.random(count)
+    a, b, c = t[idx, 0], t[idx, 1], t[idx, 2]
+    return (1.0 - r1)[:, None] * a + (r1 * (1.0 - r2))[:, None] * b + (r1 * r2)[:, None] * c
+
+
+def canonical_piece(piece: ConvexPiece) -> ConvexPiece:
+    """Round vertices to float32 and index them by first appearance in the faces.
+
+    Pieces are written to binary STL (float32) and read back with :func:`index_triangles`,
+    so a canonical piece survives an STL round trip bit for bit.
+    """
+    tris = np.asarray(piece.vertices, dtype=np.float32).astype(np.float64)[piece.faces]
+    v, f = index_triangles(tris)
+    return _frozen_piece(v, f)
+
+
+def index_triangles(triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Shared-vertex form of a triangle soup.
+
+    Args:
+        triangles: ``(m, 3, 3) float`` corner coordinates.
+
+    Returns:
+        ``(n, 3) float`` vertices, numbered by first appearance of each exact coordinate
+        triple, and ``(m, 3) int64`` faces.
+    """
+    flat = np.asarray(triangles, dtype=np.float64).reshape(-1, 3)
+    uniq, first, inverse = np.unique(flat, axis=0, return_index=True, return_inverse=True)
+    order = np.argsort(first, kind="stable")
+    rank = np.empty(len(order), dtype=np.int64)
+    rank[order] = np.arange(len(order))
+    return uniq[order], rank[inverse.reshape(-1)].reshape(-1, 3)
+
+
+def _frozen_piece(v: np.ndarray, f: np.ndarray) -> ConvexPiece:
+    from setup_assist.model.types import frozen_array
+
+    return ConvexPiece(frozen_array(v), frozen_array(f, np.int64))
