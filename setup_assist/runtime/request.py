@@ -1,0 +1,149 @@
+"""A planning request as the CLI states it: named poses, joint values or a tip pose.
+
+:func:`run_request` resolves the start and goal (named SRDF poses, ``J=V`` joint values, or a
+tip pose solved by IK with kinematics.yaml's timeout and attempts), then plans in joint space
+(:func:`setup_assist.runtime.planner.plan`) or follows a Cartesian line
+(:func:`setup_assist.runtime.cartesian.cartesian_path`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from setup_assist.errors import PlanningError, UsageError
+from setup_assist.runtime.cartesian import CartesianResult, cartesian_path
+from setup_assist.runtime.ik import IKOptions, pose_from_xyzq, solve_ik
+from setup_assist.runtime.planner import PlanOptions, PlanResult, plan
+
+
+def parse_joint_values(text: str, flag: str = "--start-joints") -> dict[str, float]:
+    """``"j1=0.1,j2=-0.5"`` → ``{"j1": 0.1, "j2": -0.5}``.
+
+    Raises:
+        UsageError: malformed item.
+    """
+    out: dict[str, float] = {}
+    for item in (x.strip() for x in text.split(",")):
+        if not item:
+            continue
+        k, sep, v = item.partition("=")
+        if not sep or not k.strip():
+            raise UsageError(f"{flag} {text!r}: expected JOINT=VALUE[,JOINT=VALUE...]")
+        try:
+            out[k.strip()] = float(v)
+        except ValueError:
+            raise UsageError(f"{flag}: value of {k.strip()} is not a number: {v!r}") from None
+    if not out:
+        raise UsageError(f"{flag}: no JOINT=VALUE given")
+    return out
+
+
+def parse_pose(text: str) -> np.ndarray:
+    """``"x,y,z,qx,qy,qz,qw"`` → ``(4, 4)`` (UsageError if malformed)."""
+    try:
+        vals = [float(x) for x in text.replace(" ", ",").split(",") if x]
+    except ValueError:
+        raise UsageError(f"--goal-pose {text!r}: expected 7 numbers x,y,z,qx,qy,qz,qw") from None
+    try:
+        return pose_from_xyzq(vals)
+    except PlanningError as e:
+        raise UsageError(f"--goal-pose: {e.message}") from None
+
+
+def state_from(pm, group: str, spec: str | dict | None, base: np.ndarray) -> np.ndarray:
+    """Full configuration for a named pose, a ``{joint: value}`` dict, or None (``base``)."""
+    if spec is None:
+        return base.copy()
+    if isinstance(spec, str):
+        return pm.named_state(group, spec, base)
+    q = base.copy()
+    names = pm.model.active_joint_names
+    for j, v in spec.items():
+        if j not in names:
+            raise PlanningError(f"unknown joint '{j}'; joints of group '{group}': {', '.join(pm.group(group).variables)}")
+        q[names.index(j)] = v
+    return q
+
+
+@dataclass(frozen=True)
+class PlanRequest:
+    """What to plan.
+
+    Attributes:
+        group: Planning group.
+        start: Named pose, ``{joint: value}`` or None (MoveIt's default state).
+        goal: Named pose or ``{joint: value}`` (exclusive with ``goal_pose``).
+        goal_pose: ``(4, 4)`` tip pose in the planning frame.
+        ik_link: Link for ``goal_pose`` (default: the group's tip).
+        cartesian: Follow a straight line to ``goal_pose`` instead of planning freely.
+        eef_step: Cartesian step [m].
+        jump_threshold: Cartesian relative jump threshold (0 is refused).
+    """
+
+    group: str
+    start: str | dict | None = None
+    goal: str | dict | None = None
+    goal_pose: np.ndarray | None = None
+    ik_link: str | None = None
+    cartesian: bool = False
+    eef_step: float = 0.01
+    jump_threshold: float = 2.0
+
+
+def run_request(pm, req: PlanRequest, validity, options: PlanOptions | None = None) -> PlanResult | CartesianResult:
+    """Resolve start/goal and plan.
+
+    Raises:
+        PlanningError: unknown names, IK failure, invalid states, refused options.
+    """
+    options = options or PlanOptions()
+    g = pm.group(req.group)
+    base = pm.model.default_configuration()
+    start = state_from(pm, req.group, req.start, base)
+    if (req.goal is None) == (req.goal_pose is None):
+        raise PlanningError("give exactly one goal: a named pose / joint values, or a tip pose")
+    if req.cartesian:
+        if req.goal_pose is None:
+            raise PlanningError("a Cartesian path needs a goal pose (--goal-pose)")
+        return cartesian_path(
+            pm,
+            req.group,
+            start,
+            [req.goal_pose],
+            eef_step=req.eef_step,
+            jump_threshold=req.jump_threshold,
+            validity=validity,
+            tip=req.ik_link,
+            parameterize=options.parameterize,
+            velocity_scaling=options.velocity_scaling,
+            acceleration_scaling=options.acceleration_scaling,
+        )
+    if req.goal_pose is not None:
+        ks = pm.kinematics.get(req.group)
+        if ks is None:
+            raise PlanningError(
+                f"group '{req.group}' has no entry in kinematics.yaml, so MoveIt has no IK solver for it; "
+                f"groups with one: {', '.join(sorted(pm.kinematics)) or '(none)'}"
+            )
+        ik = solve_ik(
+            pm,
+            req.group,
+            req.goal_pose,
+            start,
+            validity=validity,
+            options=IKOptions(timeout=ks.timeout, attempts=ks.attempts, seed=options.seed),
+            tip=req.ik_link,
+        )
+        if not ik.success:
+            raise PlanningError(
+                f"no collision-free IK solution for the goal pose within {ks.timeout * ks.attempts:g} s "
+                f"(kinematics_solver_timeout x attempts); best: {ik.position_error * 1000:.2f} mm, "
+                f"{np.degrees(ik.orientation_error):.2f} deg off, {ik.rejected_in_collision} solutions in collision"
+            )
+        goal = ik.q
+    else:
+        goal = state_from(pm, req.group, req.goal, start)
+    del g
+    return plan(pm, req.group, start, goal, validity, options)

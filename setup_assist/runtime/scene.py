@@ -1,0 +1,330 @@
+"""World obstacles: MoveIt's ``.scene`` text format, or a YAML list.
+
+``.scene`` (``PlanningScene::saveGeometryToStream``/``loadGeometryFromStream``)::
+
+    scene name
+    * object id
+    x y z                 # object pose (new format only; detected by a space in this line)
+    qx qy qz qw
+    N                     # number of shapes
+    box | sphere | cylinder | cone | mesh | plane
+    <dimensions>          # box: x y z; sphere: r; cylinder/cone: r l; mesh: V T, V vertex lines, T triangle lines
+    x y z                 # shape pose, relative to the object pose
+    qx qy qz qw
+    r g b a               # colour
+    K                     # number of subframes (new format only), then K × (name, pose)
+    .
+
+YAML::
+
+    - name: table
+      type: box                  # box | cylinder | sphere | mesh
+      size: [1.0, 0.6, 0.02]     # box x y z; cylinder radius length; sphere radius
+      pose: [0.5, 0, 0.3, 0, 0, 0, 1]   # x y z qx qy qz qw (or {position: [...], orientation: [...]})
+      frame: world               # optional: the planning frame (default) or a robot link
+    - name: part
+      type: mesh
+      mesh: meshes/part.stl      # relative to the YAML file
+      scale: [0.001, 0.001, 0.001]
+
+A top-level mapping with an ``objects`` (or ``collision_objects``) list is accepted too.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from setup_assist.errors import PlanningError, UsageError
+
+KINDS = ("box", "cylinder", "sphere", "mesh")
+
+
+@dataclass(frozen=True)
+class SceneObject:
+    """One collision shape in the world.
+
+    Attributes:
+        name: Object id (``id`` or ``id/<k>`` for the k-th shape of a multi-shape object).
+        kind: ``box`` | ``cylinder`` | ``sphere`` | ``mesh``.
+        size: box ``(x, y, z)``; cylinder ``(radius, length)``; sphere ``(radius,)`` [m].
+        pose: ``(4, 4)`` pose in ``frame``.
+        frame: The planning frame (``""``), or a robot link the pose is relative to.
+        vertices: ``(v, 3) float`` for meshes (scaled) [m].
+        faces: ``(f, 3) int`` for meshes.
+    """
+
+    name: str
+    kind: str
+    size: tuple[float, ...] = ()
+    pose: np.ndarray = None  # type: ignore[assignment]
+    frame: str = ""
+    vertices: np.ndarray | None = None
+    faces: np.ndarray | None = None
+
+
+def pose_matrix(xyz, quat_xyzw) -> np.ndarray:
+    """``(4, 4)`` from a translation and a unit quaternion ``(x, y, z, w)`` (normalised here)."""
+    x, y, z, w = (float(v) for v in quat_xyzw)
+    n = np.sqrt(x * x + y * y + z * z + w * w)
+    if not np.isfinite(n) or n < 1e-12:
+        raise ValueError(f"quaternion {tuple(quat_xyzw)} has zero length")
+    x, y, z, w = x / n, y / n, z / n, w / n
+    T = np.eye(4)
+    T[:3, :3] = [
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ]
+    T[:3, 3] = [float(v) for v in xyz]
+    return T
+
+
+def _check_size(kind: str, size: tuple[float, ...], where: str, path: str, line: int | None) -> None:
+    need = {"box": 3, "cylinder": 2, "sphere": 1, "cone": 2}.get(kind)
+    if need is not None and len(size) != need:
+        raise UsageError(f"{where}: a {kind} needs {need} dimension(s), got {len(size)}", path=path, line=line)
+    if any(not np.isfinite(s) or s <= 0 for s in size):
+        raise UsageError(f"{where}: dimensions must be positive, got {size}", path=path, line=line)
+
+
+# ---------------------------------------------------------------------------------------------
+# .scene
+
+
+class _Tokens:
+    """Whitespace tokens with line numbers (the .scene reader is ``operator>>`` based)."""
+
+    def __init__(self, text: str, path: str):
+        self.path = path
+        self.lines = text.splitlines()
+        self.toks: list[tuple[str, int]] = []
+        self.i = 0
+
+    def fill_from(self, start_line: int) -> None:
+        for ln in range(start_line, len(self.lines)):
+            for t in self.lines[ln].split():
+                self.toks.append((t, ln + 1))
+
+    def next(self, what: str) -> tuple[str, int]:
+        if self.i >= len(self.toks):
+            last = self.toks[-1][1] if self.toks else len(self.lines)
+            raise UsageError(f"unexpected end of .scene file while reading {what}", path=self.path, line=last)
+        t = self.toks[self.i]
+        self.i += 1
+        return t
+
+    def num(self, what: str) -> float:
+        t, ln = self.next(what)
+        try:
+            return float(t)
+        except ValueError:
+            raise UsageError(f"expected a number for {what}, got {t!r}", path=self.path, line=ln) from None
+
+    def count(self, what: str) -> int:
+        t, ln = self.next(what)
+        if not t.isdigit():
+            raise UsageError(f"expected a count for {what}, got {t!r}", path=self.path, line=ln)
+        return int(t)
+
+    def pose(self, what: str) -> np.ndarray:
+        xyz = [self.num(f"{what} position") for _ in range(3)]
+        q = [self.num(f"{what} orientation") for _ in range(4)]
+        try:
+            return pose_matrix(xyz, q)
+        except ValueError as e:
+            raise UsageError(f"{what}: {e}", path=self.path, line=self.toks[self.i - 1][1]) from None
+
+
+def parse_scene_text(text: str, path: str = "<scene>") -> list[SceneObject]:
+    """Parse MoveIt's ``.scene`` format (old and new variants) into scene objects.
+
+    Raises:
+        UsageError: malformed file (with the line).
+    """
+    lines = text.splitlines()
+    if not lines:
+        raise UsageError(".scene file is empty", path=path, line=1)
+    # format detection as MoveIt does it: the line after the first '*' has a space in the new format
+    new_format = False
+    for k, ln in enumerate(lines[1:], start=1):
+        if ln.startswith("*"):
+            nxt = lines[k + 1].strip() if k + 1 < len(lines) else ""
+            new_format = " " in nxt
+            break
+    tk = _Tokens(text, path)
+    objects: list[SceneObject] = []
+    # tokens after the name line; '*' lines carry the id as the rest of the line
+    ln = 1
+    while ln < len(lines):
+        raw = lines[ln]
+        s = raw.strip()
+        if not s:
+            ln += 1
+            continue
+        if s == ".":
+            return objects
+        if not s.startswith("*"):
+            raise UsageError(f"expected '* object_id' or '.', got {s!r}", path=path, line=ln + 1)
+        oid = s[1:].strip()
+        if not oid:
+            raise UsageError("object without an id", path=path, line=ln + 1)
+        tk.toks, tk.i = [], 0
+        tk.fill_from(ln + 1)
+        obj_pose = tk.pose(f"object '{oid}' pose") if new_format else np.eye(4)
+        n = tk.count(f"object '{oid}' shape count")
+        for si in range(n):
+            kind, kline = tk.next(f"object '{oid}' shape type")
+            kind = kind.lower()
+            name = oid if n == 1 else f"{oid}/{si}"
+            verts = faces = None
+            if kind in ("box", "sphere", "cylinder", "cone"):
+                k = {"box": 3, "sphere": 1, "cylinder": 2, "cone": 2}[kind]
+                size = tuple(tk.num(f"{kind} dimension") for _ in range(k))
+                _check_size(kind, size, f"object '{oid}'", path, kline)
+                if kind == "cone":
+                    kind = "cylinder"  # conservative: a cone fits inside the cylinder of its base
+            elif kind == "mesh":
+                nv = tk.count("mesh vertex count")
+                nt = tk.count("mesh triangle count")
+                verts = np.array([[tk.num("mesh vertex") for _ in range(3)] for _ in range(nv)], dtype=float).reshape(-1, 3)
+                faces = np.array([[tk.num("mesh triangle") for _ in range(3)] for _ in range(nt)], dtype=np.int64).reshape(-1, 3)
+                if nt == 0 or faces.min(initial=0) < 0 or faces.max(initial=0) >= nv:
+                    raise UsageError(f"object '{oid}': mesh triangles index missing vertices", path=path, line=kline)
+                size = ()
+            elif kind == "plane":
+                raise UsageError(f"object '{oid}': planes are not supported by the bundled runtime", path=path, line=kline)
+            else:
+                raise UsageError(f"object '{oid}': unknown shape type '{kind}'", path=path, line=kline)
+            shape_pose = tk.pose(f"object '{oid}' shape pose")
+            for _ in range(4):
+                tk.num("colour")
+            objects.append(SceneObject(name, kind, size, obj_pose @ shape_pose, "", verts, faces))
+        if new_format:
+            for _ in range(tk.count(f"object '{oid}' subframe count")):
+                tk.next("subframe name")
+                tk.pose("subframe pose")
+        # continue after the last consumed token's line
+        ln = tk.toks[tk.i - 1][1] if tk.i else ln + 1
+    raise UsageError(".scene file does not end with a '.' line", path=path, line=len(lines))
+
+
+# ---------------------------------------------------------------------------------------------
+# YAML
+
+
+def _yaml_pose(v, where: str, path: str) -> np.ndarray:
+    if v is None:
+        return np.eye(4)
+    try:
+        if isinstance(v, dict):
+            return pose_matrix(v.get("position", (0, 0, 0)), v.get("orientation", (0, 0, 0, 1)))
+        v = [float(x) for x in v]
+        if len(v) == 3:
+            return pose_matrix(v, (0, 0, 0, 1))
+        if len(v) == 7:
+            return pose_matrix(v[:3], v[3:])
+    except (TypeError, ValueError) as e:
+        raise UsageError(f"{where}: bad pose ({e})", path=path) from None
+    raise UsageError(f"{where}: pose must be [x, y, z] or [x, y, z, qx, qy, qz, qw]", path=path)
+
+
+def parse_scene_yaml(doc, path: str) -> list[SceneObject]:
+    """Scene objects from a parsed YAML document (see the module docstring)."""
+    data = doc.data
+    if isinstance(data, dict):
+        data = data.get("objects", data.get("collision_objects"))
+    if not isinstance(data, list):
+        raise UsageError("scene YAML must be a list of objects (or {objects: [...]})", path=path, line=1)
+    out: list[SceneObject] = []
+    base = Path(path).parent
+    names: set[str] = set()
+    for i, ent in enumerate(data):
+        line = doc.line(i) if hasattr(doc, "line") else None
+        if not isinstance(ent, dict):
+            raise UsageError(f"scene object #{i + 1} must be a mapping", path=path, line=line)
+        name = str(ent.get("name") or ent.get("id") or f"object{i + 1}")
+        if name in names:
+            raise UsageError(f"two scene objects are called '{name}'", path=path, line=line)
+        names.add(name)
+        kind = str(ent.get("type", ent.get("kind", ""))).lower()
+        if kind not in KINDS:
+            raise UsageError(f"scene object '{name}': type must be one of {', '.join(KINDS)}, got {kind!r}", path=path, line=line)
+        pose = _yaml_pose(ent.get("pose"), f"scene object '{name}'", path)
+        frame = str(ent.get("frame", ent.get("frame_id", "")) or "")
+        verts = faces = None
+        size: tuple[float, ...] = ()
+        if kind == "mesh":
+            mp = ent.get("mesh")
+            if not isinstance(mp, str):
+                raise UsageError(f"scene object '{name}': a mesh needs 'mesh: FILE'", path=path, line=line)
+            f = Path(mp) if Path(mp).is_absolute() else base / mp
+            try:
+                import trimesh
+
+                m = trimesh.load(str(f), force="mesh")
+            except Exception as e:  # noqa: BLE001 - trimesh raises many types
+                raise UsageError(f"scene object '{name}': cannot load mesh {f}: {e}", path=path, line=line) from None
+            scale = np.asarray(ent.get("scale", (1.0, 1.0, 1.0)), dtype=float).reshape(-1)
+            if scale.size == 1:
+                scale = np.repeat(scale, 3)
+            verts = np.asarray(m.vertices, dtype=float) * scale
+            faces = np.asarray(m.faces, dtype=np.int64)
+        else:
+            try:
+                size = tuple(float(x) for x in (ent.get("size") or ent.get("dimensions") or ()))
+            except (TypeError, ValueError):
+                raise UsageError(f"scene object '{name}': size must be a list of numbers", path=path, line=line) from None
+            _check_size(kind, size, f"scene object '{name}'", path, line)
+        out.append(SceneObject(name, kind, size, pose, frame, verts, faces))
+    return out
+
+
+def load_scene(path: str | Path) -> list[SceneObject]:
+    """Read ``--scene FILE``: ``.scene`` text, or YAML (``.yaml``/``.yml``).
+
+    Raises:
+        UsageError: unreadable or malformed file.
+    """
+    p = Path(path)
+    if not p.is_file():
+        raise UsageError("scene file does not exist", path=p)
+    if p.suffix.lower() in (".yaml", ".yml"):
+        from setup_assist.errors import SetupAssistError
+        from setup_assist.runtime.yamlsrc import read_yaml
+
+        try:
+            doc = read_yaml(p)
+        except SetupAssistError as e:
+            raise UsageError(e.message, path=e.path, line=e.line) from e
+        return parse_scene_yaml(doc, str(p))
+    return parse_scene_text(p.read_text(encoding="utf-8", errors="replace"), str(p))
+
+
+def resolve_frames(objects: list[SceneObject], model, q: np.ndarray, planning_frames: tuple[str, ...]) -> list[SceneObject]:
+    """Express every object in the root frame (``frame`` = a link: its pose at configuration ``q``).
+
+    Raises:
+        PlanningError: an object names a frame that is neither a planning frame nor a link.
+    """
+    from dataclasses import replace
+
+    out = []
+    T = None
+    for o in objects:
+        if not o.frame or o.frame in planning_frames:
+            out.append(replace(o, frame=""))
+            continue
+        if not model.has_link(o.frame):
+            raise PlanningError(
+                f"scene object '{o.name}' is in frame '{o.frame}', which is neither the planning frame "
+                f"({', '.join(planning_frames)}) nor a robot link"
+            )
+        if T is None:
+            from setup_assist.model import Kinematics
+
+            T = Kinematics.from_model(model).forward(q)
+        out.append(replace(o, pose=T[model.link_index(o.frame)] @ o.pose, frame=""))
+    return out

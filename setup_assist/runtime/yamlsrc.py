@@ -1,0 +1,115 @@
+"""YAML files with line numbers, so findings can point at ``file:line``.
+
+:func:`read_yaml` parses a file with PyYAML's safe loader and records, for every mapping key
+and sequence item, the 1-based line it starts on (keyed by its path of keys/indices), plus
+duplicate keys (which PyYAML silently resolves to the last value).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from setup_assist.errors import ConfigPackageError
+
+KeyPath = tuple[Any, ...]
+
+
+@dataclass(frozen=True)
+class YamlDoc:
+    """A parsed YAML file.
+
+    Attributes:
+        path: File it was read from.
+        data: The document (``None`` for an empty file).
+        lines: ``{key path: 1-based line}`` for every mapping key and sequence item.
+        duplicates: ``(key path, line)`` of keys that appear twice in one mapping.
+    """
+
+    path: str
+    data: Any
+    lines: dict[KeyPath, int] = field(default_factory=dict, repr=False)
+    duplicates: tuple[tuple[KeyPath, int], ...] = ()
+
+    def line(self, *keys: Any) -> int | None:
+        """Line of the deepest known prefix of ``keys`` (None if not even the first is known)."""
+        for n in range(len(keys), 0, -1):
+            ln = self.lines.get(tuple(keys[:n]))
+            if ln is not None:
+                return ln
+        return None
+
+    def get(self, *keys: Any, default: Any = None) -> Any:
+        """``data[k0][k1]...`` or ``default`` when any step is missing or not a mapping/list."""
+        cur = self.data
+        for k in keys:
+            if isinstance(cur, dict) and k in cur:
+                cur = cur[k]
+            elif isinstance(cur, list) and isinstance(k, int) and 0 <= k < len(cur):
+                cur = cur[k]
+            else:
+                return default
+        return cur
+
+
+def _walk(node: yaml.Node, path: KeyPath, lines: dict, dups: list) -> None:
+    if isinstance(node, yaml.MappingNode):
+        seen: set = set()
+        for k, v in node.value:
+            key = k.value if isinstance(k, yaml.ScalarNode) else None
+            if isinstance(k, yaml.ScalarNode):
+                try:  # resolve 1, true, ... the way the constructor will
+                    key = yaml.SafeLoader("").construct_object(k)
+                except Exception:  # noqa: BLE001 - keep the raw text
+                    key = k.value
+            p = (*path, key)
+            if key in seen:
+                dups.append((p, k.start_mark.line + 1))
+            seen.add(key)
+            lines[p] = k.start_mark.line + 1
+            _walk(v, p, lines, dups)
+    elif isinstance(node, yaml.SequenceNode):
+        for i, v in enumerate(node.value):
+            p = (*path, i)
+            lines[p] = v.start_mark.line + 1
+            _walk(v, p, lines, dups)
+
+
+def parse_yaml_text(text: str, path: str) -> YamlDoc:
+    """Parse YAML ``text`` (``path`` is used in messages).
+
+    Raises:
+        ConfigPackageError: the text is not valid YAML (with the parser's line).
+    """
+    try:
+        data = yaml.safe_load(text)
+        root = yaml.compose(text, Loader=yaml.SafeLoader)
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None) or getattr(e, "context_mark", None)
+        line = mark.line + 1 if mark is not None else None
+        problem = getattr(e, "problem", None) or str(e).splitlines()[0]
+        raise ConfigPackageError(f"invalid YAML: {problem}", path=path, line=line) from e
+    lines: dict[KeyPath, int] = {}
+    dups: list = []
+    if root is not None:
+        _walk(root, (), lines, dups)
+    return YamlDoc(path=path, data=data, lines=lines, duplicates=tuple(dups))
+
+
+def read_yaml(path: str | Path) -> YamlDoc:
+    """Read and parse a YAML file.
+
+    Raises:
+        ConfigPackageError: missing/unreadable file or invalid YAML.
+    """
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigPackageError("file does not exist", path=p) from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise ConfigPackageError(f"cannot read file: {e}", path=p) from e
+    return parse_yaml_text(text, str(p))

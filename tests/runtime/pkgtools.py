@@ -1,0 +1,296 @@
+"""Hand-made MoveIt config packages for tests (independent of ``generate``).
+
+:func:`write_panda_package` writes, for example-robot-data's panda, the files a MoveIt
+Setup Assistant package has (SRDF with groups and poses, kinematics, joint limits with
+accelerations, OMPL, controllers, Pilz limits, ``.setup_assistant``, a launch file), all
+referring to the URDF through ``.setup_assistant`` (package ``example-robot-data``), so the
+package loads only with ``--package-path <share>`` — as a package outside a ROS workspace.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+PANDA_ACC = {
+    "panda_joint1": 3.75,
+    "panda_joint2": 1.875,
+    "panda_joint3": 2.5,
+    "panda_joint4": 3.125,
+    "panda_joint5": 3.75,
+    "panda_joint6": 5.0,
+    "panda_joint7": 5.0,
+    "panda_finger_joint1": 1.0,
+    "panda_finger_joint2": 1.0,
+}
+PANDA_VEL = {
+    "panda_joint1": 2.175,
+    "panda_joint2": 2.175,
+    "panda_joint3": 2.175,
+    "panda_joint4": 2.175,
+    "panda_joint5": 2.61,
+    "panda_joint6": 2.61,
+    "panda_joint7": 2.61,
+    "panda_finger_joint1": 0.2,
+    "panda_finger_joint2": 0.2,
+}
+
+_EXTRA_STATES = """
+    <group_state name="ready" group="arm">
+        <joint name="panda_joint1" value="0"/>
+        <joint name="panda_joint2" value="-0.785"/>
+        <joint name="panda_joint3" value="0"/>
+        <joint name="panda_joint4" value="-2.356"/>
+        <joint name="panda_joint5" value="0"/>
+        <joint name="panda_joint6" value="1.571"/>
+        <joint name="panda_joint7" value="0.785"/>
+    </group_state>
+    <group_state name="extended" group="arm">
+        <joint name="panda_joint1" value="0"/>
+        <joint name="panda_joint2" value="0.3"/>
+        <joint name="panda_joint3" value="0"/>
+        <joint name="panda_joint4" value="-0.5"/>
+        <joint name="panda_joint5" value="0"/>
+        <joint name="panda_joint6" value="1.0"/>
+        <joint name="panda_joint7" value="0.785"/>
+    </group_state>
+    <group_state name="left" group="arm">
+        <joint name="panda_joint1" value="1.5"/>
+        <joint name="panda_joint2" value="-0.3"/>
+        <joint name="panda_joint3" value="0"/>
+        <joint name="panda_joint4" value="-2.0"/>
+        <joint name="panda_joint5" value="0"/>
+        <joint name="panda_joint6" value="1.8"/>
+        <joint name="panda_joint7" value="0.785"/>
+    </group_state>
+    <group_state name="open" group="hand">
+        <joint name="panda_finger_joint1" value="0.035"/>
+    </group_state>
+    <group_state name="close" group="hand">
+        <joint name="panda_finger_joint1" value="0"/>
+    </group_state>
+    <virtual_joint name="virtual_joint" type="fixed" parent_frame="world" child_link="panda_link0"/>
+    <passive_joint name="panda_finger_joint2"/>
+"""
+
+
+def panda_srdf_text(erd_srdf: Path) -> str:
+    """example-robot-data's panda SRDF with arm/hand poses, a virtual and a passive joint."""
+    text = erd_srdf.read_text()
+    idx = text.index("    <end_effector")
+    text = text[:idx] + _EXTRA_STATES.lstrip("\n") + "\n" + text[idx:]
+    return text.replace('<end_effector name="end_effector" parent_link="panda_hand_tcp" group="arm"/>',
+                        '<end_effector name="end_effector" parent_link="panda_link8" group="hand" parent_group="arm"/>')
+
+
+def _joint_limits() -> str:
+    out = [
+        "# joint_limits.yaml (hand-made test fixture)",
+        "default_velocity_scaling_factor: 0.5",
+        "default_acceleration_scaling_factor: 0.5",
+        "joint_limits:",
+    ]
+    for j in sorted(PANDA_VEL):
+        out += [
+            f"  {j}:",
+            "    has_velocity_limits: true",
+            f"    max_velocity: {PANDA_VEL[j]}",
+            "    has_acceleration_limits: true",
+            f"    max_acceleration: {PANDA_ACC[j]}",
+        ]
+    return "\n".join(out) + "\n"
+
+
+KINEMATICS = """arm:
+  kinematics_solver: kdl_kinematics_plugin/KDLKinematicsPlugin
+  kinematics_solver_search_resolution: 0.005
+  kinematics_solver_timeout: 0.05
+"""
+
+OMPL = """planning_plugins:
+  - ompl_interface/OMPLPlanner
+request_adapters:
+  - default_planning_request_adapters/ResolveConstraintFrames
+  - default_planning_request_adapters/ValidateWorkspaceBounds
+  - default_planning_request_adapters/CheckStartStateBounds
+  - default_planning_request_adapters/CheckStartStateCollision
+response_adapters:
+  - default_planning_response_adapters/AddTimeOptimalParameterization
+  - default_planning_response_adapters/ValidateSolution
+  - default_planning_response_adapters/DisplayMotionPath
+planner_configs:
+  RRTConnect:
+    type: geometric::RRTConnect
+    range: 0.0
+  RRT:
+    type: geometric::RRT
+    range: 0.0
+    goal_bias: 0.05
+  KPIECE:
+    type: geometric::KPIECE
+    range: 0.0
+    goal_bias: 0.05
+    border_fraction: 0.9
+    failed_expansion_score_factor: 0.5
+    min_valid_path_fraction: 0.5
+  PRM:
+    type: geometric::PRM
+    max_nearest_neighbors: 10
+arm:
+  default_planner_config: RRTConnect
+  planner_configs:
+    - RRTConnect
+    - RRT
+    - KPIECE
+    - PRM
+  projection_evaluator: joints(panda_joint1,panda_joint2)
+  longest_valid_segment_fraction: 0.005
+hand:
+  default_planner_config: RRTConnect
+  planner_configs:
+    - RRTConnect
+arm_and_hand:
+  default_planner_config: RRTConnect
+  planner_configs:
+    - RRTConnect
+"""
+
+MOVEIT_CONTROLLERS = """# MoveIt uses this configuration for controller management
+moveit_controller_manager: moveit_simple_controller_manager/MoveItSimpleControllerManager
+
+moveit_simple_controller_manager:
+  controller_names:
+    - arm_controller
+    - hand_controller
+
+  arm_controller:
+    type: FollowJointTrajectory
+    joints:
+      - panda_joint1
+      - panda_joint2
+      - panda_joint3
+      - panda_joint4
+      - panda_joint5
+      - panda_joint6
+      - panda_joint7
+    action_ns: follow_joint_trajectory
+    default: true
+  hand_controller:
+    type: GripperCommand
+    joints:
+      - panda_finger_joint1
+    action_ns: gripper_cmd
+    default: true
+"""
+
+ROS2_CONTROLLERS = """# This config file is used by ros2_control
+controller_manager:
+  ros__parameters:
+    update_rate: 100  # Hz
+
+    arm_controller:
+      type: joint_trajectory_controller/JointTrajectoryController
+
+    hand_controller:
+      type: position_controllers/GripperActionController
+
+    joint_state_broadcaster:
+      type: joint_state_broadcaster/JointStateBroadcaster
+
+arm_controller:
+  ros__parameters:
+    joints:
+      - panda_joint1
+      - panda_joint2
+      - panda_joint3
+      - panda_joint4
+      - panda_joint5
+      - panda_joint6
+      - panda_joint7
+    command_interfaces:
+      - position
+    state_interfaces:
+      - position
+      - velocity
+    allow_nonzero_velocity_at_trajectory_end: true
+hand_controller:
+  ros__parameters:
+    joint: panda_finger_joint1
+"""
+
+PILZ = """# Limits for the Pilz planner
+cartesian_limits:
+  max_trans_vel: 1.0
+  max_trans_acc: 2.25
+  max_trans_dec: -5.0
+  max_rot_vel: 1.57
+"""
+
+SETUP_ASSISTANT = """moveit_setup_assistant_config:
+  urdf:
+    package: example-robot-data
+    relative_path: robots/panda_description/urdf/panda.urdf
+  srdf:
+    relative_path: config/panda.srdf
+  package_settings:
+    author_name: test
+    author_email: test@example.com
+    generated_timestamp: 1700000000
+"""
+
+PACKAGE_XML = """<?xml version="1.0"?>
+<package format="3">
+  <name>panda_moveit_config</name>
+  <version>0.3.0</version>
+  <description>hand-made test fixture</description>
+  <maintainer email="test@example.com">test</maintainer>
+  <license>BSD-3-Clause</license>
+</package>
+"""
+
+LAUNCH = """from moveit_configs_utils import MoveItConfigsBuilder
+from moveit_configs_utils.launches import generate_demo_launch
+
+
+def generate_launch_description():
+    moveit_config = MoveItConfigsBuilder("panda", package_name="panda_moveit_config").to_moveit_configs()
+    return generate_demo_launch(moveit_config)
+"""
+
+
+def write_panda_package(dst: Path, erd_srdf: Path) -> Path:
+    """Write the hand-made panda package under ``dst/panda_moveit_config``; return its path."""
+    root = dst / "panda_moveit_config"
+    cfg = root / "config"
+    (root / "launch").mkdir(parents=True, exist_ok=True)
+    cfg.mkdir(parents=True, exist_ok=True)
+    files = {
+        "package.xml": PACKAGE_XML,
+        ".setup_assistant": SETUP_ASSISTANT,
+        "launch/demo.launch.py": LAUNCH,
+        "config/panda.srdf": panda_srdf_text(erd_srdf),
+        "config/kinematics.yaml": KINEMATICS,
+        "config/joint_limits.yaml": _joint_limits(),
+        "config/ompl_planning.yaml": OMPL,
+        "config/moveit_controllers.yaml": MOVEIT_CONTROLLERS,
+        "config/ros2_controllers.yaml": ROS2_CONTROLLERS,
+        "config/pilz_cartesian_limits.yaml": PILZ,
+    }
+    for rel, text in files.items():
+        (root / rel).write_text(text)
+    return root
+
+
+def edit(path: Path, old: str, new: str, count: int = 1) -> None:
+    """Replace ``old`` by ``new`` in a file (asserting it occurs)."""
+    text = path.read_text()
+    assert old in text, f"{old!r} not in {path}"
+    path.write_text(text.replace(old, new, count))
+
+
+def edit_re(path: Path, pattern: str, repl: str) -> None:
+    """Regex replace in a file (asserting one match at least)."""
+    text = path.read_text()
+    new, n = re.subn(pattern, repl, text, count=1, flags=re.S)
+    assert n, f"{pattern!r} not in {path}"
+    path.write_text(new)
