@@ -1,0 +1,164 @@
+"""``setup-assist generate``: a complete MoveIt 2 config package from a URDF/xacro, regenerable."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from setup_assist.commands._common import add_model_arguments, emit_json, load_robot_from_args, show_progress
+
+NAME = "generate"
+HELP = "generate a MoveIt 2 config package (SRDF with ACM, kinematics, limits, OMPL, controllers, launch files)"
+EXAMPLES = """\
+  setup-assist generate robots/demo_arm/urdf/demo_arm.urdf.xacro -o out/demo_arm_moveit_config
+  setup-assist generate robot.urdf.xacro -o ws/src/robot_moveit_config --spec robot_spec.yaml --ros-distro humble
+  setup-assist generate panda.urdf --package-path SHARE -o panda_moveit_config --samples 20000 --seed 1 --json report.json
+  setup-assist generate robot.urdf -o pkg --force      # regenerate, replacing files you edited
+"""
+
+
+def _positive_int(s: str) -> int:
+    v = int(s)
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {s}")
+    return v
+
+
+def _nonneg_int(s: str) -> int:
+    v = int(s)
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {s}")
+    return v
+
+
+#: Mirrors of ``setup_assist.collision.GEOMETRY_MODES`` / ``BACKENDS`` (kept light for ``--help``; a test checks them).
+GEOMETRY_MODES = ("mesh", "hull", "decomposed")
+BACKENDS = ("coal", "fcl")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Register ``generate``'s options."""
+    from setup_assist.emit.spec import ROS_DISTROS
+
+    add_model_arguments(parser)
+    parser.add_argument(
+        "-o", "--output", required=True, metavar="PKG_DIR", help="package directory (created, or regenerated in place)"
+    )
+    parser.add_argument(
+        "--spec",
+        metavar="SPEC.yaml",
+        help="spec file: groups, poses, controllers, ... to override or add (docs/spec.md)",
+    )
+    parser.add_argument(
+        "--ros-distro",
+        choices=ROS_DISTROS,
+        default=None,
+        help="ROS 2 distribution the files are written for (default: the spec's, else jazzy)",
+    )
+    parser.add_argument(
+        "--force",
+        action="store_true",
+        help="overwrite files you edited since they were generated (default: write FILE.new)",
+    )
+    parser.add_argument("--json", metavar="REPORT", help="write a JSON report of what was done ('-' for stdout)")
+    g = parser.add_argument_group("collision matrix (ACM)")
+    g.add_argument(
+        "--samples",
+        type=_nonneg_int,
+        default=100_000,
+        metavar="N",
+        help="random samples for Never pairs (default 100000)",
+    )
+    g.add_argument(
+        "--seed",
+        type=_nonneg_int,
+        default=0,
+        metavar="S",
+        help="sampling seed (default 0); same inputs + seed = same package",
+    )
+    g.add_argument(
+        "--geometry",
+        choices=GEOMETRY_MODES,
+        default="hull",
+        help="collision geometry for sampling (default hull: conservative, fast)",
+    )
+    g.add_argument("--backend", choices=BACKENDS, default="coal", help="collision backend (default coal)")
+    g.add_argument(
+        "--min-collision-fraction",
+        type=float,
+        default=0.95,
+        metavar="F",
+        help="Always threshold per 200-sample batch (default 0.95)",
+    )
+    g.add_argument(
+        "--jobs", "-j", type=_positive_int, default=None, metavar="J", help="worker processes (default: all cores)"
+    )
+
+
+def _summary(res, out) -> None:
+    w = res.write
+    acm = res.acm
+    out.write(f"package {res.package_name} ({res.ros_distro}) in {res.root}\n")
+    reasons = ", ".join(f"{n} {r or 'no reason'}" for r, n in acm.counts.items())
+    if acm.source == "reused":
+        out.write(f"ACM: reused from the existing SRDF (robot and ACM options unchanged): {reasons}\n")
+    else:
+        m = acm.matrix
+        extra = f", {acm.kept_user} User entries kept" if acm.kept_user else ""
+        out.write(
+            f"ACM: computed from {m.samples} samples (seed {m.seed}, {m.geometry} geometry) in {m.elapsed_s:.1f} s: {reasons}{extra}\n"
+        )
+    groups = ", ".join(f"{n} ({len(g.variables)} joints)" for n, g in res.semantics.groups.items())
+    out.write(f"groups: {groups or '(none)'}\n")
+    for note in res.semantics.kept:
+        out.write(f"SRDF: {note}\n")
+    labels = {
+        "created": "wrote",
+        "updated": "updated",
+        "merged": "updated (merged with its hand-added content)",
+        "overwritten": "overwrote (edited, --force)",
+        "removed": "removed (no longer generated)",
+        "stale": "kept (edited, no longer generated)",
+    }
+    for a in w.actions:
+        if a.action == "kept":
+            out.write(f"  kept {a.path}: you edited it; the new version is in {a.new_path} (--force to overwrite)\n")
+        elif a.action in labels:
+            out.write(f"  {labels[a.action]} {a.path}\n")
+    n_same = len(w.by_action("unchanged"))
+    if n_same:
+        out.write(f"  {n_same} file(s) unchanged\n")
+    for d in res.diagnostics:
+        if d.severity != "info":
+            out.write(f"{d}\n")
+    out.write(f"done in {res.elapsed_s:.1f} s\n")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Generate; exit 0 on success."""
+    from pathlib import Path
+
+    from setup_assist.emit import GenerateOptions, empty_spec, generate_package, load_spec
+    from setup_assist.progress import progress_bar
+
+    spec = load_spec(args.spec) if args.spec else empty_spec()
+    model = load_robot_from_args(args)
+    opts = GenerateOptions(
+        output_dir=Path(args.output),
+        spec=spec,
+        ros_distro=args.ros_distro,
+        samples=args.samples,
+        seed=args.seed,
+        geometry=args.geometry,
+        backend=args.backend,
+        jobs=args.jobs,
+        min_collision_fraction=args.min_collision_fraction,
+        force=args.force,
+    )
+    with progress_bar("collision samples", enabled=show_progress(args), unit="sample") as cb:
+        res = generate_package(model, opts, on_progress=cb)
+    if args.json:
+        emit_json(res.to_dict(), args.json)
+    if not args.quiet and args.json != "-":
+        _summary(res, sys.stdout)
+    return 0

@@ -1,0 +1,381 @@
+"""``generate``: robot model (+ spec) → a MoveIt 2 config package on disk, regenerable in place.
+
+:func:`generate_package` strings the stages together:
+
+1. read the old package (manifest, SRDF) if ``output_dir`` holds one;
+2. the ACM: reused from the old SRDF when the robot and the ACM options are unchanged (same
+   fingerprint as in the manifest), else computed by the collision stage (User entries kept);
+3. the semantic model (:func:`~setup_assist.emit.semantics.build_semantics`);
+4. every named pose checked within limits and collision-free;
+5. :func:`~setup_assist.emit.render.render_config` (pure), then
+   :func:`~setup_assist.emit.write.write_config` (atomic, edits kept, manifest last).
+
+Same inputs and seed give byte-identical files: the only clock value, ``.setup_assistant``'s
+``generated_timestamp``, comes from the manifest when the inputs are unchanged (else from
+``SOURCE_DATE_EPOCH`` or the clock).
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import re
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+from setup_assist import __version__
+from setup_assist.emit.acm import AcmOutcome, check_poses, compute_acm, reuse_acm
+from setup_assist.emit.context import PackageInputs, UrdfRef, default_package_name
+from setup_assist.emit.render import MANIFEST_NAME, render_config
+from setup_assist.emit.semantics import Semantics, build_semantics
+from setup_assist.emit.spec import DEFAULT_ROS_DISTRO, ROS_DISTROS, Spec, empty_spec
+from setup_assist.emit.write import WriteReport, check_output_dir, read_manifest, write_config
+from setup_assist.errors import Diagnostic, SrdfError, UsageError
+from setup_assist.fileio import dumps_json, sha256_bytes
+from setup_assist.model import RobotModel
+from setup_assist.srdf import Srdf, parse_srdf
+
+log = logging.getLogger(__name__)
+
+MANIFEST_FORMAT = 1
+_NAME_RE = re.compile(r"<name>\s*([^<\s]+)\s*</name>")
+_LIBRARIES = ("numpy", "lxml", "xacro", "trimesh", "coal", "python-fcl", "pin", "jinja2", "pyyaml", "coacd")
+
+
+@dataclass(frozen=True)
+class GenerateOptions:
+    """Options of :func:`generate_package`.
+
+    Attributes:
+        output_dir: The package directory (created, or regenerated in place).
+        spec: The spec (an empty one infers everything).
+        ros_distro: ``humble`` or ``jazzy``; None: the spec's, else ``jazzy``.
+        samples, seed, geometry, backend, jobs, min_collision_fraction: ACM options
+            (see :class:`setup_assist.collision.CollisionOptions`).
+        force: Overwrite files the user edited (and regenerate SRDF elements they changed).
+        timestamp: ``generated_timestamp`` to write; None: reuse / ``SOURCE_DATE_EPOCH`` / clock.
+        pose_geometry: Geometry of the named-pose collision check (``mesh``: as MoveIt checks).
+    """
+
+    output_dir: Path
+    spec: Spec = field(default_factory=empty_spec)
+    ros_distro: str | None = None
+    samples: int = 100_000
+    seed: int = 0
+    geometry: str = "hull"
+    backend: str = "coal"
+    jobs: int | None = None
+    min_collision_fraction: float = 0.95
+    force: bool = False
+    timestamp: int | None = None
+    pose_geometry: str = "mesh"
+
+    def __post_init__(self) -> None:
+        if self.ros_distro is not None and self.ros_distro not in ROS_DISTROS:
+            raise UsageError(f"unknown ROS distro '{self.ros_distro}'; choose one of {', '.join(ROS_DISTROS)}")
+
+
+@dataclass(frozen=True)
+class GenerateResult:
+    """What :func:`generate_package` did.
+
+    Attributes:
+        root: Package directory.
+        package_name: Its ROS package name.
+        ros_distro: The distro the files were written for.
+        files: ``{relative path: text}`` as rendered.
+        write: Per-file actions and the manifest.
+        acm: The ACM and whether it was computed or reused.
+        semantics: Groups, poses, ...
+        urdf: How the package refers to the robot description.
+        elapsed_s: Wall time [s].
+        diagnostics: Every finding (model, ACM, semantics, package).
+    """
+
+    root: Path
+    package_name: str
+    ros_distro: str
+    files: dict[str, str]
+    write: WriteReport
+    acm: AcmOutcome
+    semantics: Semantics
+    urdf: UrdfRef
+    elapsed_s: float
+    diagnostics: tuple[Diagnostic, ...] = ()
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON report (``--json``)."""
+        return {
+            "package_dir": str(self.root),
+            "package_name": self.package_name,
+            "ros_distro": self.ros_distro,
+            "files": [a.to_dict() for a in self.write.actions],
+            "acm": {"source": self.acm.source, "counts": self.acm.counts, "kept_user": self.acm.kept_user},
+            "groups": {n: {"joints": list(g.variables), "chain": g.is_chain} for n, g in self.semantics.groups.items()},
+            "named_poses": [f"{s.group}/{s.name}" for s in self.semantics.srdf.group_states],
+            "srdf_kept": list(self.semantics.kept),
+            "urdf": {
+                "package": self.urdf.package,
+                "relative_path": self.urdf.relative_path,
+                "xacro_args": dict(self.urdf.xacro_args),
+            },
+            "elapsed_s": round(self.elapsed_s, 3),
+            "diagnostics": [d.to_dict() for d in self.diagnostics],
+        }
+
+
+# ---------------------------------------------------------------------------------------------
+# inputs
+
+
+def find_enclosing_package(path: str | Path) -> tuple[str, Path] | None:
+    """``(package name, package dir)`` of the ROS package holding ``path``, or None."""
+    p = Path(path).resolve()
+    for d in p.parents:
+        pxml = d / "package.xml"
+        if pxml.is_file():
+            m = _NAME_RE.search(pxml.read_text(encoding="utf-8", errors="replace"))
+            if m:
+                return m.group(1), d
+    return None
+
+
+def urdf_reference(model: RobotModel) -> tuple[UrdfRef, list[Diagnostic]]:
+    """How ``.setup_assistant`` and ``config/<robot>.urdf.xacro`` refer to the description."""
+    diags: list[Diagnostic] = []
+    src = Path(model.source_path).resolve()
+    args = tuple(model.xacro_args)
+    for k, v in args:
+        if " " in v or " " in k:
+            raise UsageError(
+                f"--xacro-arg {k}:={v}: values with spaces cannot be stored in .setup_assistant (MoveIt splits xacro_args on spaces)"
+            )
+    found = find_enclosing_package(src)
+    if found is None:
+        diags.append(
+            Diagnostic(
+                "warning",
+                "urdf-not-in-package",
+                f"{src} is not inside a ROS package (no package.xml above it): the config refers to it by absolute path, "
+                "so it only works on this machine. Put the description in a package to make the config portable.",
+                path=str(src),
+            )
+        )
+        return UrdfRef(None, str(src), args), diags
+    name, d = found
+    return UrdfRef(name, src.relative_to(d).as_posix(), args), diags
+
+
+def _robot_fingerprint(model: RobotModel) -> dict[str, Any]:
+    meshes = {}
+    for ln in model.links:
+        for c in ln.collisions:
+            if c.mesh is not None:
+                meshes[f"{ln.name}[{c.index}]"] = c.mesh.sha256
+    return {
+        "urdf_sha256": sha256_bytes(model.urdf_xml.encode("utf-8")),
+        "collision_meshes": dict(sorted(meshes.items())),
+    }
+
+
+def _library_versions() -> dict[str, str]:
+    from importlib import metadata
+
+    out = {}
+    for lib in _LIBRARIES:
+        try:
+            out[lib] = metadata.version(lib)
+        except metadata.PackageNotFoundError:
+            pass
+    return out
+
+
+def _fp(obj: Any) -> str:
+    return sha256_bytes(dumps_json(obj).encode("utf-8"))
+
+
+def _read_existing_srdf(path: Path, force: bool, diags: list[Diagnostic]) -> Srdf | None:
+    if not path.is_file():
+        return None
+    try:
+        return parse_srdf(path)
+    except SrdfError as e:
+        if force:
+            diags.append(Diagnostic("warning", "srdf-unreadable", f"old SRDF ignored (--force): {e}", path=str(path)))
+            return None
+        raise SrdfError(
+            f"{e.message}; the old SRDF cannot be merged: fix it, delete it, or pass --force to replace it",
+            path=e.path,
+            line=e.line,
+        ) from e
+
+
+# ---------------------------------------------------------------------------------------------
+
+
+def generate_package(
+    model: RobotModel,
+    options: GenerateOptions,
+    on_progress: Callable[[int, int], None] | None = None,
+) -> GenerateResult:
+    """Generate (or regenerate in place) the MoveIt config package of ``model``.
+
+    Raises:
+        SpecError: invalid spec names or values (with file and line).
+        PoseCollisionError: a named pose in collision.
+        SrdfError: the old SRDF in the package is unreadable (without ``force``).
+        UsageError: the output path is a file, or a bad option.
+    """
+    t0 = time.perf_counter()
+    spec = options.spec
+    root = Path(options.output_dir)
+    check_output_dir(root)
+    diags: list[Diagnostic] = list(model.diagnostics)
+    previous = read_manifest(root)
+    distro = options.ros_distro or spec.ros_distro or DEFAULT_ROS_DISTRO
+    package_name = spec.package_name or default_package_name(model.name)
+    urdf, d = urdf_reference(model)
+    diags += d
+
+    srdf_rel = f"config/{model.name}.srdf"
+    existing = _read_existing_srdf(root / srdf_rel, options.force, diags)
+    if existing is not None and existing.robot_name != model.name:
+        diags.append(
+            Diagnostic(
+                "warning",
+                "srdf-other-robot",
+                f"old SRDF is for robot '{existing.robot_name}', not '{model.name}': ignored",
+                path=str(root / srdf_rel),
+            )
+        )
+        existing = None
+
+    # the ACM
+    robot_fp = _robot_fingerprint(model)
+    acm_settings = {
+        "samples": int(options.samples),
+        "seed": int(options.seed),
+        "geometry": options.geometry,
+        "backend": options.backend,
+        "min_collision_fraction": float(options.min_collision_fraction),
+    }
+    acm_fp = _fp({"robot": robot_fp, "acm": acm_settings})
+    prev_acm_fp = (previous or {}).get("fingerprints", {}).get("acm")
+    if existing is not None and previous is not None and prev_acm_fp == acm_fp and existing.disabled:
+        acm = reuse_acm(existing)
+        log.info("robot and ACM options unchanged: reusing the ACM of %s", srdf_rel)
+    else:
+        from setup_assist.collision import CollisionOptions
+
+        decomposition = None
+        if options.geometry == "decomposed":
+            from setup_assist.geometry import DecomposeOptions, decompose_robot
+
+            decomposition = decompose_robot(model, DecomposeOptions(jobs=options.jobs))
+        copts = CollisionOptions(
+            samples=int(options.samples),
+            seed=int(options.seed),
+            min_collision_fraction=float(options.min_collision_fraction),
+            geometry=options.geometry,
+            backend=options.backend,
+            jobs=options.jobs,
+            decomposition=decomposition,
+        )
+        acm = compute_acm(model, copts, existing=existing, on_progress=on_progress)
+    diags += acm.diagnostics
+
+    # groups, poses, ...
+    sem = build_semantics(
+        model, spec, existing=existing, previous=(previous or {}).get("srdf_generated"), force=options.force
+    )
+    diags += sem.diagnostics
+    srdf = replace(sem.srdf, disabled=acm.pairs)
+
+    states = {(s.group, s.name): s for s in srdf.group_states}
+    poses = [(g, n, states[(g, n)].as_dict()) for g, n in sem.checked_poses if (g, n) in states]
+    spec_lines = {(p.group, p.name): p.line for p in spec.named_poses}
+    check_poses(
+        model,
+        poses,
+        acm.pairs,
+        geometry=options.pose_geometry,
+        backend=options.backend,
+        lines=spec_lines,
+        spec_path=spec.path,
+    )
+
+    initial = _initial_positions(model, srdf, spec)
+
+    inputs_fp = _fp(
+        {
+            "tool": __version__,
+            "acm": acm_fp,
+            "spec": spec.sha256,
+            "distro": distro,
+            "package_name": package_name,
+            "urdf": [urdf.package, urdf.relative_path, list(urdf.xacro_args)],
+        }
+    )
+    timestamp = _timestamp(options, previous, inputs_fp)
+    inputs = PackageInputs(model, sem, srdf, spec, distro, package_name, urdf, timestamp, initial)
+    files = render_config(inputs)
+
+    manifest = {
+        "format": MANIFEST_FORMAT,
+        "tool": {"name": "setup-assist", "version": __version__},
+        "libraries": _library_versions(),
+        "generated_timestamp": timestamp,
+        "ros_distro": distro,
+        "package_name": package_name,
+        "inputs": {
+            "robot": {"path": str(Path(model.source_path).resolve()), "xacro_args": dict(model.xacro_args), **robot_fp},
+            "spec": {"path": str(Path(spec.path).resolve()), "sha256": spec.sha256} if spec.path else None,
+        },
+        "acm": {**acm_settings, "counts": acm.counts},
+        "fingerprints": {"acm": acm_fp, "inputs": inputs_fp},
+        "srdf_generated": sem.generated,
+    }
+    report = write_config(root, files, manifest, previous=previous, force=options.force, merge_paths=(srdf_rel,))
+    return GenerateResult(
+        root, package_name, distro, files, report, acm, sem, urdf, time.perf_counter() - t0, tuple(diags)
+    )
+
+
+def _timestamp(options: GenerateOptions, previous: dict | None, inputs_fp: str) -> int:
+    if options.timestamp is not None:
+        return int(options.timestamp)
+    if (
+        previous
+        and previous.get("fingerprints", {}).get("inputs") == inputs_fp
+        and isinstance(previous.get("generated_timestamp"), int)
+    ):
+        return int(previous["generated_timestamp"])
+    sde = os.environ.get("SOURCE_DATE_EPOCH")
+    if sde and sde.strip().isdigit():
+        return int(sde)
+    return int(time.time())
+
+
+def _initial_positions(model: RobotModel, srdf: Srdf, spec: Spec) -> dict[str, float]:
+    """``{joint: value}`` for ros2_control: MoveIt defaults, overlaid by every pose named
+    ``spec.initial_pose`` (default ``home``); mimic joints follow their masters."""
+    name = spec.initial_pose or "home"
+    values = model.configuration_dict(model.default_configuration())
+    found = False
+    for s in srdf.group_states:
+        if s.name == name:
+            found = True
+            values.update({j: v for j, v in s.as_dict().items() if j in values})
+    if spec.initial_pose and not found:
+        names = sorted({s.name for s in srdf.group_states})
+        raise spec.error(f"initial_pose: no named pose '{name}'; valid: {', '.join(names) or '(none)'}")
+    for j in model.mimic_joints:
+        if j.mimic is not None and j.mimic.joint in values:
+            values[j.name] = j.mimic.multiplier * values[j.mimic.joint] + j.mimic.offset
+    return values
+
+
+__all__ = ["MANIFEST_NAME", "GenerateOptions", "GenerateResult", "generate_package", "urdf_reference"]

@@ -1,0 +1,59 @@
+"""Scalar formatting for hand-templated YAML (deterministic, and read back exactly by PyYAML).
+
+Templates write YAML as text (to keep MoveIt's comments and key order), so every value goes
+through these filters: floats always carry a ``.`` or an exponent that YAML 1.1 parsers
+(PyYAML, used by ``launch_param_builder``) read as floats, not strings (``1e-09`` is a string
+to PyYAML; ``1.0e-09`` is a float).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+
+_PLAIN_RE = re.compile(r"^[A-Za-z_/][A-Za-z0-9_./:()\-,]*$")
+_RESERVED = {"true", "false", "yes", "no", "on", "off", "null", "y", "n", "~"}
+
+
+def yaml_float(v: float) -> str:
+    """``2.175`` → ``2.175``, ``0`` → ``0.0``, ``1e-9`` → ``1.0e-09``, inf → ``.inf``."""
+    v = float(v)
+    if math.isnan(v):
+        return ".nan"
+    if math.isinf(v):
+        return ".inf" if v > 0 else "-.inf"
+    r = repr(v)
+    if "e" in r:
+        mant, _, exp = r.partition("e")
+        if "." not in mant:
+            mant += ".0"
+        sign = exp[0] if exp[0] in "+-" else "+"
+        digits = exp.lstrip("+-")
+        return f"{mant}e{sign}{digits.zfill(2)}"
+    if "." not in r:
+        r += ".0"
+    return r
+
+
+def yaml_scalar(v: object) -> str:
+    """Any scalar as YAML text: bools ``true``/``false``, numbers, strings quoted when needed."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        return yaml_float(v)
+    if v is None:
+        return "null"
+    s = str(v)
+    if s and _PLAIN_RE.match(s) and s.lower() not in _RESERVED and not _looks_numeric(s):
+        return s
+    return '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def _looks_numeric(s: str) -> bool:
+    try:
+        float(s)
+    except ValueError:
+        return False
+    return True
