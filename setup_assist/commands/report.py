@@ -1,0 +1,119 @@
+"""``setup-assist report``: one self-contained HTML page with the collision matrix, audit and pictures."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+from setup_assist.commands._common import add_model_arguments, load_robot_from_args, show_progress
+
+NAME = "report"
+HELP = "write a self-contained HTML report: collision matrix, audit verdicts, pictures of colliding pairs"
+EXAMPLES = """\
+  setup-assist report robots/demo_arm/urdf/demo_arm.urdf.xacro --acm-json acm.json -o report.html
+  setup-assist report panda.urdf --srdf panda.srdf --audit-json audit.json -o report.html
+  setup-assist report robot.urdf --package my_moveit_config --acm-json acm.json --decomposition-json decomp.json -o r.html
+"""
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Register ``report``'s options."""
+    add_model_arguments(parser)
+    src = parser.add_argument_group("inputs (all optional)").add_mutually_exclusive_group()
+    src.add_argument("--srdf", metavar="SRDF", help="SRDF whose disable_collisions the matrix shows")
+    src.add_argument("--package", metavar="PKG", help="MoveIt config package: its config/<robot>.srdf")
+    g = parser.add_argument_group("stage results")
+    g.add_argument("--acm-json", metavar="R.json", help="JSON of 'setup-assist collisions --json'")
+    g.add_argument("--audit-json", metavar="A.json", help="JSON of 'setup-assist audit --json'")
+    g.add_argument("--decomposition-json", metavar="D.json", help="JSON of 'setup-assist decompose --json'")
+    o = parser.add_argument_group("report")
+    o.add_argument("-o", "--output", required=True, metavar="report.html", help="HTML file to write")
+    o.add_argument("--title", help="page title (default 'Collision report: <robot>')")
+    o.add_argument("--no-pictures", action="store_true", help="no PNG pictures (smaller, faster)")
+    o.add_argument(
+        "--examples",
+        type=int,
+        default=2,
+        metavar="N",
+        help="pictures of sampled Default and Always pairs, each (default 2)",
+    )
+    o.add_argument(
+        "--no-timestamp",
+        action="store_true",
+        help="leave the date out of the page (byte-identical output for identical inputs; "
+        "SOURCE_DATE_EPOCH is honoured otherwise)",
+    )
+
+
+def _timestamp(args: argparse.Namespace) -> str | None:
+    import datetime as dt
+
+    if args.no_timestamp:
+        return None
+    epoch = os.environ.get("SOURCE_DATE_EPOCH")
+    t = (
+        dt.datetime.fromtimestamp(int(epoch), dt.timezone.utc)
+        if epoch and epoch.isdigit()
+        else dt.datetime.now(dt.timezone.utc)
+    )
+    return t.strftime("%Y-%m-%d %H:%M UTC")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Read the inputs, render, write; exit 0."""
+    from pathlib import Path
+
+    from setup_assist.errors import UsageError
+    from setup_assist.fileio import sha256_file
+    from setup_assist.progress import progress_bar
+    from setup_assist.report import ReportOptions, write_report
+    from setup_assist.report.inputs import (
+        find_package_srdf,
+        load_json_file,
+        parse_acm,
+        parse_audit,
+        parse_decomposition,
+    )
+    from setup_assist.srdf import parse_srdf
+
+    if args.examples < 0:
+        raise UsageError(f"--examples must be >= 0, got {args.examples}")
+    model = load_robot_from_args(args)
+    inputs = [("robot", Path(args.robot).name, sha256_file(args.robot))]
+    srdf_path = args.srdf or (find_package_srdf(args.package, model.name) if args.package else None)
+    srdf = None
+    if srdf_path is not None:
+        srdf = parse_srdf(srdf_path)
+        inputs.append(("SRDF", Path(srdf_path).name, sha256_file(srdf_path)))
+    acm = audit = decomposition = None
+    if args.acm_json:
+        acm = parse_acm(load_json_file(args.acm_json), args.acm_json)
+        inputs.append(("collision matrix", Path(args.acm_json).name, sha256_file(args.acm_json)))
+    if args.audit_json:
+        audit = parse_audit(load_json_file(args.audit_json), args.audit_json)
+        inputs.append(("audit", Path(args.audit_json).name, sha256_file(args.audit_json)))
+    if args.decomposition_json:
+        decomposition = parse_decomposition(load_json_file(args.decomposition_json), args.decomposition_json)
+        inputs.append(("decomposition", Path(args.decomposition_json).name, sha256_file(args.decomposition_json)))
+    options = ReportOptions(
+        title=args.title,
+        timestamp=_timestamp(args),
+        pictures=not args.no_pictures,
+        examples_per_reason=args.examples,
+        inputs=tuple(inputs),
+    )
+    with progress_bar("pictures", enabled=show_progress(args)) as cb:
+        size = write_report(
+            args.output,
+            model,
+            srdf=srdf,
+            acm=acm,
+            audit=audit,
+            decomposition=decomposition,
+            options=options,
+            on_progress=cb,
+        )
+    if not args.quiet:
+        sys.stdout.write(f"wrote {args.output} ({size} bytes)\n")
+    return 0
