@@ -1,0 +1,484 @@
+"""``audit_srdf``: re-check every ``disable_collisions`` entry of an SRDF against the URDF.
+
+Pipeline (each step reuses the collision stage; there is no second collision engine):
+
+1. **Structure**: entries naming missing links, links without collision geometry, a link
+   paired with itself, or a pair listed before are flagged (``missing_link``, ``no_geometry``,
+   ``duplicate``) and not examined further.
+2. **Stage 1, uniform sampling**: :func:`setup_assist.collision.compute_collision_matrix`
+   classifies every pair now (Adjacent / Default / Always / Never / colliding sometimes) on the
+   search geometry, with one colliding sample per pair seen colliding. All audited pairs share
+   these samples. The default state is also checked on the mesh geometry (MoveIt's Default).
+3. **Stage 2, targeted search** (:mod:`.search`) for the searched entries (see
+   :mod:`.judge`) that stage 1 never saw colliding: minimise the pair's signed distance over
+   only the joints on the kinematic path between the two links (:mod:`.kinpath`), with random
+   restarts and L-BFGS-B on the analytic gradient, within joint bounds. One generator per pair,
+   derived from the seed and the pair's names, so results do not depend on ``jobs``.
+4. **Verification on the mesh geometry** (the URDF's collision geometry, what MoveIt checks):
+   every witness is re-checked there; a witness that only collides on hulls starts a short
+   search on the mesh geometry from it; if that finds nothing the entry is ``hull_only``.
+   Closest approaches below the margin are re-measured (and refined) on the mesh geometry too.
+5. **Verdicts** (:func:`.judge.judge`).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import logging
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from setup_assist.audit.checking import make_checker
+from setup_assist.audit.judge import PairFacts, judge, needs_search
+from setup_assist.audit.kinpath import PairPath, distance_gradient, pair_path, path_forward
+from setup_assist.audit.search import minimize_signed_distance
+from setup_assist.audit.types import AuditOptions, AuditReport, Contact, EntryAudit
+from setup_assist.errors import Diagnostic
+from setup_assist.model import RobotModel
+from setup_assist.srdf import Srdf
+
+log = logging.getLogger(__name__)
+
+ProgressCallback = Callable[[int, int], None]
+
+#: ``spawn_key`` prefix of the per-pair generators (distinct from the collision stage's phases).
+_SEARCH_PHASE = 7
+
+
+@dataclass(frozen=True, slots=True)
+class _Task:
+    index: int  # pair index in the checkers
+    link1: str
+    link2: str
+    stage1_witness: tuple[float, ...] | None  # a colliding sample of stage 1 (search geometry)
+    stage1_by: str | None  # sampling / default_state
+
+
+@dataclass(frozen=True, slots=True)
+class _Outcome:
+    witness: tuple[float, ...] | None = None
+    contact: Contact | None = None
+    found_by: str | None = None
+    hull_witness: tuple[float, ...] | None = None
+    hull_contact: Contact | None = None
+    min_distance: float | None = None
+    closest: tuple[float, ...] | None = None
+    evaluations: int = 0
+    exhausted: bool = False
+
+
+def pair_rng(seed: int, link1: str, link2: str) -> np.random.Generator:
+    """The generator of one pair's targeted search (independent of order and process count)."""
+    a, b = sorted((link1, link2))
+    h = int.from_bytes(hashlib.sha256(f"{a}\0{b}".encode()).digest()[:8], "little")
+    return np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(_SEARCH_PHASE, h)))
+
+
+# ---------------------------------------------------------------------------------------------
+# the per-pair search (runs in worker processes; state in module globals set before forking)
+
+_W: dict[str, Any] = {}
+
+
+class PairSearcher:
+    """Targeted search and mesh verification for pairs of two checkers (search and mesh geometry).
+
+    Args:
+        model: The robot.
+        pairs: Link pairs, in the checkers' order.
+        search: Checker on the search geometry.
+        mesh: Checker on the mesh geometry (may be ``search`` itself).
+        options: Audit options.
+        geometry: Name of the search geometry.
+    """
+
+    def __init__(self, model: RobotModel, pairs: list[tuple[str, str]], search: Any, mesh: Any, options: AuditOptions, geometry: str):
+        from setup_assist.collision import CONTACT_TOLERANCE
+        from setup_assist.model import Kinematics
+
+        self.model = model
+        self.kin = Kinematics.from_model(model)
+        self.pairs = pairs
+        self.search = search
+        self.mesh = mesh
+        self.options = options
+        self.geometry = geometry
+        self.tol = CONTACT_TOLERANCE
+        self.base = model.default_configuration()
+        self.bounds = model.bounds
+        self.paths: dict[int, PairPath] = {}
+
+    def path(self, k: int) -> PairPath:
+        if k not in self.paths:
+            self.paths[k] = pair_path(self.model, *self.pairs[k])
+        return self.paths[k]
+
+    def _objective(self, checker: Any, k: int):
+        """``f(x) -> (signed distance, gradient)`` over the path columns of pair ``k``."""
+        path = self.path(k)
+        cols = np.array(path.columns, dtype=np.int64)
+        base = self.base
+        by_poses = getattr(checker, "distance_link_poses", None)
+        anc = self.model.link_index(path.ancestor)
+
+        def f(x: np.ndarray):
+            q = base.copy()
+            q[cols] = x
+            pose = path_forward(path, q)
+            if by_poses is not None:  # only the path's FK, in the ancestor's frame
+                pd = by_poses(pose.T1, pose.T2, k)
+                p1, p2 = pd.point1, pd.point2
+            else:  # the checker's own FK (root frame): bring the points into the ancestor's frame
+                pd = checker.distance(q, k)
+                Ta = self.kin.forward(q)[anc]
+                R, t = Ta[:3, :3], Ta[:3, 3]
+                p1, p2 = R.T @ (np.asarray(pd.point1) - t), R.T @ (np.asarray(pd.point2) - t)
+            return float(pd.distance), distance_gradient(path, pose, p1, p2, float(pd.distance))
+
+        return f, cols
+
+    def full(self, k: int, x: np.ndarray) -> np.ndarray:
+        q = self.base.copy()
+        q[np.array(self.path(k).columns, dtype=np.int64)] = x
+        return q
+
+    def collides_mesh(self, k: int, q: np.ndarray) -> bool:
+        return bool(self.mesh.collide(np.asarray(q, float)[None, :])[0, k])
+
+    def contact(self, k: int, q: np.ndarray) -> Contact:
+        """Elements and depth of a mesh-verified witness."""
+        pm = self.mesh.distance(np.asarray(q, float), k)
+        depth, dgeo = max(0.0, -float(pm.distance)), "mesh"
+        if depth == 0.0 and self.search is not self.mesh:
+            ps = self.search.distance(np.asarray(q, float), k)
+            if ps.distance < 0:
+                depth, dgeo = -float(ps.distance), self.geometry
+        return Contact(depth, str(pm.element1), str(pm.element2), "mesh", dgeo)
+
+    def search_contact(self, k: int, q: np.ndarray) -> Contact:
+        ps = self.search.distance(np.asarray(q, float), k)
+        return Contact(max(0.0, -float(ps.distance)), str(ps.element1), str(ps.element2), self.geometry, self.geometry)
+
+    def _minimize(self, checker: Any, k: int, rng, *, restarts: int, starts=None, min_depth: float, deadline) -> tuple:
+        f, cols = self._objective(checker, k)
+        res = minimize_signed_distance(
+            f,
+            self.bounds[cols],
+            rng,
+            restarts=restarts,
+            max_iter=self.options.max_iter,
+            min_depth=min_depth,
+            starts=starts,
+            deadline=deadline,
+            hit_below=self.tol,
+        )
+        return res, cols
+
+    def refine_on_mesh(self, k: int, q_start: np.ndarray, rng, deadline) -> tuple[np.ndarray | None, float, np.ndarray, int, bool]:
+        """Search the mesh geometry from ``q_start``: ``(witness q or None, best value, best q, evaluations, exhausted)``."""
+        cols = np.array(self.path(k).columns, dtype=np.int64)
+        res, _ = self._minimize(self.mesh, k, rng, restarts=2, starts=np.asarray(q_start, float)[cols][None, :], min_depth=0.0, deadline=deadline)
+        q = self.full(k, res.x)
+        if res.hit and self.collides_mesh(k, q):
+            return q, res.value, q, res.evaluations, res.exhausted
+        return None, res.value, q, res.evaluations, res.exhausted
+
+    def run(self, task: _Task, deadline: float | None) -> _Outcome:
+        """Everything stages 2-4 do for one pair."""
+        k = task.index
+        rng = pair_rng(self.options.seed, task.link1, task.link2)
+        same = self.search is self.mesh
+        evals = 0
+        exhausted = False
+        hull_q = None
+        if task.stage1_witness is not None:
+            q = np.array(task.stage1_witness, dtype=float)
+            if self.collides_mesh(k, q):
+                return _Outcome(witness=tuple(q), contact=self.contact(k, q), found_by=task.stage1_by)
+            hull_q, found_by = q, task.stage1_by
+        else:
+            res, cols = self._minimize(self.search, k, rng, restarts=self.options.restarts, min_depth=self.options.min_depth, deadline=deadline)
+            evals += res.evaluations
+            exhausted |= res.exhausted
+            q = self.full(k, res.x)
+            found_by = "targeted"
+            if res.hit:
+                if self.collides_mesh(k, q):
+                    return _Outcome(witness=tuple(q), contact=self.contact(k, q), found_by="targeted", evaluations=evals, exhausted=exhausted)
+                if same:  # distance says touching but the collision query disagrees (at the tolerance)
+                    return _Outcome(min_distance=max(res.value, 0.0), closest=tuple(q), evaluations=evals, exhausted=exhausted)
+                hull_q = q
+            elif same or res.value >= self.options.margin:
+                return _Outcome(min_distance=res.value, closest=tuple(q), evaluations=evals, exhausted=exhausted)
+            else:  # a near miss on the search geometry: measure it on the mesh geometry
+                hull_q = None
+                wq, v, bq, n, ex = self.refine_on_mesh(k, q, rng, deadline)
+                evals += n
+                exhausted |= ex
+                if wq is not None:
+                    return _Outcome(witness=tuple(wq), contact=self.contact(k, wq), found_by="targeted", evaluations=evals, exhausted=exhausted)
+                return _Outcome(min_distance=v, closest=tuple(bq), evaluations=evals, exhausted=exhausted)
+        # a witness on the search geometry that the mesh geometry does not confirm
+        hull_contact = self.search_contact(k, hull_q)
+        wq, v, bq, n, ex = self.refine_on_mesh(k, hull_q, rng, deadline)
+        evals += n
+        exhausted |= ex
+        if wq is not None:
+            return _Outcome(witness=tuple(wq), contact=self.contact(k, wq), found_by="targeted", evaluations=evals, exhausted=exhausted)
+        return _Outcome(
+            hull_witness=tuple(hull_q),
+            hull_contact=hull_contact,
+            found_by=found_by,
+            min_distance=max(v, 0.0),
+            closest=tuple(bq),
+            evaluations=evals,
+            exhausted=exhausted,
+        )
+
+
+def _worker_run(task: _Task) -> _Outcome:
+    searcher: PairSearcher = _W["searcher"]
+    deadline = _W["deadline"]
+    cap = _W["per_pair_s"]
+    if cap is not None:
+        own = time.monotonic() + cap
+        deadline = own if deadline is None else min(deadline, own)
+    return searcher.run(task, deadline)
+
+
+def _run_tasks(tasks: list[_Task], jobs: int, on_progress: ProgressCallback | None) -> list[_Outcome]:
+    if on_progress:
+        on_progress(0, len(tasks))
+    if jobs <= 1 or len(tasks) <= 1:
+        out = []
+        for i, t in enumerate(tasks):
+            out.append(_worker_run(t))
+            if on_progress:
+                on_progress(i + 1, len(tasks))
+        return out
+    import multiprocessing as mp
+
+    pool = mp.get_context("fork").Pool(jobs)
+    try:
+        out = []
+        for i, r in enumerate(pool.imap(_worker_run, tasks, chunksize=1)):
+            out.append(r)
+            if on_progress:
+                on_progress(i + 1, len(tasks))
+        return out
+    finally:
+        pool.terminate()
+        pool.join()
+
+
+# ---------------------------------------------------------------------------------------------
+
+
+def _structural(model: RobotModel, srdf: Srdf, geo_links: set[str]) -> list[EntryAudit | None]:
+    """Verdicts that need only the model; None for entries to examine further."""
+    out: list[EntryAudit | None] = []
+    seen: dict[tuple[str, str], int | None] = {}
+    for d in srdf.disabled:
+        base = dict(link1=d.link1, link2=d.link2, reason=d.reason, line=d.line, current_reason="")
+        missing = [x for x in (d.link1, d.link2) if not model.has_link(x)]
+        if missing:
+            out.append(EntryAudit(verdict="missing_link", message=f"no link {' or '.join(repr(x) for x in missing)} in the URDF", **base))
+            continue
+        if d.link1 == d.link2:
+            out.append(EntryAudit(verdict="duplicate", message="pairs a link with itself", **base))
+            continue
+        bare = [x for x in (d.link1, d.link2) if x not in geo_links]
+        if bare:
+            out.append(
+                EntryAudit(
+                    verdict="no_geometry",
+                    message=f"{' and '.join(repr(x) for x in bare)} {'has' if len(bare) == 1 else 'have'} no collision geometry: the entry does nothing",
+                    **base,
+                )
+            )
+            continue
+        if d.key in seen:
+            where = f" (line {seen[d.key]})" if seen[d.key] else ""
+            out.append(EntryAudit(verdict="duplicate", message=f"the pair is already listed{where}", **base))
+            continue
+        seen[d.key] = d.line
+        out.append(None)
+    return out
+
+
+def audit_srdf(
+    model: RobotModel,
+    srdf: Srdf,
+    options: AuditOptions | None = None,
+    on_progress: ProgressCallback | None = None,
+) -> AuditReport:
+    """Judge every ``disable_collisions`` entry of ``srdf`` against ``model``.
+
+    Args:
+        model: The robot (meshes loaded).
+        srdf: The parsed SRDF (:func:`setup_assist.srdf.parse_srdf`).
+        options: Samples, seed, geometry, margin, budget, jobs, ...
+        on_progress: ``callback(done, total)``: first over the uniform samples, then over the
+            pairs of the targeted search.
+
+    Returns:
+        One :class:`EntryAudit` per entry, in file order.
+    """
+    from setup_assist.collision import CollisionOptions, adjacent_pairs, compute_collision_matrix
+    from setup_assist.collision.matrix import default_jobs
+
+    opts = options or AuditOptions()
+    t0 = time.perf_counter()
+    timing: dict[str, float] = {}
+    diags: list[Diagnostic] = []
+    if srdf.robot_name != model.name:
+        diags.append(
+            Diagnostic(
+                "warning",
+                "srdf-robot-name",
+                f"the SRDF is for robot '{srdf.robot_name}', the URDF is '{model.name}'",
+                srdf.path,
+                None,
+            )
+        )
+    struct = _structural(model, srdf, set(model.collision_links))
+    todo = [i for i, v in enumerate(struct) if v is None]
+    if not todo:
+        timing["total"] = time.perf_counter() - t0
+        return AuditReport(model.name, srdf.path, srdf.robot_name, tuple(struct), opts, 0, tuple(diags), timing)  # type: ignore[arg-type]
+
+    # ---- stage 1: the ACM stage over every pair --------------------------------------------
+    matrix = compute_collision_matrix(
+        model,
+        CollisionOptions(
+            samples=opts.samples,
+            seed=opts.seed,
+            min_collision_fraction=opts.min_collision_fraction,
+            geometry=opts.geometry,
+            backend=opts.backend,
+            jobs=opts.jobs,
+            decomposition=opts.decomposition,
+        ),
+        on_progress=on_progress,
+    )
+    timing["sampling"] = matrix.elapsed_s
+    diags.extend(matrix.diagnostics)
+    usable = set(matrix.links)
+    entries = list(srdf.disabled)
+    for i in list(todo):
+        d = entries[i]
+        bare = [x for x in (d.link1, d.link2) if x not in usable]
+        if bare:
+            struct[i] = EntryAudit(
+                link1=d.link1,
+                link2=d.link2,
+                reason=d.reason,
+                line=d.line,
+                verdict="no_geometry",
+                current_reason="",
+                message=f"{' and '.join(repr(x) for x in bare)}: collision geometry could not be used (see diagnostics)",
+            )
+            todo.remove(i)
+    keys = sorted({entries[i].key for i in todo})
+    adjacent = adjacent_pairs(model)
+    acm = {k: matrix.pair(*k) for k in keys}
+
+    # ---- default state on the mesh geometry, and which pairs to search ----------------------
+    t1 = time.perf_counter()
+    mesh = make_checker(model, "mesh", opts.backend, keys)
+    search = mesh if opts.geometry == "mesh" else make_checker(model, opts.geometry, opts.backend, keys, opts.decomposition)
+    timing["setup"] = time.perf_counter() - t1
+    t1 = time.perf_counter()
+    q0 = model.default_configuration()
+    default_hits = mesh.collide(q0[None, :])[0] if keys else np.zeros(0, bool)
+    pre: dict[tuple[str, str], PairFacts] = {}
+    for k, key in enumerate(keys):
+        pr = acm[key]
+        pre[key] = PairFacts(
+            adjacent=key in adjacent,
+            default_collides=bool(default_hits[k]),
+            acm_reason=pr.reason,
+            collisions=pr.collisions,
+            samples=pr.samples,
+        )
+    to_search = sorted({entries[i].key for i in todo if needs_search(entries[i].reason, pre[entries[i].key], check_user=opts.check_user)})
+    tasks = []
+    for key in to_search:
+        pr = acm[key]
+        w = None
+        by = None
+        if pr.witness is not None:
+            w = tuple(v for _, v in pr.witness)
+            by = "default_state" if pr.reason == "Default" else "sampling"
+        tasks.append(_Task(keys.index(key), key[0], key[1], w, by))
+
+    # ---- stages 2-4 ---------------------------------------------------------------------------
+    jobs = min(int(opts.jobs) if opts.jobs else default_jobs(), max(1, len(tasks)))
+    searcher = PairSearcher(model, keys, search, mesh, opts, opts.geometry)
+    n_targeted = sum(1 for t in tasks if t.stage1_witness is None)
+    deadline = per_pair = None
+    if opts.budget_s is not None:
+        deadline = time.monotonic() + opts.budget_s
+        per_pair = max(4.0 * opts.budget_s * jobs / max(1, n_targeted), 0.5)
+    _W.update(searcher=searcher, deadline=deadline, per_pair_s=per_pair)
+    try:
+        outcomes = dict(zip(to_search, _run_tasks(tasks, jobs, on_progress)))
+    finally:
+        _W.clear()
+    timing["search"] = time.perf_counter() - t1
+
+    names = model.active_joint_names
+
+    def as_dict(q: tuple[float, ...] | None) -> dict[str, float] | None:
+        return None if q is None else {n: float(v) for n, v in zip(names, q)}
+
+    results: list[EntryAudit | None] = list(struct)
+    for i in todo:
+        d = entries[i]
+        facts = pre[d.key]
+        o = outcomes.get(d.key)
+        if o is not None:
+            facts = PairFacts(
+                adjacent=facts.adjacent,
+                default_collides=facts.default_collides,
+                acm_reason=facts.acm_reason,
+                collisions=facts.collisions,
+                samples=facts.samples,
+                witness=as_dict(o.witness),
+                contact=o.contact,
+                found_by=o.found_by,
+                hull_witness=as_dict(o.hull_witness),
+                hull_contact=o.hull_contact,
+                min_distance=o.min_distance,
+                closest=as_dict(o.closest),
+                searched=True,
+                search_evaluations=o.evaluations,
+                budget_exhausted=o.exhausted,
+            )
+        results[i] = judge(d.link1, d.link2, d.reason, d.line, facts, margin=opts.margin, check_user=opts.check_user)
+    if any(r is not None and r.budget_exhausted for r in results):
+        diags.append(
+            Diagnostic(
+                "warning",
+                "audit-budget",
+                f"the time budget ({opts.budget_s} s) cut the targeted search short for some pairs; raise --budget-s "
+                "for a complete (and reproducible) search",
+            )
+        )
+    timing["total"] = time.perf_counter() - t0
+    log.info("audit: %d entries, %d searched, %.2f s", len(entries), len(tasks), timing["total"])
+    return AuditReport(
+        robot=model.name,
+        srdf_path=srdf.path,
+        srdf_robot=srdf.robot_name,
+        entries=tuple(r for r in results if r is not None),
+        options=opts,
+        uniform_samples=matrix.samples + matrix.always_samples,
+        diagnostics=tuple(diags),
+        timing=timing,
+    )
+

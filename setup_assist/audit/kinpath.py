@@ -1,0 +1,197 @@
+"""Which joints can move one link relative to another, their kinematics, and the distance gradient.
+
+Only the joints on the tree path between two links (below their lowest common ancestor)
+change the pair's relative pose; every other joint moves both links rigidly or neither. The
+targeted witness search therefore optimises over those columns of ``q`` only, and computes the
+two links' poses in the ancestor's frame from the path alone (:func:`path_forward`: a handful
+of 4x4 products instead of the whole robot's FK). Distances are frame-invariant, so the
+ancestor's frame serves as well as the root's.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from setup_assist.model import RobotModel
+
+_FIXED, _REVOLUTE, _PRISMATIC = 0, 1, 2
+
+
+@dataclass(frozen=True, slots=True)
+class PathStep:
+    """One joint on the way from the common ancestor down to a link of the pair.
+
+    Attributes:
+        name: Joint name.
+        child: Its child link.
+        kind: 0 fixed (also floating/planar, held at identity), 1 revolute, 2 prismatic.
+        origin: ``(4, 4)`` joint origin in the parent link's frame.
+        axis: ``(3,)`` unit axis in the joint frame.
+        column: Active column of ``q`` driving it (its mimic master), -1 for fixed.
+        multiplier: Joint value = ``multiplier * q[column] + offset``.
+        offset: See ``multiplier``.
+    """
+
+    name: str
+    child: str
+    kind: int
+    origin: np.ndarray
+    axis: np.ndarray
+    column: int
+    multiplier: float
+    offset: float
+
+
+@dataclass(frozen=True, slots=True)
+class PairPath:
+    """The joints that move ``link1`` relative to ``link2``.
+
+    Attributes:
+        link1, link2: The pair.
+        ancestor: Their lowest common ancestor.
+        steps1: Joints from the ancestor down to ``link1``, in order.
+        steps2: Joints from the ancestor down to ``link2``, in order.
+        columns: Sorted active columns of ``q`` driving the moving ones: the search space.
+    """
+
+    link1: str
+    link2: str
+    ancestor: str
+    steps1: tuple[PathStep, ...]
+    steps2: tuple[PathStep, ...]
+    columns: tuple[int, ...]
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        """Names of the moving joints on the path (both sides)."""
+        return tuple(s.name for s in self.steps1 + self.steps2 if s.kind != _FIXED)
+
+
+def _master(model: RobotModel, name: str) -> tuple[str, float, float]:
+    """Active joint driving ``name``, and the chain's multiplier and offset."""
+    m, o, cur = 1.0, 0.0, model.joint(name)
+    while cur.mimic is not None:
+        m, o = m * cur.mimic.multiplier, o + m * cur.mimic.offset
+        cur = model.joint(cur.mimic.joint)
+    return cur.name, m, o
+
+
+def pair_path(model: RobotModel, link1: str, link2: str) -> PairPath:
+    """The path between two links of ``model`` (KeyError for unknown links)."""
+    model.link(link1), model.link(link2)
+    up1, up2 = model.ancestors(link1), model.ancestors(link2)
+    common = set(up2)
+    ancestor = next(a for a in up1 if a in common)
+    active = model.active_joint_names
+    sides = []
+    for up in (up1, up2):
+        steps = []
+        for ln in reversed(up[: up.index(ancestor)]):
+            j = model.parent_joint(ln)
+            assert j is not None
+            if j.type in ("revolute", "continuous") and j.is_single_dof:
+                kind = _REVOLUTE
+            elif j.type == "prismatic" and j.is_single_dof:
+                kind = _PRISMATIC
+            else:
+                kind = _FIXED
+            col, m, o = -1, 0.0, 0.0
+            if kind != _FIXED:
+                master, m, o = _master(model, j.name)
+                col = active.index(master)
+            steps.append(PathStep(j.name, j.child, kind, np.asarray(j.origin, float), np.asarray(j.axis, float), col, m, o))
+        sides.append(tuple(steps))
+    cols = tuple(sorted({s.column for s in sides[0] + sides[1] if s.kind != _FIXED}))
+    return PairPath(link1, link2, ancestor, sides[0], sides[1], cols)
+
+
+@dataclass(frozen=True, slots=True)
+class PathPose:
+    """Poses along a pair's path for one configuration, in the common ancestor's frame.
+
+    Attributes:
+        T1, T2: ``(4, 4)`` poses of ``link1`` and ``link2``.
+        frames: Per moving joint ``(side, column, multiplier, prismatic, axis (3,), point (3,))``:
+            its world axis and a point on it.
+    """
+
+    T1: np.ndarray
+    T2: np.ndarray
+    frames: tuple[tuple[int, int, float, bool, np.ndarray, np.ndarray], ...]
+
+
+def _rot(axis: np.ndarray, angle: float) -> np.ndarray:
+    x, y, z = axis
+    c, s = np.cos(angle), np.sin(angle)
+    C = 1.0 - c
+    return np.array(
+        [
+            [c + x * x * C, x * y * C - z * s, x * z * C + y * s, 0.0],
+            [y * x * C + z * s, c + y * y * C, y * z * C - x * s, 0.0],
+            [z * x * C - y * s, z * y * C + x * s, c + z * z * C, 0.0],
+            [0.0, 0.0, 0.0, 1.0],
+        ]
+    )
+
+
+def path_forward(path: PairPath, q: np.ndarray) -> PathPose:
+    """Poses of both links (ancestor frame) and the moving joints' axes for ``q`` ``(n_dof,)``."""
+    frames = []
+    out = []
+    for side, steps in ((1, path.steps1), (2, path.steps2)):
+        T = np.eye(4)
+        for st in steps:
+            T = T @ st.origin
+            if st.kind == _FIXED:
+                continue
+            v = st.multiplier * q[st.column] + st.offset
+            if st.kind == _REVOLUTE:
+                T = T @ _rot(st.axis, v)
+            else:
+                M = np.eye(4)
+                M[:3, 3] = st.axis * v
+                T = T @ M
+            frames.append((side, st.column, st.multiplier, st.kind == _PRISMATIC, T[:3, :3] @ st.axis, T[:3, 3].copy()))
+        out.append(T)
+    return PathPose(out[0], out[1], tuple(frames))
+
+
+def distance_gradient(path: PairPath, pose: PathPose, point1: np.ndarray, point2: np.ndarray, distance: float) -> np.ndarray | None:
+    """Gradient of the signed distance over ``path.columns`` from the closest points.
+
+    With ``n = (point2 - point1) / distance`` (the direction in which moving ``point2``
+    increases the signed distance, also when penetrating), ``d distance / d q_k = n · (v2_k - v1_k)``
+    where ``v_i_k`` is the velocity of ``point_i`` caused by joint ``k`` if ``k`` moves link ``i``.
+
+    Args:
+        path: From :func:`pair_path`.
+        pose: From :func:`path_forward` for the same configuration.
+        point1, point2: ``(3,)`` [m] closest (or deepest) points on link1 / link2, in the
+            frame of ``pose`` (the ancestor's).
+        distance: [m] signed distance (negative = penetration).
+
+    Returns:
+        ``(len(path.columns),)`` gradient, or None when the points do not define a direction
+        (touching, or points inconsistent with the distance).
+    """
+    p1, p2 = np.asarray(point1, float), np.asarray(point2, float)
+    diff = p2 - p1
+    norm = float(np.linalg.norm(diff))
+    if abs(distance) < 1e-9 or norm < 1e-9 or abs(norm - abs(distance)) > 1e-4 + 1e-3 * abs(distance):
+        return None
+    n = diff / distance
+    grad = np.zeros(len(path.columns))
+    pos = {c: i for i, c in enumerate(path.columns)}
+    nx, ny, nz = float(n[0]), float(n[1]), float(n[2])
+    for side, col, mult, prismatic, a, o in pose.frames:
+        p = p1 if side == 1 else p2
+        ax, ay, az = float(a[0]), float(a[1]), float(a[2])
+        if prismatic:
+            vx, vy, vz = ax, ay, az
+        else:  # a x (p - o), written out: np.cross costs ~20 us per call
+            rx, ry, rz = float(p[0] - o[0]), float(p[1] - o[1]), float(p[2] - o[2])
+            vx, vy, vz = ay * rz - az * ry, az * rx - ax * rz, ax * ry - ay * rx
+        grad[pos[col]] += (-1.0 if side == 1 else 1.0) * mult * (nx * vx + ny * vy + nz * vz)
+    return grad

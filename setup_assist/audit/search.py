@@ -1,0 +1,196 @@
+"""Targeted witness search: minimise a pair's signed distance within joint bounds.
+
+Uniform sampling needs about ``1/p`` samples to hit a pair that collides with probability
+``p``; a rare collision (``p`` = 0.1 %) costs thousands of samples. The targeted search
+instead follows the distance downhill: random restarts (each starting from the best of a
+few uniform probes) and a bounded quasi-Newton optimiser (L-BFGS-B) on the signed distance,
+with the analytic gradient when the caller provides one and finite differences otherwise.
+
+The search knows nothing about robots: it minimises ``fun(x) -> (value, gradient | None)``
+over a box, so it can be tested on analytic functions.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+#: ``fun(x (k,)) -> (signed distance [m], gradient (k,) or None)``.
+DistanceFunction = Callable[[np.ndarray], "tuple[float, np.ndarray | None]"]
+
+
+@dataclass(frozen=True, slots=True)
+class SearchResult:
+    """Outcome of :func:`minimize_signed_distance`.
+
+    Attributes:
+        x: ``(k,)`` best point found (lowest signed distance).
+        value: Signed distance at ``x`` [m] (negative = penetration).
+        evaluations: Calls of ``fun`` (probes, optimiser steps and finite differences).
+        restarts: Restarts started.
+        hit: ``value < hit_below``: a collision was found.
+        first_hit_evaluation: Evaluations spent when the first collision was seen (None: no hit).
+        exhausted: Stopped by the deadline or the evaluation cap rather than by the restart count.
+    """
+
+    x: np.ndarray
+    value: float
+    evaluations: int
+    restarts: int
+    hit: bool
+    first_hit_evaluation: int | None
+    exhausted: bool
+
+
+class _Stop(Exception):
+    pass
+
+
+class _Tracker:
+    """Wraps ``fun``: counts calls, keeps the best point, stops at depth / deadline / cap."""
+
+    def __init__(self, fun: DistanceFunction, lo, hi, min_depth, deadline, max_evaluations, fd_step, hit_below):
+        self.fun, self.lo, self.hi, self.hit_below = fun, lo, hi, hit_below
+        self.min_depth, self.deadline, self.max_evaluations = min_depth, deadline, max_evaluations
+        self.fd_step = fd_step
+        self.n = 0
+        self.best_x: np.ndarray | None = None
+        self.best_v = np.inf
+        self.first_hit: int | None = None
+        self.exhausted = False
+
+    def _check_limits(self) -> None:
+        if self.max_evaluations is not None and self.n >= self.max_evaluations:
+            self.exhausted = True
+            raise _Stop
+        if self.deadline is not None and time.monotonic() > self.deadline:
+            self.exhausted = True
+            raise _Stop
+
+    def value(self, x: np.ndarray) -> tuple[float, np.ndarray | None]:
+        self._check_limits()
+        x = np.clip(x, self.lo, self.hi)
+        v, g = self.fun(x)
+        self.n += 1
+        v = float(v)
+        if v < self.best_v:
+            self.best_v, self.best_x = v, x.copy()
+        if v < self.hit_below and self.first_hit is None:
+            self.first_hit = self.n
+        if v <= -self.min_depth:
+            raise _Stop
+        return v, g
+
+    def value_and_grad(self, x: np.ndarray) -> tuple[float, np.ndarray]:
+        v, g = self.value(x)
+        if g is None:  # forward differences, stepping inwards at the bounds
+            g = np.empty(len(x))
+            for i in range(len(x)):
+                h = self.fd_step[i]
+                xi = x.copy()
+                xi[i] = x[i] + h if x[i] + h <= self.hi[i] else x[i] - h
+                vi, _ = self.value(xi)
+                g[i] = (vi - v) / (xi[i] - x[i])
+        return v, np.asarray(g, dtype=float)
+
+
+def minimize_signed_distance(
+    fun: DistanceFunction,
+    bounds: np.ndarray,
+    rng: np.random.Generator,
+    *,
+    restarts: int = 12,
+    max_iter: int = 60,
+    probes: int = 8,
+    min_depth: float = 1e-3,
+    starts: np.ndarray | None = None,
+    deadline: float | None = None,
+    max_evaluations: int | None = None,
+    hit_below: float = 0.0,
+    patience: int | None = 4,
+    improve_tol: float = 1e-3,
+) -> SearchResult:
+    """Look for ``x`` within ``bounds`` with ``fun(x) < 0`` (a collision), as deep as ``min_depth``.
+
+    Each restart evaluates ``probes`` uniform points, starts L-BFGS-B from the best one and
+    runs at most ``max_iter`` iterations. The search stops at the first restart that ends in
+    collision (after pushing the penetration towards ``min_depth``), after ``restarts``
+    restarts, or at ``deadline`` / ``max_evaluations``.
+
+    Args:
+        fun: Signed distance and optional gradient.
+        bounds: ``(k, 2)`` lower/upper bound per variable.
+        rng: Random generator (the only source of randomness).
+        restarts: Number of local optimisations.
+        max_iter: L-BFGS-B iterations per restart.
+        probes: Uniform points evaluated to pick each restart's start.
+        min_depth: [m] stop as soon as the penetration is at least this deep.
+        starts: ``(m, k)`` points to start the first ``m`` restarts from (no probes for those).
+        deadline: ``time.monotonic()`` value after which the search stops.
+        max_evaluations: Cap on calls of ``fun``.
+        hit_below: Values below this count as collision (the collision stage's contact
+            tolerance: touching counts).
+        patience: Stop after this many restarts in a row improved the best value by less than
+            ``improve_tol`` (the same local minimum keeps coming back); None = never.
+        improve_tol: [m] see ``patience``.
+    """
+    from scipy.optimize import minimize
+
+    bounds = np.asarray(bounds, dtype=float).reshape(-1, 2)
+    lo, hi = bounds[:, 0].copy(), bounds[:, 1].copy()
+    k = len(lo)
+    fd_step = np.maximum(1e-6, 1e-4 * (hi - lo))
+    tr = _Tracker(fun, lo, hi, min_depth, deadline, max_evaluations, fd_step, hit_below)
+    given = np.empty((0, k)) if starts is None else np.asarray(starts, dtype=float).reshape(-1, k)
+    started = 0
+    stall = 0
+    try:
+        if k == 0:  # nothing moves the pair: one evaluation decides
+            started = 1
+            tr.value(np.zeros(0))
+            restarts = 0
+        for r in range(restarts):
+            started += 1
+            before = tr.best_v
+            if r < len(given):
+                x0 = np.clip(given[r], lo, hi)
+            else:
+                cand = lo + (hi - lo) * rng.random((max(1, probes), k))
+                vals = [tr.value(c)[0] for c in cand]
+                x0 = cand[int(np.argmin(vals))]
+            _local(minimize, tr, x0, bounds, max_iter)
+            if tr.best_v < hit_below:
+                break
+            stall = stall + 1 if before - tr.best_v < improve_tol else 0
+            if patience is not None and stall >= patience:
+                break
+    except _Stop:
+        pass
+    if tr.best_x is None:
+        best_x, best_v = (lo + hi) / 2.0, np.inf
+    else:
+        best_x, best_v = tr.best_x, tr.best_v
+    return SearchResult(
+        x=best_x,
+        value=float(best_v),
+        evaluations=tr.n,
+        restarts=started,
+        hit=bool(best_v < hit_below),
+        first_hit_evaluation=tr.first_hit,
+        exhausted=tr.exhausted,
+    )
+
+
+def _local(minimize, tr: _Tracker, x0: np.ndarray, bounds: np.ndarray, max_iter: int) -> None:
+    """One bounded L-BFGS-B run from ``x0`` (``_Stop`` propagates)."""
+    minimize(
+        tr.value_and_grad,
+        x0,
+        jac=True,
+        method="L-BFGS-B",
+        bounds=[tuple(b) for b in bounds],
+        options={"maxiter": max_iter, "ftol": 1e-12, "gtol": 1e-10},
+    )

@@ -1,0 +1,136 @@
+"""``setup-assist audit``: re-check an SRDF's disabled collision pairs against the URDF."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from setup_assist.commands._common import add_model_arguments, emit_json, load_robot_from_args, show_progress
+
+NAME = "audit"
+HELP = "find the disable_collisions entries of an SRDF that let the robot hit itself (with witnesses)"
+EXAMPLES = """\
+  setup-assist audit robot.urdf.xacro config/robot.srdf
+  setup-assist audit robot.urdf my_robot_moveit_config --json audit.json --junit audit.xml
+  setup-assist audit robot.urdf robot.srdf --samples 100000 --budget-s 300 --fix robot.fixed.srdf
+exit codes: 0 no unsafe entry, 1 some entry is unsafe, 2 usage error or unreadable input
+"""
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {v}")
+    return v
+
+
+def _nonneg_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not v >= 0.0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {text}")
+    return v
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Register ``audit``'s options."""
+    add_model_arguments(parser)
+    parser.add_argument("srdf", metavar="SRDF_OR_PACKAGE", help="the SRDF, or a MoveIt config package directory")
+    g = parser.add_argument_group("search")
+    g.add_argument("--samples", type=_positive_int, default=10_000, help="uniform samples of stage 1 (default 10000)")
+    g.add_argument("--seed", type=_positive_int, default=0, help="random seed (default 0); same seed, same report")
+    g.add_argument(
+        "--geometry",
+        choices=("mesh", "hull", "decomposed"),
+        default="hull",
+        help="geometry of the search (default hull); witnesses are always re-verified on mesh",
+    )
+    g.add_argument("--decomposition-dir", metavar="DIR", help="convex pieces from `setup-assist decompose` (for --geometry decomposed)")
+    g.add_argument("--backend", choices=("coal", "fcl"), default="coal", help="collision backend (default coal)")
+    g.add_argument("--margin", type=_nonneg_float, default=0.005, metavar="M", help="near-miss distance [m] (default 0.005)")
+    g.add_argument("--budget-s", type=_nonneg_float, default=60.0, metavar="T", help="time cap of the targeted search [s] (default 60)")
+    g.add_argument("--restarts", type=_positive_int, default=12, help="random restarts per pair of the targeted search (default 12)")
+    g.add_argument("--jobs", type=int, default=None, metavar="J", help="worker processes (default: all cores)")
+    g.add_argument("--check-user", action="store_true", help="also search entries with reason User")
+    g.add_argument("--min-collision-fraction", type=float, default=0.95, metavar="F", help="Always threshold (default 0.95)")
+    o = parser.add_argument_group("results")
+    o.add_argument("--json", metavar="OUT", help="write the JSON report to OUT ('-' for stdout)")
+    o.add_argument("--junit", metavar="OUT.xml", help="write a JUnit XML report (one testcase per entry)")
+    o.add_argument("--fix", metavar="OUT.srdf", help="write the SRDF with the unsafe entries removed, everything else unchanged")
+
+
+def _load_decomposition(path: str, model):
+    from setup_assist.errors import SetupAssistError, UsageError
+
+    try:
+        from setup_assist.geometry import load_decomposition
+    except ImportError:
+        raise UsageError("--decomposition-dir needs the decomposition stage (setup_assist.geometry.load_decomposition)") from None
+    try:
+        return load_decomposition(path, model)
+    except SetupAssistError as e:
+        e.exit_code = 2
+        raise
+
+
+def run(args: argparse.Namespace) -> int:
+    """Audit; exit 1 if any entry is unsafe, else 0 (2 for bad input)."""
+    from setup_assist.audit import AuditOptions, audit_srdf, find_srdf, fixed_srdf_text, format_junit, format_table, report_to_dict
+    from setup_assist.audit.locate import AuditInputError, read_srdf_text
+    from setup_assist.errors import SetupAssistError, SrdfError, UsageError
+    from setup_assist.fileio import write_text_atomic
+    from setup_assist.progress import progress_bar
+    from setup_assist.srdf import parse_srdf
+
+    if args.jobs is not None and args.jobs < 1:
+        raise UsageError(f"--jobs must be >= 1, got {args.jobs}")
+    if not 0.0 < args.min_collision_fraction <= 1.0:
+        raise UsageError(f"--min-collision-fraction must be in (0, 1], got {args.min_collision_fraction}")
+    if args.geometry == "decomposed" and not args.decomposition_dir:
+        raise UsageError("--geometry decomposed needs --decomposition-dir DIR (from `setup-assist decompose`)")
+    try:
+        model = load_robot_from_args(args)
+    except SetupAssistError as e:
+        e.exit_code = 2  # unreadable input; 1 is reserved for "unsafe"
+        raise
+    path = find_srdf(args.srdf, model.name)
+    text = read_srdf_text(path)
+    try:
+        srdf = parse_srdf(path, text=text)
+    except SrdfError as e:
+        raise AuditInputError(e.message, path=e.path, line=e.line) from e
+    decomposition = _load_decomposition(args.decomposition_dir, model) if args.decomposition_dir else None
+    options = AuditOptions(
+        samples=args.samples,
+        seed=args.seed,
+        geometry=args.geometry,
+        backend=args.backend,
+        margin=args.margin,
+        restarts=args.restarts,
+        budget_s=args.budget_s,
+        jobs=args.jobs,
+        check_user=args.check_user,
+        min_collision_fraction=args.min_collision_fraction,
+        decomposition=decomposition,
+    )
+    with progress_bar("audit", enabled=show_progress(args)) as cb:
+        report = audit_srdf(model, srdf, options, on_progress=cb)
+    for d in report.diagnostics:
+        print(f"{d.severity}: {d.message}", file=sys.stderr)
+    if args.json:
+        emit_json(report_to_dict(report), args.json)
+    if not args.quiet and args.json != "-":
+        sys.stdout.write(format_table(report))
+    if args.junit:
+        write_text_atomic(args.junit, format_junit(report))
+    if args.fix:
+        new, removed = fixed_srdf_text(text, report)
+        write_text_atomic(args.fix, new)
+        if not args.quiet:
+            print(f"wrote {args.fix}: removed {len(removed)} unsafe entr{'y' if len(removed) == 1 else 'ies'}", file=sys.stderr)
+    return 1 if report.has_unsafe else 0
