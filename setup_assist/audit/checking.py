@@ -48,7 +48,9 @@ class PairChecker(Protocol):
         """Signed distance of pair ``pair_index`` at ``q`` ``(n_dof,)``."""
 
 
-def make_checker(model: RobotModel, geometry: str, backend: str, pairs: list[tuple[str, str]], decomposition: Any = None) -> PairChecker:
+def make_checker(
+    model: RobotModel, geometry: str, backend: str, pairs: list[tuple[str, str]], decomposition: Any = None
+) -> PairChecker:
     """A checker of ``pairs`` on ``geometry``: the collision stage's if it has one, else the adapter."""
     try:
         from setup_assist.collision import CheckerOptions, build_checker  # type: ignore[attr-defined]
@@ -63,7 +65,9 @@ def make_checker(model: RobotModel, geometry: str, backend: str, pairs: list[tup
 class _EngineChecker:
     """Collision and distance queries on ``pairs`` built from the collision stage's engine."""
 
-    def __init__(self, model: RobotModel, geometry: str, backend: str, pairs: list[tuple[str, str]], decomposition: Any = None):
+    def __init__(
+        self, model: RobotModel, geometry: str, backend: str, pairs: list[tuple[str, str]], decomposition: Any = None
+    ):
         from setup_assist.collision.backends import CONTACT_TOLERANCE, make_backend
         from setup_assist.collision.engine import Engine
         from setup_assist.collision.shapes import robot_shapes

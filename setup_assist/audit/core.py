@@ -96,7 +96,15 @@ class PairSearcher:
         geometry: Name of the search geometry.
     """
 
-    def __init__(self, model: RobotModel, pairs: list[tuple[str, str]], search: Any, mesh: Any, options: AuditOptions, geometry: str):
+    def __init__(
+        self,
+        model: RobotModel,
+        pairs: list[tuple[str, str]],
+        search: Any,
+        mesh: Any,
+        options: AuditOptions,
+        geometry: str,
+    ):
         from setup_assist.collision import CONTACT_TOLERANCE
         from setup_assist.model import Kinematics
 
@@ -178,10 +186,20 @@ class PairSearcher:
         )
         return res, cols
 
-    def refine_on_mesh(self, k: int, q_start: np.ndarray, rng, deadline) -> tuple[np.ndarray | None, float, np.ndarray, int, bool]:
+    def refine_on_mesh(
+        self, k: int, q_start: np.ndarray, rng, deadline
+    ) -> tuple[np.ndarray | None, float, np.ndarray, int, bool]:
         """Search the mesh geometry from ``q_start``: ``(witness q or None, best value, best q, evaluations, exhausted)``."""
         cols = np.array(self.path(k).columns, dtype=np.int64)
-        res, _ = self._minimize(self.mesh, k, rng, restarts=2, starts=np.asarray(q_start, float)[cols][None, :], min_depth=0.0, deadline=deadline)
+        res, _ = self._minimize(
+            self.mesh,
+            k,
+            rng,
+            restarts=2,
+            starts=np.asarray(q_start, float)[cols][None, :],
+            min_depth=0.0,
+            deadline=deadline,
+        )
         q = self.full(k, res.x)
         if res.hit and self.collides_mesh(k, q):
             return q, res.value, q, res.evaluations, res.exhausted
@@ -201,16 +219,26 @@ class PairSearcher:
                 return _Outcome(witness=tuple(q), contact=self.contact(k, q), found_by=task.stage1_by)
             hull_q, found_by = q, task.stage1_by
         else:
-            res, cols = self._minimize(self.search, k, rng, restarts=self.options.restarts, min_depth=self.options.min_depth, deadline=deadline)
+            res, cols = self._minimize(
+                self.search, k, rng, restarts=self.options.restarts, min_depth=self.options.min_depth, deadline=deadline
+            )
             evals += res.evaluations
             exhausted |= res.exhausted
             q = self.full(k, res.x)
             found_by = "targeted"
             if res.hit:
                 if self.collides_mesh(k, q):
-                    return _Outcome(witness=tuple(q), contact=self.contact(k, q), found_by="targeted", evaluations=evals, exhausted=exhausted)
+                    return _Outcome(
+                        witness=tuple(q),
+                        contact=self.contact(k, q),
+                        found_by="targeted",
+                        evaluations=evals,
+                        exhausted=exhausted,
+                    )
                 if same:  # distance says touching but the collision query disagrees (at the tolerance)
-                    return _Outcome(min_distance=max(res.value, 0.0), closest=tuple(q), evaluations=evals, exhausted=exhausted)
+                    return _Outcome(
+                        min_distance=max(res.value, 0.0), closest=tuple(q), evaluations=evals, exhausted=exhausted
+                    )
                 hull_q = q
             elif same or res.value >= self.options.margin:
                 return _Outcome(min_distance=res.value, closest=tuple(q), evaluations=evals, exhausted=exhausted)
@@ -220,7 +248,13 @@ class PairSearcher:
                 evals += n
                 exhausted |= ex
                 if wq is not None:
-                    return _Outcome(witness=tuple(wq), contact=self.contact(k, wq), found_by="targeted", evaluations=evals, exhausted=exhausted)
+                    return _Outcome(
+                        witness=tuple(wq),
+                        contact=self.contact(k, wq),
+                        found_by="targeted",
+                        evaluations=evals,
+                        exhausted=exhausted,
+                    )
                 return _Outcome(min_distance=v, closest=tuple(bq), evaluations=evals, exhausted=exhausted)
         # a witness on the search geometry that the mesh geometry does not confirm
         hull_contact = self.search_contact(k, hull_q)
@@ -228,7 +262,13 @@ class PairSearcher:
         evals += n
         exhausted |= ex
         if wq is not None:
-            return _Outcome(witness=tuple(wq), contact=self.contact(k, wq), found_by="targeted", evaluations=evals, exhausted=exhausted)
+            return _Outcome(
+                witness=tuple(wq),
+                contact=self.contact(k, wq),
+                found_by="targeted",
+                evaluations=evals,
+                exhausted=exhausted,
+            )
         return _Outcome(
             hull_witness=tuple(hull_q),
             hull_contact=hull_contact,
@@ -286,7 +326,13 @@ def _structural(model: RobotModel, srdf: Srdf, geo_links: set[str]) -> list[Entr
         base = dict(link1=d.link1, link2=d.link2, reason=d.reason, line=d.line, current_reason="")
         missing = [x for x in (d.link1, d.link2) if not model.has_link(x)]
         if missing:
-            out.append(EntryAudit(verdict="missing_link", message=f"no link {' or '.join(repr(x) for x in missing)} in the URDF", **base))
+            out.append(
+                EntryAudit(
+                    verdict="missing_link",
+                    message=f"no link {' or '.join(repr(x) for x in missing)} in the URDF",
+                    **base,
+                )
+            )
             continue
         if d.link1 == d.link2:
             out.append(EntryAudit(verdict="duplicate", message="pairs a link with itself", **base))
@@ -390,7 +436,9 @@ def audit_srdf(
     # ---- default state on the mesh geometry, and which pairs to search ----------------------
     t1 = time.perf_counter()
     mesh = make_checker(model, "mesh", opts.backend, keys)
-    search = mesh if opts.geometry == "mesh" else make_checker(model, opts.geometry, opts.backend, keys, opts.decomposition)
+    search = (
+        mesh if opts.geometry == "mesh" else make_checker(model, opts.geometry, opts.backend, keys, opts.decomposition)
+    )
     timing["setup"] = time.perf_counter() - t1
     t1 = time.perf_counter()
     q0 = model.default_configuration()
@@ -405,7 +453,13 @@ def audit_srdf(
             collisions=pr.collisions,
             samples=pr.samples,
         )
-    to_search = sorted({entries[i].key for i in todo if needs_search(entries[i].reason, pre[entries[i].key], check_user=opts.check_user)})
+    to_search = sorted(
+        {
+            entries[i].key
+            for i in todo
+            if needs_search(entries[i].reason, pre[entries[i].key], check_user=opts.check_user)
+        }
+    )
     tasks = []
     for key in to_search:
         pr = acm[key]
@@ -481,4 +535,3 @@ def audit_srdf(
         diagnostics=tuple(diags),
         timing=timing,
     )
-

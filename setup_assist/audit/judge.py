@@ -104,7 +104,10 @@ def needs_search(reason: str | None, facts: PairFacts, *, check_user: bool = Fal
 def _stale_verdict(r: str | None, facts: PairFacts) -> tuple[str, str] | None:
     """``(verdict, message)`` when the entry's own reason no longer holds."""
     if r == "Adjacent" and not facts.adjacent:
-        return "not_adjacent", "reason Adjacent, but no joint (or chain of links without geometry) connects the links any more"
+        return (
+            "not_adjacent",
+            "reason Adjacent, but no joint (or chain of links without geometry) connects the links any more",
+        )
     if r == "Default" and not facts.default_collides:
         return "not_default", "reason Default, but the pair is not in collision in the default state any more"
     if r == "Always" and facts.acm_reason != "Always":
@@ -113,7 +116,16 @@ def _stale_verdict(r: str | None, facts: PairFacts) -> tuple[str, str] | None:
     return None
 
 
-def judge(link1: str, link2: str, reason: str | None, line: int | None, facts: PairFacts, *, margin: float, check_user: bool = False) -> EntryAudit:
+def judge(
+    link1: str,
+    link2: str,
+    reason: str | None,
+    line: int | None,
+    facts: PairFacts,
+    *,
+    margin: float,
+    check_user: bool = False,
+) -> EntryAudit:
     """The verdict on one entry whose links exist, differ, have geometry and were not listed before."""
     from setup_assist.audit.stats import p_upper_95
 
@@ -138,7 +150,9 @@ def judge(link1: str, link2: str, reason: str | None, line: int | None, facts: P
     )
     stale = _stale_verdict(r, facts)
     if r == "User" and not check_user:
-        return EntryAudit(verdict="user", message="reason User: a deliberate choice, not searched (use --check-user)", **base)
+        return EntryAudit(
+            verdict="user", message="reason User: a deliberate choice, not searched (use --check-user)", **base
+        )
     if not facts.searched:
         if stale is not None:
             v, msg = stale
@@ -153,9 +167,11 @@ def judge(link1: str, link2: str, reason: str | None, line: int | None, facts: P
     if facts.witness is not None:
         c = facts.contact
         where = f" ({c.element1} x {c.element2}, {c.depth * 1000:.2f} mm deep on {c.geometry})" if c else ""
-        how = {"sampling": "uniform sampling", "targeted": "the targeted search", "default_state": "the default state"}.get(
-            facts.found_by or "", "the search"
-        )
+        how = {
+            "sampling": "uniform sampling",
+            "targeted": "the targeted search",
+            "default_state": "the default state",
+        }.get(facts.found_by or "", "the search")
         msg = f"{prefix}the pair collides{where}: found by {how}"
         if facts.collisions:
             msg += f", in {facts.collisions} of {facts.samples} uniform samples"

@@ -101,7 +101,9 @@ def pair_path(model: RobotModel, link1: str, link2: str) -> PairPath:
             if kind != _FIXED:
                 master, m, o = _master(model, j.name)
                 col = active.index(master)
-            steps.append(PathStep(j.name, j.child, kind, np.asarray(j.origin, float), np.asarray(j.axis, float), col, m, o))
+            steps.append(
+                PathStep(j.name, j.child, kind, np.asarray(j.origin, float), np.asarray(j.axis, float), col, m, o)
+            )
         sides.append(tuple(steps))
     cols = tuple(sorted({s.column for s in sides[0] + sides[1] if s.kind != _FIXED}))
     return PairPath(link1, link2, ancestor, sides[0], sides[1], cols)
@@ -158,7 +160,9 @@ def path_forward(path: PairPath, q: np.ndarray) -> PathPose:
     return PathPose(out[0], out[1], tuple(frames))
 
 
-def distance_gradient(path: PairPath, pose: PathPose, point1: np.ndarray, point2: np.ndarray, distance: float) -> np.ndarray | None:
+def distance_gradient(
+    path: PairPath, pose: PathPose, point1: np.ndarray, point2: np.ndarray, distance: float
+) -> np.ndarray | None:
     """Gradient of the signed distance over ``path.columns`` from the closest points.
 
     With ``n = (point2 - point1) / distance`` (the direction in which moving ``point2``

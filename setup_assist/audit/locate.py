@@ -59,7 +59,9 @@ def find_srdf(srdf_or_package: str | Path, robot_name: str) -> Path:
     if rel is not None:
         cand = p / rel
         if not cand.is_file():
-            raise AuditInputError(f"the SRDF {rel} named in .setup_assistant does not exist", path=p / ".setup_assistant")
+            raise AuditInputError(
+                f"the SRDF {rel} named in .setup_assistant does not exist", path=p / ".setup_assistant"
+            )
         return cand
     cand = p / "config" / f"{robot_name}.srdf"
     if cand.is_file():
@@ -78,7 +80,9 @@ def read_srdf_text(path: Path) -> str:
         AuditInputError: unreadable, not UTF-8, or a xacro file.
     """
     if path.name.endswith(".xacro"):
-        raise AuditInputError("this SRDF is a xacro file: expand it first (xacro FILE > robot.srdf) and audit the result", path=path)
+        raise AuditInputError(
+            "this SRDF is a xacro file: expand it first (xacro FILE > robot.srdf) and audit the result", path=path
+        )
     try:
         return path.read_bytes().decode("utf-8")
     except OSError as e:

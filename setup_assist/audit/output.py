@@ -94,7 +94,9 @@ def format_junit(report: AuditReport) -> str:
 
     n_fail = len(report.unsafe)
     total = report.timing.get("total", 0.0)
-    suites = etree.Element("testsuites", name="setup-assist audit", tests=str(len(report.entries)), failures=str(n_fail), errors="0")
+    suites = etree.Element(
+        "testsuites", name="setup-assist audit", tests=str(len(report.entries)), failures=str(n_fail), errors="0"
+    )
     suite = etree.SubElement(
         suites,
         "testsuite",

@@ -50,18 +50,39 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default="hull",
         help="geometry of the search (default hull); witnesses are always re-verified on mesh",
     )
-    g.add_argument("--decomposition-dir", metavar="DIR", help="convex pieces from `setup-assist decompose` (for --geometry decomposed)")
+    g.add_argument(
+        "--decomposition-dir",
+        metavar="DIR",
+        help="convex pieces from `setup-assist decompose` (for --geometry decomposed)",
+    )
     g.add_argument("--backend", choices=("coal", "fcl"), default="coal", help="collision backend (default coal)")
-    g.add_argument("--margin", type=_nonneg_float, default=0.005, metavar="M", help="near-miss distance [m] (default 0.005)")
-    g.add_argument("--budget-s", type=_nonneg_float, default=60.0, metavar="T", help="time cap of the targeted search [s] (default 60)")
-    g.add_argument("--restarts", type=_positive_int, default=12, help="random restarts per pair of the targeted search (default 12)")
+    g.add_argument(
+        "--margin", type=_nonneg_float, default=0.005, metavar="M", help="near-miss distance [m] (default 0.005)"
+    )
+    g.add_argument(
+        "--budget-s",
+        type=_nonneg_float,
+        default=60.0,
+        metavar="T",
+        help="time cap of the targeted search [s] (default 60)",
+    )
+    g.add_argument(
+        "--restarts",
+        type=_positive_int,
+        default=12,
+        help="random restarts per pair of the targeted search (default 12)",
+    )
     g.add_argument("--jobs", type=int, default=None, metavar="J", help="worker processes (default: all cores)")
     g.add_argument("--check-user", action="store_true", help="also search entries with reason User")
-    g.add_argument("--min-collision-fraction", type=float, default=0.95, metavar="F", help="Always threshold (default 0.95)")
+    g.add_argument(
+        "--min-collision-fraction", type=float, default=0.95, metavar="F", help="Always threshold (default 0.95)"
+    )
     o = parser.add_argument_group("results")
     o.add_argument("--json", metavar="OUT", help="write the JSON report to OUT ('-' for stdout)")
     o.add_argument("--junit", metavar="OUT.xml", help="write a JUnit XML report (one testcase per entry)")
-    o.add_argument("--fix", metavar="OUT.srdf", help="write the SRDF with the unsafe entries removed, everything else unchanged")
+    o.add_argument(
+        "--fix", metavar="OUT.srdf", help="write the SRDF with the unsafe entries removed, everything else unchanged"
+    )
 
 
 def _load_decomposition(path: str, model):
@@ -70,7 +91,9 @@ def _load_decomposition(path: str, model):
     try:
         from setup_assist.geometry import load_decomposition
     except ImportError:
-        raise UsageError("--decomposition-dir needs the decomposition stage (setup_assist.geometry.load_decomposition)") from None
+        raise UsageError(
+            "--decomposition-dir needs the decomposition stage (setup_assist.geometry.load_decomposition)"
+        ) from None
     try:
         return load_decomposition(path, model)
     except SetupAssistError as e:
@@ -80,7 +103,15 @@ def _load_decomposition(path: str, model):
 
 def run(args: argparse.Namespace) -> int:
     """Audit; exit 1 if any entry is unsafe, else 0 (2 for bad input)."""
-    from setup_assist.audit import AuditOptions, audit_srdf, find_srdf, fixed_srdf_text, format_junit, format_table, report_to_dict
+    from setup_assist.audit import (
+        AuditOptions,
+        audit_srdf,
+        find_srdf,
+        fixed_srdf_text,
+        format_junit,
+        format_table,
+        report_to_dict,
+    )
     from setup_assist.audit.locate import AuditInputError, read_srdf_text
     from setup_assist.errors import SetupAssistError, SrdfError, UsageError
     from setup_assist.fileio import write_text_atomic
@@ -132,5 +163,8 @@ def run(args: argparse.Namespace) -> int:
         new, removed = fixed_srdf_text(text, report)
         write_text_atomic(args.fix, new)
         if not args.quiet:
-            print(f"wrote {args.fix}: removed {len(removed)} unsafe entr{'y' if len(removed) == 1 else 'ies'}", file=sys.stderr)
+            print(
+                f"wrote {args.fix}: removed {len(removed)} unsafe entr{'y' if len(removed) == 1 else 'ies'}",
+                file=sys.stderr,
+            )
     return 1 if report.has_unsafe else 0
