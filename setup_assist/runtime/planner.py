@@ -344,13 +344,18 @@ def plan(
         return fail(st.lower().replace(" ", "-"), f"no solution within {options.time:g} s ({st})", t_plan=timings["solve"])
     path = prob.ss.getSolutionPath()
     t1 = time.perf_counter()
+    W = None
     if options.simplify and path.getStateCount() > 2:
-        ps = og.PathSimplifier(prob.si)
-        budget = max(0.05, min(1.0, options.time - timings["solve"]))
-        ps.simplify(path, budget, True)
+        if prob.motion_valid(s0, s1):
+            W = np.stack([start[g.indices], goal_full[g.indices]])  # the straight line is free: nothing to shorten
+        else:
+            ps = og.PathSimplifier(prob.si)
+            budget = max(0.05, min(1.0, options.time - timings["solve"]))
+            ps.simplify(path, budget, True)
     timings["simplify"] = time.perf_counter() - t1
     t_plan = timings["solve"] + timings["simplify"]
-    W = np.array([path.getState(i)[0 : prob.n] for i in range(path.getStateCount())], dtype=float)
+    if W is None:
+        W = np.array([path.getState(i)[0 : prob.n] for i in range(path.getStateCount())], dtype=float)
     W[0], W[-1] = start[g.indices], goal_full[g.indices]
     traj = None
     if options.parameterize:

@@ -106,20 +106,27 @@ class StateValidity:
 
 
 def _make_checker(pm, world: tuple[SceneObject, ...], options: ValidityOptions):
+    from setup_assist.collision.checker import CheckerOptions, WorldObject, build_checker
+    from setup_assist.errors import SetupAssistError
+
+    objs = [
+        WorldObject(
+            name=o.name,
+            kind=o.kind,
+            size=tuple(o.size),
+            pose=np.asarray(o.pose, dtype=float),
+            vertices=o.vertices,
+            faces=o.faces,
+        )
+        for o in world
+    ]
     try:
-        from setup_assist.collision import CheckerOptions, WorldObject, build_checker
-    except ImportError as e:  # the collision stage is a sibling package of this one
-        raise PlanningError(f"the collision checker (setup_assist.collision.build_checker) is not available: {e}") from e
-    objs = []
-    for o in world:
-        mesh = None
-        if o.kind == "mesh":
-            mesh = (o.vertices, o.faces)
-        objs.append(WorldObject(name=o.name, kind=o.kind, size=tuple(o.size), pose=np.asarray(o.pose, dtype=float), mesh=mesh))
-    return build_checker(
-        pm.model,
-        CheckerOptions(geometry=options.geometry, backend=options.backend),
-        pairs=list(pm.enabled_pairs),
-        world=objs,
-        padding=options.padding,
-    )
+        return build_checker(
+            pm.model,
+            CheckerOptions(geometry=options.geometry, backend=options.backend),
+            pairs=list(pm.enabled_pairs),
+            world=objs,
+            padding=options.padding,
+        )
+    except SetupAssistError as e:
+        raise PlanningError(f"cannot build the collision checker: {e.message}") from e

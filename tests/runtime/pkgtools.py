@@ -64,7 +64,7 @@ _EXTRA_STATES = """
         <joint name="panda_joint7" value="0.785"/>
     </group_state>
     <group_state name="open" group="hand">
-        <joint name="panda_finger_joint1" value="0.035"/>
+        <joint name="panda_finger_joint1" value="0.01"/>
     </group_state>
     <group_state name="close" group="hand">
         <joint name="panda_finger_joint1" value="0"/>

@@ -1,0 +1,120 @@
+"""Benchmark of the bundled planner runtime: panda free-space planning.
+
+100 random valid start/goal pairs (seeded) for the panda's 7-joint arm group, self-collision
+only (no world objects), default planner of the package (RRTConnect). Prints a table with the
+median and p90 planning time (OMPL solve + simplification, what MoveIt reports as planning
+time), the same for the whole pipeline (+ time parameterization + dense re-check), the success
+rate, and what state validity checking costs.
+
+The package: ``setup-assist generate`` for example-robot-data's panda when ``--package`` is not
+given and generate works; otherwise the hand-made test fixture (tests/runtime/pkgtools.py).
+
+    .venv/bin/python benchmarks/bench_runtime.py [--queries 100] [--seed 0] [--geometry mesh|hull]
+        [--package PKG --package-path SHARE]
+"""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def _package(args, tmp: Path) -> tuple[Path, tuple[str, ...], str]:
+    from setup_assist import corpus
+
+    r = corpus.locate("panda")
+    if args.package:
+        return Path(args.package), tuple(args.package_path) or r.package_paths, "given"
+    out = tmp / "panda_moveit_config"
+    cmd = [sys.executable, "-m", "setup_assist", "generate", str(r.urdf), "--package-path", str(r.share), "-o", str(out), "--samples", "20000", "-q"]
+    p = subprocess.run(cmd, capture_output=True, text=True)
+    if p.returncode == 0 and out.is_dir():
+        return out, r.package_paths, "generated (setup-assist generate, 20000 samples)"
+    sys.path.insert(0, str(REPO / "tests" / "runtime"))
+    from pkgtools import write_panda_package
+
+    return write_panda_package(tmp, r.srdf), r.package_paths, f"hand-made fixture (generate failed: {p.stderr.strip()[:120]})"
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--queries", type=int, default=100)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--geometry", default="mesh", choices=("mesh", "hull"))
+    ap.add_argument("--group", default="arm")
+    ap.add_argument("--package")
+    ap.add_argument("--package-path", action="append", default=[])
+    args = ap.parse_args(argv)
+
+    from setup_assist.runtime import (
+        PackageOptions,
+        PlanOptions,
+        StateValidity,
+        ValidityOptions,
+        load_planning_model,
+        plan,
+    )
+    from setup_assist.validate.dynamic import random_valid_configs
+
+    with tempfile.TemporaryDirectory() as td:
+        pkg, paths, how = _package(args, Path(td))
+        t0 = time.perf_counter()
+        pm = load_planning_model(pkg, PackageOptions(package_paths=paths))
+        val = StateValidity(pm, (), ValidityOptions(geometry=args.geometry))
+        t_load = time.perf_counter() - t0
+        group = args.group if args.group in pm.groups else next(iter(pm.groups))
+        rng = np.random.default_rng(args.seed)
+        Q = random_valid_configs(pm, group, val, 2 * args.queries, rng)
+        # validity-check cost, measured apart from planning: single states and batches of 32
+        V = Q[: min(len(Q), 64)]
+        val.valid(V[:1])  # builds the checker's single-state fast path
+        t = time.perf_counter()
+        for q in V:
+            val.valid(q[None])
+        single_us = (time.perf_counter() - t) / len(V) * 1e6
+        t = time.perf_counter()
+        for _ in range(5):
+            val.valid(np.repeat(V[:1], 32, axis=0) + 0.0)
+        batch_us = (time.perf_counter() - t) / (5 * 32) * 1e6
+        plan_t, total_t, ok, states, batches, dense = [], [], 0, [], [], []
+        plan(pm, group, Q[0], Q[1], val, PlanOptions(seed=0))  # warm-up (imports, toppra)
+        for k in range(args.queries):
+            a, b = Q[2 * k], Q[2 * k + 1]
+            t = time.perf_counter()
+            r = plan(pm, group, a, b, val, PlanOptions(seed=args.seed + k))
+            total_t.append(time.perf_counter() - t)
+            plan_t.append(r.planning_time_s)
+            ok += r.success
+            states.append(r.checks["states"])
+            batches.append(r.checks["state_batches"])
+            dense.append(r.dense_states)
+        name = r.planner
+    pt, tt = np.array(plan_t) * 1e3, np.array(total_t) * 1e3
+    print(f"package: {how}")
+    print(f"robot {pm.model.name}, group {group} ({len(pm.groups[group].variables)} joints), planner {name}, geometry {args.geometry}, "
+          f"{len(pm.enabled_pairs)} ACM-enabled pairs; load + checker build {t_load:.2f} s")
+    print(f"{args.queries} random valid start/goal pairs, seed {args.seed}, free space (self-collision only)\n")
+    print("| metric | median | p90 | max |")
+    print("|---|---|---|---|")
+    print(f"| planning time (solve + simplify) [ms] | {np.median(pt):.1f} | {np.percentile(pt, 90):.1f} | {pt.max():.1f} |")
+    print(f"| whole pipeline (+ time param. + dense re-check) [ms] | {np.median(tt):.1f} | {np.percentile(tt, 90):.1f} | {tt.max():.1f} |")
+    print(f"| states validity-checked per query | {np.median(states):.0f} | {np.percentile(states, 90):.0f} | {max(states)} |")
+    print(f"| checker calls (batches) per query | {np.median(batches):.0f} | {np.percentile(batches, 90):.0f} | {max(batches)} |")
+    print(f"| dense re-check states per query | {np.median(dense):.0f} | {np.percentile(dense, 90):.0f} | {max(dense)} |")
+    print(f"\nsuccess rate: {ok}/{args.queries} ({100.0 * ok / args.queries:.0f} %)")
+    print(f"validity check cost: {single_us:.0f} us per single state, {batch_us:.1f} us per state in batches of 32")
+    target = np.median(pt) <= 20 and np.percentile(pt, 90) <= 50
+    print(f"target (median <= 20 ms, p90 <= 50 ms planning time): {'met' if target else 'NOT met'}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,145 @@
+"""``setup-assist plan``: plan a motion with a MoveIt config package, without ROS."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from setup_assist.commands._common import emit_json
+
+NAME = "plan"
+HELP = "plan a collision-free, time-parameterized motion with a MoveIt config package (OMPL, no ROS)"
+EXAMPLES = """\
+  setup-assist plan demo_arm_moveit_config --group arm --start home --goal-joints joint_1=1.0,joint_2=0.3
+  setup-assist plan panda_moveit_config --group arm --start ready --goal extended --planner RRTConnect --json plan.json
+  setup-assist plan panda_moveit_config --group arm --start ready --goal-pose 0.4,0.2,0.5,1,0,0,0 --scene table.scene
+  setup-assist plan panda_moveit_config --group arm --start ready --goal-pose 0.3,0,0.5,1,0,0,0 --cartesian --eef-step 0.005
+  setup-assist plan PKG --group arm --start ready --goal extended --package-path example-robot-data=/path/to/share/example-robot-data
+"""
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Register ``plan``'s options."""
+    parser.add_argument("package", metavar="PKG", help="MoveIt config package directory")
+    parser.add_argument("--group", "-g", required=True, help="planning group (SRDF)")
+    s = parser.add_mutually_exclusive_group()
+    s.add_argument("--start", metavar="POSE", help="start at this named pose (SRDF group_state); default: MoveIt's default state")
+    s.add_argument("--start-joints", metavar="J=V,...", help="start joint values (others: default state)")
+    gl = parser.add_mutually_exclusive_group(required=True)
+    gl.add_argument("--goal", metavar="POSE", help="goal named pose")
+    gl.add_argument("--goal-joints", metavar="J=V,...", help="goal joint values (others: as in the start)")
+    gl.add_argument("--goal-pose", metavar="x,y,z,qx,qy,qz,qw", help="goal pose of the group's tip link in the planning frame (IK)")
+    p = parser.add_argument_group("planning")
+    p.add_argument("--planner", metavar="NAME", help="planner config (ompl_planning.yaml) or type; default: the group's default_planner_config")
+    p.add_argument("--time", type=float, default=5.0, metavar="T", help="allowed planning time [s] (default 5)")
+    p.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default 0)")
+    p.add_argument("--ik-link", metavar="LINK", help="link placed by --goal-pose (default: the group's tip)")
+    p.add_argument("--velocity-scaling", type=float, metavar="F", help="override default_velocity_scaling_factor")
+    p.add_argument("--acceleration-scaling", type=float, metavar="F", help="override default_acceleration_scaling_factor")
+    p.add_argument("--no-time-parameterization", action="store_true", help="return the geometric path only")
+    c = parser.add_argument_group("cartesian")
+    c.add_argument("--cartesian", action="store_true", help="move the tip in a straight line to --goal-pose")
+    c.add_argument("--eef-step", type=float, default=0.01, metavar="M", help="Cartesian step [m] (default 0.01)")
+    c.add_argument("--jump-threshold", type=float, default=2.0, metavar="R", help="relative joint-space jump threshold (default 2.0; 0 is refused)")
+    w = parser.add_argument_group("world")
+    w.add_argument("--scene", metavar="FILE", help="collision objects: MoveIt .scene file or YAML list")
+    w.add_argument("--padding", type=float, default=0.0, metavar="M", help="clearance [m] kept from world objects (default 0)")
+    w.add_argument("--geometry", choices=("mesh", "hull", "decomposed"), default="mesh", help="robot collision geometry (default mesh, as MoveIt)")
+    o = parser.add_argument_group("output")
+    o.add_argument("--json", metavar="OUT", help="write the trajectory JSON here ('-' for stdout)")
+    m = parser.add_argument_group("robot model")
+    m.add_argument("--xacro-arg", action="append", default=[], metavar="NAME:=VALUE", help="xacro argument (repeatable; overrides .setup_assistant's)")
+    m.add_argument(
+        "--package-path",
+        action="append",
+        default=[],
+        metavar="NAME=DIR|DIR",
+        help="where a ROS package lives, or a directory to scan (repeatable); the config package's siblings are found automatically",
+    )
+
+
+def package_options_from_args(args: argparse.Namespace):
+    """:class:`~setup_assist.runtime.package.PackageOptions` from ``--package-path``/``--xacro-arg``."""
+    from setup_assist.model import parse_xacro_args
+    from setup_assist.runtime.package import PackageOptions
+
+    return PackageOptions(package_paths=tuple(args.package_path), xacro_args=parse_xacro_args(args.xacro_arg))
+
+
+def run(args: argparse.Namespace) -> int:
+    """Plan; exit 0 on success, 1 when no plan was found or the request was refused."""
+    import numpy as np
+
+    from setup_assist.errors import UsageError
+    from setup_assist.runtime import (
+        PlanOptions,
+        PlanRequest,
+        StateValidity,
+        ValidityOptions,
+        load_planning_model,
+        run_request,
+    )
+    from setup_assist.runtime.request import parse_joint_values, parse_pose
+    from setup_assist.runtime.scene import load_scene, resolve_frames
+
+    if args.padding < 0:
+        raise UsageError(f"--padding must be >= 0, got {args.padding}")
+    if args.cartesian and not args.goal_pose:
+        raise UsageError("--cartesian needs --goal-pose")
+    start = parse_joint_values(args.start_joints, "--start-joints") if args.start_joints else args.start
+    goal = parse_joint_values(args.goal_joints, "--goal-joints") if args.goal_joints else args.goal
+    goal_pose = parse_pose(args.goal_pose) if args.goal_pose else None
+    pm = load_planning_model(args.package, package_options_from_args(args))
+    world = []
+    if args.scene:
+        from setup_assist.runtime.request import state_from
+
+        q0 = state_from(pm, args.group, start, pm.model.default_configuration())
+        frames = tuple({v.parent_frame for v in pm.srdf.virtual_joints} | {pm.model.root_link, "world"})
+        world = resolve_frames(load_scene(args.scene), pm.model, q0, frames)
+    validity = StateValidity(pm, world, ValidityOptions(geometry=args.geometry, padding=args.padding))
+    options = PlanOptions(
+        planner=args.planner,
+        time=args.time,
+        seed=args.seed,
+        velocity_scaling=args.velocity_scaling,
+        acceleration_scaling=args.acceleration_scaling,
+        parameterize=not args.no_time_parameterization,
+    )
+    req = PlanRequest(
+        group=args.group,
+        start=start,
+        goal=goal,
+        goal_pose=goal_pose,
+        ik_link=args.ik_link,
+        cartesian=args.cartesian,
+        eef_step=args.eef_step,
+        jump_threshold=args.jump_threshold,
+    )
+    res = run_request(pm, req, validity, options)
+    out = res.to_dict()
+    if args.json:
+        emit_json(out, args.json)
+    if hasattr(res, "fraction"):
+        ok = res.fraction > 0
+        if not args.quiet and args.json != "-":
+            n = len(res.path)
+            dur = f", {res.trajectory.duration:.3f} s" if res.trajectory is not None else ""
+            sys.stdout.write(f"cartesian path: {res.fraction * 100:.1f}% achieved, {n} waypoints{dur}")
+            sys.stdout.write(f" ({res.message})\n" if res.message else "\n")
+        return 0 if res.fraction >= 1.0 - 1e-9 else 1
+    ok = res.success
+    if not args.quiet and args.json != "-":
+        if ok:
+            t = res.trajectory
+            dur = f", duration {t.duration:.3f} s, {len(t.time_from_start)} points" if t is not None else ""
+            sys.stdout.write(
+                f"planned {res.group} with {res.planner} (geometric::{res.planner_type}) in {res.planning_time_s * 1000:.1f} ms: "
+                f"{len(res.path)} waypoints{dur}; dense re-check of {res.dense_states} states passed\n"
+            )
+            if t is not None:
+                v = np.max(np.abs(t.velocities), axis=0)
+                sys.stdout.write("  peak |velocity| per joint: " + ", ".join(f"{n}={x:.3g}" for n, x in zip(t.joint_names, v)) + "\n")
+        else:
+            sys.stdout.write(f"planning failed ({res.status}): {res.message}\n")
+    return 0 if ok else 1

@@ -1,0 +1,76 @@
+"""``setup-assist validate``: static and dynamic checks of a MoveIt config package, for CI."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from setup_assist.commands._common import emit_json
+
+NAME = "validate"
+HELP = "check a MoveIt config package (files, names, limits, controllers, poses) and plan with it; JSON/JUnit for CI"
+EXAMPLES = """\
+  setup-assist validate out/demo_arm_moveit_config
+  setup-assist validate panda_moveit_config --package-path /path/to/share --junit validate.xml --json validate.json
+  setup-assist validate PKG --strict --queries 20 --seed 1
+  setup-assist validate PKG --no-dynamic            # static checks only (seconds)
+exit codes: 0 no errors (and no warnings with --strict), 1 findings, 2 usage error or unreadable package
+"""
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Register ``validate``'s options."""
+    parser.add_argument("package", metavar="PKG", help="MoveIt config package directory")
+    o = parser.add_argument_group("report")
+    o.add_argument("--json", metavar="OUT", help="write the JSON report here ('-' for stdout)")
+    o.add_argument("--junit", metavar="OUT.xml", help="write a JUnit XML report (one test case per check and per group)")
+    o.add_argument("--strict", action="store_true", help="warnings fail too (exit 1)")
+    o.add_argument("--no-info", action="store_true", help="leave info findings out of the text report")
+    d = parser.add_argument_group("dynamic checks")
+    d.add_argument("--dynamic", dest="dynamic", action="store_true", default=True, help="plan with the package (default)")
+    d.add_argument("--no-dynamic", dest="dynamic", action="store_false", help="static checks only")
+    d.add_argument("--queries", type=int, default=10, metavar="K", help="random start/goal pairs per group (default 10)")
+    d.add_argument("--seed", type=int, default=0, metavar="S", help="seed of random configurations and planners (default 0)")
+    d.add_argument("--time", type=float, default=2.0, metavar="T", help="planning time per query [s] (default 2)")
+    d.add_argument("--group", action="append", default=[], metavar="G", help="plan only for this group (repeatable)")
+    d.add_argument("--planner", metavar="NAME", help="planner config for every group (default: each group's default)")
+    d.add_argument("--geometry", choices=("mesh", "hull", "decomposed"), default="mesh", help="robot collision geometry (default mesh, as MoveIt)")
+    m = parser.add_argument_group("robot model")
+    m.add_argument("--xacro-arg", action="append", default=[], metavar="NAME:=VALUE", help="xacro argument (repeatable; overrides .setup_assistant's)")
+    m.add_argument(
+        "--package-path",
+        action="append",
+        default=[],
+        metavar="NAME=DIR|DIR",
+        help="where a ROS package lives, or a directory to scan (repeatable); the config package's siblings are found automatically",
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    """Validate; exit 0 clean, 1 findings, 2 unreadable package (raised as ConfigPackageError)."""
+    from setup_assist.commands._common import show_progress
+    from setup_assist.commands.plan import package_options_from_args
+    from setup_assist.errors import UsageError
+    from setup_assist.fileio import write_text_atomic
+    from setup_assist.progress import progress_bar
+    from setup_assist.validate import DynamicOptions, ValidateOptions, format_text, to_junit, validate_config
+
+    if args.queries < 0:
+        raise UsageError(f"--queries must be >= 0, got {args.queries}")
+    if args.time <= 0:
+        raise UsageError(f"--time must be > 0, got {args.time}")
+    opts = ValidateOptions(
+        package=package_options_from_args(args),
+        dynamic=args.dynamic,
+        geometry=args.geometry,
+        dynamic_options=DynamicOptions(queries=args.queries, seed=args.seed, time=args.time, groups=tuple(args.group), planner=args.planner),
+    )
+    with progress_bar("planning", enabled=show_progress(args)) as cb:
+        report = validate_config(args.package, opts, on_progress=cb)
+    if args.json:
+        emit_json(report.to_dict(), args.json)
+    if args.junit:
+        write_text_atomic(args.junit, to_junit(report, strict=args.strict))
+    if not args.quiet and args.json != "-":
+        sys.stdout.write(format_text(report, show_info=not args.no_info))
+    return report.exit_code(strict=args.strict)

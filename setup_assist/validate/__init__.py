@@ -1,0 +1,148 @@
+"""Validate a MoveIt config package: static checks, then planning with the bundled runtime.
+
+:func:`validate_config` never raises for a problem *in* the package (it becomes a finding with
+a check id from :data:`CHECKS`); it raises :class:`~setup_assist.errors.ConfigPackageError`
+(exit code 2) only when the directory cannot be read as a package at all.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from setup_assist.errors import SetupAssistError
+from setup_assist.runtime.package import PackageOptions, discover_package
+from setup_assist.validate.checks import CHECKS, CheckInfo
+from setup_assist.validate.dynamic import DynamicOptions, GroupDynamics, run_dynamic
+from setup_assist.validate.report import ValidationReport, format_text, sort_findings, to_junit
+from setup_assist.validate.static import (
+    Context,
+    check_controllers_file,
+    check_files,
+    check_kinematics_file,
+    check_model,
+    check_ompl_file,
+    check_pose_collisions,
+    check_srdf_alone,
+    check_urdf,
+)
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class ValidateOptions:
+    """Options of :func:`validate_config`.
+
+    Attributes:
+        package: How to find the URDF's package and meshes (``--package-path``, ``--xacro-arg``).
+        dynamic: Run the planning checks.
+        collision: Check named poses for collisions (needs the collision checker).
+        geometry: Robot collision geometry for collision checks (``mesh`` as MoveIt).
+        dynamic_options: Queries, seed, time per query.
+    """
+
+    package: PackageOptions = field(default_factory=PackageOptions)
+    dynamic: bool = True
+    collision: bool = True
+    geometry: str = "mesh"
+    dynamic_options: DynamicOptions = field(default_factory=DynamicOptions)
+
+
+def validate_config(pkg_dir: str | Path, options: ValidateOptions | None = None, on_progress=None) -> ValidationReport:
+    """Run every check on the package at ``pkg_dir``.
+
+    Raises:
+        ConfigPackageError: ``pkg_dir`` is not a directory.
+        UsageError: bad ``--package-path``.
+    """
+    options = options or ValidateOptions()
+    layout = discover_package(pkg_dir, options.package)
+    ctx = Context(layout)
+    check_files(ctx)
+    check_kinematics_file(ctx)
+    check_controllers_file(ctx)
+    # robot
+    if layout.urdf_path is not None:
+        from setup_assist.runtime.robot import load_robot_for_layout
+
+        try:
+            ctx.model = load_robot_for_layout(layout, load_meshes=True)
+            ctx.stages.add("urdf")
+        except SetupAssistError as e:
+            ctx.add("urdf-load", f"the robot description does not load: {e.message}", e.path or layout.urdf_path, e.line)
+    # SRDF
+    if layout.srdf_path is not None:
+        from setup_assist.srdf import parse_srdf
+
+        try:
+            ctx.srdf = parse_srdf(layout.srdf_path)
+            ctx.stages.add("srdf")
+        except SetupAssistError as e:
+            ctx.add("srdf-parse", e.message, e.path or layout.srdf_path, e.line)
+    check_ompl_file(ctx)
+    if ctx.srdf is not None:
+        check_srdf_alone(ctx)
+    if ctx.model is not None:
+        check_urdf(ctx)
+    if ctx.model is not None and ctx.srdf is not None:
+        from setup_assist.runtime.robot import build_planning_model
+
+        pm = build_planning_model(layout, model=ctx.model, srdf=ctx.srdf)
+        ctx.pm = pm
+        ctx.extend(pm.diagnostics[len(layout.diagnostics) :])
+        ctx.stages.add("model")
+        check_model(ctx)
+        if options.collision:
+            from setup_assist.runtime.validity import StateValidity, ValidityOptions
+
+            try:
+                ctx.validity = StateValidity(pm, (), ValidityOptions(geometry=options.geometry))
+                ctx.stages.add("collision")
+            except SetupAssistError as e:
+                ctx.add("collision-check-unavailable", f"collision checks skipped: {e.message}")
+        if ctx.validity is not None:
+            check_pose_collisions(ctx)
+    elif ctx.model is not None:
+        from setup_assist.runtime.robot import read_limits
+
+        ctx.extend(read_limits(ctx.model, layout.yaml.get("joint_limits"))[1])
+    dyn: dict[str, GroupDynamics] = {}
+    if options.dynamic and ctx.validity is not None:
+        ctx.stages.add("dynamic")
+        dyn = run_dynamic(ctx, options.dynamic_options, on_progress=on_progress)
+    files = {k: str(v) for k, v in layout.paths.items() if v is not None and Path(v).is_file()}
+    if layout.urdf_path is not None:
+        files["urdf"] = str(layout.urdf_path)
+    return ValidationReport(
+        package=str(layout.root),
+        robot_name=layout.robot_name,
+        findings=sort_findings(_dedupe(ctx.findings)),
+        stages=frozenset(ctx.stages),
+        dynamic=dyn,
+        files=files,
+    )
+
+
+def _dedupe(findings):
+    seen, out = set(), []
+    for f in findings:
+        key = (f.severity, f.code, f.message, f.path, f.line)
+        if key not in seen:
+            seen.add(key)
+            out.append(f)
+    return out
+
+
+__all__ = [
+    "CHECKS",
+    "CheckInfo",
+    "DynamicOptions",
+    "GroupDynamics",
+    "ValidateOptions",
+    "ValidationReport",
+    "format_text",
+    "to_junit",
+    "validate_config",
+]

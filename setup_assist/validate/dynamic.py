@@ -1,0 +1,205 @@
+"""Dynamic checks: plan with the package through the bundled runtime.
+
+Per planning group: plan between every pair of the group's named poses, and between ``K``
+random collision-free configurations (seeded); each plan is simplified, time-parameterized
+under joint_limits.yaml and densely re-checked (:func:`setup_assist.runtime.planner.plan`).
+Reports the success rate and planning-time percentiles per group.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+from itertools import combinations
+
+import numpy as np
+
+from setup_assist.errors import SetupAssistError
+from setup_assist.runtime.planner import PlanOptions, plan
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class QueryOutcome:
+    """One planning query of the dynamic checks."""
+
+    kind: str  # "named" | "random"
+    start: str
+    goal: str
+    success: bool
+    status: str
+    message: str
+    planning_time_s: float
+    duration_s: float | None = None
+
+    def to_dict(self) -> dict:
+        """JSON-ready dict."""
+        return {
+            "kind": self.kind,
+            "start": self.start,
+            "goal": self.goal,
+            "success": self.success,
+            "status": self.status,
+            "message": self.message,
+            "planning_time_s": round(self.planning_time_s, 6),
+            "trajectory_duration_s": None if self.duration_s is None else round(self.duration_s, 6),
+        }
+
+
+@dataclass(frozen=True)
+class GroupDynamics:
+    """Dynamic-check results of one group.
+
+    Attributes:
+        group: Group name; ``planner``: the planner config used.
+        queries: Every query, named-pose pairs first.
+        skipped: Why the group was not planned for (empty if it was).
+    """
+
+    group: str
+    planner: str = ""
+    queries: tuple[QueryOutcome, ...] = ()
+    skipped: str = ""
+
+    @property
+    def success_rate(self) -> float:
+        """Share of successful queries (1.0 when there were none)."""
+        return sum(q.success for q in self.queries) / len(self.queries) if self.queries else 1.0
+
+    def percentile_ms(self, p: float) -> float | None:
+        """Planning-time percentile of the successful queries [ms] (None if none succeeded)."""
+        t = [q.planning_time_s for q in self.queries if q.success]
+        return float(np.percentile(t, p) * 1000.0) if t else None
+
+    def to_dict(self) -> dict:
+        """JSON-ready dict."""
+        p50, p90 = self.percentile_ms(50), self.percentile_ms(90)
+        return {
+            "group": self.group,
+            "planner": self.planner,
+            "skipped": self.skipped,
+            "queries": len(self.queries),
+            "successes": sum(q.success for q in self.queries),
+            "success_rate": round(self.success_rate, 6),
+            "planning_time_ms_p50": None if p50 is None else round(p50, 3),
+            "planning_time_ms_p90": None if p90 is None else round(p90, 3),
+            "results": [q.to_dict() for q in self.queries],
+        }
+
+
+@dataclass(frozen=True)
+class DynamicOptions:
+    """Options of :func:`run_dynamic`.
+
+    Attributes:
+        queries: Random start/goal pairs per group (``--queries K``).
+        seed: Seed of the random configurations and of OMPL.
+        time: Planning time per query [s].
+        groups: Only these groups (empty: all).
+        max_sample_attempts: Random configurations tried per needed valid one.
+    """
+
+    queries: int = 10
+    seed: int = 0
+    time: float = 2.0
+    groups: tuple[str, ...] = ()
+    max_sample_attempts: int = 200
+    planner: str | None = None
+    skip_groups: tuple[str, ...] = field(default_factory=tuple)
+
+
+def random_valid_configs(pm, group: str, validity, n: int, rng: np.random.Generator, max_attempts: int = 200) -> np.ndarray:
+    """Up to ``n`` collision-free full configurations varying only ``group``'s joints."""
+    g = pm.group(group)
+    lo = pm.limits.position[g.indices, 0]
+    hi = pm.limits.position[g.indices, 1]
+    base = pm.model.default_configuration()
+    out: list[np.ndarray] = []
+    tried = 0
+    batch = max(16, 2 * n)
+    while len(out) < n and tried < n * max_attempts:
+        Q = np.repeat(base[None], batch, axis=0)
+        Q[:, g.indices] = rng.uniform(lo, hi, size=(batch, len(g.indices)))
+        ok = validity.valid(Q)
+        out += list(Q[ok])
+        tried += batch
+    return np.array(out[:n]).reshape(-1, len(base))
+
+
+def _run_one(pm, group, a, b, validity, opts: PlanOptions, kind, na, nb) -> QueryOutcome:
+    try:
+        r = plan(pm, group, a, b, validity, opts)
+    except SetupAssistError as e:
+        return QueryOutcome(kind, na, nb, False, "refused", e.message, 0.0)
+    dur = r.trajectory.duration if r.trajectory is not None else None
+    return QueryOutcome(kind, na, nb, r.success, r.status, r.message, r.planning_time_s, dur)
+
+
+def run_dynamic(ctx, options: DynamicOptions, on_progress=None) -> dict[str, GroupDynamics]:
+    """Plan for every group; add findings to ``ctx``; return the per-group results."""
+    from setup_assist.runtime.planner import select_planner
+
+    pm, validity = ctx.pm, ctx.validity
+    out: dict[str, GroupDynamics] = {}
+    rng = np.random.default_rng(options.seed)
+    names = [g for g in pm.groups if not options.groups or g in options.groups]
+    total = len(names)
+    for gi, gname in enumerate(names):
+        g = pm.groups[gname]
+        if on_progress:
+            on_progress(gi, total)
+        if not g.variables:
+            out[gname] = GroupDynamics(gname, skipped="no active joints")
+            ctx.add("dynamic-skipped", f"group '{gname}': no active joints, nothing to plan", pm.layout.srdf_path, g.line)
+            continue
+        try:
+            pname, _ = select_planner(pm, gname, options.planner)
+        except SetupAssistError as e:
+            out[gname] = GroupDynamics(gname, skipped=e.message)
+            ctx.add("dynamic-skipped", f"group '{gname}': {e.message}", pm.layout.srdf_path, g.line)
+            continue
+        popts = PlanOptions(planner=options.planner, time=options.time, seed=options.seed)
+        results: list[QueryOutcome] = []
+        poses = pm.poses_of(gname)
+        for a, b in combinations(poses, 2):
+            try:
+                qa, qb = pm.named_state(gname, a), pm.named_state(gname, b)
+            except SetupAssistError as e:
+                results.append(QueryOutcome("named", a, b, False, "refused", e.message, 0.0))
+                continue
+            results.append(_run_one(pm, gname, qa, qb, validity, popts, "named", a, b))
+        sub = np.random.default_rng(rng.integers(2**63))
+        Q = random_valid_configs(pm, gname, validity, 2 * options.queries, sub, options.max_sample_attempts) if options.queries else np.zeros((0, 0))
+        if options.queries and len(Q) < 2:
+            ctx.add(
+                "dynamic-no-valid-samples",
+                f"group '{gname}': no collision-free random configuration in {2 * options.queries * options.max_sample_attempts} samples "
+                "(is the robot in self-collision everywhere? check the ACM)",
+                pm.layout.srdf_path,
+                g.line,
+            )
+        for k in range(len(Q) // 2):
+            results.append(_run_one(pm, gname, Q[2 * k], Q[2 * k + 1], validity, popts, "random", f"random#{2 * k}", f"random#{2 * k + 1}"))
+        gd = GroupDynamics(gname, pname, tuple(results))
+        out[gname] = gd
+        tp = [r for r in results if r.status == "time-parameterization"]
+        if tp:
+            ctx.add("dynamic-time-parameterization", f"group '{gname}': {len(tp)} plan(s) could not be time-parameterized: {tp[0].message}", pm.layout.paths.get("joint_limits"), None)
+        for r in results:
+            if r.kind == "named" and not r.success and r.status != "time-parameterization":
+                ctx.add("dynamic-named-pose-plan", f"group '{gname}': {r.start} -> {r.goal} failed ({r.status}): {r.message}", pm.layout.srdf_path, g.line)
+        rnd = [r for r in results if r.kind == "random" and r.status != "time-parameterization"]
+        failed = [r for r in rnd if not r.success]
+        if failed:
+            sev = "error" if len(failed) == len(rnd) else "warning"
+            ctx.add(
+                "dynamic-random-plan",
+                f"group '{gname}': {len(failed)} of {len(rnd)} random queries failed (first: {failed[0].status}: {failed[0].message})",
+                pm.layout.srdf_path,
+                g.line,
+                severity=sev,
+            )
+    if on_progress:
+        on_progress(total, total)
+    return out
