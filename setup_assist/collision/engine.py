@@ -1,0 +1,440 @@
+"""The vectorized pair evaluator shared by the collision matrix and the checker.
+
+Given a batch of configurations and a set of *active* body pairs, :class:`Engine` decides for
+every (sample, pair) cell whether the pair is in collision, in four tiers:
+
+1. batch forward kinematics (numpy, one Python loop over joints, none over samples);
+2. bounding spheres of every shape, all cells at once: a cell whose spheres are apart is free;
+3. an oriented-box separating-axis test (15 axes, numpy) on the cells the spheres left;
+4. cached separating axes: for each shape pair, axes the narrow phase found in earlier batches
+   (in shape A's frame, keyed by the relative pose); the three nearest keys' axes are tested
+   exactly with the shapes' support functions (numpy). This clears most cells of pairs that
+   are close by construction but never touch (a gripper finger and its palm);
+5. the backend's exact narrow phase on what is left, one call per shape pair, in sample order,
+   skipping the rest of a body pair once one of its shape pairs collides.
+
+Tiers 2-4 only clear cells they *prove* separated (with the pair's margin), so the result is
+exactly the backend's answer for every cell, whatever the axis cache holds. The narrow phase
+also returns the distance of the free cells it checks (GJK's distance for convex shapes, a
+lower bound for meshes), which gives the "closest distance seen" statistic for free.
+
+The axis cache (:meth:`Engine.set_axes`) is an input: the matrix computation fixes it per round
+so that results are reproducible; a checker lets the engine learn online (``learn=True``).
+
+Bodies are the robot's links (FK order, :attr:`RobotModel.link_names`) followed by fixed world
+bodies (identity pose; a world object's pose is its shape's origin).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from setup_assist.collision.backends import Backend
+from setup_assist.collision.shapes import Shape, support
+from setup_assist.model.kinematics import Kinematics
+
+
+@dataclass(frozen=True, slots=True)
+class ChunkStats:
+    """Per active pair results of one batch.
+
+    Attributes:
+        collisions: ``(n_active,) int64`` samples in collision.
+        first: ``(n_active,) int64`` index of the first sample in collision, -1 if none.
+        min_bound: ``(n_active,) float`` smallest distance [m] the narrow phase measured for the
+            pair (inf when no sample reached it; 0 when the pair collided).
+        axes: New separating-axis entries found by the narrow phase: ``{shape pair: (keys (k, 12),
+            axes (k, 3))}`` (see :meth:`Engine.set_axes`).
+    """
+
+    collisions: np.ndarray
+    first: np.ndarray
+    min_bound: np.ndarray
+    axes: dict = field(default_factory=dict)
+
+
+class Engine:
+    """Evaluate body pairs for batches of configurations.
+
+    Args:
+        kin: Forward kinematics of the robot.
+        shapes: Every shape (robot and world).
+        shape_body: ``(n_shapes,) int`` body index of each shape.
+        pairs: ``(n_pairs, 2) int`` body index pairs to evaluate.
+        margins: ``(n_pairs,) float`` distance [m] below which a pair counts as colliding.
+        backend: The narrow phase.
+        n_world: Number of world bodies after the ``kin.link_names`` bodies.
+        learn: Add the axes the narrow phase finds to the cache after every call (checkers);
+            the matrix computation keeps it fixed within a round instead.
+    """
+
+    #: Axis-cache capacity per shape pair, and new entries kept per shape pair per call.
+    AXES_PER_PAIR = 48
+    AXES_PER_CALL = 12
+
+    def __init__(
+        self,
+        kin: Kinematics,
+        shapes: list[Shape],
+        shape_body: np.ndarray,
+        pairs: np.ndarray,
+        margins: np.ndarray,
+        backend: Backend,
+        n_world: int = 0,
+        *,
+        learn: bool = False,
+    ) -> None:
+        self.kin = kin
+        self.shapes = list(shapes)
+        self.backend = backend
+        self.n_links = len(kin.link_names)
+        self.n_world = n_world
+        self.shape_body = np.asarray(shape_body, dtype=np.int64)
+        self.pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
+        self.margins = np.asarray(margins, dtype=np.float64).reshape(-1)
+        self.geoms = [backend.make(s) for s in self.shapes]
+        # shape data in the body frame
+        Org = np.stack([s.origin for s in shapes]) if shapes else np.zeros((0, 4, 4))
+        self._OR = np.ascontiguousarray(Org[:, :3, :3])
+        self._Ot = np.ascontiguousarray(Org[:, :3, 3])
+        c = np.array([s.sphere_center for s in shapes]).reshape(-1, 3)
+        self._sc = np.einsum("sij,sj->si", self._OR, c) + self._Ot if shapes else np.zeros((0, 3))
+        self._sr = np.array([s.sphere_radius for s in shapes], dtype=np.float64)
+        B = Org @ np.stack([s.box_pose for s in shapes]) if shapes else np.zeros((0, 4, 4))
+        self._BR = np.ascontiguousarray(B[:, :3, :3])
+        self._Bt = np.ascontiguousarray(B[:, :3, 3])
+        self._bh = np.array([s.box_half for s in shapes], dtype=np.float64).reshape(-1, 3)
+        # shape pairs of every body pair, in CSR order
+        by_body: dict[int, list[int]] = {}
+        for i, b in enumerate(self.shape_body.tolist()):
+            by_body.setdefault(b, []).append(i)
+        sa, sb, owner, start = [], [], [], [0]
+        for p, (i, j) in enumerate(self.pairs.tolist()):
+            for x in by_body.get(i, []):
+                for y in by_body.get(j, []):
+                    sa.append(x)
+                    sb.append(y)
+                    owner.append(p)
+            start.append(len(sa))
+        self._spa = np.array(sa, dtype=np.int64)
+        self._spb = np.array(sb, dtype=np.int64)
+        self._spp = np.array(owner, dtype=np.int64)
+        self._sp_start = np.array(start, dtype=np.int64)
+        self._sp_margin = self.margins[self._spp] if len(owner) else np.zeros(0)
+        self._world_eye = np.broadcast_to(np.eye(4), (n_world, 4, 4))
+        # key scale: a rotation error moves B's points by up to |dR| * reach
+        self._reach = np.array([float(np.linalg.norm(s.sphere_center)) + s.sphere_radius for s in shapes])
+        self.learn = learn
+        self.collect_axes = False  # return new axes in ChunkStats (matrix computation)
+        self.last_new_axes: dict = {}
+        self._axes: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self._axis_ok = np.array([s.kind not in ("sphere",) for s in shapes], dtype=bool)
+
+    # ------------------------------------------------------------------------------------
+    def axes(self) -> dict[int, tuple[np.ndarray, np.ndarray]]:
+        """The axis cache: ``{shape pair: (keys (k, 12), axes (k, 3))}``."""
+        return {g: (K, U) for g, (K, U, _) in self._axes.items()}
+
+    def set_axes(self, table: dict[int, tuple[np.ndarray, np.ndarray]]) -> None:
+        """Replace the separating-axis cache (shape-pair index → keys and unit axes in A's frame)."""
+        out = {}
+        for g, (K, U) in table.items():
+            if len(K):
+                a = int(self._spa[g])
+                out[int(g)] = (np.asarray(K, float), np.asarray(U, float), support(self.shapes[a], U))
+        self._axes = out
+
+    def merge_axes(self, new: dict[int, tuple[np.ndarray, np.ndarray]]) -> None:
+        """Append entries to the cache (oldest dropped beyond :attr:`AXES_PER_PAIR`)."""
+        self.set_axes(merge_axis_tables(self.axes(), new, self.AXES_PER_PAIR))
+
+    # ------------------------------------------------------------------------------------
+    @property
+    def n_pairs(self) -> int:
+        """Number of body pairs."""
+        return len(self.pairs)
+
+    def body_poses(self, q: np.ndarray) -> np.ndarray:
+        """``(n, n_bodies, 4, 4)``: link poses from FK, then identity for world bodies."""
+        T = self.kin.forward(np.asarray(q, dtype=np.float64).reshape(-1, self.kin.n_dof))
+        if self.n_world:
+            T = np.concatenate([T, np.broadcast_to(self._world_eye, (T.shape[0], self.n_world, 4, 4))], axis=1)
+        return T
+
+    def shape_poses(self, T: np.ndarray, shape_ids: np.ndarray) -> np.ndarray:
+        """World poses ``(n, k, 4, 4)`` of shapes ``shape_ids`` given body poses ``T``."""
+        org = np.zeros((len(shape_ids), 4, 4))
+        org[:, :3, :3] = self._OR[shape_ids]
+        org[:, :3, 3] = self._Ot[shape_ids]
+        org[:, 3, 3] = 1.0
+        return T[:, self.shape_body[shape_ids]] @ org
+
+    def shape_pairs_of(self, active: np.ndarray) -> np.ndarray:
+        """Shape-pair indices of the body pairs ``active``."""
+        return self._active_shape_pairs(np.asarray(active, dtype=np.int64))[0]
+
+    def _active_shape_pairs(self, active: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Indices into the shape-pair table of the active body pairs, and each one's active slot."""
+        starts, ends = self._sp_start[active], self._sp_start[active + 1]
+        lens = ends - starts
+        if lens.sum() == 0:
+            return np.zeros(0, np.int64), np.zeros(0, np.int64)
+        slot = np.repeat(np.arange(len(active)), lens)
+        offs = np.arange(lens.sum()) - np.repeat(np.cumsum(lens) - lens, lens)
+        return starts[slot] + offs, slot
+
+    # ------------------------------------------------------------------------------------
+    def evaluate(
+        self,
+        q: np.ndarray,
+        active: np.ndarray | None = None,
+        *,
+        want_bounds: bool = False,
+        any_only: bool = False,
+    ) -> tuple[np.ndarray, np.ndarray | None]:
+        """Collision status of the active pairs for every sample.
+
+        Args:
+            q: ``(n, n_dof)`` configurations.
+            active: ``(k,) int`` body-pair indices to evaluate (default: all).
+            want_bounds: Also return the narrow phase's distances per cell.
+            any_only: Stop each sample at its first colliding pair; returns ``(n,)`` bools.
+
+        Returns:
+            ``(hits, bounds)``: ``hits`` is ``(n, k) bool`` (``(n,)`` with ``any_only``);
+            ``bounds`` is ``(n, k) float``: the smallest distance [m] the narrow phase measured
+            (0 where colliding, inf where the prefilter cleared the pair), or None.
+        """
+        q = np.asarray(q, dtype=np.float64).reshape(-1, self.kin.n_dof)
+        n = q.shape[0]
+        self.last_new_axes = {}
+        active = np.arange(self.n_pairs) if active is None else np.asarray(active, dtype=np.int64)
+        k = len(active)
+        hits = np.zeros(n if any_only else (n, k), dtype=bool)
+        sp, slot = self._active_shape_pairs(active)
+        if n == 0 or len(sp) == 0:
+            return hits, (np.full((n, k), np.inf) if want_bounds else None)
+        T = self.body_poses(q)
+        R = T[:, :, :3, :3]
+        t = T[:, :, :3, 3]
+        a, b = self._spa[sp], self._spb[sp]
+        marg = self._sp_margin[sp]
+        # --- tier 2: bounding spheres, every cell ------------------------------------------
+        used, inv = np.unique(np.concatenate([a, b]), return_inverse=True)
+        ia, ib = inv[: len(a)], inv[len(a) :]
+        bu = self.shape_body[used]
+        cw = np.einsum("nsij,sj->nsi", R[:, bu], self._sc[used]) + t[:, bu]
+        d = cw[:, ia] - cw[:, ib]
+        dist2 = np.einsum("nki,nki->nk", d, d)
+        rsum = self._sr[a] + self._sr[b]
+        near = dist2 <= (rsum + marg) ** 2
+        G = np.full(dist2.shape, np.inf) if want_bounds else None
+        ni, ki = np.nonzero(near)
+        if len(ni) == 0:
+            return hits, (self._reduce_bounds(G, slot, k) if want_bounds else None)
+        # --- tier 3: oriented boxes (separating axis theorem) ------------------------------
+        sa, sb = a[ki], b[ki]
+        Ra_link, Rb_link = R[ni, self.shape_body[sa]], R[ni, self.shape_body[sb]]
+        ta_link, tb_link = t[ni, self.shape_body[sa]], t[ni, self.shape_body[sb]]
+        RA = Ra_link @ self._BR[sa]
+        RB = Rb_link @ self._BR[sb]
+        cA = np.einsum("mij,mj->mi", Ra_link, self._Bt[sa]) + ta_link
+        cB = np.einsum("mij,mj->mi", Rb_link, self._Bt[sb]) + tb_link
+        m_cell = marg[ki]
+        sep, _ = _obb_separated(RA, cA, self._bh[sa] + m_cell[:, None], RB, cB, self._bh[sb])
+        keep = ~sep
+        ni, ki, sa, sb = ni[keep], ki[keep], sa[keep], sb[keep]
+        if len(ni) == 0:
+            return hits, (self._reduce_bounds(G, slot, k) if want_bounds else None)
+        # --- relative pose of shape b in shape a's frame ---------------------------------
+        Ra_link, Rb_link = Ra_link[keep], Rb_link[keep]
+        SaR = Ra_link @ self._OR[sa]
+        SbR = Rb_link @ self._OR[sb]
+        Sat = np.einsum("mij,mj->mi", Ra_link, self._Ot[sa]) + ta_link[keep]
+        Sbt = np.einsum("mij,mj->mi", Rb_link, self._Ot[sb]) + tb_link[keep]
+        Rrel = np.ascontiguousarray(np.swapaxes(SaR, 1, 2) @ SbR)
+        trel = np.ascontiguousarray(np.einsum("mji,mj->mi", SaR, Sbt - Sat))
+        spg = sp[ki]  # global shape-pair index of each cell
+        # --- tier 4: cached separating axes ------------------------------------------------
+        if self._axes:
+            clear, _ = self._axis_test(spg, sb, Rrel, trel, marg[ki])
+            if clear.any():
+                keep = ~clear
+                ni, ki, sa, sb, spg = ni[keep], ki[keep], sa[keep], sb[keep], spg[keep]
+                Rrel, trel = Rrel[keep], trel[keep]
+        # --- tier 5: exact narrow phase -----------------------------------------------------
+        collect = self.learn or self.collect_axes
+        new_axes: dict[int, list] = {}
+        collide = self.backend.collide_rel
+        last_axis = self.backend.last_axis
+        geoms = self.geoms
+        slot_l = slot[ki].tolist()
+        ni_l, ki_l, sa_l, sb_l, spg_l = ni.tolist(), ki.tolist(), sa.tolist(), sb.tolist(), spg.tolist()
+        marg_l = marg[ki].tolist()
+        cap = self.AXES_PER_CALL
+        axis_ok = self._axis_ok
+        for c in range(len(ni_l)):
+            s, p = ni_l[c], slot_l[c]
+            if any_only:
+                if hits[s]:
+                    continue
+            elif hits[s, p]:
+                if G is not None:
+                    G[s, ki_l[c]] = 0.0
+                continue
+            hit, lb = collide(geoms[sa_l[c]], geoms[sb_l[c]], Rrel[c], trel[c], marg_l[c])
+            if hit:
+                if any_only:
+                    hits[s] = True
+                else:
+                    hits[s, p] = True
+                    if G is not None:
+                        G[s, ki_l[c]] = 0.0
+                continue
+            if G is not None:
+                G[s, ki_l[c]] = lb
+            if collect and axis_ok[sa_l[c]] and axis_ok[sb_l[c]]:
+                lst = new_axes.setdefault(spg_l[c], [])
+                if len(lst) < cap:
+                    u = last_axis()
+                    if u is not None:
+                        lst.append((c, u))
+        table = {}
+        for g, lst in new_axes.items():
+            idx = np.array([c for c, _ in lst])
+            table[g] = (self._keys(g, Rrel[idx], trel[idx]), np.array([u for _, u in lst]))
+        if self.learn and table:
+            self.merge_axes(table)
+        self.last_new_axes = table
+        return hits, (self._reduce_bounds(G, slot, k) if want_bounds else None)
+
+    def _keys(self, g: int, Rrel: np.ndarray, trel: np.ndarray) -> np.ndarray:
+        """``(m, 12)`` relative-pose features of cells of shape pair ``g``."""
+        r = self._reach[self._spb[g]]
+        return np.hstack([trel, Rrel.reshape(-1, 9) * r])
+
+    def _axis_test(
+        self, spg: np.ndarray, sb: np.ndarray, Rrel: np.ndarray, trel: np.ndarray, marg: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Tier 4 on ``m`` cells: ``(cleared (m,) bool, gap (m,) float lower bound on distance)``."""
+        m = len(spg)
+        clear = np.zeros(m, bool)
+        gap = np.full(m, -np.inf)
+        if m == 0:
+            return clear, gap
+        order = np.argsort(spg, kind="stable")
+        sorted_g = spg[order]
+        starts = np.flatnonzero(np.r_[True, sorted_g[1:] != sorted_g[:-1]])
+        ends = np.r_[starts[1:], m]
+        for st, en in zip(starts.tolist(), ends.tolist()):
+            g = int(sorted_g[st])
+            entry = self._axes.get(g)
+            if entry is None:
+                continue
+            K, U, hA = entry
+            idx = order[st:en]
+            keys = self._keys(g, Rrel[idx], trel[idx])
+            d2 = (keys * keys).sum(1)[:, None] - 2.0 * keys @ K.T + (K * K).sum(1)[None, :]
+            J = min(3, len(K))
+            nn = (
+                np.argpartition(d2, J - 1, axis=1)[:, :J]
+                if len(K) > J
+                else np.broadcast_to(np.arange(J), (len(idx), J))
+            )
+            u = U[nn]  # (mi, J, 3) in A's frame
+            v = -np.einsum("mji,mkj->mki", Rrel[idx], u)  # -R^T u: the direction in B's frame
+            hb = support(self.shapes[int(sb[idx[0]])], v.reshape(-1, 3)).reshape(len(idx), J)
+            gj = np.einsum("mkj,mj->mk", u, trel[idx]) - hA[nn] - hb
+            best = gj.max(axis=1)
+            gap[idx] = best
+            clear[idx] = best > marg[idx]
+        return clear, np.maximum(gap, 0.0)
+
+    @staticmethod
+    def _reduce_bounds(G: np.ndarray, slot: np.ndarray, k: int) -> np.ndarray:
+        """Per-sample, per-active-pair minimum over the pair's shape pairs: ``(n, k)``."""
+        out = np.full((G.shape[0], k), np.inf)
+        # shape pairs of one body pair are contiguous in ``slot``
+        starts = np.flatnonzero(np.r_[True, slot[1:] != slot[:-1]])
+        red = np.minimum.reduceat(G, starts, axis=1)
+        out[:, slot[starts]] = red
+        return out
+
+    def chunk_stats(self, q: np.ndarray, active: np.ndarray) -> ChunkStats:
+        """Counts, first hit and closest-approach bound per active pair over the batch ``q``."""
+        hits, bounds = self.evaluate(q, active, want_bounds=True)
+        count = hits.sum(axis=0).astype(np.int64)
+        first = np.where(count > 0, hits.argmax(axis=0), -1).astype(np.int64)
+        assert bounds is not None
+        mb = bounds.min(axis=0) if len(q) else np.full(len(active), np.inf)
+        mb = np.where(count > 0, 0.0, mb)
+        return ChunkStats(count, first, mb, self.last_new_axes)
+
+
+def _obb_separated(
+    RA: np.ndarray,
+    cA: np.ndarray,
+    eA: np.ndarray,
+    RB: np.ndarray,
+    cB: np.ndarray,
+    eB: np.ndarray,
+    *,
+    want_gap: bool = False,
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """Separating-axis test for ``m`` pairs of oriented boxes.
+
+    Args:
+        RA: ``(m, 3, 3)`` box A axes (columns) in the world.
+        cA: ``(m, 3)`` box A centres.
+        eA: ``(m, 3)`` box A half extents.
+        RB: Box B axes.
+        cB: Box B centres.
+        eB: Box B half extents.
+        want_gap: Also return the largest separation found along a tested axis.
+
+    Returns:
+        ``(separated (m,) bool, gap (m,) float or None)``; the gap [m] is a lower bound on the
+        boxes' distance when positive.
+    """
+    Rm = np.einsum("mji,mjk->mik", RA, RB)  # B's axes in A's frame
+    tt = np.einsum("mji,mj->mi", RA, cB - cA)  # B's centre in A's frame
+    AR = np.abs(Rm) + 1e-9  # robustness slack (Ericson): only ever makes the test more conservative
+    # A's face axes
+    s1 = np.abs(tt) - eA - np.einsum("mik,mk->mi", AR, eB)
+    # B's face axes
+    s2 = np.abs(np.einsum("mi,mik->mk", tt, Rm)) - np.einsum("mi,mik->mk", eA, AR) - eB
+    sep = (s1 > 0).any(axis=1) | (s2 > 0).any(axis=1)
+    best = np.maximum(s1.max(axis=1), s2.max(axis=1)) if want_gap else None
+    for i in range(3):
+        i1, i2 = (i + 1) % 3, (i + 2) % 3
+        for j in range(3):
+            j1, j2 = (j + 1) % 3, (j + 2) % 3
+            lhs = np.abs(tt[:, i2] * Rm[:, i1, j] - tt[:, i1] * Rm[:, i2, j])
+            rhs = (
+                eA[:, i1] * AR[:, i2, j]
+                + eA[:, i2] * AR[:, i1, j]
+                + eB[:, j1] * AR[:, i, j2]
+                + eB[:, j2] * AR[:, i, j1]
+            )
+            s = lhs - rhs
+            sep |= s > 0
+            if want_gap:
+                norm = np.sqrt(np.maximum(1.0 - Rm[:, i, j] ** 2, 0.0))
+                ok = norm > 1e-6  # near-parallel axes: the cross product is not a usable axis
+                best = np.where(ok, np.maximum(best, s / np.where(ok, norm, 1.0)), best)
+    return sep, best
+
+
+def merge_axis_tables(
+    old: dict[int, tuple[np.ndarray, np.ndarray]], new: dict[int, tuple[np.ndarray, np.ndarray]], cap: int
+) -> dict[int, tuple[np.ndarray, np.ndarray]]:
+    """Append ``new`` entries to ``old`` per shape pair, keeping the ``cap`` most recent."""
+    out = dict(old)
+    for g, (K, U) in new.items():
+        if g in out:
+            K = np.vstack([out[g][0], K])[-cap:]
+            U = np.vstack([out[g][1], U])[-cap:]
+        out[g] = (K[-cap:], U[-cap:])
+    return out

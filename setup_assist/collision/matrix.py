@@ -1,0 +1,508 @@
+"""The self-collision matrix (MoveIt's ``computeDefaultCollisions``), reproducible and fast.
+
+:func:`compute_collision_matrix` classifies every pair of links with collision geometry:
+
+* **Adjacent**: joined by a joint once geometry-less links are contracted (:mod:`.adjacency`).
+* **Default**: in collision in MoveIt's default state (0, or the midpoint when 0 is out of bounds).
+* **Always**: in more than ``floor(200 f)`` of a batch of 200 random samples (at most 199, so
+  ``f = 1.0`` means "in all 200"); batches repeat until one adds no new Always pair.
+* **Never**: not seen in collision in any random sample (the Always batches and the ``samples``
+  main samples). Its ``p_upper_95 = 1 - 0.05**(1/N)`` bounds, at 95 % confidence, the chance
+  that a uniformly random configuration puts the pair in collision.
+* ``None``: seen colliding sometimes; the pair stays enabled.
+
+Determinism: the main samples are cut into fixed chunks (:data:`CHUNK`) grouped into rounds of
+2, 2, 4, 8, ... chunks; each chunk's samples come from ``(seed, chunk)`` and each chunk checks the
+pairs not yet seen colliding *before its round*. None of this depends on ``jobs``, so the result
+(counts, witnesses, bounds) is identical for any number of worker processes. Dropping pairs
+already seen colliding does not change any classification.
+
+Statistics per pair: ``samples`` counts the random samples in which the pair was checked
+(a pair stops being checked from the round after it was first seen colliding) and
+``collisions`` those in which it collided. Default pairs are checked only in the default state
+(0 random samples, its witness is the default state); Adjacent pairs are never checked.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import os
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from itertools import combinations
+from typing import Any
+
+import numpy as np
+
+from setup_assist.collision.adjacency import adjacent_pairs
+from setup_assist.collision.backends import BACKENDS, CONTACT_TOLERANCE, make_backend
+from setup_assist.collision.engine import ChunkStats, Engine, merge_axis_tables
+from setup_assist.collision.sampling import PHASE_ALWAYS, PHASE_MAIN, sample_batch
+from setup_assist.collision.shapes import GEOMETRY_MODES, CollisionSetupError, robot_shapes
+from setup_assist.errors import Diagnostic
+from setup_assist.model.kinematics import Kinematics
+from setup_assist.model.types import RobotModel
+
+log = logging.getLogger(__name__)
+
+#: Samples per Always batch (MoveIt's ``SMALL_TRIAL_COUNT``).
+ALWAYS_BATCH = 200
+#: Samples per main-phase chunk (fixed: results must not depend on the number of processes).
+CHUNK = 1000
+REASONS = ("Adjacent", "Default", "Always", "Never")
+
+
+@dataclass(frozen=True, slots=True)
+class CollisionOptions:
+    """Options of :func:`compute_collision_matrix`.
+
+    Attributes:
+        samples: Main-phase random samples (MoveIt's ``--trials``), ``>= 0``.
+        seed: Seed of every random sample; same inputs + seed give the same matrix.
+        min_collision_fraction: ``f`` in (0, 1]: Always needs more than ``floor(200 f)`` hits
+            in a batch of 200 (capped at 199).
+        geometry: ``hull`` (default), ``mesh`` or ``decomposed``.
+        backend: ``coal`` (default) or ``fcl``.
+        jobs: Worker processes; None = every available core.
+        decomposition: For ``decomposed``: the decomposition result (``.pieces``).
+    """
+
+    samples: int = 100_000
+    seed: int = 0
+    min_collision_fraction: float = 0.95
+    geometry: str = "hull"
+    backend: str = "coal"
+    jobs: int | None = None
+    decomposition: Any = field(default=None, compare=False)
+
+    def __post_init__(self) -> None:
+        if int(self.samples) < 0:
+            raise CollisionSetupError(f"samples must be >= 0, got {self.samples}")
+        if int(self.seed) < 0:
+            raise CollisionSetupError(f"seed must be >= 0, got {self.seed}")
+        f = float(self.min_collision_fraction)
+        if not (0.0 < f <= 1.0):
+            raise CollisionSetupError(f"min-collision-fraction must be in (0, 1], got {self.min_collision_fraction}")
+        if self.geometry not in GEOMETRY_MODES:
+            raise CollisionSetupError(
+                f"unknown geometry mode '{self.geometry}'; choose one of {', '.join(GEOMETRY_MODES)}"
+            )
+        if self.backend not in BACKENDS:
+            raise CollisionSetupError(f"unknown backend '{self.backend}'; choose one of {', '.join(BACKENDS)}")
+        if self.jobs is not None and int(self.jobs) < 1:
+            raise CollisionSetupError(f"jobs must be >= 1, got {self.jobs}")
+
+    @property
+    def always_limit(self) -> int:
+        """A pair is Always when its hits in one batch exceed this (``floor(200 f)``, at most 199)."""
+        return min(int(math.floor(ALWAYS_BATCH * float(self.min_collision_fraction) + 1e-9)), ALWAYS_BATCH - 1)
+
+
+@dataclass(frozen=True, slots=True)
+class PairResult:
+    """The verdict and statistics of one link pair.
+
+    Attributes:
+        link1: First link (``link1 < link2``).
+        link2: Second link.
+        reason: ``Adjacent``, ``Default``, ``Always``, ``Never``, or None (stays enabled).
+        collisions: Random samples in which the pair collided.
+        samples: Random samples in which the pair was checked.
+        p_upper_95: For Never: 95 % upper bound on the collision probability, ``1 - 0.05**(1/samples)``.
+        min_distance: For Never: the smallest distance [m] the narrow phase measured (samples the
+            prefilter could not clear); None when every sample was cleared cheaply (never close).
+        witness: For pairs seen colliding: ``((joint, value), ...)`` of one colliding configuration.
+    """
+
+    link1: str
+    link2: str
+    reason: str | None
+    collisions: int
+    samples: int
+    p_upper_95: float | None = None
+    min_distance: float | None = None
+    witness: tuple[tuple[str, float], ...] | None = None
+
+    @property
+    def disabled(self) -> bool:
+        """Whether the pair gets a ``disable_collisions`` entry."""
+        return self.reason is not None
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON form (keys of the issue's report format)."""
+        d: dict[str, Any] = {
+            "link1": self.link1,
+            "link2": self.link2,
+            "reason": self.reason,
+            "collisions": self.collisions,
+            "samples": self.samples,
+        }
+        if self.p_upper_95 is not None:
+            d["p_upper_95"] = self.p_upper_95
+        if self.min_distance is not None:
+            d["min_distance"] = self.min_distance
+        if self.witness is not None:
+            d["witness"] = dict(self.witness)
+        return d
+
+
+@dataclass(frozen=True)
+class CollisionMatrix:
+    """Result of :func:`compute_collision_matrix`.
+
+    Attributes:
+        robot: URDF robot name.
+        links: Links with collision geometry (sorted).
+        pairs: Every pair of them, sorted by ``(link1, link2)``.
+        samples: Main-phase samples requested.
+        always_samples: Random samples drawn by the Always batches.
+        seed: The seed.
+        geometry: Geometry mode used.
+        backend: Narrow-phase backend used.
+        min_collision_fraction: ``f`` of the Always test.
+        contact_tolerance: Distance [m] below which shapes count as colliding.
+        elapsed_s: Wall time of the computation [s] (the only field that varies between runs).
+        diagnostics: Non-fatal findings.
+    """
+
+    robot: str
+    links: tuple[str, ...]
+    pairs: tuple[PairResult, ...]
+    samples: int
+    always_samples: int
+    seed: int
+    geometry: str
+    backend: str
+    min_collision_fraction: float
+    contact_tolerance: float
+    elapsed_s: float
+    diagnostics: tuple[Diagnostic, ...] = ()
+
+    def pair(self, a: str, b: str) -> PairResult:
+        """The result for links ``a`` and ``b`` (either order; KeyError if not a pair)."""
+        key = (a, b) if a < b else (b, a)
+        for p in self.pairs:
+            if (p.link1, p.link2) == key:
+                return p
+        raise KeyError(key)
+
+    @property
+    def disabled(self) -> tuple[tuple[str, str, str], ...]:
+        """``(link1, link2, reason)`` of every disabled pair, sorted."""
+        return tuple((p.link1, p.link2, p.reason) for p in self.pairs if p.reason is not None)
+
+    def counts(self) -> dict[str, int]:
+        """Number of pairs per reason (``enabled`` for the rest)."""
+        out = {r: 0 for r in REASONS}
+        out["enabled"] = 0
+        for p in self.pairs:
+            out[p.reason or "enabled"] += 1
+        return out
+
+    def to_json(self) -> dict[str, Any]:
+        """The JSON report: ``samples``, ``seed``, ``geometry``, ``backend``, ``elapsed_s``, ``pairs``, ..."""
+        return {
+            "robot": self.robot,
+            "links": list(self.links),
+            "samples": self.samples,
+            "always_samples": self.always_samples,
+            "seed": self.seed,
+            "geometry": self.geometry,
+            "backend": self.backend,
+            "min_collision_fraction": self.min_collision_fraction,
+            "contact_tolerance": self.contact_tolerance,
+            "elapsed_s": round(self.elapsed_s, 3),
+            "counts": self.counts(),
+            "pairs": [p.to_dict() for p in self.pairs],
+            "diagnostics": [d.to_dict() for d in self.diagnostics],
+        }
+
+
+def p_upper_95(n: int) -> float:
+    """95 % upper confidence bound on a probability after ``n`` trials with zero hits (exact binomial)."""
+    return 1.0 if n <= 0 else float(1.0 - 0.05 ** (1.0 / n))
+
+
+# ---------------------------------------------------------------------------------------------
+# worker side (module globals: set in the parent before forking)
+
+_W: dict[str, Any] = {}
+
+
+def _run_task(task: tuple) -> tuple[ChunkStats, np.ndarray]:
+    """Evaluate one batch slice ``(phase, index, lo, hi, active, axes)`` → stats and witness rows."""
+    phase, index, lo, hi, active, axes = task
+    eng: Engine = _W["engine"]
+    eng.set_axes(axes)
+    eng.collect_axes = phase == PHASE_MAIN
+    n = ALWAYS_BATCH if phase == PHASE_ALWAYS else hi - lo
+    q = sample_batch(_W["bounds"], n, _W["seed"], phase, index)
+    if phase == PHASE_ALWAYS:
+        q = q[lo:hi]
+    st = eng.chunk_stats(q, active)
+    rows = q[np.clip(st.first, 0, None)] if len(q) else np.zeros((len(active), len(_W["bounds"])))
+    if phase == PHASE_ALWAYS and lo:
+        st = ChunkStats(st.collisions, np.where(st.first >= 0, st.first + lo, -1), st.min_bound)
+    return st, rows
+
+
+class _Runner:
+    """Runs batch slices inline (jobs = 1) or in forked worker processes."""
+
+    def __init__(self, jobs: int) -> None:
+        self.jobs = jobs
+        self.pool = None
+        if jobs > 1:
+            import multiprocessing as mp
+
+            self.pool = mp.get_context("fork").Pool(jobs)
+
+    def map(self, tasks: list) -> list:
+        if self.pool is None or len(tasks) == 1:
+            return [_run_task(t) for t in tasks]
+        return self.pool.map(_run_task, tasks, chunksize=1)
+
+    def close(self) -> None:
+        if self.pool is not None:
+            self.pool.terminate()
+            self.pool.join()
+            self.pool = None
+
+
+def default_jobs() -> int:
+    """Every core this process may use."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def _rounds(n_chunks: int) -> list[range]:
+    """Chunk index ranges of the rounds: 2, 2, 4, 8, ... chunks."""
+    out, start, size = [], 0, 2
+    first = True
+    while start < n_chunks:
+        out.append(range(start, min(start + size, n_chunks)))
+        start += size
+        if not first:
+            size *= 2
+        first = False
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+
+
+def compute_collision_matrix(
+    model: RobotModel,
+    options: CollisionOptions | None = None,
+    on_progress: Callable[[int, int], None] | None = None,
+) -> CollisionMatrix:
+    """Classify every pair of links with collision geometry (MoveIt's ACM semantics).
+
+    Args:
+        model: The robot (meshes loaded).
+        options: Samples, seed, geometry, backend, jobs, ...
+        on_progress: ``callback(done_samples, total_samples)``, called from this process.
+
+    Returns:
+        The frozen :class:`CollisionMatrix`.
+
+    Raises:
+        CollisionSetupError: bad options, missing decomposition, unavailable backend.
+    """
+    opts = options or CollisionOptions()
+    t0 = time.perf_counter()
+    diags: list[Diagnostic] = []
+    shapes, fallbacks = robot_shapes(model, opts.geometry, opts.decomposition)
+    if fallbacks:
+        diags.append(
+            Diagnostic(
+                "warning",
+                "decomposition-missing",
+                f"{len(fallbacks)} mesh element(s) have no convex pieces in the decomposition and use their "
+                f"convex hull: {', '.join(fallbacks[:8])}{' ...' if len(fallbacks) > 8 else ''}",
+            )
+        )
+    links = tuple(sorted({s.body for s in shapes}))
+    missing = sorted(set(model.collision_links) - set(links))
+    if missing:
+        diags.append(
+            Diagnostic(
+                "warning",
+                "link-no-shapes",
+                f"links with collision elements but no usable geometry: {', '.join(missing)}",
+            )
+        )
+    names = list(links)
+    pairs = list(combinations(names, 2))  # sorted: names sorted, so (a, b) with a < b in order
+    adjacent = adjacent_pairs(model)
+    kin = Kinematics.from_model(model)
+    link_idx = {n: i for i, n in enumerate(kin.link_names)}
+    engine = Engine(
+        kin,
+        shapes,
+        np.array([link_idx[s.body] for s in shapes], dtype=np.int64),
+        np.array([(link_idx[a], link_idx[b]) for a, b in pairs], dtype=np.int64).reshape(-1, 2),
+        np.full(len(pairs), CONTACT_TOLERANCE),
+        make_backend(opts.backend),
+    )
+    P = len(pairs)
+    reason: list[str | None] = [("Adjacent" if p in adjacent else None) for p in pairs]
+    collisions = np.zeros(P, np.int64)
+    checked = np.zeros(P, np.int64)
+    min_bound = np.full(P, np.inf)
+    witness: list[np.ndarray | None] = [None] * P
+    seen = np.zeros(P, bool)
+    bounds = model.bounds
+
+    # Default: MoveIt's default state
+    q0 = model.default_configuration()
+    cand = np.array([i for i in range(P) if reason[i] is None], dtype=np.int64)
+    if len(cand):
+        hits, _ = engine.evaluate(q0[None, :], cand)
+        for i in cand[hits[0]]:
+            reason[i] = "Default"
+            witness[i] = q0.copy()
+
+    jobs = int(opts.jobs) if opts.jobs else default_jobs()
+    n_chunks = (opts.samples + CHUNK - 1) // CHUNK
+    jobs = max(1, min(jobs, max(n_chunks, 1)))
+    _W.update(engine=engine, bounds=bounds, seed=int(opts.seed))
+    total = opts.samples + ALWAYS_BATCH
+    done = 0
+    runner = _Runner(jobs)
+    always_samples = 0
+    try:
+        # Always: batches of 200 until one adds no new Always pair
+        limit = opts.always_limit
+        batch = 0
+        while True:
+            active = np.array([i for i in range(P) if reason[i] is None], dtype=np.int64)
+            if len(active) == 0:
+                break
+            parts = min(runner.jobs, ALWAYS_BATCH)
+            edges = np.linspace(0, ALWAYS_BATCH, parts + 1).astype(int)
+            tasks = [(PHASE_ALWAYS, batch, int(edges[k]), int(edges[k + 1]), active, {}) for k in range(parts)]
+            st, rows = _merge(runner.map(tasks), len(active))
+            always_samples += ALWAYS_BATCH
+            _accumulate(active, st, rows, ALWAYS_BATCH, collisions, checked, min_bound, witness, seen)
+            new = active[st.collisions > limit]
+            for i in new:
+                reason[i] = "Always"
+            batch += 1
+            done += ALWAYS_BATCH
+            if on_progress:
+                on_progress(min(done, total), max(total, done))
+            if len(new) == 0:
+                break
+        total = opts.samples + always_samples
+        # Never: main samples, chunked; active set and axis cache fixed per round
+        axes: dict = {}
+        for rnd in _rounds(n_chunks):
+            active = np.array([i for i in range(P) if reason[i] is None and not seen[i]], dtype=np.int64)
+            if len(active) == 0:
+                break
+            live = set(engine.shape_pairs_of(active).tolist())
+            axes = {g: v for g, v in axes.items() if g in live}
+            tasks = []
+            for c in rnd:
+                lo = c * CHUNK
+                hi = min(lo + CHUNK, opts.samples)
+                tasks.append((PHASE_MAIN, c, lo, hi, active, axes))
+            for (_, _c, lo, hi, _, _), (st, rows) in zip(tasks, runner.map(tasks)):
+                _accumulate(active, st, rows, hi - lo, collisions, checked, min_bound, witness, seen)
+                axes = merge_axis_tables(axes, st.axes, Engine.AXES_PER_PAIR)
+                done += hi - lo
+            if on_progress:
+                on_progress(done, total)
+    finally:
+        runner.close()
+        _W.clear()
+    if on_progress:
+        on_progress(total, total)
+
+    out: list[PairResult] = []
+    joint_names = model.active_joint_names
+    for i, (a, b) in enumerate(pairs):
+        r = reason[i]
+        if r is None and not seen[i]:
+            r = "Never"
+        w = witness[i]
+        out.append(
+            PairResult(
+                link1=a,
+                link2=b,
+                reason=r,
+                collisions=int(collisions[i]),
+                samples=int(checked[i]),
+                p_upper_95=float(f"{p_upper_95(int(checked[i])):.6g}") if r == "Never" else None,
+                min_distance=(round(float(min_bound[i]), 6) if r == "Never" and np.isfinite(min_bound[i]) else None),
+                witness=tuple((j, float(v)) for j, v in zip(joint_names, w)) if w is not None else None,
+            )
+        )
+    if opts.samples < 1000:
+        diags.append(
+            Diagnostic(
+                "warning",
+                "few-samples",
+                f"only {opts.samples} main samples: a Never pair is only known to collide in less than "
+                f"{p_upper_95(opts.samples + always_samples):.1%} of configurations (95 % confidence); "
+                "use 10,000-100,000 samples for a configuration you ship",
+            )
+        )
+    return CollisionMatrix(
+        robot=model.name,
+        links=links,
+        pairs=tuple(out),
+        samples=int(opts.samples),
+        always_samples=always_samples,
+        seed=int(opts.seed),
+        geometry=opts.geometry,
+        backend=opts.backend,
+        min_collision_fraction=float(opts.min_collision_fraction),
+        contact_tolerance=CONTACT_TOLERANCE,
+        elapsed_s=time.perf_counter() - t0,
+        diagnostics=tuple(diags),
+    )
+
+
+def _merge(results: list[tuple[ChunkStats, np.ndarray]], k: int) -> tuple[ChunkStats, np.ndarray]:
+    """Combine slices of one Always batch (sums, earliest hit, minimum bound)."""
+    if len(results) == 1:
+        return results[0]
+    count = np.zeros(k, np.int64)
+    first = np.full(k, -1, np.int64)
+    mb = np.full(k, np.inf)
+    rows = results[0][1].copy()
+    for st, r in results:
+        count += st.collisions
+        mb = np.minimum(mb, st.min_bound)
+        take = (st.first >= 0) & (first < 0)
+        first[take] = st.first[take]
+        rows[take] = r[take]
+    return ChunkStats(count, first, mb), rows
+
+
+def _accumulate(
+    active: np.ndarray,
+    st: ChunkStats,
+    rows: np.ndarray,
+    n: int,
+    collisions: np.ndarray,
+    checked: np.ndarray,
+    min_bound: np.ndarray,
+    witness: list,
+    seen: np.ndarray,
+) -> None:
+    """Fold one batch's stats into the per-pair totals (batches arrive in sample order)."""
+    collisions[active] += st.collisions
+    checked[active] += n
+    np.minimum.at(min_bound, active, st.min_bound)
+    for k in np.flatnonzero(st.first >= 0):
+        i = active[k]
+        if witness[i] is None:
+            witness[i] = np.array(rows[k])
+    seen[active[st.collisions > 0]] = True

@@ -1,0 +1,252 @@
+"""``setup-assist collisions``: compute the self-collision matrix (the SRDF's disable_collisions)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from setup_assist.commands._common import add_model_arguments, emit_json, load_robot_from_args, show_progress
+
+NAME = "collisions"
+HELP = "sample configurations and classify link pairs Adjacent/Default/Always/Never (MoveIt's ACM), write the SRDF"
+EXAMPLES = """\
+  setup-assist collisions robots/demo_arm/urdf/demo_arm.urdf.xacro                 # summary table
+  setup-assist collisions robot.urdf -o config/robot.srdf --samples 100000 --seed 1   # minimal SRDF (ACM only)
+  setup-assist collisions robot.urdf --srdf config/robot.srdf -o config/robot.srdf    # update the ACM in place
+  setup-assist collisions robot.urdf --json report.json --geometry mesh --backend fcl --jobs 2
+  setup-assist collisions robot.urdf --geometry decomposed --decomposition-dir build/decomposed -o robot.srdf
+"""
+
+
+def _nonneg_int(s: str) -> int:
+    v = int(s)
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {s}")
+    return v
+
+
+def _pos_int(s: str) -> int:
+    v = int(s)
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {s}")
+    return v
+
+
+def _fraction(s: str) -> float:
+    v = float(s)
+    if not (0.0 < v <= 1.0):
+        raise argparse.ArgumentTypeError(f"must be in (0, 1], got {s}")
+    return v
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Register ``collisions``' options."""
+    add_model_arguments(parser)
+    io = parser.add_argument_group("SRDF")
+    io.add_argument(
+        "--srdf", metavar="IN.srdf", help="existing SRDF: its ACM is replaced, everything else kept (User entries too)"
+    )
+    io.add_argument(
+        "-o",
+        "--output",
+        metavar="OUT.srdf",
+        help="write the SRDF here (may equal --srdf); without --srdf: an SRDF with only the ACM",
+    )
+    io.add_argument(
+        "--json", metavar="REPORT.json", help="write the per-pair report as JSON ('-' for stdout, no table)"
+    )
+    s = parser.add_argument_group("sampling")
+    s.add_argument(
+        "--samples", type=_nonneg_int, default=100_000, metavar="N", help="random samples for Never (default 100000)"
+    )
+    s.add_argument(
+        "--seed", type=_nonneg_int, default=0, metavar="S", help="random seed (default 0); same seed, same output"
+    )
+    s.add_argument(
+        "--min-collision-fraction",
+        type=_fraction,
+        default=0.95,
+        metavar="F",
+        help="Always = collides in more than floor(200 F) of a batch of 200 (default 0.95; 1.0 = all 200)",
+    )
+    s.add_argument(
+        "--jobs", "-j", type=_pos_int, default=None, metavar="J", help="worker processes (default: all cores)"
+    )
+    g = parser.add_argument_group("geometry")
+    g.add_argument(
+        "--geometry",
+        choices=("hull", "mesh", "decomposed"),
+        default="hull",
+        help="hull: convex hull per mesh (default; conservative); mesh: triangles as MoveIt; decomposed: convex pieces",
+    )
+    g.add_argument(
+        "--decomposition-dir", metavar="DIR", help="output of 'setup-assist decompose' (for --geometry decomposed)"
+    )
+    g.add_argument("--backend", choices=("coal", "fcl"), default="coal", help="collision library (default coal)")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Compute, then print / write; exit 0 on success."""
+    from setup_assist.collision import CollisionOptions, compute_collision_matrix
+    from setup_assist.errors import UsageError
+    from setup_assist.progress import progress_bar
+
+    if args.geometry == "decomposed" and not args.decomposition_dir:
+        raise UsageError(
+            "--geometry decomposed needs --decomposition-dir DIR (from 'setup-assist decompose ROBOT -o DIR')"
+        )
+    if args.decomposition_dir and args.geometry != "decomposed":
+        raise UsageError("--decomposition-dir is only used with --geometry decomposed")
+    model = load_robot_from_args(args)
+    srdf_text, srdf_diags = None, []
+    if args.srdf:
+        srdf_text, srdf_diags = check_srdf(args.srdf, model)
+    decomposition = None
+    if args.geometry == "decomposed":
+        decomposition = _load_decomposition(args.decomposition_dir, model)
+    opts = CollisionOptions(
+        samples=args.samples,
+        seed=args.seed,
+        min_collision_fraction=args.min_collision_fraction,
+        geometry=args.geometry,
+        backend=args.backend,
+        jobs=args.jobs,
+        decomposition=decomposition,
+    )
+    with progress_bar("collision samples", enabled=show_progress(args), unit="sample") as cb:
+        cm = compute_collision_matrix(model, opts, on_progress=cb)
+    diags = list(srdf_diags) + list(cm.diagnostics)
+    for d in diags:
+        print(str(d), file=sys.stderr)
+    if args.output:
+        from setup_assist.fileio import write_text_atomic
+        from setup_assist.srdf import render_minimal_srdf, update_disabled_collisions
+
+        pairs = srdf_pairs(cm)
+        if srdf_text is not None:
+            text = update_disabled_collisions(srdf_text, pairs, keep_user=True)
+        else:
+            text = render_minimal_srdf(model.name, pairs)
+        write_text_atomic(args.output, text)
+    if args.json:
+        report = cm.to_json()
+        report["diagnostics"] = [d.to_dict() for d in diags]
+        emit_json(report, args.json)
+    if not args.quiet and args.json != "-":
+        sys.stdout.write(format_summary(cm, output=args.output))
+    return 0
+
+
+def _load_decomposition(directory: str, model):
+    try:
+        from setup_assist.geometry import load_decomposition  # type: ignore[attr-defined]
+    except ImportError:
+        try:
+            from setup_assist.geometry.export import load_decomposition
+        except ImportError as e:
+            from setup_assist.collision import CollisionSetupError
+
+            raise CollisionSetupError(
+                "this installation has no decomposition stage (setup_assist.geometry.load_decomposition)"
+            ) from e
+    return load_decomposition(directory, model)
+
+
+def check_srdf(path: str, model) -> tuple[str, list]:
+    """Read an input SRDF and check it against ``model``.
+
+    Returns:
+        ``(text, diagnostics)``: the SRDF text, with User entries naming unknown links removed
+        (each one reported), and the findings.
+
+    Raises:
+        SrdfError: unreadable or malformed SRDF, or an SRDF of another robot.
+    """
+    from pathlib import Path
+
+    from setup_assist.errors import Diagnostic, SrdfError
+    from setup_assist.srdf import parse_srdf, remove_disabled_pairs
+
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except OSError as e:
+        raise SrdfError(f"cannot read SRDF: {e.strerror or e}", path=path) from e
+    srdf = parse_srdf(path, text=text)
+    if srdf.robot_name != model.name:
+        raise SrdfError(
+            f"this SRDF is for robot '{srdf.robot_name}' but the URDF is robot '{model.name}'; "
+            "pass the SRDF of this robot (or omit --srdf to write a new one with -o)",
+            path=path,
+        )
+    diags, drop = [], []
+    geo = set(model.collision_links)
+    for d in srdf.disabled:
+        bad = [x for x in (d.link1, d.link2) if not model.has_link(x)]
+        if bad:
+            drop.append(d.key)
+            diags.append(
+                Diagnostic(
+                    "warning",
+                    "srdf-unknown-link",
+                    f"disable_collisions names unknown link(s) {', '.join(repr(b) for b in bad)}; "
+                    "the entry is dropped from the output",
+                    path,
+                    d.line,
+                )
+            )
+        elif (d.link1 not in geo or d.link2 not in geo) and d.reason in (None, "", "User"):
+            diags.append(
+                Diagnostic(
+                    "info",
+                    "srdf-no-geometry",
+                    f"disable_collisions {d.link1}/{d.link2}: a link has no collision geometry, the entry has no effect",
+                    path,
+                    d.line,
+                )
+            )
+    if drop:
+        text = remove_disabled_pairs(text, drop)
+    return text, diags
+
+
+def srdf_pairs(cm) -> list:
+    """The matrix's disabled pairs as SRDF entries (sorted, reasons written)."""
+    from setup_assist.srdf import DisabledPair
+
+    return [DisabledPair(a, b, r) for a, b, r in cm.disabled]
+
+
+def format_summary(cm, *, output: str | None = None) -> str:
+    """Human-readable summary: header, counts per reason, one row per pair."""
+    c = cm.counts()
+    n_total = cm.samples + cm.always_samples
+    lines = [
+        f"{cm.robot}: {len(cm.links)} links with collision geometry, {len(cm.pairs)} pairs; "
+        f"{cm.samples} samples + {cm.always_samples} for Always, seed {cm.seed}, "
+        f"geometry {cm.geometry}, backend {cm.backend}, {cm.elapsed_s:.2f} s",
+        "  "
+        + "  ".join(f"{k} {c[k]}" for k in ("Adjacent", "Default", "Always", "Never"))
+        + f"  enabled {c['enabled']}",
+        "",
+    ]
+    w1 = max([len("link1")] + [len(p.link1) for p in cm.pairs])
+    w2 = max([len("link2")] + [len(p.link2) for p in cm.pairs])
+    lines.append(f"{'link1':<{w1}}  {'link2':<{w2}}  {'reason':<8}  {'collided':>17}  note")
+    for p in cm.pairs:
+        hits = f"{p.collisions}/{p.samples}" if p.samples else "-"
+        note = ""
+        if p.reason == "Never":
+            note = f"p<{p.p_upper_95:.2g}"
+            if p.min_distance is not None:
+                note += f", closest seen {p.min_distance * 1000:.1f} mm"
+        elif p.reason == "Default":
+            note = "in collision at the default state"
+        lines.append(f"{p.link1:<{w1}}  {p.link2:<{w2}}  {p.reason or '-':<8}  {hits:>17}  {note}".rstrip())
+    lines.append("")
+    lines.append(
+        f"Never: not seen colliding in {n_total} samples; p = 95 % upper bound on the chance a random "
+        "configuration collides. '-' = stays enabled (checked at run time)."
+    )
+    if output:
+        lines.append(f"wrote {output}")
+    return "\n".join(lines) + "\n"
