@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any
 
 from setup_assist.emit.semantics import KDL, Semantics
@@ -131,10 +132,49 @@ class PackageInputs:
         """``config/<robot>.srdf``."""
         return f"config/{self.robot_name}.srdf"
 
+    @cached_property
+    def urdf_interfaces(self) -> dict[str, tuple[tuple[str, ...], tuple[str, ...]]]:
+        """``{joint: (command, state)}`` interfaces of the URDF's own ``<ros2_control>`` tags."""
+        return urdf_ros2_control(self.model)
+
     @property
     def passive(self) -> frozenset[str]:
         """Passive joint names."""
         return frozenset(p.name for p in self.srdf.passive_joints)
+
+
+def urdf_ros2_control(model: RobotModel) -> dict[str, tuple[tuple[str, ...], tuple[str, ...]]]:
+    """Joints that already have a ``<ros2_control>`` entry in the URDF, with their interfaces.
+
+    MoveIt's assistant leaves those joints alone (no fake-hardware entry: a joint must belong to
+    one hardware system only) and takes their controller interfaces from these tags.
+    """
+    from lxml import etree
+
+    try:
+        root = etree.fromstring(model.urdf_xml.encode("utf-8"))
+    except etree.XMLSyntaxError:
+        return {}
+    out: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {}
+    for rc in root.findall("ros2_control"):
+        for j in rc.findall("joint"):
+            name = j.get("name")
+            if name:
+                cmd = tuple(x.get("name") for x in j.findall("command_interface") if x.get("name"))
+                st = tuple(x.get("name") for x in j.findall("state_interface") if x.get("name"))
+                out[name] = (cmd, st)
+    return out
+
+
+def _interfaces(inp: PackageInputs, joints: tuple[str, ...]) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """Union of the joints' interfaces: the URDF's tags where present, else MSA's defaults."""
+    cmd: list[str] = []
+    st: list[str] = []
+    for j in joints:
+        c, s = inp.urdf_interfaces.get(j, (COMMAND_INTERFACES, STATE_INTERFACES))
+        cmd += [x for x in c if x not in cmd]
+        st += [x for x in s if x not in st]
+    return tuple(cmd), tuple(st)
 
 
 def default_package_name(robot_name: str) -> str:
@@ -434,8 +474,7 @@ def controllers(inp: PackageInputs) -> tuple[ControllerInfo, ...]:
                     g.variables,
                     "gripper_cmd",
                     True,
-                    COMMAND_INTERFACES,
-                    STATE_INTERFACES,
+                    *_interfaces(inp, g.variables),
                 )
             else:
                 out[f"{name}_controller"] = ControllerInfo(
@@ -445,8 +484,7 @@ def controllers(inp: PackageInputs) -> tuple[ControllerInfo, ...]:
                     g.variables,
                     "follow_joint_trajectory",
                     True,
-                    COMMAND_INTERFACES,
-                    STATE_INTERFACES,
+                    *_interfaces(inp, g.variables),
                 )
     for c in spec.controllers:
         info = _spec_controller(inp, c)
@@ -498,8 +536,8 @@ def _spec_controller(inp: PackageInputs, c: ControllerSpec) -> ControllerInfo:
         tuple(joints),
         ns,
         c.default,
-        c.command_interfaces or COMMAND_INTERFACES,
-        c.state_interfaces or STATE_INTERFACES,
+        c.command_interfaces or _interfaces(inp, tuple(joints))[0],
+        c.state_interfaces or _interfaces(inp, tuple(joints))[1],
     )
 
 
@@ -528,9 +566,10 @@ def ros2_controllers_context(inp: PackageInputs) -> dict[str, Any]:
 def control_joints(inp: PackageInputs) -> list[dict[str, Any]]:
     """Joints of ``<robot>.ros2_control.xacro``: group joints in MSA's order, then mimic joints.
 
-    Interfaces are the union over the controllers that drive a joint (MSA: default position /
-    position+velocity). Mimic joints get state interfaces only (and on Humble the ``mimic``
-    parameters mock_components needs).
+    Joints the URDF already puts in a ``<ros2_control>`` tag are left out (as MSA does).
+    Interfaces are the union over the controllers that drive a joint (MSA's defaults: position
+    / position+velocity). Mimic joints get state interfaces only (and on Humble the ``mimic``
+    parameters mock_components needs), so joint_state_broadcaster publishes them.
     """
     seen: list[str] = []
     for g in inp.semantics.groups.values():
@@ -543,13 +582,16 @@ def control_joints(inp: PackageInputs) -> list[dict[str, Any]]:
             cmd, st = ifaces.setdefault(j, ([], []))
             cmd += [x for x in c.command_interfaces if x not in cmd]
             st += [x for x in c.state_interfaces if x not in st]
+    tagged = inp.urdf_interfaces
     out = []
     for j in seen:
+        if j in tagged:
+            continue
         cmd, st = ifaces.get(j, (list(COMMAND_INTERFACES), list(STATE_INTERFACES)))
         out.append({"name": j, "command": cmd, "state": st, "mimic": None})
     members = {j for g in inp.semantics.groups.values() for j in g.joints}
     for j in inp.model.mimic_joints:
-        if j.name in members and j.mimic is not None and j.mimic.joint in seen:
+        if j.name in members and j.name not in tagged and j.mimic is not None and j.mimic.joint in seen:
             out.append(
                 {
                     "name": j.name,
@@ -671,6 +713,7 @@ def setup_assistant_context(inp: PackageInputs) -> dict[str, Any]:
         "author_name": yaml_scalar(spec.author_name or "setup_assist user"),
         "author_email": yaml_scalar(spec.author_email or "user@example.com"),
         "timestamp": int(inp.timestamp),
+        "control_xacro": bool(control_joints(inp)),
         "command_interfaces": COMMAND_INTERFACES,
         "state_interfaces": STATE_INTERFACES,
     }

@@ -322,6 +322,7 @@ def generate_package(
     timestamp = _timestamp(options, previous, inputs_fp)
     inputs = PackageInputs(model, sem, srdf, spec, distro, package_name, urdf, timestamp, initial)
     files = render_config(inputs)
+    diags += _package_diagnostics(model, inputs)
 
     manifest = {
         "format": MANIFEST_FORMAT,
@@ -342,6 +343,34 @@ def generate_package(
     return GenerateResult(
         root, package_name, distro, files, report, acm, sem, urdf, time.perf_counter() - t0, tuple(diags)
     )
+
+
+def _package_diagnostics(model: RobotModel, inputs: PackageInputs) -> list[Diagnostic]:
+    """Findings about the package as MoveIt will run it."""
+    out = []
+    grouped = {j for g in inputs.semantics.groups.values() for j in g.variables}
+    tagged = sorted(grouped & set(inputs.urdf_interfaces))
+    if tagged:
+        out.append(
+            Diagnostic(
+                "warning",
+                "urdf-ros2-control",
+                f"the URDF has its own <ros2_control> entries for {', '.join(tagged)}: as MoveIt's assistant does, no fake "
+                "(mock_components) hardware is added for them, so demo.launch.py starts the URDF's hardware plugin",
+            )
+        )
+    rel = sorted({c.mesh_uri for ln in model.links for c in ln.collisions if c.mesh_uri and "://" not in c.mesh_uri})
+    rel += sorted({m.uri for m in model.resolved_meshes if "://" not in m.uri and m.uri not in rel})
+    if rel:
+        out.append(
+            Diagnostic(
+                "warning",
+                "mesh-relative-uri",
+                f"mesh URIs relative to the URDF file ({', '.join(rel[:4])}{' ...' if len(rel) > 4 else ''}) do not resolve once the "
+                "description is a robot_description string in ROS; use package://<package>/... URIs",
+            )
+        )
+    return out
 
 
 def _timestamp(options: GenerateOptions, previous: dict | None, inputs_fp: str) -> int:

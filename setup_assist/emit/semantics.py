@@ -335,7 +335,7 @@ def _resolve(model: RobotModel, groups: Mapping[str, Group], ees: Mapping[str, E
     defs = {n: GroupDef(n, g.chains, g.joints, g.links, g.subgroups) for n, g in groups.items()}
     eef_groups = {e.group for e in ees.values()}
     out = {}
-    for n, g in groups.items():
+    for n in groups:
         joints, links = group_members(model, defs, n)  # checked before
         is_chain = _is_serial(model, joints)
         out[n] = GroupInfo(
@@ -422,7 +422,9 @@ def _check_pose_joint(
                 line,
             )
         raise spec.error(
-            f"named_poses.{pose}: {unknown_name_message(f'joint of group {info.name!r}', joint, info.variables)}", line
+            f"named_poses.{pose}: joint '{joint}' is not in group '{info.name}' (or not a variable of it); "
+            f"valid: {', '.join(info.variables) or '(none)'}",
+            line,
         )
     j = model.joint(joint)
     if j.type == "continuous":

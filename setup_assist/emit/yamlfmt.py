@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 import re
 
-_PLAIN_RE = re.compile(r"^[A-Za-z_/][A-Za-z0-9_./:()\-,]*$")
+_PLAIN_RE = re.compile(r"^[A-Za-z0-9_/.(][A-Za-z0-9_./:()\-,@+ ]*$")
 _RESERVED = {"true", "false", "yes", "no", "on", "off", "null", "y", "n", "~"}
 
 
@@ -46,9 +46,28 @@ def yaml_scalar(v: object) -> str:
     if v is None:
         return "null"
     s = str(v)
-    if s and _PLAIN_RE.match(s) and s.lower() not in _RESERVED and not _looks_numeric(s):
+    if (
+        s
+        and _PLAIN_RE.match(s)
+        and not s.endswith((" ", ":"))
+        and ": " not in s
+        and " #" not in s
+        and s.lower() not in _RESERVED
+        and not _looks_numeric(s)
+        and _reads_back(s)
+    ):
         return s
     return '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def _reads_back(s: str) -> bool:
+    """Whether PyYAML reads ``s`` unquoted as the same string (no int/float/bool/date surprise)."""
+    import yaml
+
+    try:
+        return yaml.safe_load("k: " + s) == {"k": s}
+    except yaml.YAMLError:
+        return False
 
 
 def _looks_numeric(s: str) -> bool:
