@@ -35,7 +35,7 @@ import numpy as np
 from setup_assist.audit.checking import make_checker
 from setup_assist.audit.judge import PairFacts, judge, needs_search
 from setup_assist.audit.kinpath import PairPath, distance_gradient, pair_path, path_forward
-from setup_assist.audit.search import minimize_signed_distance
+from setup_assist.audit.search import minimize_signed_distance, single_threaded_blas
 from setup_assist.audit.types import AuditOptions, AuditReport, Contact, EntryAudit
 from setup_assist.errors import Diagnostic
 from setup_assist.model import RobotModel
@@ -160,16 +160,20 @@ class PairSearcher:
     def contact(self, k: int, q: np.ndarray) -> Contact:
         """Elements and depth of a mesh-verified witness."""
         pm = self.mesh.distance(np.asarray(q, float), k)
-        depth, dgeo = max(0.0, -float(pm.distance)), "mesh"
-        if depth == 0.0 and self.search is not self.mesh:
+        depth: float | None = -float(pm.distance) if pm.distance < 0 else None
+        dgeo = "mesh"
+        if depth is None and self.search is not self.mesh:
             ps = self.search.distance(np.asarray(q, float), k)
             if ps.distance < 0:
                 depth, dgeo = -float(ps.distance), self.geometry
-        return Contact(depth, str(pm.element1), str(pm.element2), "mesh", dgeo)
+        return Contact(depth, str(pm.element1), str(pm.element2), "mesh", dgeo if depth is not None else "")
 
     def search_contact(self, k: int, q: np.ndarray) -> Contact:
         ps = self.search.distance(np.asarray(q, float), k)
-        return Contact(max(0.0, -float(ps.distance)), str(ps.element1), str(ps.element2), self.geometry, self.geometry)
+        depth = -float(ps.distance) if ps.distance < 0 else None
+        return Contact(
+            depth, str(ps.element1), str(ps.element2), self.geometry, self.geometry if depth is not None else ""
+        )
 
     def _minimize(self, checker: Any, k: int, rng, *, restarts: int, starts=None, min_depth: float, deadline) -> tuple:
         f, cols = self._objective(checker, k)
@@ -185,6 +189,31 @@ class PairSearcher:
             hit_below=self.tol,
         )
         return res, cols
+
+    def push_in(self, k: int, x_hit: np.ndarray, x_prev: np.ndarray | None) -> np.ndarray:
+        """Move a just-touching mesh witness into the overlap (triangle meshes have no depth to minimise).
+
+        Steps from ``x_hit`` away from ``x_prev`` (doubling from 0.002 rad or m) while the mesh
+        geometry still collides, then takes the step nearest the middle of that interval, so the
+        witness survives small numerical differences between collision checkers.
+        """
+        if x_prev is None or len(x_hit) == 0:
+            return x_hit
+        d = np.asarray(x_hit, float) - np.asarray(x_prev, float)
+        n = float(np.linalg.norm(d))
+        if n == 0.0:
+            return x_hit
+        d /= n
+        cols = np.array(self.path(k).columns, dtype=np.int64)
+        lo, hi = self.bounds[cols, 0], self.bounds[cols, 1]
+        inside, s = [0.0], 0.002
+        while s <= 0.128:
+            if not self.collides_mesh(k, self.full(k, np.clip(x_hit + s * d, lo, hi))):
+                break
+            inside.append(s)
+            s *= 2.0
+        best = max(v for v in inside if v <= s / 2.0) if s <= 0.128 else inside[-1]
+        return np.clip(x_hit + best * d, lo, hi)
 
     def refine_on_mesh(
         self, k: int, q_start: np.ndarray, rng, deadline
@@ -202,6 +231,7 @@ class PairSearcher:
         )
         q = self.full(k, res.x)
         if res.hit and self.collides_mesh(k, q):
+            q = self.full(k, self.push_in(k, res.x, res.x_before_hit))
             return q, res.value, q, res.evaluations, res.exhausted
         return None, res.value, q, res.evaluations, res.exhausted
 
@@ -227,6 +257,8 @@ class PairSearcher:
             q = self.full(k, res.x)
             found_by = "targeted"
             if res.hit:
+                if same and self.collides_mesh(k, q):
+                    q = self.full(k, self.push_in(k, res.x, res.x_before_hit))
                 if self.collides_mesh(k, q):
                     return _Outcome(
                         witness=tuple(q),
@@ -290,19 +322,36 @@ def _worker_run(task: _Task) -> _Outcome:
     return searcher.run(task, deadline)
 
 
+def _worker_init() -> None:
+    """Pool initializer: one BLAS thread for the worker's lifetime (see :func:`single_threaded_blas`)."""
+    _W["blas_limit"] = single_threaded_blas()
+    _W["blas_limit"].__enter__()
+
+
 def _run_tasks(tasks: list[_Task], jobs: int, on_progress: ProgressCallback | None) -> list[_Outcome]:
+    if jobs <= 1 or len(tasks) < 4 * jobs:  # forking costs more than a few searches
+        with single_threaded_blas():
+            return _run_inline(tasks, on_progress)
+    return _run_pool(tasks, jobs, on_progress)
+
+
+def _run_inline(tasks: list[_Task], on_progress: ProgressCallback | None) -> list[_Outcome]:
     if on_progress:
         on_progress(0, len(tasks))
-    if jobs <= 1 or len(tasks) <= 1:
-        out = []
-        for i, t in enumerate(tasks):
-            out.append(_worker_run(t))
-            if on_progress:
-                on_progress(i + 1, len(tasks))
-        return out
+    out = []
+    for i, t in enumerate(tasks):
+        out.append(_worker_run(t))
+        if on_progress:
+            on_progress(i + 1, len(tasks))
+    return out
+
+
+def _run_pool(tasks: list[_Task], jobs: int, on_progress: ProgressCallback | None) -> list[_Outcome]:
     import multiprocessing as mp
 
-    pool = mp.get_context("fork").Pool(jobs)
+    if on_progress:
+        on_progress(0, len(tasks))
+    pool = mp.get_context("fork").Pool(jobs, initializer=_worker_init)
     try:
         out = []
         for i, r in enumerate(pool.imap(_worker_run, tasks, chunksize=1)):

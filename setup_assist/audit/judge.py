@@ -166,7 +166,7 @@ def judge(
     prefix = f"{stale[1]}, and " if stale is not None else ""
     if facts.witness is not None:
         c = facts.contact
-        where = f" ({c.element1} x {c.element2}, {c.depth * 1000:.2f} mm deep on {c.geometry})" if c else ""
+        where = f" on the meshes ({c.describe()})" if c else ""
         how = {
             "sampling": "uniform sampling",
             "targeted": "the targeted search",
@@ -181,7 +181,7 @@ def judge(
             witness=facts.witness,
             contact=facts.contact,
             found_by=facts.found_by,
-            **{**base, "min_distance": -(c.depth if c else 0.0)},
+            **{**base, "min_distance": -(c.depth or 0.0) if c else 0.0},
         )
     if facts.min_distance is not None and facts.min_distance < margin:
         return EntryAudit(
@@ -194,7 +194,7 @@ def judge(
         return EntryAudit(verdict=v, message=f"{msg}; no collision found either", **base)
     if facts.hull_witness is not None:
         c = facts.hull_contact
-        where = f" ({c.element1} x {c.element2}, {c.depth * 1000:.2f} mm deep on {c.geometry})" if c else ""
+        where = f" ({c.describe()})" if c else ""
         return EntryAudit(
             verdict="hull_only",
             message=f"collides only on conservative geometry{where}; not on the URDF's collision meshes",

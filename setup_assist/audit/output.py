@@ -9,7 +9,7 @@ JSON_SCHEMA_VERSION = 1
 
 
 def _mm(v: float | None) -> str:
-    return "-" if v is None else f"{v * 1000.0:.1f}"
+    return "-" if v is None else f"{v * 1000.0 + 0.0:.1f}".replace("-0.0", "0.0")
 
 
 def _p(v: float | None) -> str:
@@ -18,7 +18,7 @@ def _p(v: float | None) -> str:
 
 def _detail(e: EntryAudit) -> str:
     if e.contact is not None:
-        return f"{e.contact.element1} x {e.contact.element2}, depth {e.contact.depth * 1000:.2f} mm ({e.found_by})"
+        return f"{e.contact.describe()}, by {e.found_by}"
     return e.message
 
 
@@ -134,7 +134,7 @@ def format_junit(report: AuditReport) -> str:
             f = etree.SubElement(tc, "failure", type="unsafe", message=e.message)
             body = [e.message]
             if e.contact:
-                body.append(f"contact: {e.contact.element1} x {e.contact.element2}, depth {e.contact.depth:.6g} m")
+                body.append(f"contact: {e.contact.describe()}")
             if e.witness:
                 body.append("witness: " + ", ".join(f"{k}={v!r}" for k, v in e.witness.items()))
             f.text = "\n".join(body)

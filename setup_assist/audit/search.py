@@ -33,6 +33,8 @@ class SearchResult:
         restarts: Restarts started.
         hit: ``value < hit_below``: a collision was found.
         first_hit_evaluation: Evaluations spent when the first collision was seen (None: no hit).
+        x_before_hit: The last collision-free point evaluated before the first hit (None if
+            none): with ``x`` it gives a direction into the collision.
         exhausted: Stopped by the deadline or the evaluation cap rather than by the restart count.
     """
 
@@ -43,6 +45,7 @@ class SearchResult:
     hit: bool
     first_hit_evaluation: int | None
     exhausted: bool
+    x_before_hit: np.ndarray | None = None
 
 
 class _Stop(Exception):
@@ -61,6 +64,8 @@ class _Tracker:
         self.best_v = np.inf
         self.first_hit: int | None = None
         self.exhausted = False
+        self.last_free: np.ndarray | None = None
+        self.before_hit: np.ndarray | None = None
 
     def _check_limits(self) -> None:
         if self.max_evaluations is not None and self.n >= self.max_evaluations:
@@ -78,8 +83,12 @@ class _Tracker:
         v = float(v)
         if v < self.best_v:
             self.best_v, self.best_x = v, x.copy()
-        if v < self.hit_below and self.first_hit is None:
-            self.first_hit = self.n
+        if v < self.hit_below:
+            if self.first_hit is None:
+                self.first_hit = self.n
+                self.before_hit = self.last_free
+        else:
+            self.last_free = x
         if v <= -self.min_depth:
             raise _Stop
         return v, g
@@ -181,7 +190,24 @@ def minimize_signed_distance(
         hit=bool(best_v < hit_below),
         first_hit_evaluation=tr.first_hit,
         exhausted=tr.exhausted,
+        x_before_hit=None if tr.before_hit is None else tr.before_hit.copy(),
     )
+
+
+def single_threaded_blas():
+    """A context limiting BLAS to one thread (``threadpoolctl``), or a no-op without it.
+
+    L-BFGS-B makes thousands of tiny BLAS calls; with OpenBLAS's thread pool on a busy 2-core
+    machine each one waits for spinning threads: measured 10x slower (0.7 s vs 3-10 s for the
+    panda audit's search).
+    """
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:  # pragma: no cover - optional
+        import contextlib
+
+        return contextlib.nullcontext()
+    return threadpool_limits(limits=1, user_api="blas")
 
 
 def _local(minimize, tr: _Tracker, x0: np.ndarray, bounds: np.ndarray, max_iter: int) -> None:

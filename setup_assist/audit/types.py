@@ -113,7 +113,8 @@ class Contact:
     """Where a witness collides.
 
     Attributes:
-        depth: [m] penetration depth (>= 0; 0 when the backend only reports touching).
+        depth: [m] penetration depth (>= 0), or None when not measurable (overlapping triangle
+            meshes without a penetrating convex counterpart).
         element1: Label of the colliding collision element of ``link1`` (e.g. ``link3[0]``).
         element2: Label of the colliding collision element of ``link2``.
         geometry: Geometry the elements were found colliding on (``mesh`` for an unsafe verdict).
@@ -122,11 +123,17 @@ class Contact:
             in the same configuration when that penetrates.
     """
 
-    depth: float
+    depth: float | None
     element1: str
     element2: str
     geometry: str
     depth_geometry: str = ""
+
+    def describe(self) -> str:
+        """``a x b, 1.23 mm deep (hull)`` or ``a x b, overlapping``."""
+        if self.depth is None:
+            return f"{self.element1} x {self.element2}, overlapping"
+        return f"{self.element1} x {self.element2}, {self.depth * 1000:.2f} mm deep ({self.depth_geometry or self.geometry})"
 
     def to_dict(self) -> dict:
         """JSON form."""
@@ -135,7 +142,7 @@ class Contact:
             "element1": self.element1,
             "element2": self.element2,
             "geometry": self.geometry,
-            "depth_geometry": self.depth_geometry or self.geometry,
+            "depth_geometry": (self.depth_geometry or self.geometry) if self.depth is not None else None,
         }
 
 
@@ -155,7 +162,8 @@ class EntryAudit:
         contact: Where the witness collides (None without a witness).
         closest: ``{joint: value}`` of the closest collision-free configuration found
             (near misses and confirmed searched entries) or None.
-        min_distance: [m] closest approach found (negative: penetration depth of the witness);
+        min_distance: [m] closest approach found (negative: penetration depth of the witness,
+            0 when its depth is not measurable);
             None when not measured.
         samples: Uniform samples the pair was checked in (stage 1).
         p_upper_95: 95 % upper bound on the probability that a uniformly random
