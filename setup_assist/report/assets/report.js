@@ -8,9 +8,11 @@
     if (v !== null) { var x = parseFloat(v); return isFinite(x) ? [0, x] : [2, 0]; }
     return [1, td.textContent.trim().toLowerCase()];
   }
-  function cmp(a, b) {
+  // cells without a value stay last in both directions
+  function cmp(a, b, asc) {
     if (a[0] !== b[0]) return a[0] - b[0];
-    return a[1] < b[1] ? -1 : a[1] > b[1] ? 1 : 0;
+    var c = a[1] < b[1] ? -1 : a[1] > b[1] ? 1 : 0;
+    return asc ? c : -c;
   }
   document.querySelectorAll("table.sortable").forEach(function (table) {
     var heads = table.tHead.rows[0].cells;
@@ -23,8 +25,7 @@
         var rows = Array.prototype.slice.call(body.rows);
         rows.forEach(function (r, k) { r._k = k; });
         rows.sort(function (a, b) {
-          var c = cmp(key(a.cells[col]), key(b.cells[col]));
-          return (asc ? c : -c) || a._k - b._k;
+          return cmp(key(a.cells[col]), key(b.cells[col]), asc) || a._k - b._k;
         });
         rows.forEach(function (r) { body.appendChild(r); });
       });
