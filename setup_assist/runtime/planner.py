@@ -210,7 +210,7 @@ class _Problem:
             b.setHigh(i, float(hi[i]))
             space.setDimensionName(i, g.variables[i])
         space.setBounds(b)
-        space.setLongestValidSegmentFraction(lvsf)
+        space.setLongestValidSegmentFraction(min(max(lvsf, 1e-9), 0.999))
         self.space = space
         self.ss = og.SimpleSetup(space)
         self.si = self.ss.getSpaceInformation()

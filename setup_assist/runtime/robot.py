@@ -691,12 +691,12 @@ def read_ompl(doc: YamlDoc | None, group_names: tuple[str, ...]) -> tuple[dict[s
             diags.append(Diagnostic("error", "ompl-schema", f"{g}.planner_configs must be a list of config names", p, doc.line(g, "planner_configs")))
             lst = []
         lvsf = ent.get("longest_valid_segment_fraction", DEFAULT_LVSF)
-        if _num(lvsf) is None or not (0.0 < float(lvsf) <= 1.0):
+        if _num(lvsf) is None or not (0.0 < float(lvsf) < 1.0):
             diags.append(
                 Diagnostic(
                     "error",
                     "ompl-schema",
-                    f"{g}.longest_valid_segment_fraction must be a number in (0, 1], got {lvsf!r}",
+                    f"{g}.longest_valid_segment_fraction must be a number in (0, 1), got {lvsf!r}",
                     p,
                     doc.line(g, "longest_valid_segment_fraction"),
                 )

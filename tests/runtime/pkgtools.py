@@ -294,3 +294,102 @@ def edit_re(path: Path, pattern: str, repl: str) -> None:
     new, n = re.subn(pattern, repl, text, count=1, flags=re.S)
     assert n, f"{pattern!r} not in {path}"
     path.write_text(new)
+
+
+TINY_XACRO = """<?xml version="1.0"?>
+<robot name="tiny" xmlns:xacro="http://www.ros.org/wiki/xacro">
+  <xacro:arg name="length" default="0.5"/>
+  <xacro:property name="L" value="$(arg length)"/>
+  <link name="base_link">
+    <collision><origin xyz="0 0 0.05"/><geometry><box size="0.2 0.2 0.1"/></geometry></collision>
+  </link>
+  <link name="link1">
+    <collision><origin xyz="0 0 ${L/2}"/><geometry><box size="0.05 0.05 ${L}"/></geometry></collision>
+  </link>
+  <link name="link2">
+    <collision><origin xyz="0 0 ${L/2}"/><geometry><box size="0.04 0.04 ${L}"/></geometry></collision>
+  </link>
+  <link name="tool"/>
+  <joint name="j1" type="revolute">
+    <parent link="base_link"/><child link="link1"/><origin xyz="0 0 0.1"/><axis xyz="0 0 1"/>
+    <limit lower="-3.0" upper="3.0" velocity="1.0" effort="10"/>
+  </joint>
+  <joint name="j2" type="revolute">
+    <parent link="link1"/><child link="link2"/><origin xyz="0 0 ${L}"/><axis xyz="0 1 0"/>
+    <limit lower="-2.0" upper="2.0" velocity="1.5" effort="10"/>
+  </joint>
+  <joint name="tool_joint" type="fixed">
+    <parent link="link2"/><child link="tool"/><origin xyz="0 0 ${L}"/>
+  </joint>
+</robot>
+"""
+
+TINY_SRDF = """<?xml version="1.0" encoding="UTF-8"?>
+<robot name="tiny">
+    <group name="arm">
+        <chain base_link="base_link" tip_link="tool"/>
+    </group>
+    <group_state name="home" group="arm">
+        <joint name="j1" value="0"/>
+        <joint name="j2" value="0"/>
+    </group_state>
+    <group_state name="bent" group="arm">
+        <joint name="j1" value="1.0"/>
+        <joint name="j2" value="1.2"/>
+    </group_state>
+    <virtual_joint name="virtual_joint" type="fixed" parent_frame="world" child_link="base_link"/>
+    <disable_collisions link1="base_link" link2="link1" reason="Adjacent"/>
+    <disable_collisions link1="link1" link2="link2" reason="Adjacent"/>
+</robot>
+"""
+
+
+def write_tiny_packages(dst: Path, *, xacro_args: str = "length:=0.4") -> tuple[Path, Path]:
+    """A description package ``tiny_description`` (xacro) and ``tiny_moveit_config`` beside it.
+
+    The config package names its URDF through ``.setup_assistant`` (package + relative path +
+    xacro args), so loading it exercises sibling-package lookup and xacro arguments.
+    """
+    desc = dst / "tiny_description"
+    (desc / "urdf").mkdir(parents=True, exist_ok=True)
+    (desc / "package.xml").write_text(PACKAGE_XML.replace("panda_moveit_config", "tiny_description"))
+    (desc / "urdf" / "tiny.urdf.xacro").write_text(TINY_XACRO)
+    cfgpkg = dst / "tiny_moveit_config"
+    (cfgpkg / "config").mkdir(parents=True, exist_ok=True)
+    (cfgpkg / "package.xml").write_text(PACKAGE_XML.replace("panda_moveit_config", "tiny_moveit_config"))
+    sa = (
+        "moveit_setup_assistant_config:\n"
+        "  urdf:\n    package: tiny_description\n    relative_path: urdf/tiny.urdf.xacro\n"
+        + (f"    xacro_args: \"{xacro_args}\"\n" if xacro_args else "")
+        + "  srdf:\n    relative_path: config/tiny.srdf\n"
+    )
+    (cfgpkg / ".setup_assistant").write_text(sa)
+    files = {
+        "config/tiny.srdf": TINY_SRDF,
+        "config/kinematics.yaml": "arm:\n  kinematics_solver: kdl_kinematics_plugin/KDLKinematicsPlugin\n  kinematics_solver_timeout: 0.05\n",
+        "config/joint_limits.yaml": (
+            "default_velocity_scaling_factor: 1.0\ndefault_acceleration_scaling_factor: 1.0\njoint_limits:\n"
+            "  j1:\n    has_velocity_limits: true\n    max_velocity: 1.0\n    has_acceleration_limits: true\n    max_acceleration: 2.0\n"
+            "  j2:\n    has_velocity_limits: true\n    max_velocity: 1.5\n    has_acceleration_limits: true\n    max_acceleration: 3.0\n"
+        ),
+        "config/pilz_cartesian_limits.yaml": PILZ,
+        "config/moveit_controllers.yaml": (
+            "moveit_controller_manager: moveit_simple_controller_manager/MoveItSimpleControllerManager\n"
+            "moveit_simple_controller_manager:\n  controller_names:\n    - arm_controller\n"
+            "  arm_controller:\n    type: FollowJointTrajectory\n    joints: [j1, j2]\n    action_ns: follow_joint_trajectory\n    default: true\n"
+        ),
+        "config/ros2_controllers.yaml": (
+            "controller_manager:\n  ros__parameters:\n    update_rate: 100\n"
+            "    arm_controller:\n      type: joint_trajectory_controller/JointTrajectoryController\n"
+            "    joint_state_broadcaster:\n      type: joint_state_broadcaster/JointStateBroadcaster\n"
+            "arm_controller:\n  ros__parameters:\n    joints: [j1, j2]\n"
+        ),
+        "config/ompl_planning.yaml": (
+            "planning_plugins: [ompl_interface/OMPLPlanner]\n"
+            "planner_configs:\n  RRTConnect:\n    type: geometric::RRTConnect\n    range: 0.0\n"
+            "arm:\n  default_planner_config: RRTConnect\n  planner_configs: [RRTConnect]\n"
+        ),
+    }
+    for rel, text in files.items():
+        (cfgpkg / rel).write_text(text)
+    return desc, cfgpkg
