@@ -1,17 +1,24 @@
-"""The audit's view of the collision stage's checker: batch collisions and one pair's distance.
+"""The audit's view of the collision stage: batch collisions and one pair's distance.
 
-The audit needs two queries on a fixed set of link pairs, on a chosen geometry:
-``collide(q (n, n_dof)) -> (n, n_pairs) bool`` and ``distance(q (n_dof,), pair) -> PairDistance``.
-The collision stage provides them as :func:`setup_assist.collision.build_checker`; until it does,
-:class:`_EngineChecker` builds them from the same pieces (the stage's shapes, vectorized
-:class:`~setup_assist.collision.engine.Engine` and backends) so there is still only one
-collision engine.
+The audit asks two questions about a fixed list of link pairs on one geometry:
+
+* ``collide(q (n, n_dof)) -> (n, n_pairs) bool``: answered by the collision stage's
+  :class:`~setup_assist.collision.checker.Checker` (:func:`~setup_assist.collision.checker.build_checker`);
+* ``distance_link_poses(T1, T2, k) -> PairDistance``: the signed distance of pair ``k`` with
+  its two links placed at ``T1``/``T2`` in any common frame. The targeted search computes only
+  the path's kinematics (:mod:`.kinpath`), so it needs the distance from link poses rather
+  than from a full configuration. The stage's ``Checker.distance(q, k)`` runs the whole
+  robot's FK per call (about 4x the cost on the panda); until it offers a pose-based variant,
+  :class:`_PoseDistance` computes it from the *same* pieces: the stage's shapes
+  (:func:`~setup_assist.collision.shapes.robot_shapes`) and backends (``Backend.distance``).
+
+Pairs keep the caller's order and orientation here (the stage's checker sorts them).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 
@@ -25,8 +32,10 @@ class PairDistance:
     Attributes:
         distance: [m] negative = penetration depth (0 for overlapping triangle meshes, whose
             depth the backends do not measure).
-        element1, element2: Labels of the closest (or colliding) shapes, e.g. ``link3[0]:hull``.
-        point1, point2: ``(3,)`` closest points in the root frame [m].
+        element1, element2: Labels of the closest (or colliding) shapes of ``link1`` /
+            ``link2``, e.g. ``link3[0]:hull``.
+        point1, point2: ``(3,)`` closest points on ``link1`` / ``link2`` [m], in the frame
+            of the poses given (the root frame for :meth:`AuditChecker.distance`).
     """
 
     distance: float
@@ -36,83 +45,80 @@ class PairDistance:
     point2: np.ndarray
 
 
-class PairChecker(Protocol):
-    """What the audit uses (the collision stage's ``Checker``)."""
+class _PoseDistance:
+    """Distances between two links' shapes placed at given link poses (stage shapes + backend)."""
 
-    pairs: Any
+    def __init__(self, model: RobotModel, geometry: str, backend: str, links: set[str], decomposition: Any = None):
+        from setup_assist.collision.backends import make_backend
+        from setup_assist.collision.shapes import robot_shapes
 
-    def collide(self, q: np.ndarray) -> np.ndarray:
-        """``(n, n_dof)`` → ``(n, n_pairs) bool``."""
+        shapes, _ = robot_shapes(model, geometry, decomposition)
+        self.backend = make_backend(backend)
+        self.by_link: dict[str, list[tuple[Any, Any]]] = {}
+        for s in shapes:
+            if s.body in links:
+                self.by_link.setdefault(s.body, []).append((s, self.backend.make(s)))
 
-    def distance(self, q: np.ndarray, pair_index: int) -> Any:
-        """Signed distance of pair ``pair_index`` at ``q`` ``(n_dof,)``."""
+    def distance(self, link1: str, link2: str, T1: np.ndarray, T2: np.ndarray) -> PairDistance:
+        best = None
+        for sa, ga in self.by_link.get(link1, []):
+            Ta = T1 @ sa.origin
+            for sb, gb in self.by_link.get(link2, []):
+                d, p1, p2 = self.backend.distance(ga, Ta, gb, T2 @ sb.origin)
+                if best is None or d < best.distance:
+                    best = PairDistance(float(d), sa.label, sb.label, np.asarray(p1), np.asarray(p2))
+        if best is None:
+            raise ValueError(f"pair ({link1}, {link2}) has no shapes")
+        return best
 
 
-def make_checker(
-    model: RobotModel, geometry: str, backend: str, pairs: list[tuple[str, str]], decomposition: Any = None
-) -> PairChecker:
-    """A checker of ``pairs`` on ``geometry``: the collision stage's if it has one, else the adapter."""
-    try:
-        from setup_assist.collision import CheckerOptions, build_checker  # type: ignore[attr-defined]
-    except ImportError:
-        return _EngineChecker(model, geometry, backend, pairs, decomposition)
-    kw: dict[str, Any] = {"geometry": geometry, "backend": backend}
-    if decomposition is not None:
-        kw["decomposition"] = decomposition
-    return build_checker(model, CheckerOptions(**kw), pairs=list(pairs))
+class AuditChecker:
+    """Collision and distance queries on ``pairs`` (caller's order) on one geometry.
 
-
-class _EngineChecker:
-    """Collision and distance queries on ``pairs`` built from the collision stage's engine."""
+    Args:
+        model: The robot (meshes loaded).
+        geometry: ``mesh``, ``hull`` or ``decomposed``.
+        backend: ``coal`` or ``fcl``.
+        pairs: Link pairs, both links with collision geometry, no duplicates.
+        decomposition: For ``decomposed``.
+    """
 
     def __init__(
         self, model: RobotModel, geometry: str, backend: str, pairs: list[tuple[str, str]], decomposition: Any = None
     ):
-        from setup_assist.collision.backends import CONTACT_TOLERANCE, make_backend
-        from setup_assist.collision.engine import Engine
-        from setup_assist.collision.shapes import robot_shapes
-        from setup_assist.model.kinematics import Kinematics
+        from setup_assist.collision.checker import CheckerOptions, build_checker
 
-        shapes, _ = robot_shapes(model, geometry, decomposition)
-        kin = Kinematics.from_model(model)
-        idx = {n: i for i, n in enumerate(kin.link_names)}
-        self.pairs = tuple(tuple(p) for p in pairs)
-        self._backend = make_backend(backend)
-        self._engine = Engine(
-            kin,
-            shapes,
-            np.array([idx[s.body] for s in shapes], dtype=np.int64),
-            np.array([(idx[a], idx[b]) for a, b in self.pairs], dtype=np.int64).reshape(-1, 2),
-            np.full(len(self.pairs), CONTACT_TOLERANCE),
-            self._backend,
-        )
-        by_body: dict[str, list[int]] = {}
-        for i, s in enumerate(shapes):
-            by_body.setdefault(s.body, []).append(i)
-        self._shape_pairs = [[(x, y) for x in by_body.get(a, []) for y in by_body.get(b, [])] for a, b in self.pairs]
-        self._shapes = shapes
+        self.pairs = tuple((str(a), str(b)) for a, b in pairs)
+        self.geometry = geometry
+        self._chk = build_checker(model, CheckerOptions(geometry, backend, decomposition), pairs=list(self.pairs))
+        index = {p: i for i, p in enumerate(self._chk.pairs)}
+        try:
+            self._cols = np.array([index[(a, b) if a < b else (b, a)] for a, b in self.pairs], dtype=np.int64)
+        except KeyError as e:
+            raise ValueError(f"pair {e.args[0]} has no usable collision geometry") from None
+        self._dist = _PoseDistance(model, geometry, backend, {x for p in self.pairs for x in p}, decomposition)
+        self._kin = self._chk.kin
+        self._link_index = {n: i for i, n in enumerate(self._kin.link_names)}
 
     def collide(self, q: np.ndarray) -> np.ndarray:
-        """``(n, n_dof)`` → ``(n, n_pairs) bool`` (contact tolerance of the collision stage)."""
-        hits, _ = self._engine.evaluate(np.asarray(q, dtype=np.float64).reshape(-1, self._engine.kin.n_dof))
-        return hits
-
-    def distance(self, q: np.ndarray, pair_index: int) -> PairDistance:
-        """Smallest signed distance over the pair's shape pairs at ``q`` ``(n_dof,)`` (root frame)."""
-        eng = self._engine
-        T = eng.body_poses(np.asarray(q, dtype=np.float64)[None, :])[0]
-        i, j = eng.pairs[pair_index]
-        return self.distance_link_poses(T[i], T[j], pair_index)
+        """``(n, n_dof)`` → ``(n, n_pairs) bool`` in this checker's pair order."""
+        hits = self._chk.collide(np.asarray(q, dtype=np.float64).reshape(-1, self._kin.n_dof))
+        return hits[:, self._cols]
 
     def distance_link_poses(self, T1: np.ndarray, T2: np.ndarray, pair_index: int) -> PairDistance:
-        """Like :meth:`distance`, with the two links placed at ``T1``, ``T2`` ``(4, 4)`` (any common frame)."""
-        sp = self._shape_pairs[pair_index]
-        geoms, shapes = self._engine.geoms, self._shapes
-        best = None
-        for a, b in sp:
-            d, p1, p2 = self._backend.distance(geoms[a], T1 @ shapes[a].origin, geoms[b], T2 @ shapes[b].origin)
-            if best is None or d < best.distance:
-                best = PairDistance(float(d), shapes[a].label, shapes[b].label, p1, p2)
-        if best is None:
-            raise ValueError(f"pair {self.pairs[pair_index]} has no shapes")
-        return best
+        """Pair ``pair_index`` with ``link1`` at ``T1`` and ``link2`` at ``T2`` ``(4, 4)`` (common frame)."""
+        a, b = self.pairs[pair_index]
+        return self._dist.distance(a, b, T1, T2)
+
+    def distance(self, q: np.ndarray, pair_index: int) -> PairDistance:
+        """Pair ``pair_index`` at configuration ``q`` ``(n_dof,)``; points in the root frame."""
+        T = self._kin.forward(np.asarray(q, dtype=np.float64))
+        a, b = self.pairs[pair_index]
+        return self._dist.distance(a, b, T[self._link_index[a]], T[self._link_index[b]])
+
+
+def make_checker(
+    model: RobotModel, geometry: str, backend: str, pairs: list[tuple[str, str]], decomposition: Any = None
+) -> AuditChecker:
+    """An :class:`AuditChecker` for ``pairs`` on ``geometry``."""
+    return AuditChecker(model, geometry, backend, pairs, decomposition)

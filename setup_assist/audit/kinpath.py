@@ -166,8 +166,10 @@ def distance_gradient(
     """Gradient of the signed distance over ``path.columns`` from the closest points.
 
     With ``n = (point2 - point1) / distance`` (the direction in which moving ``point2``
-    increases the signed distance, also when penetrating), ``d distance / d q_k = n · (v2_k - v1_k)``
-    where ``v_i_k`` is the velocity of ``point_i`` caused by joint ``k`` if ``k`` moves link ``i``.
+    increases the distance), ``d distance / d q_k = n · (v2_k - v1_k)`` where ``v_i_k`` is the
+    velocity of ``point_i`` caused by joint ``k`` if ``k`` moves link ``i``. Where several
+    point pairs are closest (parallel faces) this is the gradient of one active piece: a
+    valid one-sided slope of the (non-smooth) minimum distance.
 
     Args:
         path: From :func:`pair_path`.
@@ -178,12 +180,17 @@ def distance_gradient(
 
     Returns:
         ``(len(path.columns),)`` gradient, or None when the points do not define a direction
-        (touching, or points inconsistent with the distance).
+        (penetrating, touching, or points inconsistent with the distance).
     """
+    if distance <= 1e-9:
+        # Penetrating: the backends' deepest points do not come in a fixed order (coal's EPA
+        # swaps them in some configurations, measured on panda), so the sign is unknown; the
+        # caller falls back to finite differences for the short penetrating phase.
+        return None
     p1, p2 = np.asarray(point1, float), np.asarray(point2, float)
     diff = p2 - p1
     norm = float(np.linalg.norm(diff))
-    if abs(distance) < 1e-9 or norm < 1e-9 or abs(norm - abs(distance)) > 1e-4 + 1e-3 * abs(distance):
+    if norm < 1e-9 or abs(norm - distance) > 1e-4 + 1e-3 * distance:
         return None
     n = diff / distance
     grad = np.zeros(len(path.columns))
