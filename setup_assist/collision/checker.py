@@ -110,7 +110,7 @@ class WorldObject:
         if self.kind == "mesh":
             if self.vertices is None or self.faces is None or len(self.faces) == 0:
                 raise CollisionSetupError(f"world object '{self.name}': a mesh needs vertices and faces")
-            from setup_assist.geometry import convex_hull
+            from setup_assist.geometry.hull import convex_hull
 
             v = np.asarray(self.vertices, dtype=np.float64)
             hull = convex_hull(v)

@@ -240,7 +240,7 @@ def element_shapes(el: CollisionElement, mode: str, pieces: Any = None) -> list[
         pieces: For ``decomposed``: the element's convex pieces (``ConvexPiece`` sequence, element
             frame, scale applied), or None to fall back to the hull.
     """
-    from setup_assist.geometry import convex_hull
+    from setup_assist.geometry.hull import convex_hull
 
     if el.kind != "mesh":
         return [primitive_shape(el.link, el.index, el.label, el.kind, el.size, el.origin)]
