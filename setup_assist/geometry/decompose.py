@@ -34,7 +34,7 @@ log = logging.getLogger(__name__)
 ProgressCallback = Callable[[int, int], None]
 
 #: Version of the decomposition procedure (part of the cache key).
-ALGORITHM_VERSION = 1
+ALGORITHM_VERSION = 2
 
 
 @dataclass(frozen=True)
@@ -117,7 +117,8 @@ class ElementReport:
         index: Collision element index in the link.
         mesh_path: The mesh file.
         scale: Scale applied to it.
-        method: ``coacd``, ``convex`` (already convex: its hull) or ``hull`` (fallback).
+        method: ``coacd``, ``convex`` (already convex: its hull), ``convex-parts`` (several
+            closed shells, each convex: one hull each) or ``hull`` (fallback).
         fallback: Why the hull replaced a decomposition (None if it did not).
         fallback_kind: ``flat``, ``timeout``, ``coacd-error`` or ``no-pieces``.
         pieces: Number of convex pieces.
@@ -326,6 +327,7 @@ class DecompositionResult:
                 "pieces": self.n_pieces,
                 "decomposed": sum(1 for r in self.reports if r.method == "coacd"),
                 "convex": sum(1 for r in self.reports if r.method == "convex"),
+                "convex_parts": sum(1 for r in self.reports if r.method == "convex-parts"),
                 "fallbacks": sum(1 for r in self.reports if r.method == "hull"),
             },
             "diagnostics": [x.to_dict() for x in self.diagnostics],

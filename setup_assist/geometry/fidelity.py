@@ -121,44 +121,65 @@ def measure_fidelity(
     import trimesh
 
     original = trimesh.Trimesh(vertices, faces, process=False)
-    uv, uf, union_volume = union_mesh(pieces)
-    if len(uf) == 0:  # every piece is flat: measure on the pieces' own surfaces
-        sv = np.concatenate([p.vertices for p in pieces])
-        offs = np.cumsum([0] + [len(p.vertices) for p in pieces[:-1]])
-        sf = np.concatenate([p.faces + o for p, o in zip(pieces, offs)])
-    elif original_volume is not None:
-        sv, sf = uv, uf
-    else:
-        # Pieces that meet face to face leave hairline slits in the exact union. For a closed
-        # original the walls of those slits lie inside it and count 0 below; for an open one,
-        # sample a union of slightly grown pieces instead (bias <= SLIT_CLOSING x piece size).
-        sv, sf, _ = union_mesh([_grown(p, SLIT_CLOSING) for p in pieces])
     with warnings.catch_warnings(), np.errstate(all="ignore"):
         warnings.simplefilter("ignore", RuntimeWarning)
+        # every hull surface point is outside (or on) the original: unsigned distance is outward
+        hull_out = _distance_to(original, sample_surface(hull.vertices, hull.faces, samples, rng))
+        if len(pieces) == 1 and _same(pieces[0], hull):
+            # the approximation is the hull: it covers the original by construction
+            return Fidelity(
+                original_volume=original_volume,
+                hull_volume=hull.volume,
+                union_volume=hull.volume,
+                outward_max=_max(hull_out),
+                outward_mean=float(hull_out.mean()) + 0.0 if len(hull_out) else 0.0,
+                hull_outward_max=_max(hull_out),
+                uncovered_max=0.0,
+                samples=int(samples),
+            )
+        uv, uf, union_volume = union_mesh(pieces)
+        if len(uf) == 0:  # every piece is flat: measure on the pieces' own surfaces
+            sv = np.concatenate([p.vertices for p in pieces])
+            offs = np.cumsum([0] + [len(p.vertices) for p in pieces[:-1]])
+            sf = np.concatenate([p.faces + o for p, o in zip(pieces, offs)])
+        elif original_volume is not None:
+            sv, sf = uv, uf
+        else:
+            # Pieces that meet face to face leave hairline slits in the exact union. For a closed
+            # original the walls of those slits lie inside it and count 0 below; for an open one,
+            # sample a union of slightly grown pieces instead (bias <= SLIT_CLOSING x piece size).
+            sv, sf, _ = union_mesh([_grown(p, SLIT_CLOSING) for p in pieces])
         pts = sample_surface(sv, sf, samples, rng)
         if original_volume is not None and len(pts):
             # closed original: only points outside it push the surface out
             out = np.maximum(0.0, -np.asarray(trimesh.proximity.signed_distance(original, pts), dtype=np.float64))
         else:
             out = _distance_to(original, pts)
-        hull_out = _distance_to(original, sample_surface(hull.vertices, hull.faces, samples, rng))
         uncovered = 0.0
         if len(uf) > 0:
             union = trimesh.Trimesh(uv, uf, process=False)
             pts = sample_surface(vertices, faces, samples, rng)
             if len(pts):
                 sd = trimesh.proximity.signed_distance(union, pts)  # > 0 inside the union
-                uncovered = float(max(0.0, -float(np.min(sd))))
+                uncovered = float(max(0.0, -float(np.min(sd)))) + 0.0
     return Fidelity(
         original_volume=original_volume,
         hull_volume=hull.volume,
         union_volume=union_volume,
-        outward_max=float(out.max()) + 0.0 if len(out) else 0.0,  # + 0.0: no "-0.0" in reports
-        outward_mean=float(out.mean()) + 0.0 if len(out) else 0.0,
-        hull_outward_max=float(hull_out.max()) if len(hull_out) else 0.0,
+        outward_max=_max(out),
+        outward_mean=float(out.mean()) + 0.0 if len(out) else 0.0,  # + 0.0: no "-0.0" in reports
+        hull_outward_max=_max(hull_out),
         uncovered_max=uncovered,
         samples=int(samples),
     )
+
+
+def _max(d: np.ndarray) -> float:
+    return float(d.max()) + 0.0 if len(d) else 0.0
+
+
+def _same(a: ConvexPiece, b: ConvexPiece) -> bool:
+    return a.vertices.shape == b.vertices.shape and bool(np.array_equal(a.vertices, b.vertices))
 
 
 def _grown(piece: ConvexPiece, factor: float) -> ConvexPiece:

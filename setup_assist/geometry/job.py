@@ -30,7 +30,10 @@ from setup_assist.geometry.meshops import (
 
 log = logging.getLogger(__name__)
 
-Method = Literal["coacd", "convex", "hull"]
+#: Warn when the original sticks out of the pieces by more than this fraction of its size.
+UNCOVERED_WARNING = 0.01
+
+Method = Literal["coacd", "convex", "convex-parts", "hull"]
 FallbackKind = Literal["flat", "timeout", "coacd-error", "no-pieces"]
 
 
@@ -78,8 +81,9 @@ class MeshOutcome:
     """Result of :func:`process_mesh` (cached; independent of which element uses the mesh).
 
     Attributes:
-        method: ``coacd`` (decomposed), ``convex`` (already convex: its hull) or ``hull``
-            (fell back to the single hull; see ``fallback``).
+        method: ``coacd`` (decomposed), ``convex`` (already convex: its hull),
+            ``convex-parts`` (several closed shells, each convex: one hull per shell) or
+            ``hull`` (fell back to the single hull; see ``fallback``).
         pieces: The convex pieces, canonical (float32-exact vertices).
         fallback: Why the hull was used instead of a decomposition, if it was.
         fallback_kind: Machine-readable form of ``fallback``.
@@ -149,12 +153,15 @@ def process_mesh(job: MeshJob, on_pieces: Callable[[], None] | None = None) -> M
                 "the closed mesh is wound inside out (negative volume); its faces were flipped",
             )
         )
+    if a.filled_faces:
+        notes.append(("info", "mesh-repaired", f"closed small holes of the mesh with {a.filled_faces} faces"))
     if not a.watertight:
         notes.append(
             (
                 "info",
                 "mesh-not-watertight",
-                "the mesh is not closed, so its volume is unknown; CoACD remeshes it into a manifold first",
+                "the mesh is not closed, so its volume is unknown; CoACD remeshes it into a manifold first "
+                "(check uncovered_max in the report)",
             )
         )
     if ext < TINY_EXTENT_M:
@@ -181,6 +188,9 @@ def process_mesh(job: MeshJob, on_pieces: Callable[[], None] | None = None) -> M
         notes.append(("warning", "mesh-flat", "the mesh has no thickness; it is replaced by its flat convex hull"))
     elif a.is_convex(job.convex_tolerance):
         method = "convex"
+    elif a.convex_parts(job.convex_tolerance) and (job.max_pieces is None or len(a.parts) <= job.max_pieces):
+        method = "convex-parts"  # e.g. a mesh of overlapping boxes: one hull per box, no CoACD
+        pieces = [canonical_piece(convex_hull(pv)) for pv, _ in a.parts]
     else:
         v, f = a.vertices, a.faces
         if len(f) > job.face_cap:
@@ -204,6 +214,16 @@ def process_mesh(job: MeshJob, on_pieces: Callable[[], None] | None = None) -> M
         on_pieces()
     rng = np.random.default_rng([int(job.seed), int(job.key[:12], 16)])
     fid = measure_fidelity(a.vertices, a.faces, a.volume, hull, pieces, samples=job.fidelity_samples, rng=rng)
+    if method == "coacd" and fid.uncovered_max > UNCOVERED_WARNING * ext:
+        notes.append(
+            (
+                "warning",
+                "decompose-uncovered",
+                f"the pieces leave parts of the mesh uncovered by up to {fid.uncovered_max * 1000:.1f} mm "
+                f"({100 * fid.uncovered_max / ext:.1f}% of its size); a smaller --threshold"
+                + (" or a closed mesh may help" if not a.watertight else " may help"),
+            )
+        )
     return MeshOutcome(
         method=method,
         pieces=tuple(pieces),

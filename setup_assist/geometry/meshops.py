@@ -19,7 +19,9 @@ TINY_EXTENT_M = 1e-3
 HUGE_EXTENT_M = 10.0
 #: A hull thinner than this fraction of its largest extent is treated as flat.
 FLAT_RELATIVE_THICKNESS = 1e-4
-#: At most this many vertices are tested for convexity of open (non-watertight) meshes.
+#: Closed meshes made of at most this many shells are checked shell by shell.
+MAX_PARTS = 64
+#: At most this many surface points are tested for convexity of open (non-watertight) meshes.
 _DEPTH_TEST_VERTICES = 20000
 
 
@@ -35,15 +37,22 @@ class MeshAnalysis:
         vertices: ``(n, 3) float`` [m] cleaned vertices (merged duplicates).
         faces: ``(m, 3) int64`` cleaned faces (no degenerate triangles), outward if closed.
         watertight: Every edge is shared by exactly two consistently wound faces.
-        volume: Enclosed volume [m³] when watertight, else None.
+        volume: Enclosed volume [m³] when watertight, else None (the union's volume when the
+            mesh is several, possibly overlapping, closed shells).
         inside_out: The closed mesh's signed volume was negative (faces were flipped).
         hull: Convex hull of the vertices.
         hull_volume: Its volume [m³].
         extent: ``(3,) float`` [m] axis-aligned bounding-box size.
         flat: The hull has (almost) no thickness: decomposition is meaningless.
         concavity: ``hull_volume / volume`` for watertight meshes, else None.
-        max_depth: Largest depth of a vertex below the hull surface, relative to the hull's
-            largest extent (open meshes; 0 for convex sets), else None.
+        filled_faces: Faces added to close small holes (then ``watertight`` is True and the
+            volume is the repaired mesh's), 0 if none.
+        parts: For a closed mesh of several shells (at most ``MAX_PARTS``): each shell's
+            ``(vertices, faces)``, wound outward; empty otherwise.
+        part_concavity: ``hull volume / volume`` of each shell.
+        max_depth: Largest depth of a surface point (vertices, face centroids, 4096 seeded
+            samples) below the hull surface, relative to the hull's largest extent (open meshes;
+            0 for convex sets), else None.
     """
 
     vertices: np.ndarray
@@ -57,12 +66,19 @@ class MeshAnalysis:
     flat: bool
     concavity: float | None
     max_depth: float | None
+    filled_faces: int = 0
+    parts: tuple[tuple[np.ndarray, np.ndarray], ...] = ()
+    part_concavity: tuple[float, ...] = ()
+
+    def convex_parts(self, tolerance: float) -> bool:
+        """Whether the mesh is several closed shells that are each convex within ``tolerance``."""
+        return bool(self.parts) and all(c <= 1.0 + tolerance for c in self.part_concavity)
 
     def is_convex(self, tolerance: float) -> bool:
         """Whether the mesh is convex within ``tolerance`` (``hull/volume <= 1 + tol``).
 
-        Open meshes have no volume; they count as convex when no vertex lies deeper than
-        ``tolerance`` times the largest extent below the hull surface.
+        Open meshes have no volume; they count as convex when no surface point lies deeper
+        than ``tolerance`` times the largest extent below the hull surface.
         """
         if self.flat:
             return True
@@ -122,15 +138,34 @@ def analyze_mesh(vertices: np.ndarray, faces: np.ndarray) -> MeshAnalysis:
     hull_volume = hull.volume
     extent = np.ptp(hull.vertices, axis=0)
     watertight = bool(len(f) > 0 and tm.is_watertight and tm.is_winding_consistent)
+    filled = 0
+    if not watertight and len(f) > 0:
+        repaired = _fill_small_holes(tm)
+        if repaired is not None:
+            filled = len(repaired.faces) - len(f)
+            v = np.asarray(repaired.vertices, dtype=np.float64)
+            f = np.asarray(repaired.faces, dtype=np.int64)
+            watertight = True
     volume: float | None = None
     inside_out = False
+    parts: tuple[tuple[np.ndarray, np.ndarray], ...] = ()
+    part_concavity: tuple[float, ...] = ()
     if watertight:
-        signed = _signed_volume(v, f)
-        if signed < 0.0:
-            inside_out = True
-            f = f[:, ::-1].copy()
-            signed = -signed
-        volume = float(signed)
+        parts, inside_out = _closed_parts(v, f)
+        if len(parts) == 1:
+            v, f = parts[0]
+            volume = _signed_volume(v, f)
+            parts = ()
+        else:
+            # several closed shells may overlap: the solid is their union, not the sum
+            v = np.concatenate([p[0] for p in parts])
+            offs = np.cumsum([0] + [len(p[0]) for p in parts[:-1]])
+            f = np.concatenate([p[1] + o for p, o in zip(parts, offs)])
+            volume = _union_volume(parts)
+            if len(parts) <= MAX_PARTS:
+                part_concavity = tuple(_part_concavity(pv, pf) for pv, pf in parts)
+            else:
+                parts = ()
     thickness = _min_width(hull)
     flat = bool(thickness <= FLAT_RELATIVE_THICKNESS * max(float(extent.max()), 1e-300))
     concavity = None
@@ -138,8 +173,71 @@ def analyze_mesh(vertices: np.ndarray, faces: np.ndarray) -> MeshAnalysis:
         concavity = hull_volume / volume
     max_depth = None
     if not watertight and not flat:
-        max_depth = _max_depth_below_hull(v, hull) / float(extent.max())
-    return MeshAnalysis(v, f, watertight, volume, inside_out, hull, hull_volume, extent, flat, concavity, max_depth)
+        # vertices alone can all lie on the hull (any extruded profile): test surface points
+        pts = np.concatenate([v, v[f].mean(axis=1), sample_surface(v, f, 4096, np.random.default_rng(0))])
+        max_depth = _max_depth_below_hull(pts, hull) / float(extent.max())
+    return MeshAnalysis(
+        v, f, watertight, volume, inside_out, hull, hull_volume, extent, flat, concavity, max_depth, filled,
+        parts, part_concavity,
+    )  # fmt: skip
+
+
+def _closed_parts(v: np.ndarray, f: np.ndarray) -> tuple[tuple[tuple[np.ndarray, np.ndarray], ...], bool]:
+    """Connected shells of a closed mesh, each wound outward; and whether any had to be flipped."""
+    import trimesh
+
+    tm = trimesh.Trimesh(v, f, process=False)
+    labels = trimesh.graph.connected_component_labels(tm.face_adjacency, node_count=len(f))
+    out, flipped = [], False
+    for lab in range(int(labels.max()) + 1 if len(labels) else 0):
+        pf = f[labels == lab]
+        used, inv = np.unique(pf, return_inverse=True)
+        pv, pf = v[used], inv.reshape(-1, 3).astype(np.int64)
+        if _signed_volume(pv, pf) < 0.0:
+            pf, flipped = pf[:, ::-1].copy(), True
+        out.append((pv, pf))
+    return tuple(out), flipped
+
+
+def _union_volume(parts) -> float:
+    """Volume of the union of closed shells (manifold3d), or their sum if it cannot be built."""
+    import manifold3d
+
+    solids = []
+    for pv, pf in parts:
+        m = manifold3d.Manifold(
+            manifold3d.Mesh(np.ascontiguousarray(pv, np.float32), np.ascontiguousarray(pf, np.uint32))
+        )
+        if m.status() != manifold3d.Error.NoError or m.is_empty():
+            return float(sum(_signed_volume(a, b) for a, b in parts))
+        solids.append(m)
+    return float(manifold3d.Manifold.batch_boolean(solids, manifold3d.OpType.Add).volume())
+
+
+def _part_concavity(pv: np.ndarray, pf: np.ndarray) -> float:
+    vol = _signed_volume(pv, pf)
+    if len(np.unique(pv, axis=0)) < 4 or vol <= 0.0:
+        return float("inf")
+    try:
+        return convex_hull(pv).volume / vol
+    except ValueError:
+        return float("inf")
+
+
+def _fill_small_holes(tm):
+    """A copy of ``tm`` with its triangle and quad holes filled, if that closes it.
+
+    Only small repairs are accepted (at most ``max(4, 2 %)`` added faces): big openings are
+    left to CoACD's own remeshing rather than guessed at.
+    """
+    with warnings.catch_warnings(), np.errstate(all="ignore"):
+        warnings.simplefilter("ignore", RuntimeWarning)
+        t = tm.copy()
+        t.fill_holes()
+        added = len(t.faces) - len(tm.faces)
+        if not (t.is_watertight and t.is_winding_consistent) or added > max(4, int(0.02 * len(tm.faces))):
+            return None
+    return t
 
 
 def _signed_volume(v: np.ndarray, f: np.ndarray) -> float:
@@ -168,7 +266,7 @@ def _min_width(hull: ConvexPiece) -> float:
 
 
 def _max_depth_below_hull(v: np.ndarray, hull: ConvexPiece) -> float:
-    """Largest distance of a vertex inside the hull to the hull's boundary [m]."""
+    """Largest distance of a point inside the hull to the hull's boundary [m]."""
     n, d = hull_planes(hull)
     if len(n) == 0:
         return 0.0
