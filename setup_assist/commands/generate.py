@@ -82,6 +82,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default="hull",
         help="collision geometry for sampling (default hull: conservative, fast)",
     )
+    g.add_argument(
+        "--decomposition-dir",
+        metavar="DIR",
+        help="with --geometry decomposed: output of 'setup-assist decompose' (default: decompose now, cached)",
+    )
     g.add_argument("--backend", choices=BACKENDS, default="coal", help="collision backend (default coal)")
     g.add_argument(
         "--min-collision-fraction",
@@ -154,6 +159,7 @@ def run(args: argparse.Namespace) -> int:
         jobs=args.jobs,
         min_collision_fraction=args.min_collision_fraction,
         force=args.force,
+        decomposition_dir=Path(args.decomposition_dir) if args.decomposition_dir else None,
     )
     with progress_bar("collision samples", enabled=show_progress(args), unit="sample") as cb:
         res = generate_package(model, opts, on_progress=cb)

@@ -58,6 +58,8 @@ class GenerateOptions:
         force: Overwrite files the user edited (and regenerate SRDF elements they changed).
         timestamp: ``generated_timestamp`` to write; None: reuse / ``SOURCE_DATE_EPOCH`` / clock.
         pose_geometry: Geometry of the named-pose collision check (``mesh``: as MoveIt checks).
+        decomposition_dir: For ``geometry="decomposed"``: output of ``setup-assist decompose``
+            (None: decompose now, through the decomposition cache).
     """
 
     output_dir: Path
@@ -72,10 +74,13 @@ class GenerateOptions:
     force: bool = False
     timestamp: int | None = None
     pose_geometry: str = "mesh"
+    decomposition_dir: Path | None = None
 
     def __post_init__(self) -> None:
         if self.ros_distro is not None and self.ros_distro not in ROS_DISTROS:
             raise UsageError(f"unknown ROS distro '{self.ros_distro}'; choose one of {', '.join(ROS_DISTROS)}")
+        if self.decomposition_dir is not None and self.geometry != "decomposed":
+            raise UsageError("a decomposition directory is only used with geometry 'decomposed'")
 
 
 @dataclass(frozen=True)
@@ -197,6 +202,31 @@ def _fp(obj: Any) -> str:
     return sha256_bytes(dumps_json(obj).encode("utf-8"))
 
 
+def _decomposition(model: RobotModel, options: GenerateOptions) -> Any:
+    """Convex pieces for ``geometry="decomposed"``: loaded from a directory, or computed (cached)."""
+    if options.decomposition_dir is not None:
+        from setup_assist.geometry import load_decomposition
+
+        return load_decomposition(options.decomposition_dir, model)
+    from setup_assist.geometry import DecomposeOptions, decompose_robot
+
+    return decompose_robot(model, DecomposeOptions(jobs=options.jobs))
+
+
+def _pieces_digest(decomposition: Any) -> str:
+    """Hash of every convex piece (the ACM depends on them)."""
+    import hashlib
+
+    import numpy as np
+
+    h = hashlib.sha256()
+    for key in sorted(decomposition.pieces):
+        h.update(repr(key).encode())
+        for p in decomposition.pieces[key]:
+            h.update(np.ascontiguousarray(p.vertices, dtype=np.float64).tobytes())
+    return h.hexdigest()
+
+
 def _read_existing_srdf(path: Path, force: bool, diags: list[Diagnostic]) -> Srdf | None:
     if not path.is_file():
         return None
@@ -262,6 +292,10 @@ def generate_package(
         "backend": options.backend,
         "min_collision_fraction": float(options.min_collision_fraction),
     }
+    decomposition = None
+    if options.geometry == "decomposed":
+        decomposition = _decomposition(model, options)
+        acm_settings["decomposition_sha256"] = _pieces_digest(decomposition)
     acm_fp = _fp({"robot": robot_fp, "acm": acm_settings})
     prev_acm_fp = (previous or {}).get("fingerprints", {}).get("acm")
     if existing is not None and previous is not None and prev_acm_fp == acm_fp and existing.disabled:
@@ -270,11 +304,6 @@ def generate_package(
     else:
         from setup_assist.collision import CollisionOptions
 
-        decomposition = None
-        if options.geometry == "decomposed":
-            from setup_assist.geometry import DecomposeOptions, decompose_robot
-
-            decomposition = decompose_robot(model, DecomposeOptions(jobs=options.jobs))
         copts = CollisionOptions(
             samples=int(options.samples),
             seed=int(options.seed),

@@ -380,14 +380,10 @@ def _check_end_effectors(
         problem = _end_effector_problem(model, e, infos)
         if problem is None:
             out[e.name] = e
-        elif ("end_effectors", e.name) in old_keys:
-            diags.append(
-                Diagnostic(
-                    "warning", "stale-end-effector", f"dropped end effector '{e.name}' of the old SRDF: {problem}"
-                )
-            )
-        else:
+        elif e.name in lines and ("end_effectors", e.name) not in old_keys:
             raise spec.error(f"end_effectors.{e.name}: {problem}", lines.get(e.name))
+        else:  # inferred, or kept from the old SRDF, and broken by other kept content
+            diags.append(Diagnostic("warning", "dropped-end-effector", f"dropped end effector '{e.name}': {problem}"))
     return out
 
 

@@ -25,7 +25,7 @@ from typing import Any
 
 from setup_assist.emit.render import MANIFEST_NAME
 from setup_assist.errors import UsageError
-from setup_assist.fileio import sha256_bytes, sha256_file, write_bytes_atomic, write_json_atomic
+from setup_assist.fileio import dumps_json, sha256_bytes, sha256_file, write_bytes_atomic
 
 log = logging.getLogger(__name__)
 
@@ -153,5 +153,8 @@ def write_config(
     manifest = dict(manifest)
     manifest["files"] = dict(sorted(hashes.items()))
     manifest["pending_new"] = dict(sorted(pending.items()))
-    write_json_atomic(root / MANIFEST_NAME, manifest)
+    mpath = root / MANIFEST_NAME
+    text = dumps_json(manifest).encode("utf-8")
+    if not mpath.is_file() or mpath.read_bytes() != text:
+        write_bytes_atomic(mpath, text)
     return WriteReport(root, tuple(actions), manifest)

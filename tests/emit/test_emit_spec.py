@@ -169,3 +169,18 @@ def test_infer_false_uses_only_the_spec(demo_model):
     assert list(sem.groups) == ["wrist"]
     assert sem.srdf.virtual_joints == () and sem.srdf.end_effectors == ()
     assert sem.groups["wrist"].is_chain  # a serial run of joints is a chain for the IK solver
+
+
+def test_spec_md_full_example_is_the_example_file():
+    import re
+
+    import yaml
+
+    doc = (EXAMPLE.parents[1] / "spec.md").read_text()
+    block = re.search(r"## Full example.*?```yaml\n(.*?)```", doc, re.S).group(1)
+    assert yaml.safe_load(block) == yaml.safe_load(EXAMPLE.read_text())
+    # every top-level key of the format is documented
+    from setup_assist.emit.spec import _TOP_KEYS
+
+    for key in _TOP_KEYS:
+        assert f"### `{key}`" in doc, key
