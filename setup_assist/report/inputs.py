@@ -314,6 +314,10 @@ def normalize_verdict(v: str) -> str:
 def parse_audit(obj: Any, path: str | Path | None = None) -> AuditRun:
     """Read the audit JSON (already parsed) into an :class:`AuditRun`."""
     p = str(path) if path is not None else None
+    if not isinstance(obj, Mapping | list) and hasattr(obj, "entries") and hasattr(obj, "options"):
+        from setup_assist.audit import report_to_dict  # an AuditReport: its JSON form
+
+        obj = report_to_dict(obj)
     obj = as_plain(obj)
     items, top = _entries(obj, ("entries", "pairs", "results"), "audit", p)
     known_e = {
@@ -365,6 +369,8 @@ def parse_audit(obj: Any, path: str | Path | None = None) -> AuditRun:
         "diagnostics",
         "robot",
         "unsafe",
+        "srdf",  # the audited file's path: listed under Inputs instead
+        "srdf_robot",
     }
     elapsed = top.get("elapsed_s")
     if elapsed is None and isinstance(top.get("timing"), Mapping):
@@ -385,12 +391,14 @@ def _contact(c: Any) -> tuple[tuple[str, str], ...]:
     """The audit's ``contact`` object as one readable detail."""
     if not isinstance(c, Mapping):
         return ()
-    depth = c.get("depth")
+    depth, geo, dgeo = c.get("depth"), c.get("geometry"), c.get("depth_geometry")
     text = f"{c.get('element1', '?')} \u00d7 {c.get('element2', '?')}"
+    if geo:
+        text += f" on {geo}"
     if isinstance(depth, int | float):
         text += f", depth {depth * 1000:.2f} mm"
-    if c.get("geometry"):
-        text += f" on {c['geometry']}"
+        if dgeo and dgeo != geo:
+            text += f" (measured on {dgeo})"
     return (("contact", text),)
 
 

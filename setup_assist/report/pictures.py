@@ -2,8 +2,8 @@
 
 Primitives are triangulated with ``trimesh.creation``, meshes are used as loaded (simplified
 above :data:`FACE_CAP` faces per element). Drawing uses matplotlib's object-oriented API with the
-Agg renderer (no pyplot, no global state), a fixed view and figure size, and PNG metadata
-without the software version, so the same inputs give the same bytes.
+Agg renderer (no pyplot, no global state), a fixed view and figure size, and a palette PNG
+written by PIL without time or software chunks, so the same inputs give the same bytes.
 """
 
 from __future__ import annotations
@@ -24,6 +24,9 @@ FACE_CAP = 3000
 COLOR_1 = (0.84, 0.15, 0.16)
 COLOR_2 = (0.12, 0.47, 0.71)
 COLOR_OTHER = (0.70, 0.72, 0.76)
+
+#: Colours of the PNG palette.
+PALETTE_COLORS = 160
 
 #: Fixed camera.
 ELEVATION_DEG = 22.0
@@ -189,6 +192,18 @@ def render_pair_png(
         pt = np.concatenate(pair_tris)
         c, h = _cube_limits(pt.reshape(-1, 3), 0.05)
         _draw(ax2, pt, np.concatenate(pair_cols), c, h, "the two links")
+    return _png(fig)
+
+
+def _png(fig) -> bytes:
+    """Rasterise with Agg and encode as a palette PNG (median cut, no dithering: flat shaded
+    polygons need few colours; a third of the RGBA size). PIL writes no time or software chunks."""
+    from PIL import Image
+
+    fig.canvas.draw()
+    rgba = np.asarray(fig.canvas.buffer_rgba())
+    im = Image.fromarray(np.ascontiguousarray(rgba[:, :, :3]))
+    pal = im.quantize(colors=PALETTE_COLORS, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE)
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi, metadata={"Software": None})
+    pal.save(buf, format="PNG", optimize=True)
     return buf.getvalue()

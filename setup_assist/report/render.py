@@ -47,6 +47,15 @@ REASON_TEXT = {
 }
 
 
+#: Audit entry details shown in picture captions, with their labels (others are left out).
+_DETAIL_LABELS = (
+    ("contact", "contact"),
+    ("current_reason", "computed now"),
+    ("found_by", "found by"),
+    ("budget_exhausted", "time budget exhausted"),
+)
+
+
 @dataclass(frozen=True)
 class ReportOptions:
     """How to render the report.
@@ -160,7 +169,11 @@ def select_pictures(model, data: ReportData, options: ReportOptions) -> tuple[li
             else:
                 dist = f" (closest distance {format_float(a.min_distance)} m)" if a.min_distance is not None else ""
                 why = f"audit verdict <b>near miss</b>: closest configuration found{dist}"
-            details = "; ".join(([a.message] if a.message else []) + [f"{k}: {v}" for k, v in a.details])
+            shown = dict(a.details)
+            details = "; ".join(
+                ([a.message] if a.message else [])
+                + [f"{label}: {shown[k]}" for k, label in _DETAIL_LABELS if k in shown]
+            )
             specs.append(PictureSpec(r, r.severity, why, q, given, details))
         else:
             if r.witness is None:

@@ -208,3 +208,26 @@ def test_names_are_escaped(tmp_path):
     labels = doc.xpath("//svg//text[@class='row-label']/text()")
     assert labels == ["base", "a<script>x", 'b&"c']
     assert len(doc.xpath("//figure")) == 1
+
+
+def test_result_objects_of_the_stages_are_accepted(demo_model):
+    """Commands wiring ``--report`` may pass their result objects instead of JSON dicts."""
+    from setup_assist.audit import AuditOptions, audit_srdf
+    from setup_assist.collision import CollisionOptions, compute_collision_matrix
+    from setup_assist.report.inputs import parse_acm, parse_audit
+    from setup_assist.srdf import Srdf
+
+    matrix = compute_collision_matrix(demo_model, CollisionOptions(samples=300, seed=1, jobs=1))
+    assert parse_acm(matrix) == parse_acm(matrix.to_json())
+    srdf = Srdf(robot_name="demo_arm", disabled=_disabled_pairs(matrix))
+    rep = audit_srdf(demo_model, srdf, AuditOptions(samples=300, seed=1, jobs=1, restarts=0, max_iter=1, budget_s=5.0))
+    run = parse_audit(rep)
+    assert [(e.link1, e.link2, e.verdict) for e in run.entries] == [(e.link1, e.link2, e.verdict) for e in rep.entries]
+    page = render_report(demo_model, srdf=srdf, acm=matrix, audit=rep, options=ReportOptions(pictures=False))
+    assert len(lhtml.fromstring(page).xpath("//table[@id='pairs-table']/tbody/tr")) == len(matrix.pairs)
+
+
+def _disabled_pairs(matrix):
+    from setup_assist.srdf import DisabledPair
+
+    return tuple(DisabledPair(a, b, r) for a, b, r in matrix.disabled)
