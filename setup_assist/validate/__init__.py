@@ -71,7 +71,15 @@ def validate_config(pkg_dir: str | Path, options: ValidateOptions | None = None,
             ctx.model = load_robot_for_layout(layout, load_meshes=True)
             ctx.stages.add("urdf")
         except SetupAssistError as e:
-            ctx.add("urdf-load", f"the robot description does not load: {e.message}", e.path or layout.urdf_path, e.line)
+            hint = ""
+            uri = getattr(e, "uri", None)
+            if isinstance(uri, str) and "://" not in uri and not uri.startswith("/"):
+                hint = (
+                    f" (loaded as {layout.urdf_rule}: the relative mesh path '{uri}' resolves against that file's "
+                    "directory; MoveIt's resource retriever resolves only package:// and file:// URIs, so write "
+                    "package://<package>/... in the URDF)"
+                )
+            ctx.add("urdf-load", f"the robot description does not load: {e.message}{hint}", e.path or layout.urdf_path, e.line)
     # SRDF
     if layout.srdf_path is not None:
         from setup_assist.srdf import parse_srdf

@@ -45,7 +45,7 @@ _TABLE = [
     ("warehouse-dependency", "info", "files", "package.xml depends on warehouse_ros_mongo, unavailable on several distros"),
     # --- robot description ----------------------------------------------------------------
     ("urdf-load", "error", "urdf", "the URDF/xacro does not load (xacro error, missing package or mesh, invalid URDF)"),
-    ("link-visual-only", "warning", "urdf", "a link has visual but no collision geometry: MoveIt ignores it for collisions"),
+    ("link-visual-only", "info", "urdf", "a link has visual but no collision geometry: MoveIt ignores it for collisions"),
     ("velocity-limit-urdf-zero", "error", "model", "a joint has no usable velocity limit (URDF velocity 0 and none in joint_limits.yaml)"),
     # --- SRDF ------------------------------------------------------------------------------
     ("srdf-parse", "error", "srdf", "the SRDF does not parse"),

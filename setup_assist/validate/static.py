@@ -175,6 +175,12 @@ def check_ompl_file(ctx: Context) -> None:
     data = doc.data
     configs = data.get("planner_configs") if isinstance(data.get("planner_configs"), dict) else None
     merged = dict(configs) if configs is not None else dict(OMPL_DEFAULTS)
+    used = {
+        ent.get("default_planner_config")
+        for key, ent in data.items()
+        if key not in PIPELINE_KEYS and isinstance(ent, dict) and isinstance(ent.get("default_planner_config"), str)
+    }
+    unsupported: list[str] = []
     for name, ent in (configs or {}).items():
         if not isinstance(ent, dict) or not isinstance(ent.get("type"), str):
             continue  # reported as ompl-schema by the reader
@@ -189,30 +195,34 @@ def check_ompl_file(ctx: Context) -> None:
                 line,
             )
             continue
-        if t not in PLANNERS:
-            ctx.add(
-                "ompl-planner-unsupported",
-                f"planner config '{name}': geometric::{t} is not in the bundled runtime's OMPL build (MoveIt has it); "
-                "dynamic checks cannot use it",
-                doc.path,
-                line,
-            )
-            continue
-        table = PLANNERS[t][1]
-        for k in ent:
-            if k in CONTEXT_KEYS:
-                continue
-            kl = doc.line("planner_configs", name, k)
-            if k not in table:
-                ctx.add(
-                    "ompl-param-unknown",
-                    f"planner config '{name}' ({t}): '{k}' is not a parameter of {t}; MoveIt ignores it. Parameters: {', '.join(sorted(table)) or '(none)'}",
-                    doc.path,
-                    kl,
-                )
+        if t in PLANNERS:
+            table = PLANNERS[t][1]
+            for k in ent:
+                if k not in CONTEXT_KEYS and k not in table:
+                    ctx.add(
+                        "ompl-param-unknown",
+                        f"planner config '{name}' ({t}): '{k}' is not a known parameter of {t}; MoveIt silently ignores "
+                        f"unknown parameters and the bundled runtime refuses them. Known: {', '.join(sorted(table)) or '(none)'}",
+                        doc.path,
+                        doc.line("planner_configs", name, k),
+                    )
         problems = [p for p in check_config(name, ent) if "unknown parameter" not in p]
-        for p in problems:
-            ctx.add("ompl-planner-unsupported", p, doc.path, line)
+        if not problems:
+            continue
+        if name in used or name.removesuffix("kConfigDefault") in used:
+            for p in problems:
+                ctx.add("ompl-planner-unsupported", f"{p}; it is a group's default_planner_config, so the dynamic checks cannot plan with it", doc.path, line)
+        else:
+            unsupported.append(name)
+    if unsupported:
+        ctx.add(
+            "ompl-planner-unsupported",
+            f"{len(unsupported)} planner config(s) MoveIt can run but the bundled runtime (PyPI ompl) cannot: "
+            f"{', '.join(unsupported)}; none is a group default, so only --planner requests are affected",
+            doc.path,
+            doc.line("planner_configs"),
+            severity="info",
+        )
     groups = {g.name for g in ctx.srdf.groups} if ctx.srdf is not None else None
     for key, ent in data.items():
         if key in PIPELINE_KEYS or not isinstance(ent, dict):
@@ -364,11 +374,11 @@ def check_controllers_file(ctx: Context) -> None:
 def check_urdf(ctx: Context) -> None:
     """Links without collision geometry; controller and initial-position joints."""
     model = ctx.model
-    src = model.source_path
     for ln in model.links:
         if ln.has_visual and not ln.has_collision:
+            src = ln.source.path if ln.source else model.source_path
             line = ln.source.line if ln.source else None
-            ctx.add("link-visual-only", f"link '{ln.name}' has <visual> but no <collision>: MoveIt ignores it for collision checking", src, line)
+            ctx.add("link-visual-only", f"link '{ln.name}' has <visual> but no <collision>: MoveIt ignores it for collision checking (add a <collision> if it can hit things)", src, line)
     doc = ctx.layout.yaml.get("controllers")
     ctrls = ctx.moveit_controllers
     mimic = {j.name for j in model.mimic_joints}
