@@ -621,7 +621,7 @@ def initial_positions_context(inp: PackageInputs) -> dict[str, Any]:
 
 def urdf_xacro_context(inp: PackageInputs) -> dict[str, Any]:
     """``config/<robot>.urdf.xacro`` (the modified URDF moveit_configs_utils loads first)."""
-    return {"robot_name": inp.robot_name, "urdf_location": inp.urdf.location}
+    return {"robot_name": inp.robot_name, "urdf_location": inp.urdf.location, "control": bool(control_joints(inp))}
 
 
 # ---------------------------------------------------------------------------------------------

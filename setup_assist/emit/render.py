@@ -61,12 +61,14 @@ def package_files(inp: PackageInputs) -> list[tuple[str, str, dict]]:
         ("config/moveit_controllers.yaml", "config/moveit_controllers.yaml.j2", ctx.moveit_controllers_context(inp)),
         ("config/ros2_controllers.yaml", "config/ros2_controllers.yaml.j2", ctx.ros2_controllers_context(inp)),
     ]
-    if ctx.control_joints(inp):  # MSA: only when some group joint lacks a <ros2_control> tag in the URDF
+    control = bool(ctx.control_joints(inp))
+    if control:  # MSA: only when some group joint lacks a <ros2_control> tag in the URDF
         files += [
             ("config/initial_positions.yaml", "config/initial_positions.yaml.j2", ctx.initial_positions_context(inp)),
             (f"config/{r}.ros2_control.xacro", "config/robot.ros2_control.xacro.j2", ctx.ros2_control_context(inp)),
-            (f"config/{r}.urdf.xacro", "config/robot.urdf.xacro.j2", ctx.urdf_xacro_context(inp)),
         ]
+    if control or not inp.urdf.package:  # also when MoveIt could not find the description through a package
+        files.append((f"config/{r}.urdf.xacro", "config/robot.urdf.xacro.j2", ctx.urdf_xacro_context(inp)))
     files.append(("config/moveit.rviz", "config/moveit.rviz.j2", ctx.rviz_context(inp)))
     if inp.spec.sensors:
         files.append(("config/sensors_3d.yaml", "config/sensors_3d.yaml.j2", ctx.sensors_context(inp)))

@@ -339,3 +339,29 @@ def test_loader_rules_catch_a_broken_package(demo_copy):
     (demo_copy / "config/moveit_controllers.yaml").unlink()
     with pytest.raises(LoaderError, match="Unable to guess"):
         load_package(demo_copy, "demo_arm", lambda n: REPO / "robots/demo_arm")
+
+
+STATUE = """<robot name="statue">
+  <link name="base"><collision><geometry><box size="1 1 1"/></geometry></collision></link>
+  <link name="head"><collision><origin xyz="0 0 1"/><geometry><sphere radius="0.3"/></geometry></collision></link>
+  <joint name="neck" type="fixed"><parent link="base"/><child link="head"/></joint>
+</robot>
+"""
+
+
+def test_robot_without_joints_outside_a_package(tmp_path):
+    urdf = tmp_path / "statue.urdf"
+    urdf.write_text(STATUE)
+    model = load_robot(urdf)
+    res = generate(model, tmp_path / "pkg", samples=100)
+    assert res.semantics.groups == {}
+    assert {"no-groups", "urdf-not-in-package"} <= {d.code for d in res.diagnostics}
+    # not findable through a package and no fake hardware: the modified URDF still points MoveIt at it
+    xacro = res.files["config/statue.urdf.xacro"]
+    assert f'<xacro:include filename="{urdf.resolve()}" />' in xacro and "ros2_control" not in xacro
+    loaded = load_package(tmp_path / "pkg", "statue", lambda n: pytest.fail(f"looked up package {n!r}"))
+    assert loaded.urdf_rule == "modified urdf.xacro" and loaded.kinematics == {}
+    assert loaded.trajectory_execution["moveit_simple_controller_manager"]["controller_names"] == []
+    sa = yaml.safe_load(res.files[".setup_assistant"])["moveit_setup_assistant_config"]
+    assert sa["urdf"] == {"package": "", "relative_path": str(urdf.resolve())}  # as MSA records it
+    assert [d.key for d in parse_srdf(tmp_path / "pkg/config/statue.srdf").disabled] == [("base", "head")]
