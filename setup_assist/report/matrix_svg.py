@@ -80,8 +80,9 @@ def render_matrix_svg(data: ReportData) -> str:
     """The matrix as an ``<svg>`` element (text)."""
     links = data.links
     n = len(links)
-    cell = max(9, min(32, int(440 / max(n, 1))))
-    label_w = int(max((len(s) for s in links), default=4) * _CHAR_W) + 10
+    cell = max(12, min(32, int(440 / max(n, 1))))
+    font = min(_FONT, cell - 2)  # big robots: smaller labels so that rows do not overlap
+    label_w = int(max((len(s) for s in links), default=4) * _CHAR_W * font / _FONT) + 10
     left, top = label_w, 8
     grid = n * cell
     bottom = label_w  # rotated column labels
@@ -89,12 +90,12 @@ def render_matrix_svg(data: ReportData) -> str:
     out = [
         f'<svg xmlns="http://www.w3.org/2000/svg" class="matrix" id="matrix-svg" width="{width}" height="{height}" '
         f'viewBox="0 0 {width} {height}" role="img" aria-label="collision matrix of {escape(data.robot_name)}: '
-        f'{n} links, {len(data.pairs)} pairs" font-family="sans-serif" font-size="{_FONT}">'
+        f'{n} links, {len(data.pairs)} pairs" font-family="sans-serif" font-size="{font}">'
     ]
     for k, name in enumerate(links):
-        y = top + k * cell + cell / 2 + _FONT * 0.35
+        y = top + k * cell + cell / 2 + font * 0.35
         out.append(f'<text class="row-label" x="{left - 4}" y="{y:.1f}" text-anchor="end">{escape(name)}</text>')
-        x = left + k * cell + cell / 2 + _FONT * 0.35
+        x = left + k * cell + cell / 2 + font * 0.35
         yb = top + grid + 4
         out.append(
             f'<text class="col-label" x="{x:.1f}" y="{yb}" text-anchor="end" '

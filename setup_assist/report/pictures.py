@@ -68,8 +68,12 @@ def _element_triangles(el) -> tuple[np.ndarray, np.ndarray] | None:
         if len(f) > FACE_CAP:
             import fast_simplification
 
-            v, f = fast_simplification.simplify(v, f.astype(np.int32), target_count=FACE_CAP)
-            v, f = np.asarray(v, dtype=np.float64), np.asarray(f, dtype=np.int64)
+            # writable copies: the bindings reject the model's read-only arrays
+            sv, sf = fast_simplification.simplify(
+                np.array(v, dtype=np.float64, order="C"), np.array(f, dtype=np.int32, order="C"), target_count=FACE_CAP
+            )
+            if len(sf):
+                v, f = np.asarray(sv, dtype=np.float64), np.asarray(sf, dtype=np.int64)
         return _transform(v, el.origin), f
     else:
         return None

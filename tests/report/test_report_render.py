@@ -231,3 +231,31 @@ def _disabled_pairs(matrix):
     from setup_assist.srdf import DisabledPair
 
     return tuple(DisabledPair(a, b, r) for a, b, r in matrix.disabled)
+
+
+def _chain_urdf(n: int) -> str:
+    box = '<collision><geometry><box size="0.05 0.05 0.05"/></geometry></collision>'
+    links = "".join(f'<link name="segment_number_{k}">{box}</link>' for k in range(n))
+    joints = "".join(
+        f'<joint name="j{k}" type="revolute"><parent link="segment_number_{k - 1}"/><child link="segment_number_{k}"/>'
+        '<origin xyz="0 0 0.1"/><axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>'
+        for k in range(1, n)
+    )
+    return f'<?xml version="1.0"?><robot name="chain">{links}{joints}</robot>'
+
+
+def test_large_matrix_labels_do_not_overlap(tmp_path):
+    from setup_assist.model import load_robot
+
+    urdf = tmp_path / "chain.urdf"
+    urdf.write_text(_chain_urdf(40))
+    page = render_report(load_robot(urdf), options=ReportOptions(pictures=False))
+    doc = lhtml.fromstring(page)
+    (svg,) = doc.xpath("//svg[@id='matrix-svg']")
+    assert len(svg.xpath(".//rect[contains(@class, 'cell')]")) == 40 * 39 // 2
+    ys = [float(t.get("y")) for t in svg.xpath(".//text[@class='row-label']")]
+    pitch = min(b - a for a, b in zip(ys, ys[1:]))
+    assert float(svg.get("font-size")) + 1 <= pitch
+    rects = svg.xpath(".//rect[contains(@class, 'cell')]")
+    right = max(float(r.get("x")) + float(r.get("width")) for r in rects)
+    assert right <= float(svg.get("width"))  # the grid fits in the drawing
