@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 
 from setup_assist.commands._common import add_model_arguments, load_robot_from_args, show_progress
@@ -46,20 +45,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def _timestamp(args: argparse.Namespace) -> str | None:
-    import datetime as dt
-
-    if args.no_timestamp:
-        return None
-    epoch = os.environ.get("SOURCE_DATE_EPOCH")
-    t = (
-        dt.datetime.fromtimestamp(int(epoch), dt.timezone.utc)
-        if epoch and epoch.isdigit()
-        else dt.datetime.now(dt.timezone.utc)
-    )
-    return t.strftime("%Y-%m-%d %H:%M UTC")
-
-
 def run(args: argparse.Namespace) -> int:
     """Read the inputs, render, write; exit 0."""
     from pathlib import Path
@@ -67,7 +52,7 @@ def run(args: argparse.Namespace) -> int:
     from setup_assist.errors import UsageError
     from setup_assist.fileio import sha256_file
     from setup_assist.progress import progress_bar
-    from setup_assist.report import ReportOptions, write_report
+    from setup_assist.report import ReportOptions, generated_timestamp, write_report
     from setup_assist.report.inputs import (
         find_package_srdf,
         load_json_file,
@@ -98,7 +83,7 @@ def run(args: argparse.Namespace) -> int:
         inputs.append(("decomposition", Path(args.decomposition_json).name, sha256_file(args.decomposition_json)))
     options = ReportOptions(
         title=args.title,
-        timestamp=_timestamp(args),
+        timestamp=None if args.no_timestamp else generated_timestamp(),
         pictures=not args.no_pictures,
         examples_per_reason=args.examples,
         inputs=tuple(inputs),

@@ -16,7 +16,7 @@ from setup_assist.report.inputs import (
     parse_audit,
     parse_decomposition,
 )
-from setup_assist.report.render import ReportOptions, render_report, write_report
+from setup_assist.report.render import ReportOptions, generated_timestamp, render_report, write_report
 
 __all__ = [
     "AcmRun",
@@ -27,6 +27,7 @@ __all__ = [
     "ReportInputError",
     "ReportOptions",
     "build_report_data",
+    "generated_timestamp",
     "parse_acm",
     "parse_audit",
     "parse_decomposition",

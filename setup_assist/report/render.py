@@ -171,8 +171,7 @@ def select_pictures(model, data: ReportData, options: ReportOptions) -> tuple[li
                 why = f"audit verdict <b>near miss</b>: closest configuration found{dist}"
             shown = dict(a.details)
             details = "; ".join(
-                ([a.message] if a.message else [])
-                + [f"{label}: {shown[k]}" for k, label in _DETAIL_LABELS if k in shown]
+                ([a.message] if a.message else []) + [f"{name}: {shown[k]}" for k, name in _DETAIL_LABELS if k in shown]
             )
             specs.append(PictureSpec(r, r.severity, why, q, given, details))
         else:
@@ -198,7 +197,8 @@ def select_pictures(model, data: ReportData, options: ReportOptions) -> tuple[li
             n = f"; collided in {r.collisions} of {r.samples} samples" if r.samples else ""
             if r.witness is not None:
                 q, given = _config(model, r.witness, diags, f"{r.link1}/{r.link2}")
-                where = "its witness configuration" if reason == "Always" else "its witness (MoveIt's default state)"
+                at_default = bool(np.array_equal(q, model.default_configuration()))
+                where = "its witness, MoveIt's default state" if at_default else "its witness configuration"
                 why = f"a sampled <b>{reason}</b> pair{n}, in {where}"
             elif reason == "Default":
                 q, given = model.default_configuration(), frozenset()
@@ -573,6 +573,23 @@ def render_report(
                     on_progress(k + 1, len(specs))
     ctx = build_context(model, data, rendered, options, extra, note)
     return _env().get_template("report.html.j2").render(**ctx)
+
+
+def generated_timestamp(environ: Mapping[str, str] | None = None) -> str:
+    """The time for :attr:`ReportOptions.timestamp`: ``SOURCE_DATE_EPOCH`` if set, else now (UTC, minutes).
+
+    For commands; pass ``environ`` (default ``os.environ``) to make it explicit.
+    """
+    import datetime as dt
+    import os
+
+    env = os.environ if environ is None else environ
+    epoch = env.get("SOURCE_DATE_EPOCH", "")
+    if epoch.isdigit():
+        t = dt.datetime.fromtimestamp(int(epoch), dt.timezone.utc)
+    else:
+        t = dt.datetime.now(dt.timezone.utc)
+    return t.strftime("%Y-%m-%d %H:%M UTC")
 
 
 def write_report(path: str | Path, model, **kwargs: Any) -> int:
