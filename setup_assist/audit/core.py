@@ -366,6 +366,48 @@ def _run_pool(tasks: list[_Task], jobs: int, on_progress: ProgressCallback | Non
 
 # ---------------------------------------------------------------------------------------------
 
+#: ``phase`` of the stage-1b mesh samples (the collision stage uses 0 and 1).
+_MESH_PHASE = 8
+_MESH_CHUNK = 2000
+
+
+def _mesh_sampling(
+    model: RobotModel, pairs: list[tuple[str, str]], opts: AuditOptions
+) -> dict[tuple[str, str], tuple[int, int, tuple[float, ...] | None]]:
+    """Uniform samples on the mesh geometry for pairs that collided only on the search geometry.
+
+    Each pair is sampled until its first mesh collision or ``max(opts.samples, 200)`` samples;
+    chunk ``c`` always holds the same samples (``(seed, phase 8, c)``), so the result does not
+    depend on anything else.
+
+    Returns:
+        ``{pair: (collisions, samples, first colliding configuration or None)}``.
+    """
+    from setup_assist.collision.sampling import sample_batch
+
+    n_total = max(int(opts.samples), 200)
+    chk = make_checker(model, "mesh", opts.backend, pairs)
+    out: dict[tuple[str, str], tuple[int, int, tuple[float, ...] | None]] = {}
+    active = list(range(len(pairs)))
+    done, c = 0, 0
+    while active and done < n_total:
+        n = min(_MESH_CHUNK, n_total - done)
+        q = sample_batch(model.bounds, n, opts.seed, _MESH_PHASE, c)
+        hits = chk.collide(q)
+        still = []
+        for k in active:
+            col = hits[:, k]
+            if col.any():
+                out[pairs[k]] = (int(col.sum()), done + n, tuple(float(v) for v in q[int(np.argmax(col))]))
+            else:
+                still.append(k)
+        active = still
+        done += n
+        c += 1
+    for k in active:
+        out[pairs[k]] = (0, done, None)
+    return out
+
 
 def _structural(model: RobotModel, srdf: Srdf, geo_links: set[str]) -> list[EntryAudit | None]:
     """Verdicts that need only the model; None for entries to examine further."""
@@ -509,15 +551,26 @@ def audit_srdf(
             if needs_search(entries[i].reason, pre[entries[i].key], check_user=opts.check_user)
         }
     )
-    tasks = []
+    stage1: dict[tuple[str, str], tuple[tuple[float, ...], str]] = {}
     for key in to_search:
         pr = acm[key]
-        w = None
-        by = None
         if pr.witness is not None:
-            w = tuple(v for _, v in pr.witness)
-            by = "default_state" if pr.reason == "Default" else "sampling"
-        tasks.append(_Task(keys.index(key), key[0], key[1], w, by))
+            stage1[key] = (tuple(v for _, v in pr.witness), "default_state" if pr.reason == "Default" else "sampling")
+    # stage 1b: pairs seen colliding only on the search geometry get uniform samples on the meshes
+    mesh_stats = {}
+    if search is not mesh and stage1:
+        wkeys = sorted(stage1)
+        W = np.array([stage1[k][0] for k in wkeys])
+        ok = mesh.collide(W)[np.arange(len(wkeys)), [keys.index(k) for k in wkeys]]
+        unverified = [k for k, good in zip(wkeys, ok) if not good]
+        if unverified:
+            mesh_stats = _mesh_sampling(model, unverified, opts)
+            for k, (_, _, first) in mesh_stats.items():
+                if first is not None:
+                    stage1[k] = (first, "sampling")
+    tasks = [
+        _Task(keys.index(key), key[0], key[1], *(stage1[key] if key in stage1 else (None, None))) for key in to_search
+    ]
 
     # ---- stages 2-4 ---------------------------------------------------------------------------
     jobs = min(int(opts.jobs) if opts.jobs else default_jobs(), max(1, len(tasks)))
@@ -545,12 +598,17 @@ def audit_srdf(
         facts = pre[d.key]
         o = outcomes.get(d.key)
         if o is not None:
+            col, ns = (
+                (mesh_stats[d.key][0], mesh_stats[d.key][1])
+                if d.key in mesh_stats
+                else (facts.collisions, facts.samples)
+            )
             facts = PairFacts(
                 adjacent=facts.adjacent,
                 default_collides=facts.default_collides,
                 acm_reason=facts.acm_reason,
-                collisions=facts.collisions,
-                samples=facts.samples,
+                collisions=col,
+                samples=ns,
                 witness=as_dict(o.witness),
                 contact=o.contact,
                 found_by=o.found_by,

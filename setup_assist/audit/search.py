@@ -121,6 +121,7 @@ def minimize_signed_distance(
     hit_below: float = 0.0,
     patience: int | None = 4,
     improve_tol: float = 1e-3,
+    method: str = "spg",
 ) -> SearchResult:
     """Look for ``x`` within ``bounds`` with ``fun(x) < 0`` (a collision), as deep as ``min_depth``.
 
@@ -145,6 +146,9 @@ def minimize_signed_distance(
         patience: Stop after this many restarts in a row improved the best value by less than
             ``improve_tol`` (the same local minimum keeps coming back); None = never.
         improve_tol: [m] see ``patience``.
+        method: Local optimiser: ``spg`` (spectral projected gradient, default: about 10 µs of
+            overhead per step) or ``lbfgsb`` (scipy's L-BFGS-B: fewer steps on smooth functions
+            but 50-400 µs of overhead per step here, more than a distance query).
     """
     from scipy.optimize import minimize
 
@@ -170,7 +174,10 @@ def minimize_signed_distance(
                 cand = lo + (hi - lo) * rng.random((max(1, probes), k))
                 vals = [tr.value(c)[0] for c in cand]
                 x0 = cand[int(np.argmin(vals))]
-            _local(minimize, tr, x0, bounds, max_iter)
+            if method == "spg":
+                _spg(tr, x0, lo, hi, max_iter)
+            else:
+                _local(minimize, tr, x0, bounds, max_iter)
             if tr.best_v < hit_below:
                 break
             stall = stall + 1 if before - tr.best_v < improve_tol else 0
@@ -220,3 +227,44 @@ def _local(minimize, tr: _Tracker, x0: np.ndarray, bounds: np.ndarray, max_iter:
         bounds=[tuple(b) for b in bounds],
         options={"maxiter": max_iter, "ftol": 1e-12, "gtol": 1e-10},
     )
+
+
+def _spg(tr: _Tracker, x0: np.ndarray, lo: np.ndarray, hi: np.ndarray, max_iter: int) -> None:
+    """Spectral projected gradient with a non-monotone line search (Birgin, Martinez, Raydan 2000).
+
+    Projected steps ``P(x - a g) - x`` with the Barzilai-Borwein step length ``a = s·s / s·y``;
+    a step is accepted when it is below the largest of the last 10 values plus an Armijo term.
+    Cheap per iteration (a few numpy operations on ``k``-vectors), robust on the kinked,
+    bounded distance functions of the audit. ``_Stop`` propagates.
+    """
+    width = float(np.max(hi - lo)) if len(lo) else 1.0
+    x = np.clip(np.asarray(x0, float), lo, hi)
+    f, g = tr.value_and_grad(x)
+    gn = float(np.max(np.abs(g))) if len(g) else 0.0
+    if gn == 0.0:
+        return
+    a_max = 10.0 * width / gn
+    a = min(0.2 / gn, a_max)  # first step moves about 0.2 rad (or m)
+    hist = [f]
+    for _ in range(max_iter):
+        d = np.clip(x - a * g, lo, hi) - x
+        if float(np.max(np.abs(d))) < 1e-9:
+            return
+        gd = float(g @ d)
+        fmax = max(hist[-10:])
+        lam = 1.0
+        while True:
+            xn = x + lam * d
+            fn, gn_vec = tr.value_and_grad(xn)
+            if fn <= fmax + 1e-4 * lam * gd or lam < 1e-6:
+                break
+            # safeguarded quadratic interpolation of the step
+            q = -0.5 * gd * lam * lam / (fn - f - lam * gd) if fn - f - lam * gd > 0 else lam / 2.0
+            lam = min(max(q, 0.1 * lam), 0.5 * lam)
+        if lam < 1e-6 and fn > fmax:
+            return
+        s, y = xn - x, gn_vec - g
+        sy = float(s @ y)
+        a = min(max(float(s @ s) / sy, 1e-10), a_max) if sy > 0 else a_max
+        x, f, g = xn, fn, gn_vec
+        hist.append(f)

@@ -32,9 +32,10 @@ def test_the_disc_is_rare_under_uniform_sampling():
     assert 5e-5 < rate < 5e-4
 
 
+@pytest.mark.parametrize("method", ["spg", "lbfgsb"])
 @pytest.mark.parametrize("seed", range(5))
-def test_finds_a_rare_hit_in_few_evaluations(seed):
-    res = minimize_signed_distance(planar_arm, BOUNDS, np.random.default_rng(seed), min_depth=0.01)
+def test_finds_a_rare_hit_in_few_evaluations(seed, method):
+    res = minimize_signed_distance(planar_arm, BOUNDS, np.random.default_rng(seed), min_depth=0.01, method=method)
     assert res.hit and res.value <= -0.01
     assert res.evaluations < 300  # uniform sampling needs ~1/rate > 2000
     assert res.first_hit_evaluation is not None and res.first_hit_evaluation <= res.evaluations
