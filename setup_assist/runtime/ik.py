@@ -122,11 +122,23 @@ class TipJacobian:
 
 
 def rotation_error(R_target: np.ndarray, R: np.ndarray) -> np.ndarray:
-    """``(B, 3)`` rotation vectors of ``R_target · Rᵀ`` (world frame) [rad]."""
-    from scipy.spatial.transform import Rotation
+    """``(B, 3)`` rotation vectors of ``R_target · Rᵀ`` (world frame) [rad] (log map)."""
+    E = R_target[None] @ np.transpose(R, (0, 2, 1))
+    w = np.stack([E[:, 2, 1] - E[:, 1, 2], E[:, 0, 2] - E[:, 2, 0], E[:, 1, 0] - E[:, 0, 1]], axis=1)
+    c = np.clip((np.trace(E, axis1=1, axis2=2) - 1.0) * 0.5, -1.0, 1.0)
+    angle = np.arccos(c)
+    s = np.sin(angle)
+    out = np.empty_like(w)
+    small = angle < 1e-6
+    out[small] = 0.5 * w[small]
+    regular = ~small & (angle < np.pi - 1e-3)
+    out[regular] = w[regular] * (angle[regular] / (2.0 * s[regular]))[:, None]
+    near_pi = ~small & ~regular
+    if near_pi.any():  # axis from the symmetric part; sign from the skew part
+        from scipy.spatial.transform import Rotation
 
-    Rerr = R_target[None] @ np.transpose(R, (0, 2, 1))
-    return Rotation.from_matrix(Rerr).as_rotvec()
+        out[near_pi] = Rotation.from_matrix(E[near_pi]).as_rotvec()
+    return out
 
 
 def solve_ik(

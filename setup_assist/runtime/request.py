@@ -64,7 +64,7 @@ def state_from(pm, group: str, spec: str | dict | None, base: np.ndarray) -> np.
         if j not in names:
             raise PlanningError(f"unknown joint '{j}'; joints of group '{group}': {', '.join(pm.group(group).variables)}")
         q[names.index(j)] = v
-    return q
+    return pm.wrap_continuous(q)
 
 
 @dataclass(frozen=True)
@@ -127,19 +127,22 @@ def run_request(pm, req: PlanRequest, validity, options: PlanOptions | None = No
                 f"group '{req.group}' has no entry in kinematics.yaml, so MoveIt has no IK solver for it; "
                 f"groups with one: {', '.join(sorted(pm.kinematics)) or '(none)'}"
             )
+        # MoveIt samples pose goals by calling IK again and again (each call with the solver's
+        # timeout) while the planning time lasts; so do we: attempts fill the planning time.
+        attempts = max(ks.attempts, int(np.ceil(options.time / ks.timeout)))
         ik = solve_ik(
             pm,
             req.group,
             req.goal_pose,
             start,
             validity=validity,
-            options=IKOptions(timeout=ks.timeout, attempts=ks.attempts, seed=options.seed),
+            options=IKOptions(timeout=ks.timeout, attempts=attempts, seed=options.seed),
             tip=req.ik_link,
         )
         if not ik.success:
             raise PlanningError(
-                f"no collision-free IK solution for the goal pose within {ks.timeout * ks.attempts:g} s "
-                f"(kinematics_solver_timeout x attempts); best: {ik.position_error * 1000:.2f} mm, "
+                f"no collision-free IK solution for the goal pose within {ik.time_s:.3g} s "
+                f"({attempts} attempts of kinematics_solver_timeout {ks.timeout:g} s); best: {ik.position_error * 1000:.2f} mm, "
                 f"{np.degrees(ik.orientation_error):.2f} deg off, {ik.rejected_in_collision} solutions in collision"
             )
         goal = ik.q

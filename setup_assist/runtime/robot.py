@@ -167,6 +167,14 @@ class PlanningModel:
         for j, v in chosen.as_dict().items():
             if j in names:
                 q[names.index(j)] = v
+        return self.wrap_continuous(q)
+
+    def wrap_continuous(self, q: np.ndarray) -> np.ndarray:
+        """``q`` with continuous joints wrapped into [-pi, pi] (MoveIt normalizes them; same pose)."""
+        q = np.array(q, dtype=float)
+        for i, j in enumerate(self.model.active_joints):
+            if j.type == "continuous":
+                q[i] = (q[i] + np.pi) % (2 * np.pi) - np.pi
         return q
 
     def poses_of(self, group: str) -> tuple[str, ...]:

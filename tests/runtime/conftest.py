@@ -38,3 +38,25 @@ def panda_validity(panda_pm):
     from setup_assist.runtime import StateValidity
 
     return StateValidity(panda_pm)
+
+
+@pytest.fixture(scope="session")
+def demo_pkg(tmp_path_factory) -> Path:
+    """The bundled demo arm's generated package, beside a copy of its description package.
+
+    The copy's one relative mesh path is written as ``package://`` (MoveIt cannot resolve
+    relative mesh paths from the generated ``config/demo_arm.urdf.xacro``).
+    """
+    import shutil
+
+    from setup_assist.cli import main
+
+    repo = Path(__file__).resolve().parents[2]
+    src = tmp_path_factory.mktemp("demo") / "src"
+    desc = src / "demo_arm"
+    shutil.copytree(repo / "robots" / "demo_arm", desc, ignore=shutil.ignore_patterns("__pycache__"))
+    macro = desc / "urdf" / "demo_arm_macro.xacro"
+    macro.write_text(macro.read_text().replace('filename="../meshes/', 'filename="package://demo_arm_description/meshes/'))
+    out = src / "demo_arm_moveit_config"
+    assert main(["generate", str(desc / "urdf" / "demo_arm.urdf.xacro"), "-o", str(out), "--samples", "5000", "--jobs", "1", "-q"]) == 0
+    return out

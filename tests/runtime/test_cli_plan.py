@@ -72,3 +72,17 @@ def test_plan_scene_start_inside_object(panda_pkg, panda_erd, panda_pm, tmp_path
     far = tmp_path / "far.scene"
     far.write_text("s\n* wall\n2 0 0\n0 0 0 1\n1\nbox\n0.1 1 1\n0 0 0\n0 0 0 1\n0 0 0 0\n0\n.\n")
     assert main(_args(panda_pkg, panda_erd, "--start", "ready", "--goal", "left", "--scene", str(far), "--padding", "0.02", "-q")) == 0
+
+
+def test_plan_generated_demo_arm_continuous_joint(demo_pkg, tmp_path, capsys):
+    """The bundled robot's generated package plans; a continuous joint's value is wrapped."""
+    out = tmp_path / "demo.json"
+    rc = main(["plan", str(demo_pkg), "--group", "arm", "--start-joints", "joint_2=0.3,joint_6=4.0",
+               "--goal-joints", "joint_1=1.0,joint_3=-0.5,joint_6=-3.0", "--json", str(out), "-q"])
+    assert rc == 0, capsys.readouterr().err
+    d = json.loads(out.read_text())
+    j6 = d["joint_names"].index("joint_6")
+    assert abs(d["points"][0]["positions"][j6] - (4.0 - 2 * np.pi)) < 1e-9
+    assert abs(d["points"][-1]["positions"][j6] + 3.0) < 1e-9
+    rc = main(["plan", str(demo_pkg), "--group", "arm", "--goal-pose", "0.5,0.1,0.6,0,0.7071068,0,0.7071068", "-q"])
+    assert rc == 0, capsys.readouterr().err
