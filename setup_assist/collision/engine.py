@@ -71,7 +71,7 @@ class Engine:
     """
 
     #: Axis-cache capacity per shape pair, and new entries kept per shape pair per call.
-    AXES_PER_PAIR = 48
+    AXES_PER_PAIR = 64
     AXES_PER_CALL = 12
 
     def __init__(
@@ -106,6 +106,8 @@ class Engine:
         self._BR = np.ascontiguousarray(B[:, :3, :3])
         self._Bt = np.ascontiguousarray(B[:, :3, 3])
         self._bh = np.array([s.box_half for s in shapes], dtype=np.float64).reshape(-1, 3)
+        self._BRs = np.ascontiguousarray(self._BR.transpose(1, 2, 0))  # (3, 3, n_shapes)
+        self._ORs = np.ascontiguousarray(self._OR.transpose(1, 2, 0))
         # shape pairs of every body pair, in CSR order
         by_body: dict[int, list[int]] = {}
         for i, b in enumerate(self.shape_body.tolist()):
@@ -129,25 +131,40 @@ class Engine:
         self.learn = learn
         self.collect_axes = False  # return new axes in ChunkStats (matrix computation)
         self.last_new_axes: dict = {}
+        #: cells seen by each tier so far: [all, after spheres, after boxes, after axes (narrow phase)]
+        self.tier_counts = np.zeros(4, dtype=np.int64)
+        self.axis_counts = np.zeros(3, dtype=np.int64)  # [tested, cleared by the O(1) bound, by exact support]
         self._axes: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self._axis_ok = np.array([s.kind not in ("sphere",) for s in shapes], dtype=bool)
 
     # ------------------------------------------------------------------------------------
     def axes(self) -> dict[int, tuple[np.ndarray, np.ndarray]]:
         """The axis cache: ``{shape pair: (keys (k, 12), axes (k, 3))}``."""
-        return {g: (K, U) for g, (K, U, _) in self._axes.items()}
+        return {g: (e[0], e[1]) for g, e in self._axes.items()}
 
     def set_axes(self, table: dict[int, tuple[np.ndarray, np.ndarray]]) -> None:
-        """Replace the separating-axis cache (shape-pair index → keys and unit axes in A's frame)."""
+        """Replace the separating-axis cache (shape-pair index → keys and unit axes in A's frame).
+
+        Per entry it precomputes ``h_A(u)`` and, for the relative rotation ``R0`` the entry was
+        found at, ``v0 = -R0^T u`` with ``h_B(v0) - v0·c_B``: the support function is
+        ``r_B``-Lipschitz about B's sphere centre ``c_B``, so for any rotation
+        ``h_B(v) <= v·c_B + h_B(v0) - v0·c_B + r_B |v - v0|`` costs O(1) per cell.
+        """
         out = {}
         for g, (K, U) in table.items():
             if len(K):
-                a = int(self._spa[g])
-                out[int(g)] = (np.asarray(K, float), np.asarray(U, float), support(self.shapes[a], U))
+                a, b = int(self._spa[g]), int(self._spb[g])
+                K = np.asarray(K, float)
+                U = np.asarray(U, float)
+                R0 = K[:, 3:].reshape(-1, 3, 3) / self._reach[b]
+                V0 = -np.einsum("kji,kj->ki", R0, U)
+                sb = self.shapes[b]
+                H0 = support(sb, V0) - V0 @ sb.sphere_center
+                out[int(g)] = (K, U, support(self.shapes[a], U), V0, H0)
         self._axes = out
 
     def merge_axes(self, new: dict[int, tuple[np.ndarray, np.ndarray]]) -> None:
-        """Append entries to the cache (oldest dropped beyond :attr:`AXES_PER_PAIR`)."""
+        """Add entries to the cache while there is room (:attr:`AXES_PER_PAIR` per shape pair)."""
         self.set_axes(merge_axis_tables(self.axes(), new, self.AXES_PER_PAIR))
 
     # ------------------------------------------------------------------------------------
@@ -199,13 +216,14 @@ class Engine:
         Args:
             q: ``(n, n_dof)`` configurations.
             active: ``(k,) int`` body-pair indices to evaluate (default: all).
-            want_bounds: Also return the narrow phase's distances per cell.
+            want_bounds: Also return, per pair, the smallest distance the narrow phase measured.
             any_only: Stop each sample at its first colliding pair; returns ``(n,)`` bools.
 
         Returns:
             ``(hits, bounds)``: ``hits`` is ``(n, k) bool`` (``(n,)`` with ``any_only``);
-            ``bounds`` is ``(n, k) float``: the smallest distance [m] the narrow phase measured
-            (0 where colliding, inf where the prefilter cleared the pair), or None.
+            ``bounds`` is ``(k,) float``: per active pair, the smallest distance [m] the narrow
+            phase measured over the samples (0 if it collided, inf if no sample reached the
+            narrow phase), or None.
         """
         q = np.asarray(q, dtype=np.float64).reshape(-1, self.kin.n_dof)
         n = q.shape[0]
@@ -215,47 +233,51 @@ class Engine:
         hits = np.zeros(n if any_only else (n, k), dtype=bool)
         sp, slot = self._active_shape_pairs(active)
         if n == 0 or len(sp) == 0:
-            return hits, (np.full((n, k), np.inf) if want_bounds else None)
+            return hits, (np.full(k, np.inf) if want_bounds else None)
         T = self.body_poses(q)
-        R = T[:, :, :3, :3]
-        t = T[:, :, :3, 3]
+        # structure-of-arrays layout: components first, samples contiguous (3x faster numpy)
+        R = np.ascontiguousarray(T[:, :, :3, :3].transpose(2, 3, 0, 1))  # (3, 3, n, bodies)
+        t = np.ascontiguousarray(T[:, :, :3, 3].transpose(2, 0, 1))  # (3, n, bodies)
         a, b = self._spa[sp], self._spb[sp]
         marg = self._sp_margin[sp]
         # --- tier 2: bounding spheres, every cell ------------------------------------------
         used, inv = np.unique(np.concatenate([a, b]), return_inverse=True)
         ia, ib = inv[: len(a)], inv[len(a) :]
-        bu = self.shape_body[used]
-        cw = np.einsum("nsij,sj->nsi", R[:, bu], self._sc[used]) + t[:, bu]
-        d = cw[:, ia] - cw[:, ib]
-        dist2 = np.einsum("nki,nki->nk", d, d)
+        cw = _mat_vec(R[:, :, :, self.shape_body[used]], self._sc[used].T[:, None, :]) + t[:, :, self.shape_body[used]]
+        d = cw[:, :, ia] - cw[:, :, ib]
+        dist2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
         rsum = self._sr[a] + self._sr[b]
         near = dist2 <= (rsum + marg) ** 2
-        G = np.full(dist2.shape, np.inf) if want_bounds else None
+        G = np.full(k, np.inf) if want_bounds else None
         ni, ki = np.nonzero(near)
+        self.tier_counts[0] += near.size
+        self.tier_counts[1] += len(ni)
         if len(ni) == 0:
-            return hits, (self._reduce_bounds(G, slot, k) if want_bounds else None)
+            return hits, G
         # --- tier 3: oriented boxes (separating axis theorem) ------------------------------
         sa, sb = a[ki], b[ki]
-        Ra_link, Rb_link = R[ni, self.shape_body[sa]], R[ni, self.shape_body[sb]]
-        ta_link, tb_link = t[ni, self.shape_body[sa]], t[ni, self.shape_body[sb]]
-        RA = Ra_link @ self._BR[sa]
-        RB = Rb_link @ self._BR[sb]
-        cA = np.einsum("mij,mj->mi", Ra_link, self._Bt[sa]) + ta_link
-        cB = np.einsum("mij,mj->mi", Rb_link, self._Bt[sb]) + tb_link
+        la, lb = self.shape_body[sa], self.shape_body[sb]
+        Ra_link, Rb_link = R[:, :, ni, la], R[:, :, ni, lb]  # (3, 3, m)
+        ta_link, tb_link = t[:, ni, la], t[:, ni, lb]  # (3, m)
+        RA = _mat_mat(Ra_link, self._BRs[:, :, sa])
+        RB = _mat_mat(Rb_link, self._BRs[:, :, sb])
+        cA = _mat_vec(Ra_link, self._Bt[sa].T) + ta_link
+        cB = _mat_vec(Rb_link, self._Bt[sb].T) + tb_link
         m_cell = marg[ki]
-        sep, _ = _obb_separated(RA, cA, self._bh[sa] + m_cell[:, None], RB, cB, self._bh[sb])
+        sep = _obb_separated(RA, cA, self._bh[sa].T + m_cell, RB, cB, self._bh[sb].T)
         keep = ~sep
+        self.tier_counts[2] += int(keep.sum())
         ni, ki, sa, sb = ni[keep], ki[keep], sa[keep], sb[keep]
         if len(ni) == 0:
-            return hits, (self._reduce_bounds(G, slot, k) if want_bounds else None)
+            return hits, G
         # --- relative pose of shape b in shape a's frame ---------------------------------
-        Ra_link, Rb_link = Ra_link[keep], Rb_link[keep]
-        SaR = Ra_link @ self._OR[sa]
-        SbR = Rb_link @ self._OR[sb]
-        Sat = np.einsum("mij,mj->mi", Ra_link, self._Ot[sa]) + ta_link[keep]
-        Sbt = np.einsum("mij,mj->mi", Rb_link, self._Ot[sb]) + tb_link[keep]
-        Rrel = np.ascontiguousarray(np.swapaxes(SaR, 1, 2) @ SbR)
-        trel = np.ascontiguousarray(np.einsum("mji,mj->mi", SaR, Sbt - Sat))
+        Ra_link, Rb_link = Ra_link[:, :, keep], Rb_link[:, :, keep]
+        SaR = _mat_mat(Ra_link, self._ORs[:, :, sa])
+        SbR = _mat_mat(Rb_link, self._ORs[:, :, sb])
+        Sat = _mat_vec(Ra_link, self._Ot[sa].T) + ta_link[:, keep]
+        Sbt = _mat_vec(Rb_link, self._Ot[sb].T) + tb_link[:, keep]
+        Rrel = np.ascontiguousarray(_matT_mat(SaR, SbR).transpose(2, 0, 1))  # (m, 3, 3)
+        trel = np.ascontiguousarray(_matT_vec(SaR, Sbt - Sat).T)  # (m, 3)
         spg = sp[ki]  # global shape-pair index of each cell
         # --- tier 4: cached separating axes ------------------------------------------------
         if self._axes:
@@ -271,18 +293,17 @@ class Engine:
         last_axis = self.backend.last_axis
         geoms = self.geoms
         slot_l = slot[ki].tolist()
-        ni_l, ki_l, sa_l, sb_l, spg_l = ni.tolist(), ki.tolist(), sa.tolist(), sb.tolist(), spg.tolist()
+        ni_l, sa_l, sb_l, spg_l = ni.tolist(), sa.tolist(), sb.tolist(), spg.tolist()
         marg_l = marg[ki].tolist()
         cap = self.AXES_PER_CALL
         axis_ok = self._axis_ok
+        self.tier_counts[3] += len(ni_l)
         for c in range(len(ni_l)):
             s, p = ni_l[c], slot_l[c]
             if any_only:
                 if hits[s]:
                     continue
             elif hits[s, p]:
-                if G is not None:
-                    G[s, ki_l[c]] = 0.0
                 continue
             hit, lb = collide(geoms[sa_l[c]], geoms[sb_l[c]], Rrel[c], trel[c], marg_l[c])
             if hit:
@@ -291,10 +312,10 @@ class Engine:
                 else:
                     hits[s, p] = True
                     if G is not None:
-                        G[s, ki_l[c]] = 0.0
+                        G[p] = 0.0
                 continue
-            if G is not None:
-                G[s, ki_l[c]] = lb
+            if G is not None and lb < G[p]:
+                G[p] = lb
             if collect and axis_ok[sa_l[c]] and axis_ok[sb_l[c]]:
                 lst = new_axes.setdefault(spg_l[c], [])
                 if len(lst) < cap:
@@ -308,7 +329,7 @@ class Engine:
         if self.learn and table:
             self.merge_axes(table)
         self.last_new_axes = table
-        return hits, (self._reduce_bounds(G, slot, k) if want_bounds else None)
+        return hits, G
 
     def _keys(self, g: int, Rrel: np.ndarray, trel: np.ndarray) -> np.ndarray:
         """``(m, 12)`` relative-pose features of cells of shape pair ``g``."""
@@ -333,7 +354,7 @@ class Engine:
             entry = self._axes.get(g)
             if entry is None:
                 continue
-            K, U, hA = entry
+            K, U, hA, V0, H0 = entry
             idx = order[st:en]
             keys = self._keys(g, Rrel[idx], trel[idx])
             d2 = (keys * keys).sum(1)[:, None] - 2.0 * keys @ K.T + (K * K).sum(1)[None, :]
@@ -345,22 +366,26 @@ class Engine:
             )
             u = U[nn]  # (mi, J, 3) in A's frame
             v = -np.einsum("mji,mkj->mki", Rrel[idx], u)  # -R^T u: the direction in B's frame
-            hb = support(self.shapes[int(sb[idx[0]])], v.reshape(-1, 3)).reshape(len(idx), J)
-            gj = np.einsum("mkj,mj->mk", u, trel[idx]) - hA[nn] - hb
+            shape_b = self.shapes[int(sb[idx[0]])]
+            dv = v - V0[nn]
+            hb = v @ shape_b.sphere_center + H0[nn] + shape_b.sphere_radius * np.sqrt((dv * dv).sum(-1))
+            ut = np.einsum("mkj,mj->mk", u, trel[idx]) - hA[nn]
+            gj = ut - hb
             best = gj.max(axis=1)
+            ok = best > marg[idx]
+            self.axis_counts[0] += len(idx)
+            self.axis_counts[1] += int(ok.sum())
+            rest = np.flatnonzero(~ok)
+            if len(rest):  # exact support on the most promising axis
+                jb = gj[rest].argmax(axis=1)
+                ge = ut[rest, jb] - support(shape_b, v[rest, jb])
+                better = ge > best[rest]
+                best[rest[better]] = ge[better]
+                ok[rest] = best[rest] > marg[idx[rest]]
+                self.axis_counts[2] += int(ok[rest].sum())
             gap[idx] = best
-            clear[idx] = best > marg[idx]
+            clear[idx] = ok
         return clear, np.maximum(gap, 0.0)
-
-    @staticmethod
-    def _reduce_bounds(G: np.ndarray, slot: np.ndarray, k: int) -> np.ndarray:
-        """Per-sample, per-active-pair minimum over the pair's shape pairs: ``(n, k)``."""
-        out = np.full((G.shape[0], k), np.inf)
-        # shape pairs of one body pair are contiguous in ``slot``
-        starts = np.flatnonzero(np.r_[True, slot[1:] != slot[:-1]])
-        red = np.minimum.reduceat(G, starts, axis=1)
-        out[:, slot[starts]] = red
-        return out
 
     def chunk_stats(self, q: np.ndarray, active: np.ndarray) -> ChunkStats:
         """Counts, first hit and closest-approach bound per active pair over the batch ``q``."""
@@ -368,9 +393,35 @@ class Engine:
         count = hits.sum(axis=0).astype(np.int64)
         first = np.where(count > 0, hits.argmax(axis=0), -1).astype(np.int64)
         assert bounds is not None
-        mb = bounds.min(axis=0) if len(q) else np.full(len(active), np.inf)
-        mb = np.where(count > 0, 0.0, mb)
+        mb = np.where(count > 0, 0.0, bounds)
         return ChunkStats(count, first, mb, self.last_new_axes)
+
+
+# 3x3 algebra on structure-of-arrays stacks: a matrix is (3, 3, ...), a vector (3, ...)
+
+
+def _mat_mat(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """``A @ B`` for stacks ``(3, 3, ...)``."""
+    return np.stack(
+        [np.stack([A[i, 0] * B[0, k] + A[i, 1] * B[1, k] + A[i, 2] * B[2, k] for k in range(3)]) for i in range(3)]
+    )
+
+
+def _matT_mat(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """``A^T @ B`` for stacks ``(3, 3, ...)``."""
+    return np.stack(
+        [np.stack([A[0, i] * B[0, k] + A[1, i] * B[1, k] + A[2, i] * B[2, k] for k in range(3)]) for i in range(3)]
+    )
+
+
+def _mat_vec(A: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``A @ v`` for a stack ``(3, 3, ...)`` and ``(3, ...)`` (broadcasting)."""
+    return np.stack([A[i, 0] * v[0] + A[i, 1] * v[1] + A[i, 2] * v[2] for i in range(3)])
+
+
+def _matT_vec(A: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``A^T @ v`` for a stack ``(3, 3, ...)`` and ``(3, ...)``."""
+    return np.stack([A[0, i] * v[0] + A[1, i] * v[1] + A[2, i] * v[2] for i in range(3)])
 
 
 def _obb_separated(
@@ -380,61 +431,60 @@ def _obb_separated(
     RB: np.ndarray,
     cB: np.ndarray,
     eB: np.ndarray,
-    *,
-    want_gap: bool = False,
-) -> tuple[np.ndarray, np.ndarray | None]:
-    """Separating-axis test for ``m`` pairs of oriented boxes.
+) -> np.ndarray:
+    """Separating-axis test for ``m`` pairs of oriented boxes (Gottschalk's 15 axes).
 
     Args:
-        RA: ``(m, 3, 3)`` box A axes (columns) in the world.
-        cA: ``(m, 3)`` box A centres.
-        eA: ``(m, 3)`` box A half extents.
+        RA: ``(3, 3, m)`` box A axes (columns) in the world.
+        cA: ``(3, m)`` box A centres.
+        eA: ``(3, m)`` box A half extents.
         RB: Box B axes.
         cB: Box B centres.
         eB: Box B half extents.
-        want_gap: Also return the largest separation found along a tested axis.
 
     Returns:
-        ``(separated (m,) bool, gap (m,) float or None)``; the gap [m] is a lower bound on the
-        boxes' distance when positive.
+        ``(m,) bool``: True where an axis proves the boxes apart.
     """
-    Rm = np.einsum("mji,mjk->mik", RA, RB)  # B's axes in A's frame
-    tt = np.einsum("mji,mj->mi", RA, cB - cA)  # B's centre in A's frame
+    Rm = _matT_mat(RA, RB)  # B's axes in A's frame
+    tt = _matT_vec(RA, cB - cA)  # B's centre in A's frame
     AR = np.abs(Rm) + 1e-9  # robustness slack (Ericson): only ever makes the test more conservative
-    # A's face axes
-    s1 = np.abs(tt) - eA - np.einsum("mik,mk->mi", AR, eB)
-    # B's face axes
-    s2 = np.abs(np.einsum("mi,mik->mk", tt, Rm)) - np.einsum("mi,mik->mk", eA, AR) - eB
-    sep = (s1 > 0).any(axis=1) | (s2 > 0).any(axis=1)
-    best = np.maximum(s1.max(axis=1), s2.max(axis=1)) if want_gap else None
-    for i in range(3):
+    sep = np.zeros(tt.shape[1], dtype=bool)
+    for i in range(3):  # A's face axes
+        sep |= np.abs(tt[i]) > eA[i] + AR[i, 0] * eB[0] + AR[i, 1] * eB[1] + AR[i, 2] * eB[2]
+    for j in range(3):  # B's face axes
+        proj = tt[0] * Rm[0, j] + tt[1] * Rm[1, j] + tt[2] * Rm[2, j]
+        sep |= np.abs(proj) > eA[0] * AR[0, j] + eA[1] * AR[1, j] + eA[2] * AR[2, j] + eB[j]
+    rest = np.flatnonzero(~sep)
+    if len(rest) == 0:
+        return sep
+    Rm, AR, tt, eA, eB = Rm[:, :, rest], AR[:, :, rest], tt[:, rest], eA[:, rest], eB[:, rest]
+    out = np.zeros(len(rest), dtype=bool)
+    for i in range(3):  # the 9 edge-edge axes a_i x b_j
         i1, i2 = (i + 1) % 3, (i + 2) % 3
         for j in range(3):
             j1, j2 = (j + 1) % 3, (j + 2) % 3
-            lhs = np.abs(tt[:, i2] * Rm[:, i1, j] - tt[:, i1] * Rm[:, i2, j])
-            rhs = (
-                eA[:, i1] * AR[:, i2, j]
-                + eA[:, i2] * AR[:, i1, j]
-                + eB[:, j1] * AR[:, i, j2]
-                + eB[:, j2] * AR[:, i, j1]
-            )
-            s = lhs - rhs
-            sep |= s > 0
-            if want_gap:
-                norm = np.sqrt(np.maximum(1.0 - Rm[:, i, j] ** 2, 0.0))
-                ok = norm > 1e-6  # near-parallel axes: the cross product is not a usable axis
-                best = np.where(ok, np.maximum(best, s / np.where(ok, norm, 1.0)), best)
-    return sep, best
+            lhs = np.abs(tt[i2] * Rm[i1, j] - tt[i1] * Rm[i2, j])
+            rhs = eA[i1] * AR[i2, j] + eA[i2] * AR[i1, j] + eB[j1] * AR[i, j2] + eB[j2] * AR[i, j1]
+            out |= lhs > rhs
+    sep[rest] = out
+    return sep
 
 
 def merge_axis_tables(
     old: dict[int, tuple[np.ndarray, np.ndarray]], new: dict[int, tuple[np.ndarray, np.ndarray]], cap: int
 ) -> dict[int, tuple[np.ndarray, np.ndarray]]:
-    """Append ``new`` entries to ``old`` per shape pair, keeping the ``cap`` most recent."""
+    """Append ``new`` entries to ``old`` per shape pair while there is room (at most ``cap``).
+
+    New entries come from cells the cache could not clear, so they fill its gaps; old entries
+    are never evicted (evicting the first, broad entries for later corner cases loses coverage).
+    """
     out = dict(old)
     for g, (K, U) in new.items():
         if g in out:
-            K = np.vstack([out[g][0], K])[-cap:]
-            U = np.vstack([out[g][1], U])[-cap:]
-        out[g] = (K[-cap:], U[-cap:])
+            room = cap - len(out[g][0])
+            if room <= 0:
+                continue
+            K = np.vstack([out[g][0], K[:room]])
+            U = np.vstack([out[g][1], U[:room]])
+        out[g] = (K[:cap], U[:cap])
     return out
