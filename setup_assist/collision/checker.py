@@ -36,6 +36,7 @@ import numpy as np
 
 from setup_assist.collision.backends import BACKENDS, CONTACT_TOLERANCE, make_backend
 from setup_assist.collision.engine import Engine
+from setup_assist.collision.fk import SoaKinematics
 from setup_assist.collision.shapes import (
     GEOMETRY_MODES,
     CollisionSetupError,
@@ -183,6 +184,7 @@ class Checker:
             make_backend(options.backend),
             n_world=len(world),
             learn=True,
+            fk=SoaKinematics.from_model(model, self.kin),
         )
         self._self_idx = np.arange(len(pairs), dtype=np.int64)
         self._pin: _PinPath | None = None

@@ -32,6 +32,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from setup_assist.collision.backends import Backend
+from setup_assist.collision.fk import SoaKinematics
 from setup_assist.collision.shapes import Shape, support
 from setup_assist.model.kinematics import Kinematics
 
@@ -68,6 +69,8 @@ class Engine:
         n_world: Number of world bodies after the ``kin.link_names`` bodies.
         learn: Add the axes the narrow phase finds to the cache after every call (checkers);
             the matrix computation keeps it fixed within a round instead.
+        fk: Structure-of-arrays kinematics of the same robot (faster); default: transpose
+            ``kin.forward``'s output.
     """
 
     #: Axis-cache capacity per shape pair, and new entries kept per shape pair per call.
@@ -85,8 +88,10 @@ class Engine:
         n_world: int = 0,
         *,
         learn: bool = False,
+        fk: SoaKinematics | None = None,
     ) -> None:
         self.kin = kin
+        self.fk = fk
         self.shapes = list(shapes)
         self.backend = backend
         self.n_links = len(kin.link_names)
@@ -180,6 +185,24 @@ class Engine:
             T = np.concatenate([T, np.broadcast_to(self._world_eye, (T.shape[0], self.n_world, 4, 4))], axis=1)
         return T
 
+    def soa_poses(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Body poses as ``R (3, 3, n_bodies, n)`` and ``t (3, n_bodies, n)`` (world bodies: identity)."""
+        q = np.asarray(q, dtype=np.float64).reshape(-1, self.kin.n_dof)
+        if self.fk is not None:
+            R, t = self.fk.forward(q)
+        else:
+            T = self.kin.forward(q)
+            R = np.ascontiguousarray(T[:, :, :3, :3].transpose(2, 3, 1, 0))
+            t = np.ascontiguousarray(T[:, :, :3, 3].transpose(2, 1, 0))
+        if self.n_world:
+            n = q.shape[0]
+            Rw = np.zeros((3, 3, self.n_world, n))
+            for i in range(3):
+                Rw[i, i] = 1.0
+            R = np.concatenate([R, Rw], axis=2)
+            t = np.concatenate([t, np.zeros((3, self.n_world, n))], axis=1)
+        return R, t
+
     def shape_poses(self, T: np.ndarray, shape_ids: np.ndarray) -> np.ndarray:
         """World poses ``(n, k, 4, 4)`` of shapes ``shape_ids`` given body poses ``T``."""
         org = np.zeros((len(shape_ids), 4, 4))
@@ -234,20 +257,19 @@ class Engine:
         sp, slot = self._active_shape_pairs(active)
         if n == 0 or len(sp) == 0:
             return hits, (np.full(k, np.inf) if want_bounds else None)
-        T = self.body_poses(q)
         # structure-of-arrays layout: components first, samples contiguous (3x faster numpy)
-        R = np.ascontiguousarray(T[:, :, :3, :3].transpose(2, 3, 0, 1))  # (3, 3, n, bodies)
-        t = np.ascontiguousarray(T[:, :, :3, 3].transpose(2, 0, 1))  # (3, n, bodies)
+        R, t = self.soa_poses(q)  # (3, 3, bodies, n), (3, bodies, n)
         a, b = self._spa[sp], self._spb[sp]
         marg = self._sp_margin[sp]
         # --- tier 2: bounding spheres, every cell ------------------------------------------
         used, inv = np.unique(np.concatenate([a, b]), return_inverse=True)
         ia, ib = inv[: len(a)], inv[len(a) :]
-        cw = _mat_vec(R[:, :, :, self.shape_body[used]], self._sc[used].T[:, None, :]) + t[:, :, self.shape_body[used]]
-        d = cw[:, :, ia] - cw[:, :, ib]
-        dist2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
+        bu = self.shape_body[used]
+        cw = _mat_vec(R[:, :, bu], self._sc[used].T[:, :, None]) + t[:, bu]  # (3, used, n)
+        d = cw[:, ia] - cw[:, ib]
+        dist2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]  # (cells, n)
         rsum = self._sr[a] + self._sr[b]
-        near = dist2 <= (rsum + marg) ** 2
+        near = (dist2 <= ((rsum + marg) ** 2)[:, None]).T  # (n, cells): sample-major order below
         G = np.full(k, np.inf) if want_bounds else None
         ni, ki = np.nonzero(near)
         self.tier_counts[0] += near.size
@@ -257,8 +279,8 @@ class Engine:
         # --- tier 3: oriented boxes (separating axis theorem) ------------------------------
         sa, sb = a[ki], b[ki]
         la, lb = self.shape_body[sa], self.shape_body[sb]
-        Ra_link, Rb_link = R[:, :, ni, la], R[:, :, ni, lb]  # (3, 3, m)
-        ta_link, tb_link = t[:, ni, la], t[:, ni, lb]  # (3, m)
+        Ra_link, Rb_link = R[:, :, la, ni], R[:, :, lb, ni]  # (3, 3, m)
+        ta_link, tb_link = t[:, la, ni], t[:, lb, ni]  # (3, m)
         RA = _mat_mat(Ra_link, self._BRs[:, :, sa])
         RB = _mat_mat(Rb_link, self._BRs[:, :, sb])
         cA = _mat_vec(Ra_link, self._Bt[sa].T) + ta_link

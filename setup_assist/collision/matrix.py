@@ -39,6 +39,7 @@ import numpy as np
 from setup_assist.collision.adjacency import adjacent_pairs
 from setup_assist.collision.backends import BACKENDS, CONTACT_TOLERANCE, make_backend
 from setup_assist.collision.engine import ChunkStats, Engine, merge_axis_tables
+from setup_assist.collision.fk import SoaKinematics
 from setup_assist.collision.sampling import PHASE_ALWAYS, PHASE_MAIN, sample_batch
 from setup_assist.collision.shapes import GEOMETRY_MODES, CollisionSetupError, robot_shapes
 from setup_assist.errors import Diagnostic
@@ -348,6 +349,7 @@ def compute_collision_matrix(
         np.array([(link_idx[a], link_idx[b]) for a, b in pairs], dtype=np.int64).reshape(-1, 2),
         np.full(len(pairs), CONTACT_TOLERANCE),
         make_backend(opts.backend),
+        fk=SoaKinematics.from_model(model, kin),
     )
     P = len(pairs)
     reason: list[str | None] = [("Adjacent" if p in adjacent else None) for p in pairs]
