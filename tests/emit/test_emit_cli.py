@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 
 import pytest
-from conftest import REPO, generate
+from emit_helpers import REPO, generate
 
 from setup_assist.cli import main
 from setup_assist.emit import PoseCollisionError, parse_spec

@@ -15,7 +15,7 @@ import os
 import shutil
 from pathlib import Path
 
-from conftest import SAMPLES, TIMESTAMP, read_tree
+from emit_helpers import SAMPLES, TIMESTAMP, read_tree
 
 from setup_assist import __version__
 from setup_assist.emit import MANIFEST_NAME

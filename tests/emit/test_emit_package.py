@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 import yaml
-from conftest import REPO, generate
+from emit_helpers import REPO, generate
 from lxml import etree
 from moveit_rules import LoaderError, load_package
 

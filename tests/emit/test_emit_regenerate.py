@@ -6,7 +6,7 @@ from __future__ import annotations
 import json
 
 import pytest
-from conftest import generate, read_tree
+from emit_helpers import generate, read_tree
 
 from setup_assist.emit import MANIFEST_NAME, load_spec, parse_spec
 from setup_assist.errors import SrdfError
@@ -139,7 +139,7 @@ def test_user_changed_generated_element_kept_unless_force(demo_copy, demo_model)
 
 
 def test_spec_change_updates_unedited_files_and_removes_dropped_ones(demo_copy, demo_model):
-    from conftest import REPO
+    from emit_helpers import REPO
 
     spec = load_spec(REPO / "docs/examples/demo_arm_spec.yaml")
     res = generate(demo_model, demo_copy, spec=spec)

@@ -10,7 +10,7 @@ import zipfile
 from pathlib import Path
 
 import pytest
-from conftest import REPO
+from emit_helpers import REPO
 
 
 @pytest.fixture(scope="module")
