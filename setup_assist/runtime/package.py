@@ -222,6 +222,16 @@ def discover_package(pkg_dir: str | Path, options: PackageOptions | None = None)
                 str(sa_path),
             )
         )
+    if sa is not None and not isinstance((sa.data or {}).get("moveit_setup_assistant_config") if isinstance(sa.data, dict) else None, dict):
+        diags.append(
+            Diagnostic(
+                "error",
+                "setup-assistant-schema",
+                ".setup_assistant must hold a 'moveit_setup_assistant_config' mapping (with urdf and srdf entries)",
+                str(sa_path),
+                1,
+            )
+        )
     sa_urdf, urdf_keys = _sa_section(sa, "urdf")
     sa_srdf, srdf_keys = _sa_section(sa, "srdf")
     package_name = _package_name(root)
