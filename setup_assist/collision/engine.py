@@ -424,16 +424,12 @@ class Engine:
 
 def _mat_mat(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     """``A @ B`` for stacks ``(3, 3, ...)``."""
-    return np.stack(
-        [np.stack([A[i, 0] * B[0, k] + A[i, 1] * B[1, k] + A[i, 2] * B[2, k] for k in range(3)]) for i in range(3)]
-    )
+    return np.einsum("ij...,jk...->ik...", A, B)
 
 
 def _matT_mat(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     """``A^T @ B`` for stacks ``(3, 3, ...)``."""
-    return np.stack(
-        [np.stack([A[0, i] * B[0, k] + A[1, i] * B[1, k] + A[2, i] * B[2, k] for k in range(3)]) for i in range(3)]
-    )
+    return np.einsum("ji...,jk...->ik...", A, B)
 
 
 def _mat_vec(A: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -443,7 +439,7 @@ def _mat_vec(A: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 def _matT_vec(A: np.ndarray, v: np.ndarray) -> np.ndarray:
     """``A^T @ v`` for a stack ``(3, 3, ...)`` and ``(3, ...)``."""
-    return np.stack([A[0, i] * v[0] + A[1, i] * v[1] + A[2, i] * v[2] for i in range(3)])
+    return np.einsum("ji...,j...->i...", A, v)
 
 
 def _obb_separated(

@@ -315,6 +315,26 @@ def compute_collision_matrix(
         CollisionSetupError: bad options, missing decomposition, unavailable backend.
     """
     opts = options or CollisionOptions()
+    with _single_threaded_blas():
+        return _compute(model, opts, on_progress)
+
+
+def _single_threaded_blas():
+    """One BLAS thread per process while sampling: the engine's small matrix products gain
+    nothing from threads, and worker processes already use every core (threaded OpenBLAS cost
+    about 50 % more CPU time on talos). Uses threadpoolctl when it is installed."""
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:  # pragma: no cover - optional
+        import contextlib
+
+        return contextlib.nullcontext()
+    return threadpool_limits(limits=1, user_api="blas")
+
+
+def _compute(
+    model: RobotModel, opts: CollisionOptions, on_progress: Callable[[int, int], None] | None
+) -> CollisionMatrix:
     t0 = time.perf_counter()
     diags: list[Diagnostic] = []
     shapes, fallbacks = robot_shapes(model, opts.geometry, opts.decomposition)
