@@ -213,6 +213,9 @@ def test_erd_robots(tmp_path, erd, erd_model, name):
     res = generate(model, tmp_path / name)
     check_package(tmp_path / name, model, package_paths=r.package_paths)
     assert res.semantics.arm_groups() == ("arm",)
+    # xarm7's URDF carries its own <ros2_control> for every arm joint: as MSA, no fake hardware is added
+    assert ("urdf-ros2-control" in {d.code for d in res.diagnostics}) == (name == "xarm7")
+    assert ("config/initial_positions.yaml" in res.files) == (name != "xarm7")
 
 
 def test_humble_schema(tmp_path, demo_model):
