@@ -393,3 +393,12 @@ def write_tiny_packages(dst: Path, *, xacro_args: str = "length:=0.4") -> tuple[
     for rel, text in files.items():
         (cfgpkg / rel).write_text(text)
     return desc, cfgpkg
+
+
+def generate(urdf: Path, out: Path, *extra: str) -> Path:
+    """Run ``setup-assist generate`` in-process (few samples: the ACM is not under test here)."""
+    from setup_assist.cli import main
+
+    rc = main(["generate", str(urdf), "-o", str(out), "--samples", "5000", "--jobs", "1", "-q", *extra])
+    assert rc == 0, f"setup-assist generate failed for {urdf} (rc {rc})"
+    return out

@@ -10,16 +10,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "runtime"))
 
-from pkgtools import write_panda_package  # noqa: E402
-
-
-def generate(urdf: Path, out: Path, *extra: str) -> Path:
-    """Run ``setup-assist generate`` in-process (few samples: the ACM is not under test here)."""
-    from setup_assist.cli import main
-
-    rc = main(["generate", str(urdf), "-o", str(out), "--samples", "5000", "--jobs", "1", "-q", *extra])
-    assert rc == 0, f"setup-assist generate failed for {urdf} (rc {rc})"
-    return out
+from pkgtools import generate, write_panda_package  # noqa: E402
 
 
 @pytest.fixture(scope="session")

@@ -9,6 +9,7 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import pytest
+from pkgtools import generate
 
 from setup_assist.cli import main
 from setup_assist.runtime import PackageOptions
@@ -117,8 +118,6 @@ def _demo_copy(tmp_path: Path) -> Path:
 
 
 def test_generated_demo_arm_validates(tmp_path):
-    from conftest import generate
-
     desc = _demo_copy(tmp_path)
     pkg = generate(desc / "urdf" / "demo_arm.urdf.xacro", tmp_path / "src" / "demo_arm_moveit_config")
     # the description package is a sibling of the config package: found without --package-path
@@ -129,8 +128,6 @@ def test_generated_demo_arm_validates(tmp_path):
 
 def test_relative_mesh_in_generated_package_is_explained(tmp_path):
     """The bundled robot's deliberate relative mesh path cannot be loaded through config/<robot>.urdf.xacro."""
-    from conftest import generate
-
     pkg = generate(REPO / "robots" / "demo_arm" / "urdf" / "demo_arm.urdf.xacro", tmp_path / "demo_arm_moveit_config")
     r = validate_config(pkg, ValidateOptions(package=PackageOptions(package_paths=(str(REPO / "robots"),), environ={}), dynamic=False))
     f = [x for x in r.findings if x.code == "urdf-load"]
