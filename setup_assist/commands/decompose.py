@@ -74,6 +74,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="TOL",
         help="treat a mesh as convex when hull volume <= (1 + TOL) x its volume (default 0.02)",
     )
+    g.add_argument(
+        "--max-uncovered",
+        type=float,
+        default=0.05,
+        metavar="F",
+        help="reject pieces that leave the mesh uncovered by more than F x its size, using the hull (default 0.05)",
+    )
     g.add_argument("--seed", type=int, default=0, help="CoACD seed (default 0)")
     g.add_argument(
         "--jobs", "-j", type=_positive_int, default=None, metavar="J", help="worker processes (default: CPUs)"
@@ -163,6 +170,7 @@ def run(args: argparse.Namespace) -> int:
             cache_dir=args.cache_dir,
             use_cache=not args.no_cache,
             seed=args.seed,
+            max_uncovered=args.max_uncovered,
         )
     except ValueError as e:
         raise UsageError(str(e)) from e

@@ -57,6 +57,10 @@ class DecomposeOptions:
         use_cache: Read and write the cache.
         seed: CoACD seed, also seeds the fidelity sampling.
         fidelity_samples: Points sampled per surface for the distance figures.
+        max_uncovered: When the original mesh sticks out of the CoACD pieces by more than this
+            fraction of its size (``uncovered_max``), the pieces are rejected and the hull is
+            used (fallback ``uncovered``): pieces that miss part of the link could hide real
+            contacts. Above 1 % a warning is recorded either way.
     """
 
     threshold: float = 0.05
@@ -70,6 +74,7 @@ class DecomposeOptions:
     use_cache: bool = True
     seed: int = 0
     fidelity_samples: int = 2000
+    max_uncovered: float = 0.05
 
     def __post_init__(self) -> None:
         if not 0.0 < self.threshold <= 1.0:
@@ -86,6 +91,8 @@ class DecomposeOptions:
             raise ValueError(f"convex_tolerance must be >= 0, got {self.convex_tolerance}")
         if self.jobs is not None and self.jobs < 1:
             raise ValueError(f"jobs must be >= 1, got {self.jobs}")
+        if self.max_uncovered < 0.0:
+            raise ValueError(f"max_uncovered must be >= 0, got {self.max_uncovered}")
         if self.fidelity_samples < 1:
             raise ValueError(f"fidelity_samples must be >= 1, got {self.fidelity_samples}")
 
@@ -99,6 +106,7 @@ class DecomposeOptions:
             "convex_tolerance": float(self.convex_tolerance),
             "seed": int(self.seed),
             "fidelity_samples": int(self.fidelity_samples),
+            "max_uncovered": float(self.max_uncovered),
         }
 
     def to_dict(self) -> dict[str, Any]:
@@ -120,7 +128,7 @@ class ElementReport:
         method: ``coacd``, ``convex`` (already convex: its hull), ``convex-parts`` (several
             closed shells, each convex: one hull each) or ``hull`` (fallback).
         fallback: Why the hull replaced a decomposition (None if it did not).
-        fallback_kind: ``flat``, ``timeout``, ``coacd-error`` or ``no-pieces``.
+        fallback_kind: ``flat``, ``timeout``, ``coacd-error``, ``no-pieces`` or ``uncovered``.
         pieces: Number of convex pieces.
         vertices: Total vertices over the pieces.
         max_piece_vertices: Vertices of the largest piece.
@@ -395,7 +403,12 @@ def _diagnostics(element: CollisionElement, outcome: MeshOutcome) -> tuple[Diagn
     line = element.source.line if element.source else None
     name = Path(element.mesh_path or "").name
     out = [Diagnostic(sev, code, f"{element.label} ({name}): {msg}", path, line) for sev, code, msg in outcome.notes]  # type: ignore[arg-type]
-    codes = {"timeout": "decompose-timeout", "coacd-error": "decompose-failed", "no-pieces": "decompose-no-pieces"}
+    codes = {
+        "timeout": "decompose-timeout",
+        "coacd-error": "decompose-failed",
+        "no-pieces": "decompose-no-pieces",
+        "uncovered": "decompose-uncovered",
+    }
     if outcome.fallback_kind in codes:
         out.append(
             Diagnostic(
@@ -536,6 +549,7 @@ def decompose_robot(
                 convex_tolerance=opts.convex_tolerance,
                 seed=opts.seed,
                 fidelity_samples=opts.fidelity_samples,
+                max_uncovered=opts.max_uncovered,
             )
         )
     if jobs:

@@ -34,7 +34,7 @@ log = logging.getLogger(__name__)
 UNCOVERED_WARNING = 0.01
 
 Method = Literal["coacd", "convex", "convex-parts", "hull"]
-FallbackKind = Literal["flat", "timeout", "coacd-error", "no-pieces"]
+FallbackKind = Literal["flat", "timeout", "coacd-error", "no-pieces", "uncovered"]
 
 
 @dataclass(frozen=True)
@@ -53,6 +53,8 @@ class MeshJob:
         convex_tolerance: ``hull / volume <= 1 + tol`` counts as convex (no CoACD).
         seed: CoACD seed.
         fidelity_samples: Surface samples for the fidelity figures.
+        max_uncovered: Fall back to the hull when the original sticks out of the pieces by more
+            than this fraction of its size.
         forced_fallback: If set, skip CoACD and use the hull, recording this reason.
         forced_kind: The fallback kind that goes with ``forced_fallback``.
     """
@@ -68,6 +70,7 @@ class MeshJob:
     convex_tolerance: float
     seed: int
     fidelity_samples: int
+    max_uncovered: float = 0.05
     forced_fallback: str | None = None
     forced_kind: FallbackKind | None = None
 
@@ -214,16 +217,25 @@ def process_mesh(job: MeshJob, on_pieces: Callable[[], None] | None = None) -> M
         on_pieces()
     rng = np.random.default_rng([int(job.seed), int(job.key[:12], 16)])
     fid = measure_fidelity(a.vertices, a.faces, a.volume, hull, pieces, samples=job.fidelity_samples, rng=rng)
-    if method == "coacd" and fid.uncovered_max > UNCOVERED_WARNING * ext:
-        notes.append(
-            (
-                "warning",
-                "decompose-uncovered",
-                f"the pieces leave parts of the mesh uncovered by up to {fid.uncovered_max * 1000:.1f} mm "
-                f"({100 * fid.uncovered_max / ext:.1f}% of its size); a smaller --threshold"
-                + (" or a closed mesh may help" if not a.watertight else " may help"),
+    if method == "coacd" and fid.uncovered_max > min(job.max_uncovered, UNCOVERED_WARNING) * ext:
+        lost = f"{fid.uncovered_max * 1000:.1f} mm ({100 * fid.uncovered_max / ext:.1f}% of its size)"
+        hint = " or a closed mesh" if not a.watertight else ""
+        if fid.uncovered_max > job.max_uncovered * ext:
+            # not conservative enough for collision checking: a missed contact would wrongly disable pairs
+            method, pieces = "hull", [hull]
+            fallback = (
+                f"the pieces leave the mesh uncovered by up to {lost}, over the {100 * job.max_uncovered:g}% limit"
             )
-        )
+            kind = "uncovered"
+            fid = measure_fidelity(a.vertices, a.faces, a.volume, hull, pieces, samples=job.fidelity_samples, rng=rng)
+        else:
+            notes.append(
+                (
+                    "warning",
+                    "decompose-uncovered",
+                    f"the pieces leave parts of the mesh uncovered by up to {lost}; a smaller --threshold{hint} may help",
+                )
+            )
     return MeshOutcome(
         method=method,
         pieces=tuple(pieces),

@@ -52,7 +52,7 @@ def test_json_to_stdout_and_xacro_args(demo_xacro, tmp_path, capsys):
 
 def test_strict_fails_on_fallback_and_bad_values_are_usage_errors(tmp_path, capsys):
     urdf = make_robot(tmp_path, {"flat": (flat_square(), None), "b": (box(), None)})
-    base = ["decompose", str(urdf), "-o", str(tmp_path / "o"), "--no-cache"]
+    base = ["decompose", str(urdf), "-o", str(tmp_path / "o"), "--cache-dir", str(tmp_path / "c")]
     assert main(base) == 0
     captured = capsys.readouterr()
     assert "fallback flat[0]:mesh" in captured.out and "mesh-flat" in captured.err

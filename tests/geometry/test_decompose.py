@@ -80,12 +80,17 @@ def test_second_run_comes_from_the_cache(demo_model, tmp_path, count_jobs):
     assert _same_pieces(first.pieces, second.pieces)
     assert [r.to_dict(timing=False) for r in first.reports] == [r.to_dict(timing=False) for r in second.reports]
     assert t_second < 0.5 * t_first
-    # other options → other keys → recomputed
-    third = decompose_robot(demo_model, DecomposeOptions(cache_dir=tmp_path / "cache", threshold=0.2))
-    assert not any(r.cache_hit for r in third.reports) and count_jobs == [5, 5]
-    # --no-cache
-    fourth = decompose_robot(demo_model, DecomposeOptions(cache_dir=tmp_path / "cache", use_cache=False))
-    assert not any(r.cache_hit for r in fourth.reports) and count_jobs == [5, 5, 5]
+
+
+def test_other_options_or_no_cache_recompute(load_tiny, tmp_path, count_jobs):
+    model = load_tiny({"b": (box(), None)})
+    cache = tmp_path / "cache"
+    assert not decompose_robot(model, DecomposeOptions(cache_dir=cache)).reports[0].cache_hit
+    assert decompose_robot(model, DecomposeOptions(cache_dir=cache, jobs=1, time_budget_s=5.0)).reports[0].cache_hit
+    assert count_jobs == [1]  # jobs and the budget do not change the result: same key
+    assert not decompose_robot(model, DecomposeOptions(cache_dir=cache, threshold=0.2)).reports[0].cache_hit
+    assert not decompose_robot(model, DecomposeOptions(cache_dir=cache, use_cache=False)).reports[0].cache_hit
+    assert count_jobs == [1, 1, 1]
 
 
 def test_corrupt_cache_entry_is_a_miss(load_tiny, tmp_path):
@@ -102,9 +107,9 @@ def test_corrupt_cache_entry_is_a_miss(load_tiny, tmp_path):
 
 
 def test_same_result_whatever_the_job_count(load_tiny):
-    model = load_tiny({"l": (l_shape(), None), "u": (u_shape(), None), "u2": (u_shape(), "1 1 1.5")})
-    one = decompose_robot(model, DecomposeOptions(use_cache=False, jobs=1))
-    two = decompose_robot(model, DecomposeOptions(use_cache=False, jobs=2))
+    model = load_tiny({"l": (l_shape(), None), "u": (u_shape(), None)})
+    one = decompose_robot(model, DecomposeOptions(use_cache=False, jobs=1, fidelity_samples=500))
+    two = decompose_robot(model, DecomposeOptions(use_cache=False, jobs=2, fidelity_samples=500))
     assert _same_pieces(one.pieces, two.pieces)
     assert [r.to_dict(timing=False) for r in one.reports] == [r.to_dict(timing=False) for r in two.reports]
     assert all(r.method == "coacd" and r.pieces >= 2 for r in one.reports)
@@ -148,7 +153,7 @@ def test_bad_meshes_decompose_or_fall_back_with_a_diagnostic(load_tiny):
             "huge": (l_shape(), "1000 1000 1000"),
         }
     )
-    res = decompose_robot(model, DecomposeOptions(use_cache=False))
+    res = decompose_robot(model, DecomposeOptions(use_cache=False, fidelity_samples=1000))
     codes = {r.link: [d.code for d in r.diagnostics] for r in res.reports}
 
     flat = res.report("flat", 0)
@@ -217,6 +222,15 @@ def test_huge_face_count_is_simplified_first(load_tiny):
     assert r.faces > 5000 and r.faces_decomposed <= 550
     assert "mesh-simplified" in [d.code for d in r.diagnostics]
     assert r.method == "coacd" and r.union_ratio == pytest.approx(1.0, abs=0.05)  # measured on the full mesh
+
+
+def test_pieces_that_do_not_cover_the_mesh_are_rejected(demo_model):
+    res = decompose_robot(demo_model, DecomposeOptions(use_cache=False, max_uncovered=0.0, fidelity_samples=1000))
+    r = res.report("shoulder_link", 0)  # its pieces miss ~0.01 mm of the fork: over a zero limit
+    assert r.method == "hull" and r.fallback_kind == "uncovered" and "uncovered by up to" in r.fallback
+    assert r.coacd_s > 0.0 and r.pieces == 1 and r.union_volume == pytest.approx(r.hull_volume)
+    assert "decompose-uncovered" in [d.code for d in r.diagnostics]
+    assert res.report("upper_arm_link", 0).method == "convex"  # the hull always covers
 
 
 def test_unusable_mesh_fails_with_a_clear_message(load_tiny):

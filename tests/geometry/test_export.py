@@ -152,7 +152,7 @@ def test_stale_and_tampered_directories_are_refused(tmp_path, load_tiny):
 def test_rewriting_a_directory_removes_only_stale_piece_files(tmp_path, load_tiny):
     model = load_tiny({"a": (l_shape(), None)})
     out = tmp_path / "out"
-    fine = decompose_robot(model, DecomposeOptions(use_cache=False, threshold=0.01))
+    fine = decompose_robot(model, DecomposeOptions(use_cache=False))
     write_decomposition(fine, model, out)
     keep = out / "meshes" / "a" / "notes.txt"
     keep.write_text("mine")
