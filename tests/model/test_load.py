@@ -61,7 +61,28 @@ def test_demo_arm_scales_and_uri_forms(demo_model):
     for c in (left, right):  # mirroring keeps outward normals (positive volume)
         assert trimesh.Trimesh(c.mesh.vertices, c.mesh.faces, process=False).volume > 0
     uris = {c.mesh_uri for ln in demo_model.links for c in ln.collisions if c.kind == "mesh"}
-    assert any(u.startswith("package://") for u in uris) and any(not u.startswith(("package:", "file:")) for u in uris)
+    assert all(u.startswith("package://demo_arm_description/") for u in uris)
+
+
+def test_relative_and_file_mesh_uris_load(tmp_path, demo_model):
+    import shutil
+
+    (tmp_path / "urdf").mkdir()
+    (tmp_path / "meshes").mkdir()
+    src = demo_model.link("finger_left_link").collisions[0].mesh_path
+    shutil.copy(src, tmp_path / "meshes" / "f.stl")
+    p = tmp_path / "urdf" / "r.urdf"
+    p.write_text(
+        f"""<robot name="r">
+  <link name="a"><collision><geometry><mesh filename="../meshes/f.stl"/></geometry></collision></link>
+  <link name="b"><collision><geometry><mesh filename="file://{tmp_path}/meshes/f.stl" scale="2 2 2"/></geometry></collision></link>
+  <joint name="j" type="fixed"><parent link="a"/><child link="b"/></joint>
+</robot>"""
+    )
+    m = load_robot(p)
+    a, b = (m.link(n).collisions[0] for n in "ab")
+    assert a.mesh_path == b.mesh_path == str((tmp_path / "meshes" / "f.stl").resolve())
+    np.testing.assert_allclose(b.mesh.vertices, 2 * a.mesh.vertices)
 
 
 def test_demo_arm_without_gripper(demo_xacro):

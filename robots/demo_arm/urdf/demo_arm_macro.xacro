@@ -138,7 +138,7 @@
       <visual>
         <origin xyz="0 0 0" rpy="0 0 0"/>
         <geometry>
-          <mesh filename="../meshes/collision/wrist_1.stl"/>
+          <mesh filename="package://demo_arm_description/meshes/collision/wrist_1.stl"/>
         </geometry>
         <material name="demo_arm/dark_grey"><color rgba="0.25 0.25 0.27 1.0"/></material>
       </visual>
@@ -146,7 +146,7 @@
         <origin xyz="0 0 0" rpy="0 0 0"/>
         <geometry>
           <!-- relative to the URDF file (urdf/) -->
-          <mesh filename="../meshes/collision/wrist_1.stl"/>
+          <mesh filename="package://demo_arm_description/meshes/collision/wrist_1.stl"/>
         </geometry>
       </collision>
       <xacro:demo_box_inertial m="1.2" x="0.20" y="0.09" z="0.08">
