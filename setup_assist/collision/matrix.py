@@ -234,9 +234,11 @@ _W: dict[str, Any] = {}
 
 def _run_task(task: tuple) -> tuple[ChunkStats, np.ndarray]:
     """Evaluate one batch slice ``(phase, index, lo, hi, active, axes)`` → stats and witness rows."""
-    phase, index, lo, hi, active, axes = task
+    phase, index, lo, hi, active, (token, axes) = task
     eng: Engine = _W["engine"]
-    eng.set_axes(axes)
+    if _W.get("axes_token") != token:  # the cache is fixed per round: set it once per worker and round
+        eng.set_axes(axes)
+        _W["axes_token"] = token
     eng.collect_axes = phase == PHASE_MAIN
     n = ALWAYS_BATCH if phase == PHASE_ALWAYS else hi - lo
     q = sample_batch(_W["bounds"], n, _W["seed"], phase, index)
@@ -258,7 +260,13 @@ class _Runner:
         if jobs > 1:
             import multiprocessing as mp
 
-            self.pool = mp.get_context("fork").Pool(jobs)
+            try:
+                ctx = mp.get_context("fork")
+            except ValueError:  # pragma: no cover - no fork (Windows): run inline
+                log.warning("no 'fork' start method on this platform: computing in one process")
+                self.jobs = 1
+                return
+            self.pool = ctx.Pool(jobs)
 
     def map(self, tasks: list) -> list:
         if self.pool is None or len(tasks) == 1:
@@ -407,7 +415,7 @@ def _compute(
                 break
             parts = min(runner.jobs, ALWAYS_BATCH)
             edges = np.linspace(0, ALWAYS_BATCH, parts + 1).astype(int)
-            tasks = [(PHASE_ALWAYS, batch, int(edges[k]), int(edges[k + 1]), active, {}) for k in range(parts)]
+            tasks = [(PHASE_ALWAYS, batch, int(edges[k]), int(edges[k + 1]), active, (-1, {})) for k in range(parts)]
             st, rows = _merge(runner.map(tasks), len(active))
             always_samples += ALWAYS_BATCH
             _accumulate(active, st, rows, ALWAYS_BATCH, collisions, checked, min_bound, witness, seen)
@@ -433,7 +441,7 @@ def _compute(
             for c in rnd:
                 lo = c * CHUNK
                 hi = min(lo + CHUNK, opts.samples)
-                tasks.append((PHASE_MAIN, c, lo, hi, active, axes))
+                tasks.append((PHASE_MAIN, c, lo, hi, active, (rnd.start, axes)))
             for (_, _c, lo, hi, _, _), (st, rows) in zip(tasks, runner.map(tasks)):
                 _accumulate(active, st, rows, hi - lo, collisions, checked, min_bound, witness, seen)
                 axes = merge_axis_tables(axes, st.axes, Engine.AXES_PER_PAIR)
