@@ -59,11 +59,19 @@ class _PoseDistance:
             if s.body in links:
                 self.by_link.setdefault(s.body, []).append((s, self.backend.make(s)))
 
-    def distance(self, link1: str, link2: str, T1: np.ndarray, T2: np.ndarray) -> PairDistance:
+    def n_elements(self, link: str) -> int:
+        return len(self.by_link.get(link, []))
+
+    def distance(
+        self, link1: str, link2: str, T1: np.ndarray, T2: np.ndarray, element: tuple[int, int] | None = None
+    ) -> PairDistance:
+        la, lb = self.by_link.get(link1, []), self.by_link.get(link2, [])
+        if element is not None:
+            la, lb = [la[element[0]]], [lb[element[1]]]
         best = None
-        for sa, ga in self.by_link.get(link1, []):
+        for sa, ga in la:
             Ta = T1 @ sa.origin
-            for sb, gb in self.by_link.get(link2, []):
+            for sb, gb in lb:
                 d, p1, p2 = self.backend.distance(ga, Ta, gb, T2 @ sb.origin)
                 if best is None or d < best.distance:
                     best = PairDistance(float(d), sa.label, sb.label, np.asarray(p1), np.asarray(p2))
@@ -105,10 +113,20 @@ class AuditChecker:
         hits = self._chk.collide(np.asarray(q, dtype=np.float64).reshape(-1, self._kin.n_dof))
         return hits[:, self._cols]
 
-    def distance_link_poses(self, T1: np.ndarray, T2: np.ndarray, pair_index: int) -> PairDistance:
-        """Pair ``pair_index`` with ``link1`` at ``T1`` and ``link2`` at ``T2`` ``(4, 4)`` (common frame)."""
+    def element_pairs(self, pair_index: int) -> list[tuple[int, int]]:
+        """``(i, j)`` of every shape pair of pair ``pair_index`` (shape ``i`` of link1, ``j`` of link2)."""
         a, b = self.pairs[pair_index]
-        return self._dist.distance(a, b, T1, T2)
+        return [(i, j) for i in range(self._dist.n_elements(a)) for j in range(self._dist.n_elements(b))]
+
+    def distance_link_poses(
+        self, T1: np.ndarray, T2: np.ndarray, pair_index: int, element: tuple[int, int] | None = None
+    ) -> PairDistance:
+        """Pair ``pair_index`` with ``link1`` at ``T1`` and ``link2`` at ``T2`` ``(4, 4)`` (common frame).
+
+        ``element=(i, j)`` restricts it to one shape pair (see :meth:`element_pairs`).
+        """
+        a, b = self.pairs[pair_index]
+        return self._dist.distance(a, b, T1, T2, element)
 
     def distance(self, q: np.ndarray, pair_index: int) -> PairDistance:
         """Pair ``pair_index`` at configuration ``q`` ``(n_dof,)``; points in the root frame."""

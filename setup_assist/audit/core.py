@@ -27,7 +27,7 @@ import hashlib
 import logging
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -45,6 +45,8 @@ log = logging.getLogger(__name__)
 
 ProgressCallback = Callable[[int, int], None]
 
+#: Pairs with at most this many shape pairs are searched one shape pair per restart.
+MAX_PIECES = 8
 #: ``spawn_key`` prefix of the per-pair generators (distinct from the collision stage's phases).
 _SEARCH_PHASE = 7
 
@@ -125,8 +127,11 @@ class PairSearcher:
             self.paths[k] = pair_path(self.model, *self.pairs[k])
         return self.paths[k]
 
-    def _objective(self, checker: Any, k: int):
-        """``f(x) -> (signed distance, gradient)`` over the path columns of pair ``k``."""
+    def _objective(self, checker: Any, k: int, element: tuple[int, int] | None = None):
+        """``f(x) -> (signed distance, gradient)`` over the path columns of pair ``k``.
+
+        With ``element=(i, j)``: the distance of that one shape pair (see ``element_pairs``).
+        """
         path = self.path(k)
         cols = np.array(path.columns, dtype=np.int64)
         base = self.base
@@ -137,7 +142,10 @@ class PairSearcher:
             q = base.copy()
             q[cols] = x
             pose = path_forward(path, q)
-            if by_poses is not None:  # only the path's FK, in the ancestor's frame
+            if element is not None:
+                pd = by_poses(pose.T1, pose.T2, k, element)
+                p1, p2 = pd.point1, pd.point2
+            elif by_poses is not None:  # only the path's FK, in the ancestor's frame
                 pd = by_poses(pose.T1, pose.T2, k)
                 p1, p2 = pd.point1, pd.point2
             else:  # the checker's own FK (root frame): bring the points into the ancestor's frame
@@ -175,10 +183,21 @@ class PairSearcher:
             depth, str(ps.element1), str(ps.element2), self.geometry, self.geometry if depth is not None else ""
         )
 
-    def _minimize(self, checker: Any, k: int, rng, *, restarts: int, starts=None, min_depth: float, deadline) -> tuple:
+    def _minimize(
+        self, checker: Any, k: int, rng, *, restarts: int, starts=None, min_depth: float, deadline, pieces: bool = True
+    ) -> tuple:
+        """Targeted search of pair ``k`` on ``checker``; the result's value is the pair's distance at its ``x``.
+
+        With ``pieces`` (and 2..:data:`MAX_PIECES` shape pairs), restarts cycle over the shape
+        pairs, each followed on its own (see :func:`minimize_signed_distance`).
+        """
         f, cols = self._objective(checker, k)
+        fun: Any = f
+        elems = checker.element_pairs(k) if pieces and hasattr(checker, "element_pairs") else []
+        if 1 < len(elems) <= MAX_PIECES:
+            fun = [self._objective(checker, k, e)[0] for e in elems]
         res = minimize_signed_distance(
-            f,
+            fun,
             self.bounds[cols],
             rng,
             restarts=restarts,
@@ -188,6 +207,8 @@ class PairSearcher:
             deadline=deadline,
             hit_below=self.tol,
         )
+        if fun is not f and not res.hit:  # a piece's value bounds the pair's distance from above
+            res = replace(res, value=min(res.value, f(res.x)[0]), evaluations=res.evaluations + 1)
         return res, cols
 
     def push_in(self, k: int, x_hit: np.ndarray, x_prev: np.ndarray | None) -> np.ndarray:
@@ -228,6 +249,7 @@ class PairSearcher:
             starts=np.asarray(q_start, float)[cols][None, :],
             min_depth=0.0,
             deadline=deadline,
+            pieces=False,
         )
         q = self.full(k, res.x)
         if res.hit and self.collides_mesh(k, q):

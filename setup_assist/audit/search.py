@@ -111,7 +111,7 @@ def minimize_signed_distance(
     bounds: np.ndarray,
     rng: np.random.Generator,
     *,
-    restarts: int = 12,
+    restarts: int = 32,
     max_iter: int = 60,
     probes: int = 8,
     min_depth: float = 1e-3,
@@ -121,6 +121,7 @@ def minimize_signed_distance(
     hit_below: float = 0.0,
     patience: int | None = 4,
     improve_tol: float = 1e-3,
+    patience_above: float = 0.05,
     method: str = "spg",
 ) -> SearchResult:
     """Look for ``x`` within ``bounds`` with ``fun(x) < 0`` (a collision), as deep as ``min_depth``.
@@ -131,7 +132,10 @@ def minimize_signed_distance(
     restarts, or at ``deadline`` / ``max_evaluations``.
 
     Args:
-        fun: Signed distance and optional gradient.
+        fun: Signed distance and optional gradient; or a list of such functions whose minimum
+            is the distance (one per pair of collision elements): restart ``r`` then follows
+            piece ``r % len(fun)``. Each piece is smooth where the minimum has kinks, and a
+            collision hiding behind another piece's local minimum gets its own descent.
         bounds: ``(k, 2)`` lower/upper bound per variable.
         rng: Random generator (the only source of randomness).
         restarts: Number of local optimisations.
@@ -146,6 +150,9 @@ def minimize_signed_distance(
         patience: Stop after this many restarts in a row improved the best value by less than
             ``improve_tol`` (the same local minimum keeps coming back); None = never.
         improve_tol: [m] see ``patience``.
+        patience_above: [m] ``patience`` only applies while the best value is above this: pairs
+            that come closer get every restart (measured on anymal_c: the rare collisions hide
+            behind local minima a few mm away, found by ~1 restart in 3).
         method: Local optimiser: ``spg`` (spectral projected gradient, default: about 10 µs of
             overhead per step) or ``lbfgsb`` (scipy's L-BFGS-B: fewer steps on smooth functions
             but 50-400 µs of overhead per step here, more than a distance query).
@@ -156,20 +163,25 @@ def minimize_signed_distance(
     lo, hi = bounds[:, 0].copy(), bounds[:, 1].copy()
     k = len(lo)
     fd_step = np.maximum(1e-6, 1e-4 * (hi - lo))
-    tr = _Tracker(fun, lo, hi, min_depth, deadline, max_evaluations, fd_step, hit_below)
+    pieces = list(fun) if isinstance(fun, (list, tuple)) else [fun]
+    tr = _Tracker(pieces[0], lo, hi, min_depth, deadline, max_evaluations, fd_step, hit_below)
     given = np.empty((0, k)) if starts is None else np.asarray(starts, dtype=float).reshape(-1, k)
     started = 0
     stall = 0
     try:
-        if k == 0:  # nothing moves the pair: one evaluation decides
+        if k == 0:  # nothing moves the pair: one evaluation (per piece) decides
             started = 1
-            tr.value(np.zeros(0))
+            for piece in pieces:
+                tr.fun = piece
+                tr.value(np.zeros(0))
             restarts = 0
         for r in range(restarts):
             started += 1
             before = tr.best_v
+            tr.fun = pieces[r % len(pieces)]
             if r < len(given):
                 x0 = np.clip(given[r], lo, hi)
+                tr.fun = pieces[0]
             else:
                 cand = lo + (hi - lo) * rng.random((max(1, probes), k))
                 vals = [tr.value(c)[0] for c in cand]
@@ -181,7 +193,7 @@ def minimize_signed_distance(
             if tr.best_v < hit_below:
                 break
             stall = stall + 1 if before - tr.best_v < improve_tol else 0
-            if patience is not None and stall >= patience:
+            if patience is not None and stall >= patience and tr.best_v >= patience_above:
                 break
     except _Stop:
         pass

@@ -80,7 +80,7 @@ class AuditOptions:
     geometry: Geometry = "hull"
     backend: str = "coal"
     margin: float = 0.005
-    restarts: int = 12
+    restarts: int = 32
     max_iter: int = 60
     budget_s: float | None = 60.0
     jobs: int | None = None

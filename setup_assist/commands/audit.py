@@ -69,8 +69,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument(
         "--restarts",
         type=_positive_int,
-        default=12,
-        help="random restarts per pair of the targeted search (default 12)",
+        default=32,
+        help="most random restarts per pair of the targeted search (default 32; pairs that stay "
+        "farther apart than 5 cm stop after 4 restarts without progress)",
     )
     g.add_argument("--jobs", type=int, default=None, metavar="J", help="worker processes (default: all cores)")
     g.add_argument("--check-user", action="store_true", help="also search entries with reason User")
