@@ -17,12 +17,14 @@ from setup_assist.geometry.hull import ConvexPiece, convex_hull
 TINY_EXTENT_M = 1e-3
 #: Meshes whose largest extent is above this [m] get a ``mesh-huge`` warning (likely millimetres).
 HUGE_EXTENT_M = 10.0
-#: A hull thinner than this fraction of its largest extent is treated as flat.
+#: A hull whose mean thickness (2 volume / area) is below this fraction of its largest extent is flat.
 FLAT_RELATIVE_THICKNESS = 1e-4
 #: Closed meshes made of at most this many shells are checked shell by shell.
 MAX_PARTS = 64
 #: At most this many surface points are tested for convexity of open (non-watertight) meshes.
-_DEPTH_TEST_VERTICES = 20000
+_DEPTH_TEST_VERTICES = 8192
+#: At most this many hull planes (the largest faces) are used for that test.
+_DEPTH_TEST_PLANES = 4096
 
 
 class UnusableMeshError(ValueError):
@@ -166,7 +168,7 @@ def analyze_mesh(vertices: np.ndarray, faces: np.ndarray) -> MeshAnalysis:
                 part_concavity = tuple(_part_concavity(pv, pf) for pv, pf in parts)
             else:
                 parts = ()
-    thickness = _min_width(hull)
+    thickness = _thickness(hull)
     flat = bool(thickness <= FLAT_RELATIVE_THICKNESS * max(float(extent.max()), 1e-300))
     concavity = None
     if volume is not None and volume > 0.0 and not flat:
@@ -256,21 +258,31 @@ def hull_planes(piece: ConvexPiece) -> tuple[np.ndarray, np.ndarray]:
     return n, d
 
 
-def _min_width(hull: ConvexPiece) -> float:
-    """Smallest width of the hull over its face normals (0 for a flat hull) [m]."""
-    n, d = hull_planes(hull)
-    if len(n) == 0:
-        return 0.0
-    proj = hull.vertices @ n.T  # (n_vertices, n_faces)
-    return float((d - proj.min(axis=0)).min())
+def _thickness(hull: ConvexPiece) -> float:
+    """Mean thickness ``2 V / S`` of the hull [m] (a slab of thickness t gives t; 0 when flat)."""
+    t = hull.vertices[hull.faces]
+    area = 0.5 * float(np.linalg.norm(np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]), axis=1).sum())
+    return 2.0 * hull.volume / area if area > 0.0 else 0.0
 
 
 def _max_depth_below_hull(v: np.ndarray, hull: ConvexPiece) -> float:
-    """Largest distance of a point inside the hull to the hull's boundary [m]."""
+    """Largest distance of a point inside the hull to the hull's boundary [m].
+
+    At most ``_DEPTH_TEST_VERTICES`` points and ``_DEPTH_TEST_PLANES`` face planes (the largest)
+    are used. Fewer planes bound a larger polytope, so the depth can only be over-estimated
+    (towards "concave": a CoACD run rather than a wrong hull); the excess is tiny, e.g. 0.08 %
+    of the radius for a sphere's hull cut to 4096 planes.
+    """
     n, d = hull_planes(hull)
     if len(n) == 0:
         return 0.0
-    step = max(1, len(v) // _DEPTH_TEST_VERTICES)
+    if len(n) > _DEPTH_TEST_PLANES:
+        t = hull.vertices[hull.faces]
+        area = np.linalg.norm(np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]), axis=1)
+        area = area[area > 0.0]
+        keep = np.sort(np.argsort(-area, kind="stable")[:_DEPTH_TEST_PLANES])
+        n, d = n[keep], d[keep]
+    step = max(1, -(-len(v) // _DEPTH_TEST_VERTICES))
     pts = v[::step]
     best = 0.0
     for i in range(0, len(pts), 2048):
