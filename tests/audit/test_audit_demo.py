@@ -55,3 +55,31 @@ def test_margin_decides_near_miss(demo_model, audit_data):
     srdf = parse_srdf(audit_data / "demo_arm_audit.srdf")
     rep = audit_srdf(demo_model, srdf, AuditOptions(samples=0, seed=1, jobs=1, margin=0.003))
     assert _v(rep)[("finger_left_link", "finger_right_link")].verdict == "confirmed"
+
+
+@pytest.mark.slow
+def test_decomposed_geometry_removes_the_hull_only_collision(demo_model, audit_data):
+    """With convex pieces (CoACD) the concave fork no longer swallows the flange."""
+    from setup_assist.geometry import decompose_robot
+    from setup_assist.geometry.decompose import DecomposeOptions
+
+    dec = decompose_robot(demo_model, DecomposeOptions(threshold=0.1))
+    srdf = parse_srdf(audit_data / "demo_arm_audit.srdf")
+    rep = audit_srdf(
+        demo_model,
+        srdf,
+        AuditOptions(samples=0, seed=1, jobs=1, margin=0.0045, geometry="decomposed", decomposition=dec),
+    )
+    v = _v(rep)
+    assert v[("wrist_1_link", "wrist_3_link")].verdict == "confirmed"
+    assert v[("upper_arm_link", "wrist_1_link")].verdict == "unsafe"
+
+
+def test_srdf_for_another_robot_is_a_diagnostic(demo_model, tmp_path):
+    p = tmp_path / "other.srdf"
+    p.write_text(
+        '<robot name="other"><disable_collisions link1="base_link" link2="shoulder_link" reason="Adjacent"/></robot>'
+    )
+    rep = audit_srdf(demo_model, parse_srdf(p), AuditOptions(samples=0, jobs=1))
+    assert [d.code for d in rep.diagnostics] == ["srdf-robot-name"]
+    assert rep.entries[0].verdict == "confirmed"
