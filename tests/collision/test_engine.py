@@ -1,0 +1,105 @@
+"""The engine's prefilter tiers never change an answer: equal to a brute-force narrow phase."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from setup_assist.collision.backends import CONTACT_TOLERANCE, make_backend
+from setup_assist.collision.engine import Engine, merge_axis_tables
+from setup_assist.collision.fk import SoaKinematics
+from setup_assist.collision.sampling import uniform_samples
+from setup_assist.collision.shapes import robot_shapes, support
+from setup_assist.model import Kinematics
+
+
+def _engine(model, geometry, learn):
+    shapes, _ = robot_shapes(model, geometry)
+    kin = Kinematics.from_model(model)
+    idx = {n: i for i, n in enumerate(kin.link_names)}
+    links = sorted({s.body for s in shapes})
+    pairs = [(a, b) for i, a in enumerate(links) for b in links[i + 1 :]]
+    eng = Engine(
+        kin,
+        shapes,
+        np.array([idx[s.body] for s in shapes]),
+        np.array([(idx[a], idx[b]) for a, b in pairs]),
+        np.full(len(pairs), CONTACT_TOLERANCE),
+        make_backend("coal"),
+        learn=learn,
+        fk=SoaKinematics.from_model(model, kin),
+    )
+    return eng, shapes, kin
+
+
+def _brute(eng, shapes, kin, q):
+    """Every shape pair of every body pair through coal, poses from the AoS batch FK."""
+    be = make_backend("coal")
+    geoms = [be.make(s) for s in shapes]
+    T = kin.forward(q)
+    out = np.zeros((len(q), eng.n_pairs), bool)
+    for p in range(eng.n_pairs):
+        for g in eng.shape_pairs_of(np.array([p])).tolist():
+            a, b = int(eng._spa[g]), int(eng._spb[g])
+            Ta = T[:, eng.shape_body[a]] @ shapes[a].origin
+            Tb = T[:, eng.shape_body[b]] @ shapes[b].origin
+            for i in range(len(q)):
+                if out[i, p]:
+                    continue
+                rel = np.linalg.inv(Ta[i]) @ Tb[i]
+                out[i, p] = be.collide_rel(
+                    geoms[a], geoms[b], rel[:3, :3].copy(), rel[:3, 3].copy(), CONTACT_TOLERANCE
+                )[0]
+    return out
+
+
+@pytest.mark.parametrize("name, geometry", [("demo", "hull"), ("demo", "mesh"), ("panda", "hull"), ("a1", "hull")])
+def test_tiers_equal_brute_force(name, geometry, demo_model, erd_model):
+    model = demo_model if name == "demo" else erd_model(name)
+    eng, shapes, kin = _engine(model, geometry, learn=True)
+    rng = np.random.default_rng(4)
+    eng.evaluate(uniform_samples(model.bounds, 1500, rng))  # warm the axis cache
+    assert eng._axes, "the axis tier is exercised"
+    q = uniform_samples(model.bounds, 250, rng)
+    before = eng.tier_counts.copy()
+    hits, _ = eng.evaluate(q)
+    assert (hits == _brute(eng, shapes, kin, q)).all()
+    assert hits.any()
+    any_hits, _ = eng.evaluate(q, any_only=True)
+    assert (any_hits == hits.any(axis=1)).all()
+    c = eng.tier_counts - before
+    assert c[3] < c[1] < c[0]  # the prefilter did clear most cells
+
+
+def test_soa_fk_equals_batch_fk(erd_model):
+    for name in ("panda", "talos"):
+        m = erd_model(name)
+        kin = Kinematics.from_model(m)
+        q = uniform_samples(m.bounds, 50, np.random.default_rng(0))
+        T = kin.forward(q)
+        R, t = SoaKinematics.from_model(m, kin).forward(q)
+        assert np.abs(R.transpose(3, 2, 0, 1) - T[:, :, :3, :3]).max() < 1e-12
+        assert np.abs(t.transpose(2, 1, 0) - T[:, :, :3, 3]).max() < 1e-12
+
+
+def test_support_functions_bound_every_point(demo_model):
+    shapes, _ = robot_shapes(demo_model, "hull")
+    d = np.random.default_rng(1).normal(size=(64, 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    kinds = set()
+    for s in shapes:
+        h = support(s, d)
+        pts = s.support if s.kind in ("convex", "box") else None
+        if pts is not None:
+            assert np.allclose(h, (d @ pts.T).max(axis=1))
+        assert np.all(h <= s.sphere_radius + np.linalg.norm(s.sphere_center) + 1e-12)
+        kinds.add(s.kind)
+    assert {"box", "cylinder", "sphere", "convex"} <= kinds
+
+
+def test_axis_table_keeps_first_entries():
+    K = np.zeros((3, 12))
+    U = np.eye(3)
+    t = merge_axis_tables({}, {5: (K, U)}, cap=4)
+    t = merge_axis_tables(t, {5: (K + 1, U * 2)}, cap=4)
+    assert len(t[5][0]) == 4 and (t[5][1][:3] == U).all() and (t[5][1][3] == U[0] * 2).all()
