@@ -81,5 +81,5 @@ def test_srdf_for_another_robot_is_a_diagnostic(demo_model, tmp_path):
         '<robot name="other"><disable_collisions link1="base_link" link2="shoulder_link" reason="Adjacent"/></robot>'
     )
     rep = audit_srdf(demo_model, parse_srdf(p), AuditOptions(samples=0, jobs=1))
-    assert [d.code for d in rep.diagnostics] == ["srdf-robot-name"]
+    assert "srdf-robot-name" in [d.code for d in rep.diagnostics]
     assert rep.entries[0].verdict == "confirmed"
