@@ -45,6 +45,7 @@ _TABLE = [
     ("warehouse-dependency", "info", "files", "package.xml depends on warehouse_ros_mongo, unavailable on several distros"),
     # --- robot description ----------------------------------------------------------------
     ("urdf-load", "error", "urdf", "the URDF/xacro does not load (xacro error, missing package or mesh, invalid URDF)"),
+    ("mesh-uri-relative", "warning", "urdf", "a mesh filename is a relative path, which MoveIt/RViz (resource_retriever) cannot resolve"),
     ("link-visual-only", "info", "urdf", "a link has visual but no collision geometry: MoveIt ignores it for collisions"),
     ("velocity-limit-urdf-zero", "error", "model", "a joint has no usable velocity limit (URDF velocity 0 and none in joint_limits.yaml)"),
     # --- SRDF ------------------------------------------------------------------------------

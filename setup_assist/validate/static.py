@@ -374,6 +374,17 @@ def check_controllers_file(ctx: Context) -> None:
 def check_urdf(ctx: Context) -> None:
     """Links without collision geometry; controller and initial-position joints."""
     model = ctx.model
+    seen: set[str] = set()
+    for m in model.resolved_meshes:
+        if "://" not in m.uri and m.uri not in seen:
+            seen.add(m.uri)
+            ctx.add(
+                "mesh-uri-relative",
+                f"link '{m.link}' ({m.kind}) uses the relative mesh path '{m.uri}': MoveIt and RViz load meshes through "
+                "resource_retriever, which needs package:// or file:// URIs (write package://<package>/...)",
+                model.source_path,
+                None,
+            )
     for ln in model.links:
         if ln.has_visual and not ln.has_collision:
             src = ln.source.path if ln.source else model.source_path

@@ -42,11 +42,7 @@ def panda_validity(panda_pm):
 
 @pytest.fixture(scope="session")
 def demo_pkg(tmp_path_factory) -> Path:
-    """The bundled demo arm's generated package, beside a copy of its description package.
-
-    The copy's one relative mesh path is written as ``package://`` (MoveIt cannot resolve
-    relative mesh paths from the generated ``config/demo_arm.urdf.xacro``).
-    """
+    """The bundled demo arm's generated package, beside a copy of its description package."""
     import shutil
 
     from setup_assist.cli import main
@@ -55,8 +51,6 @@ def demo_pkg(tmp_path_factory) -> Path:
     src = tmp_path_factory.mktemp("demo") / "src"
     desc = src / "demo_arm"
     shutil.copytree(repo / "robots" / "demo_arm", desc, ignore=shutil.ignore_patterns("__pycache__"))
-    macro = desc / "urdf" / "demo_arm_macro.xacro"
-    macro.write_text(macro.read_text().replace('filename="../meshes/', 'filename="package://demo_arm_description/meshes/'))
     out = src / "demo_arm_moveit_config"
     assert main(["generate", str(desc / "urdf" / "demo_arm.urdf.xacro"), "-o", str(out), "--samples", "5000", "--jobs", "1", "-q"]) == 0
     return out

@@ -62,3 +62,19 @@ def test_tiny_package_is_clean(tiny):
     r = validate_config(cfg, ValidateOptions(package=PackageOptions(environ={}), dynamic=True))
     assert r.errors == 0 and r.warnings == 0, [str(f) for f in r.findings]
     assert r.dynamic["arm"].success_rate == 1.0 and len(r.dynamic["arm"].queries) == 11  # 1 named pair + 10 random
+
+
+def test_relative_mesh_uri_warned(tiny, tmp_path):
+    import trimesh
+
+    desc, cfg = tiny
+    d2, c2 = tmp_path / desc.name, tmp_path / cfg.name
+    shutil.copytree(desc, d2)
+    shutil.copytree(cfg, c2)
+    (d2 / "meshes").mkdir()
+    trimesh.creation.box((0.1, 0.1, 0.1)).export(d2 / "meshes" / "tool.stl")
+    x = d2 / "urdf" / "tiny.urdf.xacro"
+    x.write_text(x.read_text().replace('<link name="tool"/>', '<link name="tool"><collision><geometry><mesh filename="../meshes/tool.stl"/></geometry></collision></link>'))
+    r = validate_config(c2, ValidateOptions(package=PackageOptions(environ={}), dynamic=False))
+    f = [x for x in r.findings if x.code == "mesh-uri-relative"]
+    assert f and f[0].severity == "warning" and "../meshes/tool.stl" in f[0].message

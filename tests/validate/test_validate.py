@@ -108,12 +108,15 @@ def test_findings_use_registered_ids(handmade_panda, copy_pkg):
     assert all(c.stage in ("files", "urdf", "srdf", "model", "collision", "dynamic") for c in CHECKS.values())
 
 
-def _demo_copy(tmp_path: Path) -> Path:
-    """The bundled robot with its relative mesh path rewritten as a package:// URI."""
+def _demo_copy(tmp_path: Path, *, relative_mesh: bool = False) -> Path:
+    """A copy of the bundled robot's description package under ``tmp_path/src``."""
     dst = tmp_path / "src" / "demo_arm"
     shutil.copytree(REPO / "robots" / "demo_arm", dst, ignore=shutil.ignore_patterns("__pycache__"))
-    macro = dst / "urdf" / "demo_arm_macro.xacro"
-    macro.write_text(macro.read_text().replace('filename="../meshes/', 'filename="package://demo_arm_description/meshes/'))
+    if relative_mesh:  # the mistake the bundled robot once had: a mesh path relative to the xacro file
+        macro = dst / "urdf" / "demo_arm_macro.xacro"
+        text = macro.read_text()
+        assert "package://demo_arm_description/meshes/collision/wrist_1.stl" in text
+        macro.write_text(text.replace("package://demo_arm_description/meshes/collision/wrist_1.stl", "../meshes/collision/wrist_1.stl"))
     return dst
 
 
@@ -126,11 +129,19 @@ def test_generated_demo_arm_validates(tmp_path):
     assert r.dynamic["arm"].success_rate == 1.0
 
 
-def test_relative_mesh_in_generated_package_is_explained(tmp_path):
-    """The bundled robot's deliberate relative mesh path cannot be loaded through config/<robot>.urdf.xacro."""
+def test_generated_bundled_robot_validates_in_place(tmp_path):
+    """The package generated for robots/demo_arm, with the description found via --package-path."""
     pkg = generate(REPO / "robots" / "demo_arm" / "urdf" / "demo_arm.urdf.xacro", tmp_path / "demo_arm_moveit_config")
-    r = validate_config(pkg, ValidateOptions(package=PackageOptions(package_paths=(str(REPO / "robots"),), environ={}), dynamic=False))
-    f = [x for x in r.findings if x.code == "urdf-load"]
-    if not f:
-        pytest.skip("generate now rewrites relative mesh paths; nothing to explain")
-    assert "package://" in f[0].message and "relative mesh path" in f[0].message
+    opts = ValidateOptions(package=PackageOptions(package_paths=(str(REPO / "robots"),), environ={}), dynamic_options=DynamicOptions(queries=2, time=1.0))
+    r = validate_config(pkg, opts)
+    assert r.errors == 0 and r.warnings == 0 and r.exit_code(strict=True) == 0, [str(f) for f in r.findings]
+
+
+def test_relative_mesh_path_is_reported(tmp_path):
+    desc = _demo_copy(tmp_path, relative_mesh=True)
+    pkg = generate(desc / "urdf" / "demo_arm.urdf.xacro", tmp_path / "src" / "demo_arm_moveit_config")
+    r = validate_config(pkg, ValidateOptions(package=PackageOptions(environ={}), dynamic=False))
+    found = [f for f in r.findings if f.code in ("mesh-uri-relative", "urdf-load")]
+    assert found, [str(f) for f in r.findings]
+    assert "../meshes/collision/wrist_1.stl" in found[0].message and "package://" in found[0].message
+    assert r.exit_code(strict=True) == 1
