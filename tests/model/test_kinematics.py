@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import functools
+from pathlib import Path
+
 import numpy as np
 import pytest
 import yourdfpy
@@ -32,8 +35,10 @@ def _max_error(model: RobotModel, q: np.ndarray) -> float:
     jv = kin.joint_values(q)
     err = 0.0
     for i in range(len(q)):
-        cfg = dict(zip(kin.joint_names, jv[i]))
-        u.update_cfg({k: v for k, v in cfg.items() if k in u.actuated_joint_names})
+        cfg = {k: v for k, v in zip(kin.joint_names, jv[i]) if k in u.actuated_joint_names}
+        # yourdfpy skips updates within 1e-8 of its cached configuration: move away first
+        u.update_cfg({k: v + 1.0 for k, v in cfg.items()})
+        u.update_cfg(cfg)
         for li, ln in enumerate(model.link_names):
             err = max(err, float(np.abs(u.get_transform(ln, model.root_link) - T[i, li]).max()))
     return err
@@ -54,12 +59,20 @@ def test_fk_matches_yourdfpy_on_demo_arm(demo_model):
     assert _max_error(demo_model, _random_q(demo_model, 50, seed=2)) < 1e-9
 
 
+@functools.lru_cache(maxsize=1)
+def _demo_model() -> RobotModel:
+    from setup_assist.model import load_robot
+
+    return load_robot(Path(__file__).resolve().parents[2] / "robots/demo_arm/urdf/demo_arm.urdf.xacro")
+
+
 @settings(max_examples=25, deadline=None)
 @given(st.lists(st.floats(-np.pi, np.pi), min_size=7, max_size=7))
-def test_fk_property_demo_arm(demo_model, values):
-    b = demo_model.bounds
+def test_fk_property_demo_arm(values):
+    model = _demo_model()  # not a fixture: hypothesis would print its (large) repr
+    b = model.bounds
     q = np.clip(np.array(values), b[:, 0], b[:, 1])[None, :]
-    assert _max_error(demo_model, q) < 1e-9
+    assert _max_error(model, q) < 1e-9
 
 
 def test_fk_shapes_and_batch_equals_single(demo_model):
