@@ -42,7 +42,7 @@ _TABLE = [
     ("cmake-install-incomplete", "warning", "files", "CMakeLists.txt does not install config/ or .setup_assistant (consumers read them from share/)"),
     ("jump-threshold-zero", "error", "files", "a jump_threshold of 0 disables the joint-space jump check (dangerous)"),
     ("pilz-schema", "error", "files", "pilz_cartesian_limits.yaml lacks a key or has an out-of-range value"),
-    ("warehouse-dependency", "info", "files", "package.xml depends on warehouse_ros_mongo, unavailable on several distros"),
+    ("warehouse-dependency", "warning", "files", "package.xml depends on warehouse_ros_mongo, unavailable on several distros"),
     # --- robot description ----------------------------------------------------------------
     ("urdf-load", "error", "urdf", "the URDF/xacro does not load (xacro error, missing package or mesh, invalid URDF)"),
     ("mesh-uri-relative", "warning", "urdf", "a mesh filename is a relative path, which MoveIt/RViz (resource_retriever) cannot resolve"),

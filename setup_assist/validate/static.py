@@ -87,7 +87,9 @@ def check_files(ctx: Context) -> None:
         ctx.add("package-xml-missing", "package.xml is missing: colcon cannot build or install this package", root)
     else:
         text = (root / "package.xml").read_text(encoding="utf-8", errors="replace")
-        m = re.search(r"<(?:exec_)?depend>\s*warehouse_ros_mongo\s*</", text)
+        # blank out comments (keeping line numbers): a commented-out dependency is not one
+        live = re.sub(r"<!--.*?-->", lambda c: re.sub(r"[^\n]", " ", c.group(0)), text, flags=re.S)
+        m = re.search(r"<(?:exec_)?depend>\s*warehouse_ros_mongo\s*</", live)
         if m:
             ctx.add(
                 "warehouse-dependency",

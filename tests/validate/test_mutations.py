@@ -207,7 +207,12 @@ def _acm_adjacent_removed(root, erd):
     _sub(_srdf(root), r'\s*<disable_collisions link1="panda_link1" link2="panda_link2"[^>]*/>', "")
 
 
+def _warehouse_dependency(root, erd):
+    _sub(root / "package.xml", r"<!-- (<exec_depend>warehouse_ros_mongo</exec_depend>) -->", r"\1")
+
+
 MUTATIONS = [
+    ("warehouse_ros_mongo dependency uncommented", _warehouse_dependency, "warehouse-dependency"),
     ("joint renamed in joint_limits.yaml", _rename_joint_in_limits, "joint-limits-unknown-joint"),
     ("negative max_velocity", _negative_velocity, "velocity-limit-nonpositive"),
     ("zero max_acceleration", _zero_acceleration, "acceleration-limit-nonpositive"),
