@@ -14,7 +14,7 @@ import logging
 import os
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
@@ -27,7 +27,7 @@ from setup_assist.geometry.errors import DecompositionError
 from setup_assist.geometry.hull import ConvexPiece
 from setup_assist.geometry.job import MeshJob, MeshOutcome
 from setup_assist.geometry.meshops import UnusableMeshError, check_usable
-from setup_assist.model.types import CollisionElement, RobotModel
+from setup_assist.model.types import CollisionElement, RobotModel, frozen_array
 
 log = logging.getLogger(__name__)
 
@@ -384,6 +384,12 @@ def element_key(element: CollisionElement, options: DecomposeOptions) -> str:
     return hashlib.sha256(dumps_json(spec).encode("utf-8")).hexdigest()
 
 
+def _frozen(outcome: MeshOutcome) -> MeshOutcome:
+    """The outcome with read-only piece arrays (they arrive writeable from the worker's pickle)."""
+    pieces = tuple(ConvexPiece(frozen_array(p.vertices), frozen_array(p.faces, np.int64)) for p in outcome.pieces)
+    return replace(outcome, pieces=pieces)
+
+
 def _cacheable(outcome: MeshOutcome) -> bool:
     # crashes and CoACD errors may be transient (out of memory): retry them next time
     return outcome.fallback_kind != "coacd-error"
@@ -558,7 +564,7 @@ def decompose_robot(
 
         def on_done(j: int, res) -> None:
             k = todo[j]
-            outcomes[k], times[k] = res.outcome, res.elapsed_s
+            outcomes[k], times[k] = _frozen(res.outcome), res.elapsed_s
             if cache is not None and _cacheable(res.outcome):
                 cache.put(k, res.outcome)
             progress(k)

@@ -63,6 +63,7 @@ def test_demo_robot_concave_meshes_decompose_close_to_their_volume(demo_model, t
     ua = res.pieces[("upper_arm_link", 0)][0]
     assert 0.45 < np.ptp(ua.vertices[:, 2]) < 0.55
     assert all(p.volume > 0 for ps in res.pieces.values() for p in ps)
+    assert not any(p.vertices.flags.writeable or p.faces.flags.writeable for ps in res.pieces.values() for p in ps)
     assert res.diagnostics == ()
 
 
