@@ -127,3 +127,13 @@ def test_mesh_geometry_search_finds_and_pushes_in_the_rare_witness(erd_model, au
     e = _by_pair(rep)[("panda_link2", "panda_link6", "Never")]
     assert e.verdict == "unsafe" and e.found_by == "targeted"
     assert panda_independent.collides(e.witness, e.link1, e.link2)
+
+
+def test_progress_callback_sees_sampling_then_search(erd_model, audit_data):
+    calls = []
+    srdf = parse_srdf(audit_data / "panda_planted.srdf")
+    audit_srdf(
+        erd_model("panda"), srdf, AuditOptions(samples=2000, jobs=1), on_progress=lambda d, t: calls.append((d, t))
+    )
+    assert calls[0][1] >= 2000 and all(0 <= d <= t for d, t in calls)
+    assert calls[-1] == (5, 5)  # the 5 searched entries' pairs
