@@ -499,16 +499,6 @@ def decompose_robot(
                 line=c.source.line if c.source else None,
                 element=c.label,
             )
-        try:
-            check_usable(c.mesh.vertices)
-        except UnusableMeshError as e:
-            raise DecompositionError(
-                f"{c.label}: mesh '{c.mesh_path}' cannot be used as collision geometry: {e}; "
-                "replace it with a primitive or a proper mesh",
-                path=c.source.path if c.source else None,
-                line=c.source.line if c.source else None,
-                element=c.label,
-            ) from e
 
     keys = [element_key(c, opts) for c in elements]
     first_of: dict[str, int] = {}
@@ -542,6 +532,16 @@ def decompose_robot(
     jobs = []
     for k in todo:
         c = elements[first_of[k]]
+        try:
+            check_usable(c.mesh.vertices)  # type: ignore[union-attr]
+        except UnusableMeshError as e:
+            raise DecompositionError(
+                f"{c.label}: mesh '{c.mesh_path}' cannot be used as collision geometry: {e}; "
+                "replace it with a primitive or a proper mesh",
+                path=c.source.path if c.source else None,
+                line=c.source.line if c.source else None,
+                element=c.label,
+            ) from e
         jobs.append(
             MeshJob(
                 key=k,
@@ -572,6 +572,8 @@ def decompose_robot(
         try:
             run_jobs(jobs, workers=workers, time_budget_s=opts.time_budget_s, on_done=on_done)
         except JobFailedError as e:
+            if e.index < 0:
+                raise DecompositionError(f"convex decomposition failed: {e}") from e
             c = elements[first_of[todo[e.index]]]
             raise DecompositionError(
                 f"{c.label}: mesh '{c.mesh_path}': {e}",

@@ -33,6 +33,8 @@ log = logging.getLogger(__name__)
 #: A worker that has not finished importing after this long is considered broken [s].
 STARTUP_TIMEOUT_S = 120.0
 _HEADER = struct.Struct("<Q")
+#: Interpreter arguments that start a worker (``python -m setup_assist.geometry.worker``).
+WORKER_ARGS: tuple[str, ...] = ("-m", "setup_assist.geometry.worker")
 
 
 @dataclass(frozen=True)
@@ -100,7 +102,7 @@ class _Worker:
         src = str(Path(setup_assist.__file__).resolve().parents[1])
         env["PYTHONPATH"] = src + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
         self.proc = subprocess.Popen(
-            [sys.executable, "-m", "setup_assist.geometry.worker"],
+            [sys.executable, *WORKER_ARGS],
             stdin=subprocess.PIPE,
             stdout=subprocess.PIPE,
             env=env,

@@ -234,6 +234,38 @@ def test_pieces_that_do_not_cover_the_mesh_are_rejected(demo_model):
     assert res.report("upper_arm_link", 0).method == "convex"  # the hull always covers
 
 
+_CRASHING_WORKER = """
+import os, pickle, signal, struct, sys
+from setup_assist.geometry.job import process_mesh
+from setup_assist.geometry.pool import send_message
+out = os.fdopen(os.dup(1), "wb", buffering=0)
+send_message(out, ("ready", os.getpid()))
+while True:
+    head = sys.stdin.buffer.read(8)
+    if len(head) < 8:
+        break
+    job = pickle.loads(sys.stdin.buffer.read(struct.unpack("<Q", head)[0]))
+    if job.forced_fallback is None:
+        os.kill(os.getpid(), signal.SIGSEGV)  # what a crashing C++ library does
+    send_message(out, ("done", process_mesh(job)))
+"""
+
+
+def test_a_crashing_worker_falls_back_to_the_hull(load_tiny, monkeypatch):
+    monkeypatch.setattr(pool_mod, "WORKER_ARGS", ("-c", _CRASHING_WORKER))
+    model = load_tiny({"l": (l_shape(), None)})
+    r = decompose_robot(model, DecomposeOptions(use_cache=False, fidelity_samples=200)).report("l", 0)
+    assert r.method == "hull" and r.fallback_kind == "coacd-error"
+    assert "killed by signal 11" in r.fallback and "decompose-failed" in [d.code for d in r.diagnostics]
+
+
+def test_a_worker_that_cannot_start_is_a_clear_error(load_tiny, monkeypatch):
+    monkeypatch.setattr(pool_mod, "WORKER_ARGS", ("-c", "import sys; sys.exit(7)"))
+    model = load_tiny({"l": (l_shape(), None)})
+    with pytest.raises(DecompositionError, match=r"failed to start \(exit code 7\)"):
+        decompose_robot(model, DecomposeOptions(use_cache=False))
+
+
 def test_unusable_mesh_fails_with_a_clear_message(load_tiny):
     v = np.array([[0, 0, 0], [0.1, 0, 0], [0, 0.1, 0]], dtype=float)
     model = load_tiny({"tri": ((v, np.array([[0, 1, 2]])), None)})
