@@ -69,8 +69,8 @@ def command(robot: str, samples: int, jobs: int, tmp: Path, geometry: str = "hul
     return m, json.loads(rep.read_text())
 
 
-def fcl_baseline(robot: str, n: int, seed: int = 0) -> float:
-    """µs per sample of a plain python-fcl pairwise loop on hulls (batch FK included)."""
+def fcl_baseline(robot: str, n: int, seed: int = 0) -> tuple[float, float]:
+    """(wall, CPU) µs per sample of a plain python-fcl pairwise loop on hulls (batch FK included)."""
     import fcl
 
     from setup_assist import corpus
@@ -104,6 +104,7 @@ def fcl_baseline(robot: str, n: int, seed: int = 0) -> float:
     q = b[:, 0] + (b[:, 1] - b[:, 0]) * np.random.default_rng(seed).random((n, len(b)))
     req = fcl.CollisionRequest()
     t0 = time.perf_counter()
+    c0 = time.process_time()
     T = kin.forward(q)
     for k in range(n):
         for s_idx, o in enumerate(objs):
@@ -113,7 +114,7 @@ def fcl_baseline(robot: str, n: int, seed: int = 0) -> float:
             for x in by[a]:
                 for y in by[c]:
                     fcl.collide(objs[x], objs[y], req, fcl.CollisionResult())
-    return (time.perf_counter() - t0) / n * 1e6
+    return (time.perf_counter() - t0) / n * 1e6, (time.process_time() - c0) / n * 1e6
 
 
 def ensure_mplib() -> Path | None:
@@ -138,7 +139,7 @@ from pathlib import Path
 urdf, share, n, out = sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4]
 t = time.perf_counter()
 from mplib.urdf_utils import generate_srdf
-p = generate_srdf(urdf, share.rstrip("/") + "/", num_samples=n)
+p = generate_srdf(urdf, share, num_samples=n)
 shutil.copy(p, out)
 print(json.dumps({"wall": time.perf_counter() - t}))
 """
@@ -154,7 +155,8 @@ def mplib_run(py: Path, robot: str, n: int, tmp: Path) -> tuple[dict, Path]:
     urdf = d / r.urdf.name
     shutil.copy(r.urdf, urdf)
     out = tmp / f"{robot}_mplib.srdf"
-    m = run_measured([str(py), "-c", _MPLIB, str(urdf), str(r.share), str(n), str(out)])
+    keyword = os.path.relpath(r.share, d) + "/"  # MPLib resolves mesh paths relative to the URDF
+    m = run_measured([str(py), "-c", _MPLIB, str(urdf), keyword, str(n), str(out)])
     return m, out
 
 
@@ -211,23 +213,32 @@ def main() -> int:
         "| robot | links | pairs | samples | command wall [s] | CPU [s] | engine [s] | µs/sample (wall) | peak RSS [MB] |"
     )
     print("|---|---|---|---|---|---|---|---|---|")
-    per_sample = {}
+    per_sample, cpu_per_sample, wall_of = {}, {}, {}
     for robot, n in runs:
         m, rep = command(robot, n, args.jobs, tmp)
         us = m["wall"] / n * 1e6
         per_sample[(robot, n)] = us
+        cpu_per_sample[(robot, n)] = m["cpu"] / n * 1e6
+        wall_of[(robot, n)] = m["wall"]
         print(
             f"| {robot} | {len(rep['links'])} | {len(rep['pairs'])} | {n} | {m['wall']:.2f} | {m['cpu']:.2f} | "
             f"{rep['elapsed_s']:.2f} | {us:.1f} | {m['maxrss_kb'] / 1024:.0f} |"
         )
 
     # ---- 2. naive baseline -----------------------------------------------------------------
-    base = fcl_baseline("panda", args.baseline_samples)
+    base, base_cpu = fcl_baseline("panda", args.baseline_samples)
     ours = per_sample[("panda", args.samples)]
+    ours_cpu = cpu_per_sample[("panda", args.samples)]
+    small, big = wall_of[("panda", args.small)], wall_of[("panda", args.samples)]
+    marginal = (big - small) / max(args.samples - args.small, 1) * 1e6
     print(
-        f"\nplain python-fcl pairwise loop (panda, hulls, batch FK, all {55} link pairs), measured on "
-        f"{args.baseline_samples} samples: {base:.0f} µs/sample → {base * args.samples / 1e6:.1f} s for {args.samples} "
-        f"(extrapolated). Ours, whole command: {ours:.1f} µs/sample → **{base / ours:.0f}× less per sample**."
+        f"\nplain python-fcl pairwise loop (panda, hulls, batch FK, all 55 link pairs, 1 process), measured on "
+        f"{args.baseline_samples} samples: {base:.0f} µs/sample wall, {base_cpu:.0f} µs CPU → "
+        f"{base * args.samples / 1e6:.1f} s for {args.samples} (extrapolated).\n"
+        f"ours, panda {args.samples}: whole command {ours:.1f} µs/sample wall (**{base / ours:.0f}×** less), "
+        f"{ours_cpu:.1f} µs CPU over all processes (**{base_cpu / ours_cpu:.0f}×** less CPU); "
+        f"marginal cost between {args.small} and {args.samples} samples {marginal:.1f} µs/sample wall "
+        f"({base / marginal:.0f}×)."
     )
 
     # ---- 3. MPLib ----------------------------------------------------------------------------
@@ -241,12 +252,17 @@ def main() -> int:
 
             theirs = {d.key: d.reason for d in parse_srdf(srdf).disabled}
             ref = ref_pairs(model, r.srdf)
-            same = sum(1 for k, v in ref.items() if theirs.get(k) == v) == len(ref) == len(theirs)
+            geo = set(model.collision_links)
+            theirs = {k: v for k, v in theirs.items() if k[0] in geo and k[1] in geo}
+            differ = sorted(k for k in set(ref) | set(theirs) if ref.get(k) != theirs.get(k))
+            same = f"{len(differ)} pairs differ" + (
+                f" ({', '.join('/'.join(k) for k in differ[:4])})" if differ else ""
+            )
             us = m["wall"] / args.mplib_samples * 1e6
             print(
                 f"\nMPLib 0.2.1 generate_srdf, panda, {args.mplib_samples} samples: {m['wall']:.1f} s wall "
                 f"({us:.0f} µs/sample; {us * args.samples / 1e6:.0f} s extrapolated to {args.samples}), "
-                f"peak RSS {m['maxrss_kb'] / 1024:.0f} MB; equals the reference SRDF: {same}. "
+                f"peak RSS {m['maxrss_kb'] / 1024:.0f} MB; against the reference SRDF: {same}. "
                 f"Ours at {args.samples}: {ours:.1f} µs/sample ({us / ours:.0f}× less)."
             )
     # ---- 4. agreement ---------------------------------------------------------------------------
