@@ -13,6 +13,7 @@ from setup_assist.geometry import (
     DecompositionError,
     decompose_robot,
     load_decomposition,
+    mesh_elements,
     write_decomposition,
 )
 from setup_assist.model import LoadOptions, load_robot
@@ -161,3 +162,23 @@ def test_rewriting_a_directory_removes_only_stale_piece_files(tmp_path, load_tin
     assert sorted(p.name for p in (out / "meshes" / "a").glob("*.stl")) == ["a_c0_p0.stl"]
     assert keep.read_text() == "mine"
     assert load_decomposition(out, model).n_pieces == 1
+
+
+@pytest.mark.erd
+def test_real_robot_round_trip(erd, erd_model, tmp_path):
+    """panda (example-robot-data): package:// meshes, all convex; the collision URDF loads everywhere."""
+    import yourdfpy
+
+    r = erd("panda")
+    model = erd_model("panda")
+    res = decompose_robot(model, DecomposeOptions(cache_dir=tmp_path / "c", fidelity_samples=300))
+    assert {x.method for x in res.reports} == {"convex"} and len(res.reports) == len(mesh_elements(model)) > 5
+    urdf = write_decomposition(res, model, tmp_path / "out")
+    back = load_robot(urdf, LoadOptions(package_paths=r.package_paths))
+    assert back.collision_links == model.collision_links
+    assert sorted(m.path for m in back.resolved_meshes if m.kind == "visual") == sorted(
+        m.path for m in model.resolved_meshes if m.kind == "visual"
+    )
+    assert load_decomposition(tmp_path / "out", model).n_pieces == res.n_pieces
+    u = yourdfpy.URDF.load(str(urdf), load_meshes=False, build_collision_scene_graph=True, load_collision_meshes=True)
+    assert len(u.collision_scene.geometry) == len(model.collision_links)
