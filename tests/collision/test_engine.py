@@ -103,3 +103,60 @@ def test_axis_table_keeps_first_entries():
     t = merge_axis_tables({}, {5: (K, U)}, cap=4)
     t = merge_axis_tables(t, {5: (K + 1, U * 2)}, cap=4)
     assert len(t[5][0]) == 4 and (t[5][1][:3] == U).all() and (t[5][1][3] == U[0] * 2).all()
+
+
+def _random_robot(tmp_path, seed: int):
+    """A chain of 4 links with random primitives and offsets, random axes, one prismatic joint."""
+    rng = np.random.default_rng(seed)
+    kinds = ["box", "cylinder", "sphere", "mesh"]
+    links, joints = [], []
+    mesh = tmp_path / f"blob{seed}.stl"
+    import trimesh
+
+    trimesh.creation.icosphere(1, 0.05).apply_scale(rng.uniform(0.5, 1.5, 3)).export(mesh)
+    for i in range(4):
+        k = kinds[rng.integers(len(kinds))]
+        xyz = " ".join(f"{v:.4f}" for v in rng.uniform(-0.05, 0.05, 3))
+        rpy = " ".join(f"{v:.4f}" for v in rng.uniform(-1, 1, 3))
+        if k == "box":
+            g = '<box size="{:.3f} {:.3f} {:.3f}"/>'.format(*rng.uniform(0.02, 0.15, 3))
+        elif k == "cylinder":
+            g = '<cylinder radius="{:.3f}" length="{:.3f}"/>'.format(*rng.uniform(0.01, 0.1, 2))
+        elif k == "sphere":
+            g = f'<sphere radius="{rng.uniform(0.01, 0.08):.3f}"/>'
+        else:
+            g = f'<mesh filename="{mesh}"/>'
+        links.append(
+            f'<link name="l{i}"><collision><origin xyz="{xyz}" rpy="{rpy}"/><geometry>{g}</geometry></collision></link>'
+        )
+        if i:
+            ax = rng.normal(size=3)
+            ax /= np.linalg.norm(ax)
+            kind = "prismatic" if i == 2 else "revolute"
+            lim = (
+                '<limit lower="-0.1" upper="0.1" effort="1" velocity="1"/>'
+                if kind == "prismatic"
+                else '<limit lower="-3" upper="3" effort="1" velocity="1"/>'
+            )
+            off = " ".join(f"{v:.4f}" for v in rng.uniform(-0.08, 0.08, 3))
+            joints.append(
+                f'<joint name="j{i}" type="{kind}"><parent link="l{i - 1}"/><child link="l{i}"/>'
+                f'<origin xyz="{off}"/><axis xyz="{ax[0]:.4f} {ax[1]:.4f} {ax[2]:.4f}"/>{lim}</joint>'
+            )
+    p = tmp_path / f"rand{seed}.urdf"
+    p.write_text('<robot name="rand">' + "".join(links + joints) + "</robot>")
+    from setup_assist.model import load_robot
+
+    return load_robot(p)
+
+
+@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("geometry", ["hull", "mesh"])
+def test_tiers_equal_brute_force_on_random_robots(tmp_path, seed, geometry):
+    model = _random_robot(tmp_path, seed)
+    eng, shapes, kin = _engine(model, geometry, learn=True)
+    rng = np.random.default_rng(seed)
+    eng.evaluate(uniform_samples(model.bounds, 400, rng))
+    q = uniform_samples(model.bounds, 150, rng)
+    hits, _ = eng.evaluate(q)
+    assert (hits == _brute(eng, shapes, kin, q)).all()
