@@ -202,11 +202,15 @@ def run_jobs(
         while queue or busy():
             while len(pool) < n_workers and len(pool) < len(queue) + sum(w.job is not None for w in pool):
                 spawn()
-            for w in pool:
+            for w in list(pool):
                 if w.ready and w.job is None and queue:
                     index, job = queue.popleft()
                     first_start.setdefault(index, time.monotonic())
-                    w.send(index, job, time_budget_s)
+                    try:
+                        w.send(index, job, time_budget_s)
+                    except OSError:  # the idle worker died (broken pipe): give the job to another one
+                        queue.appendleft((index, job))
+                        retire(w, kill=True)
             now = time.monotonic()
             limits = [w.deadline for w in pool if w.deadline is not None]
             limits += [w.started + STARTUP_TIMEOUT_S for w in pool if not w.ready]
