@@ -6,7 +6,7 @@ compute the collision matrix with hull geometry and with the decomposed pieces a
 pairs that are Never under the pieces but not under the hulls.
 
     .venv/bin/python benchmarks/bench_decompose.py                      # demo arm + tiago
-    .venv/bin/python benchmarks/bench_decompose.py --robots tiago --samples 20000 --jobs 2
+    .venv/bin/python benchmarks/bench_decompose.py --robots pr2 --samples 20000 --jobs 2 --with-mesh
 """
 
 from __future__ import annotations
@@ -76,7 +76,7 @@ def table(res) -> str:
     )
 
 
-def acm_difference(model, res, samples: int, jobs: int) -> None:
+def acm_difference(model, res, samples: int, jobs: int, with_mesh: bool = False) -> None:
     from setup_assist.collision import CollisionOptions, compute_collision_matrix
 
     t0 = time.perf_counter()
@@ -105,6 +105,16 @@ def acm_difference(model, res, samples: int, jobs: int) -> None:
         print(f"  other changes: {len(other)}")
         for a, b in other:
             print(f"    {a} -- {b}  hull: {h[(a, b)] or 'enabled'}  decomposed: {d[(a, b)] or 'enabled'}")
+    if with_mesh:
+        t0 = time.perf_counter()
+        mesh = compute_collision_matrix(model, CollisionOptions(samples=samples, geometry="mesh", jobs=jobs))
+        t_mesh = time.perf_counter() - t0
+        m = {(p.link1, p.link2): p.reason for p in mesh.pairs}
+        differ = sorted(k for k in d if d[k] != m[k])
+        print(f"  triangle meshes ({t_mesh:.1f} s): {mesh.counts()}")
+        print(f"  pairs where decomposed and mesh geometry disagree: {len(differ)}")
+        for a, b in differ:
+            print(f"    {a} -- {b}  decomposed: {d[(a, b)] or 'enabled'}  mesh: {m[(a, b)] or 'enabled'}")
 
 
 def main(argv=None) -> int:
@@ -117,6 +127,7 @@ def main(argv=None) -> int:
     ap.add_argument("--time-budget", type=float, default=120.0)
     ap.add_argument("--samples", type=int, default=20000, help="ACM samples (0 or --no-acm to skip)")
     ap.add_argument("--no-acm", action="store_true")
+    ap.add_argument("--with-mesh", action="store_true", help="also compare with the ACM on the triangle meshes")
     args = ap.parse_args(argv)
     for name in args.robots.split(","):
         model = load(name)
@@ -150,7 +161,7 @@ def main(argv=None) -> int:
         )
         if not args.no_acm and args.samples > 0:
             try:
-                acm_difference(model, cold, args.samples, args.jobs)
+                acm_difference(model, cold, args.samples, args.jobs, args.with_mesh)
             except ImportError as e:
                 print(f"(no ACM comparison: {e})")
     return 0
