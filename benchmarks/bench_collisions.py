@@ -197,6 +197,7 @@ def main() -> int:
     ap.add_argument("--mplib-samples", type=int, default=10_000)
     ap.add_argument("--agreement-robots", default="panda,xarm7,a1,anymal_c,ur5,talos")
     ap.add_argument("--agreement-samples", type=int, default=100_000)
+    ap.add_argument("--agreement-geometry", default="hull", help="comma-separated geometry modes (default hull)")
     ap.add_argument("--skip-agreement", action="store_true")
     args = ap.parse_args()
 
@@ -269,18 +270,20 @@ def main() -> int:
     if not args.skip_agreement:
         from setup_assist.collision import CollisionOptions, compute_collision_matrix
 
-        print(f"\nagreement with the reference SRDFs ({args.agreement_samples} samples, seed 0, hull):\n")
-        print("| robot | reason | ours | reference | common | precision | recall |")
-        print("|---|---|---|---|---|---|---|")
-        for robot in [r for r in args.agreement_robots.split(",") if r]:
-            rb = corpus.locate(robot)
-            if rb.srdf is None:
-                continue
-            model = load_robot(rb.urdf, LoadOptions(package_paths=rb.package_paths))
-            cm = compute_collision_matrix(model, CollisionOptions(samples=args.agreement_samples, jobs=args.jobs))
-            ours_d = {(a, b): r for a, b, r in cm.disabled}
-            for row in agreement(ours_d, ref_pairs(model, rb.srdf)):
-                print(f"| {robot} | " + " | ".join(str(x) for x in row) + " |")
+        for geometry in [g for g in args.agreement_geometry.split(",") if g]:
+            print(f"\nagreement with the reference SRDFs ({args.agreement_samples} samples, seed 0, {geometry}):\n")
+            print("| robot | reason | ours | reference | common | precision | recall |")
+            print("|---|---|---|---|---|---|---|")
+            for robot in [r for r in args.agreement_robots.split(",") if r]:
+                rb = corpus.locate(robot)
+                if rb.srdf is None:
+                    continue
+                model = load_robot(rb.urdf, LoadOptions(package_paths=rb.package_paths))
+                opts = CollisionOptions(samples=args.agreement_samples, jobs=args.jobs, geometry=geometry)
+                cm = compute_collision_matrix(model, opts)
+                ours_d = {(a, b): r for a, b, r in cm.disabled}
+                for row in agreement(ours_d, ref_pairs(model, rb.srdf)):
+                    print(f"| {robot} | " + " | ".join(str(x) for x in row) + " |", flush=True)
     shutil.rmtree(tmp, ignore_errors=True)
     return 0
 
