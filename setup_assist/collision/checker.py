@@ -21,7 +21,11 @@ only (the runtime's ``--padding``). Collision means closer than
 
 Speed: batches go through the vectorized engine (a few µs per configuration on the panda);
 single configurations and short batches (``n < 16``) with the coal backend go through
-pinocchio's C++ FK and collision loop with the same coal geometry (tens of µs on the panda).
+pinocchio's C++ FK and collision loop with the same coal geometry (about 30 µs on the panda
+with 20 enabled pairs and two obstacles).
+
+A checker keeps caches (learned separating axes, pinocchio data): use one per thread; worker
+processes each build their own (a checker is cheap to build: milliseconds plus the hulls).
 """
 
 from __future__ import annotations
