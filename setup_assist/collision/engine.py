@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from setup_assist.collision.backends import Backend
-from setup_assist.collision.fk import SoaKinematics
+from setup_assist.collision.fk import SoaKinematics, as_batch
 from setup_assist.collision.shapes import Shape, support
 from setup_assist.model.kinematics import Kinematics
 
@@ -180,14 +180,14 @@ class Engine:
 
     def body_poses(self, q: np.ndarray) -> np.ndarray:
         """``(n, n_bodies, 4, 4)``: link poses from FK, then identity for world bodies."""
-        T = self.kin.forward(np.asarray(q, dtype=np.float64).reshape(-1, self.kin.n_dof))
+        T = self.kin.forward(as_batch(q, self.kin.n_dof))
         if self.n_world:
             T = np.concatenate([T, np.broadcast_to(self._world_eye, (T.shape[0], self.n_world, 4, 4))], axis=1)
         return T
 
     def soa_poses(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Body poses as ``R (3, 3, n_bodies, n)`` and ``t (3, n_bodies, n)`` (world bodies: identity)."""
-        q = np.asarray(q, dtype=np.float64).reshape(-1, self.kin.n_dof)
+        q = as_batch(q, self.kin.n_dof)
         if self.fk is not None:
             R, t = self.fk.forward(q)
         else:
@@ -248,7 +248,7 @@ class Engine:
             phase measured over the samples (0 if it collided, inf if no sample reached the
             narrow phase), or None.
         """
-        q = np.asarray(q, dtype=np.float64).reshape(-1, self.kin.n_dof)
+        q = as_batch(q, self.kin.n_dof)
         n = q.shape[0]
         self.last_new_axes = {}
         active = np.arange(self.n_pairs) if active is None else np.asarray(active, dtype=np.int64)

@@ -20,6 +20,16 @@ from setup_assist.model.types import RobotModel
 _FIXED, _REVOLUTE, _PRISMATIC = 0, 1, 2
 
 
+def as_batch(q: np.ndarray, n_dof: int) -> np.ndarray:
+    """``q`` as an ``(n, n_dof)`` float array (a ``(n_dof,)`` vector is one sample; works for 0 DOF)."""
+    q = np.asarray(q, dtype=np.float64)
+    if q.ndim == 1:
+        q = q[None, :]
+    if q.ndim != 2 or q.shape[1] != n_dof:
+        raise ValueError(f"q must have shape (n, {n_dof}), got {q.shape}")
+    return q
+
+
 @dataclass(frozen=True)
 class SoaKinematics:
     """Precomputed steps: ``(parent, child, kind, joint-value column)`` plus constant matrices."""
@@ -63,7 +73,7 @@ class SoaKinematics:
 
     def forward(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Link poses for ``q`` ``(n, n_dof)``: ``R (3, 3, n_links, n)``, ``t (3, n_links, n)``."""
-        q = np.asarray(q, dtype=np.float64).reshape(-1, self.kin.n_dof)
+        q = as_batch(q, self.kin.n_dof)
         n = q.shape[0]
         jv = self.kin.joint_values(q).T  # (n_values, n)
         R = np.empty((3, 3, self.n_links, n))

@@ -189,3 +189,16 @@ def test_geometry_modes_nest_on_the_demo_arm(demo_model, tmp_path):
             h = res["hull"].pair(p.link1, p.link2)
             if p.reason is None:  # seen colliding in g: also in hull (or classified before sampling)
                 assert h.reason in (None, "Default", "Always")
+
+
+def test_robot_without_joints(tiny_robot):
+    body = (
+        box_link("a", (0.1, 0.1, 0.1))
+        + box_link("m", (0.05, 0.05, 0.05), xyz=(0.0, 0.0, 2.0))
+        + box_link("b", (0.1, 0.1, 0.1), xyz=(0.05, 0.0, 0.0))
+        + joint("j1", "fixed", "a", "m")
+        + joint("j2", "fixed", "m", "b")
+    )
+    cm = compute_collision_matrix(tiny_robot("rigid", body), CollisionOptions(samples=5, jobs=2))
+    assert cm.disabled == (("a", "b", "Default"), ("a", "m", "Adjacent"), ("b", "m", "Adjacent"))
+    assert cm.pair("a", "b").witness == ()
