@@ -301,8 +301,9 @@ def simplify_to_cap(vertices: np.ndarray, faces: np.ndarray, face_cap: int) -> t
     import fast_simplification
 
     v, f = fast_simplification.simplify(
-        np.ascontiguousarray(vertices, dtype=np.float64),
-        np.ascontiguousarray(faces, dtype=np.int32),
+        # copies: fast-simplification refuses read-only arrays (the model's meshes are read-only)
+        np.array(vertices, dtype=np.float64, order="C", copy=True),
+        np.array(faces, dtype=np.int32, order="C", copy=True),
         target_count=int(face_cap),
     )
     return np.asarray(v, dtype=np.float64), np.asarray(f, dtype=np.int64)

@@ -103,6 +103,17 @@ def test_simplify_to_cap_reduces_faces():
     assert len(f2) == len(s.faces)
 
 
+def test_simplify_to_cap_accepts_read_only_model_arrays():
+    import trimesh
+
+    from setup_assist.model.types import frozen_array
+
+    s = trimesh.creation.icosphere(subdivisions=4, radius=0.1)
+    for faces in (frozen_array(s.faces, np.int64), frozen_array(s.faces, np.int32)):
+        v, f = simplify_to_cap(frozen_array(s.vertices), faces, 500)
+        assert 100 < len(f) <= 550
+
+
 def test_canonical_piece_survives_stl_round_trip(tmp_path):
     rng = np.random.default_rng(3)
     p = canonical_piece(convex_hull(rng.normal(size=(200, 3)) * 0.1))
