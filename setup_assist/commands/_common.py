@@ -62,3 +62,26 @@ def emit_json(obj: Any, dest: str) -> None:
 def show_progress(args: argparse.Namespace) -> bool:
     """Whether a progress bar may be drawn (not with ``--quiet``)."""
     return not getattr(args, "quiet", False)
+
+
+def add_report_argument(parser: argparse.ArgumentParser) -> None:
+    """``--report report.html``: also write the self-contained HTML report."""
+    parser.add_argument(
+        "--report",
+        metavar="REPORT.html",
+        help="also write a self-contained HTML report (collision matrix, audit, pictures)",
+    )
+
+
+def write_report_from_args(args: argparse.Namespace, model, **inputs: Any) -> None:
+    """Write ``args.report`` (if given) with :func:`setup_assist.report.write_report`.
+
+    ``inputs`` are the report's keyword inputs (``srdf``, ``acm``, ``audit``, ``decomposition``).
+    """
+    if not getattr(args, "report", None):
+        return
+    from setup_assist.report import ReportOptions, generated_timestamp, write_report
+
+    size = write_report(args.report, model, options=ReportOptions(timestamp=generated_timestamp()), **inputs)
+    if not getattr(args, "quiet", False):
+        print(f"wrote {args.report} ({size / 1024:.0f} KiB)", file=sys.stderr)

@@ -5,7 +5,14 @@ from __future__ import annotations
 import argparse
 import sys
 
-from setup_assist.commands._common import add_model_arguments, emit_json, load_robot_from_args, show_progress
+from setup_assist.commands._common import (
+    add_model_arguments,
+    add_report_argument,
+    emit_json,
+    load_robot_from_args,
+    show_progress,
+    write_report_from_args,
+)
 
 NAME = "audit"
 HELP = "find the disable_collisions entries of an SRDF that let the robot hit itself (with witnesses)"
@@ -13,6 +20,7 @@ EXAMPLES = """\
   setup-assist audit robot.urdf.xacro config/robot.srdf
   setup-assist audit robot.urdf my_robot_moveit_config --json audit.json --junit audit.xml
   setup-assist audit robot.urdf robot.srdf --samples 100000 --budget-s 300 --fix robot.fixed.srdf
+  setup-assist audit robot.urdf robot.srdf --report audit.html
 exit codes: 0 no unsafe entry, 1 some entry is unsafe, 2 usage error or unreadable input
 """
 
@@ -84,6 +92,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     o.add_argument(
         "--fix", metavar="OUT.srdf", help="write the SRDF with the unsafe entries removed, everything else unchanged"
     )
+    add_report_argument(o)
 
 
 def _load_decomposition(path: str, model):
@@ -160,6 +169,7 @@ def run(args: argparse.Namespace) -> int:
         sys.stdout.write(format_table(report))
     if args.junit:
         write_text_atomic(args.junit, format_junit(report))
+    write_report_from_args(args, model, srdf=srdf, audit=report, decomposition=decomposition)
     if args.fix:
         new, removed = fixed_srdf_text(text, report)
         write_text_atomic(args.fix, new)

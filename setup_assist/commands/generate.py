@@ -5,7 +5,14 @@ from __future__ import annotations
 import argparse
 import sys
 
-from setup_assist.commands._common import add_model_arguments, emit_json, load_robot_from_args, show_progress
+from setup_assist.commands._common import (
+    add_model_arguments,
+    add_report_argument,
+    emit_json,
+    load_robot_from_args,
+    show_progress,
+    write_report_from_args,
+)
 
 NAME = "generate"
 HELP = "generate a MoveIt 2 config package (SRDF with ACM, kinematics, limits, OMPL, controllers, launch files)"
@@ -13,6 +20,7 @@ EXAMPLES = """\
   setup-assist generate robots/demo_arm/urdf/demo_arm.urdf.xacro -o out/demo_arm_moveit_config
   setup-assist generate robot.urdf.xacro -o ws/src/robot_moveit_config --spec robot_spec.yaml --ros-distro humble
   setup-assist generate panda.urdf --package-path SHARE -o panda_moveit_config --samples 20000 --seed 1 --json report.json
+  setup-assist generate robot.urdf.xacro -o robot_moveit_config --report robot_moveit_config/collision_report.html
   setup-assist generate robot.urdf -o pkg --force      # regenerate, replacing files you edited
 """
 
@@ -61,6 +69,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="overwrite files you edited since they were generated (default: write FILE.new)",
     )
     parser.add_argument("--json", metavar="REPORT", help="write a JSON report of what was done ('-' for stdout)")
+    add_report_argument(parser)
     g = parser.add_argument_group("collision matrix (ACM)")
     g.add_argument(
         "--samples",
@@ -167,4 +176,11 @@ def run(args: argparse.Namespace) -> int:
         emit_json(res.to_dict(), args.json)
     if not args.quiet and args.json != "-":
         _summary(res, sys.stdout)
+    if args.report:
+        from setup_assist.srdf import parse_srdf
+
+        srdf_rel = next(p for p in res.files if p.startswith("config/") and p.endswith(".srdf"))
+        srdf = parse_srdf(res.root / srdf_rel)
+        matrix = res.acm.matrix if res.acm.source != "reused" else None
+        write_report_from_args(args, model, srdf=srdf, acm=matrix)
     return 0

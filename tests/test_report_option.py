@@ -1,0 +1,32 @@
+"""``--report`` on generate and audit writes the HTML report with the robot's matrix."""
+
+from __future__ import annotations
+
+from lxml import html
+
+from setup_assist.cli import main
+
+
+def _cells(path) -> int:
+    doc = html.fromstring(path.read_bytes())
+    return len(doc.xpath('//svg//*[contains(concat(" ", normalize-space(@class), " "), " cell ")]'))
+
+
+def test_generate_report(tmp_path, demo_xacro, demo_model):
+    rep = tmp_path / "r.html"
+    rc = main(["generate", str(demo_xacro), "-o", str(tmp_path / "pkg"), "--samples", "2000", "-q", "--report", str(rep)])
+    assert rc == 0
+    n = len(demo_model.collision_links)
+    assert _cells(rep) == n * (n - 1) // 2
+    assert "demo_arm" in rep.read_text()
+
+
+def test_audit_report(tmp_path, demo_xacro, demo_model):
+    pkg = tmp_path / "pkg"
+    assert main(["generate", str(demo_xacro), "-o", str(pkg), "--samples", "2000", "-q"]) == 0
+    rep = tmp_path / "a.html"
+    rc = main(["audit", str(demo_xacro), str(pkg), "--samples", "2000", "--budget-s", "5", "-q", "--report", str(rep)])
+    assert rc in (0, 1)
+    text = rep.read_text()
+    n = len(demo_model.collision_links)
+    assert _cells(rep) == n * (n - 1) // 2 and "confirmed" in text
