@@ -271,7 +271,8 @@ class _Runner:
     def map(self, tasks: list) -> list:
         if self.pool is None or len(tasks) == 1:
             return [_run_task(t) for t in tasks]
-        return self.pool.map(_run_task, tasks, chunksize=1)
+        # a few tasks per message: less IPC for cheap chunks, still balanced for costly ones
+        return self.pool.map(_run_task, tasks, chunksize=max(1, len(tasks) // (4 * self.jobs)))
 
     def close(self) -> None:
         if self.pool is not None:
