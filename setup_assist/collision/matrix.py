@@ -266,7 +266,13 @@ class _Runner:
                 log.warning("no 'fork' start method on this platform: computing in one process")
                 self.jobs = 1
                 return
-            self.pool = ctx.Pool(jobs)
+            import gc
+
+            gc.freeze()  # keep the collector from touching (and so copying) every inherited object
+            try:
+                self.pool = ctx.Pool(jobs)
+            finally:
+                gc.unfreeze()
 
     def map(self, tasks: list) -> list:
         if self.pool is None or len(tasks) == 1:
