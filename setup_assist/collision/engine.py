@@ -33,7 +33,7 @@ import numpy as np
 
 from setup_assist.collision.backends import Backend
 from setup_assist.collision.fk import SoaKinematics, as_batch
-from setup_assist.collision.shapes import Shape, support
+from setup_assist.collision.shapes import Shape, polytope_shape, support
 from setup_assist.model.kinematics import Kinematics
 
 
@@ -100,6 +100,9 @@ class Engine:
         self.pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
         self.margins = np.asarray(margins, dtype=np.float64).reshape(-1)
         self.geoms = [backend.make(s) for s in self.shapes]
+        # triangle meshes give the narrow phase no separating axis; their hulls (built on demand)
+        # do, whenever the hulls are apart: that is how mesh pairs feed the axis cache
+        self._hull_geoms: dict[int, object] = {}
         # shape data in the body frame
         Org = np.stack([s.origin for s in shapes]) if shapes else np.zeros((0, 4, 4))
         self._OR = np.ascontiguousarray(Org[:, :3, :3])
@@ -141,6 +144,7 @@ class Engine:
         self.axis_counts = np.zeros(3, dtype=np.int64)  # [tested, cleared by the O(1) bound, by exact support]
         self._axes: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self._axis_ok = np.array([s.kind not in ("sphere",) for s in shapes], dtype=bool)
+        self._mesh_ids = frozenset(i for i, s in enumerate(shapes) if s.kind == "mesh")
 
     # ------------------------------------------------------------------------------------
     def axes(self) -> dict[int, tuple[np.ndarray, np.ndarray]]:
@@ -325,6 +329,7 @@ class Engine:
         marg_l = marg[ki].tolist()
         cap = self.AXES_PER_CALL
         axis_ok = self._axis_ok
+        is_mesh = self._mesh_ids
         self.tier_counts[3] += len(ni_l)
         for c in range(len(ni_l)):
             s, p = ni_l[c], slot_l[c]
@@ -347,17 +352,39 @@ class Engine:
             if collect and axis_ok[sa_l[c]] and axis_ok[sb_l[c]]:
                 lst = new_axes.setdefault(spg_l[c], [])
                 if len(lst) < cap:
+                    x, y = sa_l[c], sb_l[c]
+                    if x in is_mesh or y in is_mesh:  # ask the hulls for an axis
+                        if collide(self._hull_geom(x), self._hull_geom(y), Rrel[c], trel[c], marg_l[c])[0]:
+                            continue
                     u = last_axis()
                     if u is not None:
                         lst.append((c, u))
         table = {}
         for g, lst in new_axes.items():
-            idx = np.array([c for c, _ in lst])
+            if not lst:
+                continue
+            idx = np.array([c for c, _ in lst], dtype=np.int64)
             table[g] = (self._keys(g, Rrel[idx], trel[idx]), np.array([u for _, u in lst]))
         if self.learn and table:
             self.merge_axes(table)
         self.last_new_axes = table
         return hits, G
+
+    def _hull_geom(self, i: int) -> object:
+        """The backend geometry of shape ``i``'s convex hull (the shape itself unless a mesh)."""
+        if i not in self._mesh_ids:
+            return self.geoms[i]
+        g = self._hull_geoms.get(i)
+        if g is None:
+            from setup_assist.geometry.hull import convex_hull
+
+            s = self.shapes[i]
+            h = convex_hull(s.support)
+            g = self.backend.make(
+                polytope_shape(s.body, s.element, s.piece, s.label, "convex", h.vertices, h.faces, s.origin)
+            )
+            self._hull_geoms[i] = g
+        return g
 
     def _keys(self, g: int, Rrel: np.ndarray, trel: np.ndarray) -> np.ndarray:
         """``(m, 12)`` relative-pose features of cells of shape pair ``g``."""
