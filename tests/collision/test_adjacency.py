@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import pytest
-from conftest import box_link, joint
+from collision_helpers import box_link, joint
 
 from setup_assist.collision import adjacent_pairs
 

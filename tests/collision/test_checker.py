@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import box_link, joint
+from collision_helpers import box_link, joint
 
 from setup_assist.collision import CollisionSetupError
 from setup_assist.collision.checker import SMALL_BATCH, CheckerOptions, WorldObject, build_checker

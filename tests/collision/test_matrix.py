@@ -7,7 +7,7 @@ from itertools import combinations
 
 import numpy as np
 import pytest
-from conftest import box_link, joint
+from collision_helpers import box_link, joint
 
 from setup_assist.collision import CollisionOptions, CollisionSetupError, compute_collision_matrix, p_upper_95
 from setup_assist.collision.checker import CheckerOptions, build_checker
