@@ -30,3 +30,4 @@ def test_audit_report(tmp_path, demo_xacro, demo_model):
     text = rep.read_text()
     n = len(demo_model.collision_links)
     assert _cells(rep) == n * (n - 1) // 2 and "confirmed" in text
+

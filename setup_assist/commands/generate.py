@@ -42,12 +42,13 @@ def _nonneg_int(s: str) -> int:
 #: Mirrors of ``setup_assist.collision.GEOMETRY_MODES`` / ``BACKENDS`` (kept light for ``--help``; a test checks them).
 GEOMETRY_MODES = ("mesh", "hull", "decomposed")
 BACKENDS = ("coal", "fcl")
+#: Same as ``setup_assist.emit.spec.ROS_DISTROS`` (tested); literal so that building the CLI
+#: parser does not import the emit stage (0.15 s on every command).
+ROS_DISTROS = ("humble", "jazzy")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Register ``generate``'s options."""
-    from setup_assist.emit.spec import ROS_DISTROS
-
     add_model_arguments(parser)
     parser.add_argument(
         "-o", "--output", required=True, metavar="PKG_DIR", help="package directory (created, or regenerated in place)"

@@ -31,20 +31,37 @@ class ConvexPiece:
 def convex_hull(points: np.ndarray) -> ConvexPiece:
     """Convex hull of ``points`` ``(n, 3)``, robust to flat and degenerate inputs.
 
-    Flat (coplanar) point sets get a hull of zero thickness via qhull's ``QJ`` joggle, so a
-    degenerate mesh still yields usable (conservative) collision geometry instead of failing.
+    qhull (scipy) with ``QbB Pp Qt``; unreferenced points dropped, zero-area triangles removed and
+    every triangle wound outward (the same steps, and the same result, as
+    ``trimesh.convex.convex_hull``, without importing trimesh on the collision path). Flat
+    (coplanar) point sets get a hull of zero thickness via qhull's ``QJ`` joggle, so a degenerate
+    mesh still yields usable (conservative) collision geometry instead of failing.
     """
-    import warnings
-
-    import trimesh
+    from scipy.spatial import ConvexHull, QhullError
 
     pts = np.asarray(points, dtype=np.float64)
     if pts.ndim != 2 or pts.shape[1] != 3 or len(pts) < 4:
         raise ValueError(f"need at least 4 points of shape (n, 3), got {pts.shape}")
-    with warnings.catch_warnings(), np.errstate(all="ignore"):
-        warnings.simplefilter("ignore", RuntimeWarning)  # trimesh divides by a zero volume on flat hulls
-        try:
-            hull = trimesh.convex.convex_hull(pts, qhull_options="QbB Pp Qt")
-        except Exception:  # noqa: BLE001 - qhull fails on coplanar/degenerate input
-            hull = trimesh.convex.convex_hull(pts, qhull_options="QJ Pp")
-    return ConvexPiece(frozen_array(hull.vertices), frozen_array(hull.faces, np.int64))
+    try:
+        hull = ConvexHull(pts, qhull_options="QbB Pp Qt")
+    except QhullError:
+        hull = ConvexHull(pts, qhull_options="QJ")
+    vid = np.sort(hull.vertices)
+    remap = np.zeros(len(hull.points), dtype=np.int64)
+    remap[vid] = np.arange(len(vid))
+    faces = remap[hull.simplices]
+    vertices = hull.points[vid]
+    with np.errstate(all="ignore"):
+        tri = vertices[faces]
+        cross = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+        norm = np.linalg.norm(cross, axis=1)
+        valid = norm > np.finfo(np.float64).resolution * 100  # trimesh's TOL_ZERO
+        if valid.any():
+            faces, cross, norm = faces[valid], cross[valid], norm[valid]
+        area = norm / 2.0
+        centers = vertices[faces].mean(axis=1)
+        centroid = np.average(centers, weights=area, axis=0) if area.sum() > 0 else vertices.mean(axis=0)
+        backwards = np.einsum("ij,ij->i", cross, centers - centroid) < 0.0
+    faces = faces.copy()
+    faces[backwards] = faces[backwards][:, ::-1]
+    return ConvexPiece(frozen_array(vertices), frozen_array(faces, np.int64))

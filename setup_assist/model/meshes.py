@@ -5,6 +5,7 @@ from __future__ import annotations
 import hashlib
 import logging
 import os
+import re
 import struct
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -108,8 +109,6 @@ def _load_mesh_file(
     line: int | None,
     element: str | None,
 ) -> MeshData | None:
-    import trimesh
-
     suffix = path.suffix.lower()
     if suffix not in MESH_SUFFIXES:
         raise MeshLoadError(str(path), f"unsupported file type '{path.suffix}'", path=source, line=line, element=element)
@@ -123,16 +122,13 @@ def _load_mesh_file(
     if problem:
         raise MeshLoadError(str(path), problem, path=source, line=line, element=element)
     digest = hashlib.sha256(data).hexdigest()
-    try:
-        loaded = trimesh.load(str(path), file_type=suffix[1:], force="mesh", process=True)
-    except Exception as e:  # noqa: BLE001 - trimesh raises many types for corrupt files
-        raise MeshLoadError(
-            str(path), f"{type(e).__name__}: {e}".strip(), path=source, line=line, element=element
-        ) from e
-    if isinstance(loaded, list) or not hasattr(loaded, "vertices"):
-        raise MeshLoadError(str(path), "not a triangle mesh", path=source, line=line, element=element)
-    v = np.asarray(loaded.vertices, dtype=np.float64)
-    f = np.asarray(loaded.faces, dtype=np.int64)
+    if suffix == ".stl":
+        try:
+            v, f = read_stl(data)
+        except ValueError as e:
+            raise MeshLoadError(str(path), str(e), path=source, line=line, element=element) from e
+    else:
+        v, f = _load_with_trimesh(path, suffix, source=source, line=line, element=element)
     if v.size == 0 or f.size == 0:
         return None
     if not np.all(np.isfinite(v)):
@@ -142,6 +138,62 @@ def _load_mesh_file(
     if np.prod(np.sign(s)) < 0:  # a mirroring scale flips the winding: restore outward normals
         f = f[:, ::-1]
     return MeshData(vertices=frozen_array(v), faces=frozen_array(f, np.int64), path=str(path), sha256=digest)
+
+
+def _load_with_trimesh(
+    path: Path, suffix: str, *, source: str | None, line: int | None, element: str | None
+) -> tuple[np.ndarray, np.ndarray]:
+    import trimesh
+
+    try:
+        loaded = trimesh.load(str(path), file_type=suffix[1:], force="mesh", process=True)
+    except Exception as e:  # noqa: BLE001 - trimesh raises many types for corrupt files
+        raise MeshLoadError(
+            str(path), f"{type(e).__name__}: {e}".strip(), path=source, line=line, element=element
+        ) from e
+    if isinstance(loaded, list) or not hasattr(loaded, "vertices"):
+        raise MeshLoadError(str(path), "not a triangle mesh", path=source, line=line, element=element)
+    return np.asarray(loaded.vertices, dtype=np.float64), np.asarray(loaded.faces, dtype=np.int64)
+
+
+_STL_RECORD = np.dtype([("normal", "<f4", (3,)), ("v", "<f4", (3, 3)), ("attr", "<u2")])
+_ASCII_VERTEX = re.compile(rb"vertex\s+(\S+)\s+(\S+)\s+(\S+)")
+
+
+def read_stl(data: bytes) -> tuple[np.ndarray, np.ndarray]:
+    """Read a binary or ASCII STL into merged vertices ``(n, 3) float64`` and faces ``(m, 3) int64``.
+
+    Corners equal to 8 decimals are merged into one vertex (first occurrence kept, in order of
+    appearance), as trimesh does on load; no faces are removed. Numpy only, so collision work on STL robots
+    does not pay for importing trimesh.
+
+    Raises:
+        ValueError: the data is not a well-formed STL.
+    """
+    corners: np.ndarray
+    if len(data) >= 84 and len(data) == 84 + 50 * struct.unpack_from("<I", data, 80)[0]:
+        n = struct.unpack_from("<I", data, 80)[0]
+        rec = np.frombuffer(data, dtype=_STL_RECORD, count=n, offset=84)
+        corners = rec["v"].reshape(-1, 3).astype(np.float64)
+    elif data.lstrip()[:5].lower() == b"solid":
+        found = _ASCII_VERTEX.findall(data)
+        if len(found) % 3:
+            raise ValueError(f"ASCII STL has {len(found)} vertices, not a multiple of 3")
+        try:
+            corners = np.array(found, dtype=np.float64).reshape(-1, 3)
+        except ValueError:
+            raise ValueError("ASCII STL has a vertex that is not three numbers") from None
+    else:
+        raise ValueError("not an STL file")
+    if len(corners) == 0:
+        return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64)
+    # merge corners equal to 8 decimals (trimesh's tol.merge = 1e-8), keeping the first one
+    keys = np.round(corners * 1e8)
+    _, first, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
+    order = np.argsort(first, kind="stable")  # vertices in order of first appearance
+    rank = np.empty_like(order)
+    rank[order] = np.arange(len(order))
+    return corners[first[order]], rank[inverse.reshape(-1)].reshape(-1, 3).astype(np.int64)
 
 
 def _format_problem(suffix: str, data: bytes) -> str | None:

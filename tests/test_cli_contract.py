@@ -1,0 +1,59 @@
+"""The CLI contract: every subcommand has --help with examples, -v/-q, and clean usage errors."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+from setup_assist.cli import COMMANDS, build_parser, main
+
+
+def test_every_command_is_registered():
+    sub = next(a for a in build_parser()._actions if a.dest == "command")
+    assert set(sub.choices) == set(COMMANDS)
+
+
+@pytest.mark.parametrize("name", COMMANDS)
+def test_help_has_examples_and_common_flags(name, capsys):
+    with pytest.raises(SystemExit) as e:
+        main([name, "--help"])
+    out = capsys.readouterr().out
+    assert e.value.code == 0
+    assert "examples:" in out and f"setup-assist {name}" in out
+    assert "--verbose" in out and "--quiet" in out
+
+
+def test_no_command_is_a_usage_error(capsys):
+    assert main([]) == 2
+
+
+def test_unknown_flag_is_exit_2(capsys):
+    with pytest.raises(SystemExit) as e:
+        main(["inspect", "x.urdf", "--no-such-flag"])
+    assert e.value.code == 2
+
+
+def test_cli_distro_list_matches_the_emit_stage():
+    from setup_assist.commands.generate import ROS_DISTROS
+    from setup_assist.emit.spec import ROS_DISTROS as EMIT_DISTROS
+
+    assert ROS_DISTROS == EMIT_DISTROS
+
+
+def test_console_script_runs_without_traceback(tmp_path):
+    bad = tmp_path / "bad.urdf"
+    bad.write_text("<robot name='r'><link name='a'/><joint name='j' type='hinge'/></robot>")
+    r = subprocess.run([sys.executable, "-m", "setup_assist", "inspect", str(bad)], capture_output=True, text=True)
+    assert r.returncode == 1 and "hinge" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_parser_does_not_import_heavy_stages():
+    code = (
+        "import sys; from setup_assist.cli import build_parser; build_parser(); "
+        "heavy = [m for m in ('trimesh', 'scipy', 'setup_assist.emit', 'ompl', 'pinocchio', 'matplotlib') if m in sys.modules]; "
+        "print(','.join(heavy))"
+    )
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert r.stdout.strip() == ""
