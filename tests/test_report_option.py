@@ -14,7 +14,9 @@ def _cells(path) -> int:
 
 def test_generate_report(tmp_path, demo_xacro, demo_model):
     rep = tmp_path / "r.html"
-    rc = main(["generate", str(demo_xacro), "-o", str(tmp_path / "pkg"), "--samples", "2000", "-q", "--report", str(rep)])
+    rc = main(
+        ["generate", str(demo_xacro), "-o", str(tmp_path / "pkg"), "--samples", "2000", "-q", "--report", str(rep)]
+    )
     assert rc == 0
     n = len(demo_model.collision_links)
     assert _cells(rep) == n * (n - 1) // 2
@@ -31,3 +33,29 @@ def test_audit_report(tmp_path, demo_xacro, demo_model):
     n = len(demo_model.collision_links)
     assert _cells(rep) == n * (n - 1) // 2 and "confirmed" in text
 
+
+def test_collisions_report_and_reasonless_notice(tmp_path, erd, capsys):
+    r = erd("ur5")  # its SRDF has no reason attributes
+    rep = tmp_path / "c.html"
+    out = tmp_path / "ur5.srdf"
+    rc = main(
+        [
+            "collisions",
+            str(r.urdf),
+            "--package-path",
+            str(r.share),
+            "--srdf",
+            str(r.srdf),
+            "-o",
+            str(out),
+            "--samples",
+            "2000",
+            "-q",
+            "--report",
+            str(rep),
+        ]
+    )
+    assert rc == 0
+    err = capsys.readouterr().err
+    assert "srdf-no-reason" in err and f"{r.srdf}:" in err
+    assert _cells(rep) == 8 * 7 // 2  # ur5 has 8 links with collision geometry

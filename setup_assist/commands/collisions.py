@@ -5,7 +5,14 @@ from __future__ import annotations
 import argparse
 import sys
 
-from setup_assist.commands._common import add_model_arguments, emit_json, load_robot_from_args, show_progress
+from setup_assist.commands._common import (
+    add_model_arguments,
+    add_report_argument,
+    emit_json,
+    load_robot_from_args,
+    show_progress,
+    write_report_from_args,
+)
 
 NAME = "collisions"
 HELP = "sample configurations and classify link pairs Adjacent/Default/Always/Never (MoveIt's ACM), write the SRDF"
@@ -15,6 +22,7 @@ EXAMPLES = """\
   setup-assist collisions robot.urdf --srdf config/robot.srdf -o config/robot.srdf    # update the ACM in place
   setup-assist collisions robot.urdf --json report.json --geometry mesh --backend fcl --jobs 2
   setup-assist collisions robot.urdf --geometry decomposed --decomposition-dir build/decomposed -o robot.srdf
+  setup-assist collisions robot.urdf -o robot.srdf --report collisions.html
 """
 
 
@@ -55,6 +63,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     io.add_argument(
         "--json", metavar="REPORT.json", help="write the per-pair report as JSON ('-' for stdout, no table)"
     )
+    add_report_argument(io)
     s = parser.add_argument_group("sampling")
     s.add_argument(
         "--samples", type=_nonneg_int, default=100_000, metavar="N", help="random samples for Never (default 100000)"
@@ -116,6 +125,8 @@ def run(args: argparse.Namespace) -> int:
     with progress_bar("collision samples", enabled=show_progress(args), unit="sample") as cb:
         cm = compute_collision_matrix(model, opts, on_progress=cb)
     diags = list(srdf_diags) + list(cm.diagnostics)
+    if srdf_text is not None:
+        diags += _reasonless_notice(args.srdf, srdf_text)
     for d in diags:
         print(str(d), file=sys.stderr)
     if args.output:
@@ -134,7 +145,37 @@ def run(args: argparse.Namespace) -> int:
         emit_json(report, args.json)
     if not args.quiet and args.json != "-":
         sys.stdout.write(format_summary(cm, output=args.output))
+    if args.report:
+        from setup_assist.srdf import parse_srdf
+
+        srdf = None
+        if args.output:
+            srdf = parse_srdf(args.output)
+        elif args.srdf:
+            srdf = parse_srdf(args.srdf, text=srdf_text)
+        write_report_from_args(args, model, srdf=srdf, acm=cm, decomposition=decomposition)
     return 0
+
+
+def _reasonless_notice(path: str, text: str) -> list:
+    """A warning when the input SRDF has entries without ``reason`` (they are recomputed)."""
+    from setup_assist.errors import Diagnostic
+    from setup_assist.srdf import parse_srdf
+
+    missing = [d for d in parse_srdf(path, text=text).disabled if d.reason is None]
+    if not missing:
+        return []
+    return [
+        Diagnostic(
+            "warning",
+            "srdf-no-reason",
+            f"{len(missing)} disable_collisions entr{'y has' if len(missing) == 1 else 'ies have'} no reason "
+            "attribute: they were recomputed from the samples, not kept (MoveIt would read them as User); "
+            'give an entry reason="User" to keep it disabled whatever the samples say',
+            path=path,
+            line=missing[0].line,
+        )
+    ]
 
 
 def _load_decomposition(directory: str, model):

@@ -18,7 +18,9 @@ REPO = Path(__file__).resolve().parents[2]
 
 def _stl_files(erd_share) -> list[str]:
     files = sorted(glob.glob(str(REPO / "robots/demo_arm/meshes/**/*.stl"), recursive=True))
-    files += sorted(glob.glob(str(erd_share / "example-robot-data/robots/*/meshes/**/*.[sS][tT][lL]"), recursive=True))[::8]
+    files += sorted(glob.glob(str(erd_share / "example-robot-data/robots/*/meshes/**/*.[sS][tT][lL]"), recursive=True))[
+        ::8
+    ]
     return files
 
 
