@@ -85,3 +85,21 @@ def write_report_from_args(args: argparse.Namespace, model, **inputs: Any) -> No
     size = write_report(args.report, model, options=ReportOptions(timestamp=generated_timestamp()), **inputs)
     if not getattr(args, "quiet", False):
         print(f"wrote {args.report} ({size / 1024:.0f} KiB)", file=sys.stderr)
+
+
+def decomposition_from_args(args: argparse.Namespace, model):
+    """Convex pieces for ``--geometry decomposed``.
+
+    From ``--decomposition-dir`` (a ``setup-assist decompose`` output) when given, else computed
+    now through the decomposition cache (a second run does no decomposition).
+    """
+    directory = getattr(args, "decomposition_dir", None)
+    if directory:
+        from setup_assist.geometry import load_decomposition
+
+        return load_decomposition(directory, model)
+    from setup_assist.geometry import DecomposeOptions, decompose_robot
+    from setup_assist.progress import progress_bar
+
+    with progress_bar("decompose meshes", enabled=show_progress(args), unit="mesh") as cb:
+        return decompose_robot(model, DecomposeOptions(jobs=getattr(args, "jobs", None)), on_progress=cb)

@@ -8,6 +8,7 @@ import sys
 from setup_assist.commands._common import (
     add_model_arguments,
     add_report_argument,
+    decomposition_from_args,
     emit_json,
     load_robot_from_args,
     show_progress,
@@ -61,7 +62,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument(
         "--decomposition-dir",
         metavar="DIR",
-        help="convex pieces from `setup-assist decompose` (for --geometry decomposed)",
+        help="convex pieces from `setup-assist decompose` for --geometry decomposed (default: decompose now, cached)",
     )
     g.add_argument("--backend", choices=("coal", "fcl"), default="coal", help="collision backend (default coal)")
     g.add_argument(
@@ -95,22 +96,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_report_argument(o)
 
 
-def _load_decomposition(path: str, model):
-    from setup_assist.errors import SetupAssistError, UsageError
-
-    try:
-        from setup_assist.geometry import load_decomposition
-    except ImportError:
-        raise UsageError(
-            "--decomposition-dir needs the decomposition stage (setup_assist.geometry.load_decomposition)"
-        ) from None
-    try:
-        return load_decomposition(path, model)
-    except SetupAssistError as e:
-        e.exit_code = 2
-        raise
-
-
 def run(args: argparse.Namespace) -> int:
     """Audit; exit 1 if any entry is unsafe, else 0 (2 for bad input)."""
     from setup_assist.audit import (
@@ -132,8 +117,6 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"--jobs must be >= 1, got {args.jobs}")
     if not 0.0 < args.min_collision_fraction <= 1.0:
         raise UsageError(f"--min-collision-fraction must be in (0, 1], got {args.min_collision_fraction}")
-    if args.geometry == "decomposed" and not args.decomposition_dir:
-        raise UsageError("--geometry decomposed needs --decomposition-dir DIR (from `setup-assist decompose`)")
     try:
         model = load_robot_from_args(args)
     except SetupAssistError as e:
@@ -145,7 +128,13 @@ def run(args: argparse.Namespace) -> int:
         srdf = parse_srdf(path, text=text)
     except SrdfError as e:
         raise AuditInputError(e.message, path=e.path, line=e.line) from e
-    decomposition = _load_decomposition(args.decomposition_dir, model) if args.decomposition_dir else None
+    decomposition = None
+    if args.decomposition_dir or args.geometry == "decomposed":
+        try:
+            decomposition = decomposition_from_args(args, model)
+        except SetupAssistError as e:
+            e.exit_code = 2  # unreadable input; 1 is reserved for "unsafe"
+            raise
     options = AuditOptions(
         samples=args.samples,
         seed=args.seed,

@@ -8,6 +8,7 @@ import sys
 from setup_assist.commands._common import (
     add_model_arguments,
     add_report_argument,
+    decomposition_from_args,
     emit_json,
     load_robot_from_args,
     show_progress,
@@ -89,7 +90,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="hull: convex hull per mesh (default; conservative); mesh: triangles as MoveIt; decomposed: convex pieces",
     )
     g.add_argument(
-        "--decomposition-dir", metavar="DIR", help="output of 'setup-assist decompose' (for --geometry decomposed)"
+        "--decomposition-dir",
+        metavar="DIR",
+        help="output of 'setup-assist decompose' for --geometry decomposed (default: decompose now, cached)",
     )
     g.add_argument("--backend", choices=("coal", "fcl"), default="coal", help="collision library (default coal)")
 
@@ -100,10 +103,6 @@ def run(args: argparse.Namespace) -> int:
     from setup_assist.errors import UsageError
     from setup_assist.progress import progress_bar
 
-    if args.geometry == "decomposed" and not args.decomposition_dir:
-        raise UsageError(
-            "--geometry decomposed needs --decomposition-dir DIR (from 'setup-assist decompose ROBOT -o DIR')"
-        )
     if args.decomposition_dir and args.geometry != "decomposed":
         raise UsageError("--decomposition-dir is only used with --geometry decomposed")
     model = load_robot_from_args(args)
@@ -112,7 +111,7 @@ def run(args: argparse.Namespace) -> int:
         srdf_text, srdf_diags = check_srdf(args.srdf, model)
     decomposition = None
     if args.geometry == "decomposed":
-        decomposition = _load_decomposition(args.decomposition_dir, model)
+        decomposition = decomposition_from_args(args, model)
     opts = CollisionOptions(
         samples=args.samples,
         seed=args.seed,
@@ -176,21 +175,6 @@ def _reasonless_notice(path: str, text: str) -> list:
             line=missing[0].line,
         )
     ]
-
-
-def _load_decomposition(directory: str, model):
-    try:
-        from setup_assist.geometry import load_decomposition  # type: ignore[attr-defined]
-    except ImportError:
-        try:
-            from setup_assist.geometry.export import load_decomposition
-        except ImportError as e:
-            from setup_assist.collision import CollisionSetupError
-
-            raise CollisionSetupError(
-                "this installation has no decomposition stage (setup_assist.geometry.load_decomposition)"
-            ) from e
-    return load_decomposition(directory, model)
 
 
 def check_srdf(path: str, model) -> tuple[str, list]:

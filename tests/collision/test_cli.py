@@ -113,7 +113,6 @@ def test_malformed_srdf(capsys, tmp_path, demo_xacro):
 @pytest.mark.parametrize(
     "argv, msg",
     [
-        (["--geometry", "decomposed"], "needs --decomposition-dir"),
         (["--decomposition-dir", "x"], "only used with --geometry decomposed"),
     ],
 )
@@ -133,6 +132,19 @@ def test_json_to_stdout(capsys, demo_xacro):
     rc, out, _ = _run(capsys, demo_xacro, "--samples", 10, "--json", "-")
     assert rc == 0
     assert json.loads(out)["robot"] == "demo_arm"
+
+
+def test_decomposed_on_demand_uses_the_cache(capsys, tmp_path, monkeypatch, demo_xacro):
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    rep = tmp_path / "r.json"
+    rc, _, err = _run(capsys, demo_xacro, "--samples", 300, "--geometry", "decomposed", "--json", rep)
+    assert rc == 0, err
+    data = json.loads(rep.read_text())
+    assert data["geometry"] == "decomposed"
+    # the concave wrist fork no longer touches the flange at the default state
+    wrist = next(p for p in data["pairs"] if (p["link1"], p["link2"]) == ("wrist_1_link", "wrist_3_link"))
+    assert wrist["reason"] == "Never"
+    assert any((tmp_path / "xdg" / "setup_assist").rglob("*")), "decomposition cache not written"
 
 
 def test_decomposed_from_a_decomposition_dir(capsys, tmp_path, demo_model, demo_xacro):
