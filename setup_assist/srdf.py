@@ -131,18 +131,21 @@ class Srdf:
         return {d.key for d in self.disabled}
 
 
-_KNOWN = {
-    "group",
-    "group_state",
-    "end_effector",
-    "virtual_joint",
-    "passive_joint",
-    "disable_collisions",
-    "enable_collisions",
-    "disable_default_collisions",
-    "joint_properties",
-    "link_sphere_approximation",
-}
+#: Top-level SRDF elements srdfdom knows (others are ignored and reported by validate).
+KNOWN_ELEMENTS = frozenset(
+    {
+        "group",
+        "group_state",
+        "end_effector",
+        "virtual_joint",
+        "passive_joint",
+        "disable_collisions",
+        "enable_collisions",
+        "disable_default_collisions",
+        "joint_properties",
+        "link_sphere_approximation",
+    }
+)
 
 
 def _req(el, attr: str, path: str) -> str:
@@ -209,13 +212,21 @@ def parse_srdf(source: str | Path, *, text: str | None = None) -> Srdf:
         elif el.tag == "end_effector":
             ees.append(
                 EndEffector(
-                    _req(el, "name", path), _req(el, "parent_link", path), _req(el, "group", path), el.get("parent_group"), ln
+                    _req(el, "name", path),
+                    _req(el, "parent_link", path),
+                    _req(el, "group", path),
+                    el.get("parent_group"),
+                    ln,
                 )
             )
         elif el.tag == "virtual_joint":
             vjs.append(
                 VirtualJoint(
-                    _req(el, "name", path), _req(el, "type", path), _req(el, "parent_frame", path), _req(el, "child_link", path), ln
+                    _req(el, "name", path),
+                    _req(el, "type", path),
+                    _req(el, "parent_frame", path),
+                    _req(el, "child_link", path),
+                    ln,
                 )
             )
         elif el.tag == "passive_joint":
@@ -225,7 +236,7 @@ def parse_srdf(source: str | Path, *, text: str | None = None) -> Srdf:
             (dis if el.tag == "disable_collisions" else ena).append(d)
         elif el.tag == "disable_default_collisions":
             ddl.append(_req(el, "link", path))
-        elif el.tag not in _KNOWN:
+        elif el.tag not in KNOWN_ELEMENTS:
             unknown.append((el.tag, ln))
     return Srdf(
         robot_name=_req(root, "name", path),
@@ -279,7 +290,9 @@ def format_value(v: float) -> str:
 
 def disabled_pair_line(p: DisabledPair) -> str:
     """One ``<disable_collisions .../>`` line (4-space indent, reason always written)."""
-    return f'    <disable_collisions link1="{_esc(p.link1)}" link2="{_esc(p.link2)}" reason="{_esc(p.reason or "")}"/>\n'
+    return (
+        f'    <disable_collisions link1="{_esc(p.link1)}" link2="{_esc(p.link2)}" reason="{_esc(p.reason or "")}"/>\n'
+    )
 
 
 def sorted_pairs(pairs: Iterable[DisabledPair]) -> list[DisabledPair]:
@@ -311,7 +324,9 @@ def write_srdf(srdf: Srdf) -> str:
         out.append(_C_EE)
     for e in srdf.end_effectors:
         pg = f' parent_group="{_esc(e.parent_group)}"' if e.parent_group else ""
-        out.append(f'    <end_effector name="{_esc(e.name)}" parent_link="{_esc(e.parent_link)}" group="{_esc(e.group)}"{pg}/>\n')
+        out.append(
+            f'    <end_effector name="{_esc(e.name)}" parent_link="{_esc(e.parent_link)}" group="{_esc(e.group)}"{pg}/>\n'
+        )
     if srdf.virtual_joints:
         out.append(_C_VJ)
     for v in srdf.virtual_joints:
@@ -357,7 +372,10 @@ def _entry_spans(text: str) -> list[tuple[int, int, DisabledPair]]:
     for m in _ENTRY_RE.finditer(text):
         if any(a <= m.start() < b for a, b in comments):
             continue
-        attrs = {k: (v1 if v1 is not None and v1 != "" or v2 is None else v2) for k, v1, v2 in _ATTR_RE.findall(m.group("attrs"))}
+        attrs = {
+            k: (v1 if v1 is not None and v1 != "" or v2 is None else v2)
+            for k, v1, v2 in _ATTR_RE.findall(m.group("attrs"))
+        }
         if "link1" not in attrs or "link2" not in attrs:
             continue
         start = m.start()

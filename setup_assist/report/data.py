@@ -13,6 +13,7 @@ from collections import Counter
 from dataclasses import dataclass
 from typing import Literal
 
+from setup_assist.audit.types import VERDICTS
 from setup_assist.errors import Diagnostic
 from setup_assist.report.inputs import AcmRun, AuditEntry, AuditRun, DecompositionRun, Witness
 from setup_assist.srdf import REASONS, Srdf
@@ -26,19 +27,7 @@ Severity = Literal["unsafe", "near_miss", "collided", "stale", "differs", "ok"]
 SEVERITY_ORDER: tuple[Severity, ...] = ("unsafe", "near_miss", "collided", "stale", "differs", "ok")
 
 #: Audit verdicts (``setup-assist audit``), most severe first; unknown verdicts rank after them.
-AUDIT_VERDICTS = (
-    "unsafe",
-    "near_miss",
-    "not_adjacent",
-    "not_default",
-    "not_always",
-    "missing_link",
-    "no_geometry",
-    "duplicate",
-    "hull_only",
-    "user",
-    "confirmed",
-)
+AUDIT_VERDICTS = VERDICTS
 
 #: Audit verdicts that need no action: justified, a deliberate User choice, or a collision on
 #: conservative geometry only (MoveIt checks the meshes). Every other non-unsafe, non-near-miss

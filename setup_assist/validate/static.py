@@ -18,6 +18,7 @@ from setup_assist.runtime.ompl_planners import CONTEXT_KEYS, MOVEIT_PLANNER_TYPE
 from setup_assist.runtime.package import PackageLayout
 from setup_assist.runtime.robot import GROUP_KEYS, OMPL_DEFAULTS, PIPELINE_KEYS
 from setup_assist.runtime.yamlsrc import YamlDoc
+from setup_assist.srdf import KNOWN_ELEMENTS
 from setup_assist.validate.checks import (
     CHAIN_SOLVERS,
     CHECKS,
@@ -28,21 +29,7 @@ from setup_assist.validate.checks import (
 
 log = logging.getLogger(__name__)
 
-_SRDF_TAGS = (
-    "group",
-    "group_state",
-    "end_effector",
-    "virtual_joint",
-    "passive_joint",
-    "disable_collisions",
-    "enable_collisions",
-    "disable_default_collisions",
-    "joint_properties",
-    "link_sphere_approximation",
-    "chain",
-    "joint",
-    "link",
-)
+_SRDF_TAGS = (*sorted(KNOWN_ELEMENTS), "chain", "joint", "link")
 
 
 @dataclass
@@ -58,10 +45,19 @@ class Context:
     validity: object = None
     moveit_controllers: dict = field(default_factory=dict)
 
-    def add(self, code: str, message: str, path: str | Path | None = None, line: int | None = None, severity: str | None = None) -> None:
+    def add(
+        self,
+        code: str,
+        message: str,
+        path: str | Path | None = None,
+        line: int | None = None,
+        severity: str | None = None,
+    ) -> None:
         """Record a finding with check id ``code`` (its registered severity unless given)."""
         info = CHECKS[code]
-        self.findings.append(Diagnostic(severity or info.severity, code, message, str(path) if path is not None else None, line))
+        self.findings.append(
+            Diagnostic(severity or info.severity, code, message, str(path) if path is not None else None, line)
+        )
 
     def extend(self, diags) -> None:
         """Record findings made by the runtime's readers (ids are shared with the registry)."""
@@ -81,7 +77,12 @@ def check_files(ctx: Context) -> None:
     ctx.extend(lay.diagnostics)
     for doc in lay.yaml.values():
         for keys, line in doc.duplicates:
-            ctx.add("yaml-duplicate-key", f"key '{'.'.join(str(k) for k in keys)}' appears twice; the last value wins", doc.path, line)
+            ctx.add(
+                "yaml-duplicate-key",
+                f"key '{'.'.join(str(k) for k in keys)}' appears twice; the last value wins",
+                doc.path,
+                line,
+            )
     root = lay.root
     if not (root / "package.xml").is_file():
         ctx.add("package-xml-missing", "package.xml is missing: colcon cannot build or install this package", root)
@@ -102,13 +103,21 @@ def check_files(ctx: Context) -> None:
         text = cm.read_text(encoding="utf-8", errors="replace")
         missing = [x for x in ("config", ".setup_assistant") if x not in text]
         if missing:
-            ctx.add("cmake-install-incomplete", f"CMakeLists.txt does not install {', '.join(missing)} into share/${{PROJECT_NAME}}", cm)
+            ctx.add(
+                "cmake-install-incomplete",
+                f"CMakeLists.txt does not install {', '.join(missing)} into share/${{PROJECT_NAME}}",
+                cm,
+            )
     if len(lay.controllers_candidates) > 1:
         chosen = lay.paths.get("controllers")
         for c in lay.controllers_candidates:
             p = root / "config" / f"{c}_controllers.yaml"
             if chosen is not None and p != chosen and c != "ros2":
-                ctx.add("controllers-ignored-file", f"{p.name} is ignored: MoveIt loads {chosen.name} (precedence moveit > moveit2 > <robot>)", p)
+                ctx.add(
+                    "controllers-ignored-file",
+                    f"{p.name} is ignored: MoveIt loads {chosen.name} (precedence moveit > moveit2 > <robot>)",
+                    p,
+                )
     cfg = root / "config"
     for p in sorted(cfg.rglob("*.yaml")) if cfg.is_dir() else []:
         doc = next((d for d in lay.yaml.values() if Path(d.path) == p), None)
@@ -139,10 +148,20 @@ def check_files(ctx: Context) -> None:
             for k, sign in (("max_trans_vel", 1), ("max_trans_acc", 1), ("max_trans_dec", -1), ("max_rot_vel", 1)):
                 v = cl.get(k)
                 if not isinstance(v, (int, float)) or isinstance(v, bool):
-                    ctx.add("pilz-schema", f"cartesian_limits.{k} is missing or not a number", pilz.path, pilz.line("cartesian_limits", k))
+                    ctx.add(
+                        "pilz-schema",
+                        f"cartesian_limits.{k} is missing or not a number",
+                        pilz.path,
+                        pilz.line("cartesian_limits", k),
+                    )
                 elif v * sign <= 0:
                     want = "negative" if sign < 0 else "positive"
-                    ctx.add("pilz-schema", f"cartesian_limits.{k} must be {want}, got {v}", pilz.path, pilz.line("cartesian_limits", k))
+                    ctx.add(
+                        "pilz-schema",
+                        f"cartesian_limits.{k} must be {want}, got {v}",
+                        pilz.path,
+                        pilz.line("cartesian_limits", k),
+                    )
 
 
 def check_kinematics_file(ctx: Context) -> None:
@@ -157,7 +176,12 @@ def check_kinematics_file(ctx: Context) -> None:
     for g, ks in kin.items():
         line = doc.line(g, "kinematics_solver") or doc.line(g)
         if ks.solver == "None":
-            ctx.add("kinematics-solver-none", f"group '{g}': kinematics_solver is 'None' (MSA's unset default); pick e.g. kdl_kinematics_plugin/KDLKinematicsPlugin", doc.path, line)
+            ctx.add(
+                "kinematics-solver-none",
+                f"group '{g}': kinematics_solver is 'None' (MSA's unset default); pick e.g. kdl_kinematics_plugin/KDLKinematicsPlugin",
+                doc.path,
+                line,
+            )
         elif ks.solver not in KNOWN_KINEMATICS_PLUGINS and "ikfast" not in ks.solver.lower():
             ctx.add(
                 "kinematics-solver-unknown",
@@ -166,7 +190,12 @@ def check_kinematics_file(ctx: Context) -> None:
                 line,
             )
         if ks.timeout < 0.001 or ks.timeout > 5.0:
-            ctx.add("kinematics-timeout", f"group '{g}': kinematics_solver_timeout {ks.timeout:g} s is implausible (typical 0.005-0.1)", doc.path, doc.line(g, "kinematics_solver_timeout"))
+            ctx.add(
+                "kinematics-timeout",
+                f"group '{g}': kinematics_solver_timeout {ks.timeout:g} s is implausible (typical 0.005-0.1)",
+                doc.path,
+                doc.line(g, "kinematics_solver_timeout"),
+            )
 
 
 def check_ompl_file(ctx: Context) -> None:
@@ -213,7 +242,12 @@ def check_ompl_file(ctx: Context) -> None:
             continue
         if name in used or name.removesuffix("kConfigDefault") in used:
             for p in problems:
-                ctx.add("ompl-planner-unsupported", f"{p}; it is a group's default_planner_config, so the dynamic checks cannot plan with it", doc.path, line)
+                ctx.add(
+                    "ompl-planner-unsupported",
+                    f"{p}; it is a group's default_planner_config, so the dynamic checks cannot plan with it",
+                    doc.path,
+                    line,
+                )
         else:
             unsupported.append(name)
     if unsupported:
@@ -248,20 +282,42 @@ def check_ompl_file(ctx: Context) -> None:
         if isinstance(lst, list):
             for i, n in enumerate(lst):
                 if isinstance(n, str) and n not in merged:
-                    ctx.add("ompl-config-missing", f"{key}.planner_configs lists '{n}', which planner_configs does not define", doc.path, doc.line(key, "planner_configs", i))
+                    ctx.add(
+                        "ompl-config-missing",
+                        f"{key}.planner_configs lists '{n}', which planner_configs does not define",
+                        doc.path,
+                        doc.line(key, "planner_configs", i),
+                    )
         for k in ent:
             if k not in GROUP_KEYS and groups is not None and key in groups:
                 pass  # reported by the reader as ompl-unknown-key
     has_jazzy = "planning_plugins" in data or "response_adapters" in data
     has_humble = "planning_plugin" in data
     if not has_jazzy and not has_humble:
-        ctx.add("ompl-pipeline", "no planning_plugins (Jazzy) or planning_plugin (Humble): moveit_configs_utils' defaults supply the plugin", doc.path, 1)
+        ctx.add(
+            "ompl-pipeline",
+            "no planning_plugins (Jazzy) or planning_plugin (Humble): moveit_configs_utils' defaults supply the plugin",
+            doc.path,
+            1,
+        )
     elif has_jazzy and has_humble:
-        ctx.add("ompl-pipeline", "both planning_plugin (Humble schema) and planning_plugins (Jazzy schema) are set", doc.path, doc.line("planning_plugin"))
+        ctx.add(
+            "ompl-pipeline",
+            "both planning_plugin (Humble schema) and planning_plugins (Jazzy schema) are set",
+            doc.path,
+            doc.line("planning_plugin"),
+        )
     ra = data.get("request_adapters")
     if has_jazzy and isinstance(ra, str):
-        ctx.add("ompl-pipeline", "request_adapters is a Humble-style string; Jazzy expects a list of default_planning_request_adapters/...", doc.path, doc.line("request_adapters"))
-    elif isinstance(ra, list) and any(isinstance(x, str) and x.startswith("default_planner_request_adapters/") for x in ra):
+        ctx.add(
+            "ompl-pipeline",
+            "request_adapters is a Humble-style string; Jazzy expects a list of default_planning_request_adapters/...",
+            doc.path,
+            doc.line("request_adapters"),
+        )
+    elif isinstance(ra, list) and any(
+        isinstance(x, str) and x.startswith("default_planner_request_adapters/") for x in ra
+    ):
         ctx.add(
             "ompl-pipeline",
             "request_adapters lists Humble adapter names (default_planner_request_adapters/...) in the Jazzy list schema",
@@ -284,20 +340,41 @@ def _ros2_controllers(ctx: Context) -> tuple[dict[str, dict], YamlDoc | None]:
     cm = doc.get("controller_manager", "ros__parameters")
     out: dict[str, dict] = {}
     if not isinstance(cm, dict):
-        ctx.add("ros2-controllers-schema", "ros2_controllers.yaml needs controller_manager: ros__parameters: {<controller>: {type: ...}}", doc.path, doc.line("controller_manager"))
+        ctx.add(
+            "ros2-controllers-schema",
+            "ros2_controllers.yaml needs controller_manager: ros__parameters: {<controller>: {type: ...}}",
+            doc.path,
+            doc.line("controller_manager"),
+        )
         return out, doc
     for name, ent in cm.items():
         if name in ("update_rate",) or not isinstance(ent, dict):
             continue
         if not isinstance(ent.get("type"), str):
-            ctx.add("ros2-controllers-schema", f"controller '{name}' has no type", doc.path, doc.line("controller_manager", "ros__parameters", name))
+            ctx.add(
+                "ros2-controllers-schema",
+                f"controller '{name}' has no type",
+                doc.path,
+                doc.line("controller_manager", "ros__parameters", name),
+            )
         params = doc.get(name, "ros__parameters", default={})
         joints = params.get("joints") if isinstance(params, dict) else None
         if joints is None and isinstance(params, dict) and isinstance(params.get("joint"), str):
             joints = [params["joint"]]
-        out[name] = {"type": ent.get("type"), "joints": joints, "line": doc.line("controller_manager", "ros__parameters", name)}
-    if not any(isinstance(v.get("type"), str) and v["type"].startswith("joint_state_broadcaster/") for v in out.values()):
-        ctx.add("ros2-joint-state-broadcaster", "no joint_state_broadcaster: MoveIt gets no /joint_states from ros2_control", doc.path, doc.line("controller_manager"))
+        out[name] = {
+            "type": ent.get("type"),
+            "joints": joints,
+            "line": doc.line("controller_manager", "ros__parameters", name),
+        }
+    if not any(
+        isinstance(v.get("type"), str) and v["type"].startswith("joint_state_broadcaster/") for v in out.values()
+    ):
+        ctx.add(
+            "ros2-joint-state-broadcaster",
+            "no joint_state_broadcaster: MoveIt gets no /joint_states from ros2_control",
+            doc.path,
+            doc.line("controller_manager"),
+        )
     return out, doc
 
 
@@ -313,42 +390,86 @@ def check_controllers_file(ctx: Context) -> None:
         return
     mgr = data.get("moveit_controller_manager")
     if mgr is None:
-        ctx.add("controllers-manager", "moveit_controller_manager is not set; MoveIt starts without a controller manager", doc.path, 1)
+        ctx.add(
+            "controllers-manager",
+            "moveit_controller_manager is not set; MoveIt starts without a controller manager",
+            doc.path,
+            1,
+        )
     elif mgr not in KNOWN_CONTROLLER_MANAGERS:
-        ctx.add("controllers-manager", f"moveit_controller_manager '{mgr}' is not a known manager ({', '.join(KNOWN_CONTROLLER_MANAGERS)})", doc.path, doc.line("moveit_controller_manager"))
+        ctx.add(
+            "controllers-manager",
+            f"moveit_controller_manager '{mgr}' is not a known manager ({', '.join(KNOWN_CONTROLLER_MANAGERS)})",
+            doc.path,
+            doc.line("moveit_controller_manager"),
+        )
     if mgr == "moveit_ros_control_interface/Ros2ControlManager":
         return  # controllers come from ros2_control at run time
     block, prefix = _controllers_block(doc)
     names = block.get("controller_names")
     if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
-        ctx.add("controllers-schema", "moveit_simple_controller_manager.controller_names must be a list of names", doc.path, doc.line(*prefix, "controller_names") or 1)
+        ctx.add(
+            "controllers-schema",
+            "moveit_simple_controller_manager.controller_names must be a list of names",
+            doc.path,
+            doc.line(*prefix, "controller_names") or 1,
+        )
         return
     ctrls: dict[str, dict] = {}
     for i, n in enumerate(names):
         ent = block.get(n)
         line = doc.line(*prefix, "controller_names", i)
         if not isinstance(ent, dict):
-            ctx.add("controller-missing-entry", f"controller '{n}' is listed in controller_names but has no configuration block", doc.path, line)
+            ctx.add(
+                "controller-missing-entry",
+                f"controller '{n}' is listed in controller_names but has no configuration block",
+                doc.path,
+                line,
+            )
             continue
         ln = doc.line(*prefix, n)
         t = ent.get("type")
         if t not in KNOWN_CONTROLLER_TYPES:
-            ctx.add("controller-type", f"controller '{n}': type {t!r} is not one of {', '.join(KNOWN_CONTROLLER_TYPES)}", doc.path, doc.line(*prefix, n, "type") or ln)
+            ctx.add(
+                "controller-type",
+                f"controller '{n}': type {t!r} is not one of {', '.join(KNOWN_CONTROLLER_TYPES)}",
+                doc.path,
+                doc.line(*prefix, n, "type") or ln,
+            )
         if "action_ns" not in ent:
-            ctx.add("controller-action-ns-missing", f"controller '{n}' has no action_ns (moveit/moveit2#3566); MoveIt cannot reach its action server", doc.path, ln)
+            ctx.add(
+                "controller-action-ns-missing",
+                f"controller '{n}' has no action_ns (moveit/moveit2#3566); MoveIt cannot reach its action server",
+                doc.path,
+                ln,
+            )
         joints = ent.get("joints")
         if not isinstance(joints, list) or not joints or not all(isinstance(j, str) for j in joints):
-            ctx.add("controllers-schema", f"controller '{n}': joints must be a non-empty list of joint names", doc.path, doc.line(*prefix, n, "joints") or ln)
+            ctx.add(
+                "controllers-schema",
+                f"controller '{n}': joints must be a non-empty list of joint names",
+                doc.path,
+                doc.line(*prefix, n, "joints") or ln,
+            )
             joints = []
         ctrls[n] = {"joints": joints, "line": ln}
     for k, v in block.items():
         if k != "controller_names" and isinstance(v, dict) and "joints" in v and k not in names:
-            ctx.add("controller-missing-entry", f"controller '{k}' has a configuration block but is not in controller_names (MoveIt ignores it)", doc.path, doc.line(*prefix, k))
+            ctx.add(
+                "controller-missing-entry",
+                f"controller '{k}' has a configuration block but is not in controller_names (MoveIt ignores it)",
+                doc.path,
+                doc.line(*prefix, k),
+            )
     ctx.moveit_controllers = ctrls
     ros2, rdoc = _ros2_controllers(ctx)
     if rdoc is None:
         if ctrls:
-            ctx.add("ros2-controllers-missing", "config/ros2_controllers.yaml is missing: the demo launch cannot spawn these controllers", ctx.layout.root / "config")
+            ctx.add(
+                "ros2-controllers-missing",
+                "config/ros2_controllers.yaml is missing: the demo launch cannot spawn these controllers",
+                ctx.layout.root / "config",
+            )
         return
     for n, c in ctrls.items():
         if n not in ros2:
@@ -360,7 +481,12 @@ def check_controllers_file(ctx: Context) -> None:
             )
             continue
         rj = ros2[n]["joints"]
-        if isinstance(rj, list) and c["joints"] and list(rj) != list(c["joints"]) and not (len(rj) == 1 and rj[0] in c["joints"]):
+        if (
+            isinstance(rj, list)
+            and c["joints"]
+            and list(rj) != list(c["joints"])
+            and not (len(rj) == 1 and rj[0] in c["joints"])
+        ):
             ctx.add(
                 "controller-joints-mismatch",
                 f"controller '{n}' commands {c['joints']} in moveit_controllers.yaml but {rj} in ros2_controllers.yaml",
@@ -391,16 +517,31 @@ def check_urdf(ctx: Context) -> None:
         if ln.has_visual and not ln.has_collision:
             src = ln.source.path if ln.source else model.source_path
             line = ln.source.line if ln.source else None
-            ctx.add("link-visual-only", f"link '{ln.name}' has <visual> but no <collision>: MoveIt ignores it for collision checking (add a <collision> if it can hit things)", src, line)
+            ctx.add(
+                "link-visual-only",
+                f"link '{ln.name}' has <visual> but no <collision>: MoveIt ignores it for collision checking (add a <collision> if it can hit things)",
+                src,
+                line,
+            )
     doc = ctx.layout.yaml.get("controllers")
     ctrls = ctx.moveit_controllers
     mimic = {j.name for j in model.mimic_joints}
     for n, c in ctrls.items():
         for j in c["joints"]:
             if not model.has_joint(j):
-                ctx.add("controller-unknown-joint", f"controller '{n}' lists joint '{j}', which the URDF does not have", doc.path if doc else None, c["line"])
+                ctx.add(
+                    "controller-unknown-joint",
+                    f"controller '{n}' lists joint '{j}', which the URDF does not have",
+                    doc.path if doc else None,
+                    c["line"],
+                )
             elif j in mimic:
-                ctx.add("controller-mimic-joint", f"controller '{n}' commands mimic joint '{j}'; mimic joints follow their master and cannot be commanded", doc.path if doc else None, c["line"])
+                ctx.add(
+                    "controller-mimic-joint",
+                    f"controller '{n}' commands mimic joint '{j}'; mimic joints follow their master and cannot be commanded",
+                    doc.path if doc else None,
+                    c["line"],
+                )
     ip = ctx.layout.root / "config" / "initial_positions.yaml"
     if ip.is_file():
         from setup_assist.runtime.yamlsrc import read_yaml
@@ -415,11 +556,21 @@ def check_urdf(ctx: Context) -> None:
             b = model.bounds
             for j, v in vals.items():
                 if not model.has_joint(j):
-                    ctx.add("initial-positions", f"initial_positions.yaml names joint '{j}', which the URDF does not have", ip, d.line("initial_positions", j))
+                    ctx.add(
+                        "initial-positions",
+                        f"initial_positions.yaml names joint '{j}', which the URDF does not have",
+                        ip,
+                        d.line("initial_positions", j),
+                    )
                 elif j in names and isinstance(v, (int, float)):
                     lo, hi = b[names.index(j)]
                     if model.joint(j).type != "continuous" and not (lo - 1e-6 <= v <= hi + 1e-6):
-                        ctx.add("initial-positions", f"initial position of {j} = {v:g} is outside [{lo:g}, {hi:g}]; ros2_control starts there", ip, d.line("initial_positions", j))
+                        ctx.add(
+                            "initial-positions",
+                            f"initial position of {j} = {v:g} is outside [{lo:g}, {hi:g}]; ros2_control starts there",
+                            ip,
+                            d.line("initial_positions", j),
+                        )
 
 
 def check_srdf_alone(ctx: Context) -> None:
@@ -430,34 +581,64 @@ def check_srdf_alone(ctx: Context) -> None:
         base = tag.split("/")[-1]
         close = _closest(base, _SRDF_TAGS)
         if close:
-            ctx.add("srdf-unknown-element", f"<{tag}> is not an SRDF element; did you mean <{close}>? srdfdom ignores it, so its content is lost", p, line, severity="error")
+            ctx.add(
+                "srdf-unknown-element",
+                f"<{tag}> is not an SRDF element; did you mean <{close}>? srdfdom ignores it, so its content is lost",
+                p,
+                line,
+                severity="error",
+            )
         else:
             ctx.add("srdf-unknown-element", f"<{tag}> is not an SRDF element MoveIt reads; it is ignored", p, line)
     seen: dict[str, int | None] = {}
     for g in s.groups:
         if g.name in seen:
-            ctx.add("srdf-duplicate-group", f"group '{g.name}' is defined twice (first at line {seen[g.name]})", p, g.line)
+            ctx.add(
+                "srdf-duplicate-group", f"group '{g.name}' is defined twice (first at line {seen[g.name]})", p, g.line
+            )
         seen.setdefault(g.name, g.line)
     names = set(seen)
     for g in s.groups:
         for sub in g.subgroups:
             if sub not in names:
-                ctx.add("srdf-unknown-group", f"group '{g.name}' includes subgroup '{sub}', which is not defined", p, g.line)
+                ctx.add(
+                    "srdf-unknown-group", f"group '{g.name}' includes subgroup '{sub}', which is not defined", p, g.line
+                )
     st: dict[tuple[str, str], int | None] = {}
     for gs in s.group_states:
         if gs.group not in names:
-            ctx.add("srdf-unknown-group", f"group_state '{gs.name}' is for group '{gs.group}', which is not defined", p, gs.line)
+            ctx.add(
+                "srdf-unknown-group",
+                f"group_state '{gs.name}' is for group '{gs.group}', which is not defined",
+                p,
+                gs.line,
+            )
         key = (gs.group, gs.name)
         if key in st:
-            ctx.add("srdf-duplicate-state", f"group_state '{gs.name}' of group '{gs.group}' is defined twice (first at line {st[key]})", p, gs.line)
+            ctx.add(
+                "srdf-duplicate-state",
+                f"group_state '{gs.name}' of group '{gs.group}' is defined twice (first at line {st[key]})",
+                p,
+                gs.line,
+            )
         st.setdefault(key, gs.line)
     for e in s.end_effectors:
         for gname in (e.group, e.parent_group):
             if gname and gname not in names:
-                ctx.add("srdf-unknown-group", f"end_effector '{e.name}' names group '{gname}', which is not defined", p, e.line)
+                ctx.add(
+                    "srdf-unknown-group",
+                    f"end_effector '{e.name}' names group '{gname}', which is not defined",
+                    p,
+                    e.line,
+                )
     for v in s.virtual_joints:
         if v.type not in ("fixed", "floating", "planar"):
-            ctx.add("virtual-joint-type", f"virtual_joint '{v.name}' has type '{v.type}'; MoveIt knows fixed, floating, planar", p, v.line)
+            ctx.add(
+                "virtual-joint-type",
+                f"virtual_joint '{v.name}' has type '{v.type}'; MoveIt knows fixed, floating, planar",
+                p,
+                v.line,
+            )
 
 
 def _closest(word: str, vocab) -> str | None:
@@ -513,9 +694,16 @@ def check_model(ctx: Context) -> None:
         if not model.has_link(name):
             bad_acm += 1
             unknown += 1
-            ctx.add("acm-unknown-link", f"disable_collisions names link '{name}', which the URDF does not have", p, line)
+            ctx.add(
+                "acm-unknown-link", f"disable_collisions names link '{name}', which the URDF does not have", p, line
+            )
         elif not model.link(name).has_collision:
-            ctx.add("acm-link-no-geometry", f"disable_collisions names link '{name}', which has no collision geometry (stale entry, or an SRDF for another URDF)", p, line)
+            ctx.add(
+                "acm-link-no-geometry",
+                f"disable_collisions names link '{name}', which has no collision geometry (stale entry, or an SRDF for another URDF)",
+                p,
+                line,
+            )
     if total >= 3 and unknown / total > 0.5:
         ctx.add(
             "srdf-other-robot",
@@ -525,25 +713,50 @@ def check_model(ctx: Context) -> None:
         )
     for v in s.virtual_joints:
         if model.has_link(v.child_link) and v.child_link != model.root_link:
-            ctx.add("virtual-joint-child", f"virtual_joint '{v.name}' attaches '{v.child_link}', but the URDF's root link is '{model.root_link}'", p, v.line)
+            ctx.add(
+                "virtual-joint-child",
+                f"virtual_joint '{v.name}' attaches '{v.child_link}', but the URDF's root link is '{model.root_link}'",
+                p,
+                v.line,
+            )
     for e in s.end_effectors:
         if e.group in pm.groups and e.parent_link in pm.groups[e.group].links:
-            ctx.add("end-effector-parent", f"end_effector '{e.name}': parent link '{e.parent_link}' is part of its own group '{e.group}'", p, e.line)
+            ctx.add(
+                "end-effector-parent",
+                f"end_effector '{e.name}': parent link '{e.parent_link}' is part of its own group '{e.group}'",
+                p,
+                e.line,
+            )
     mimic = {j.name for j in model.mimic_joints}
     for pj in s.passive_joints:
         if model.has_joint(pj.name) and pj.name not in mimic:
-            ctx.add("passive-joint-mimic", f"passive joint '{pj.name}' is not a mimic joint; MoveIt will not plan for it", p, pj.line)
+            ctx.add(
+                "passive-joint-mimic",
+                f"passive joint '{pj.name}' is not a mimic joint; MoveIt will not plan for it",
+                p,
+                pj.line,
+            )
     # ACM sanity
     coll = model.collision_links
     if len(coll) >= 2 and not s.disabled:
-        ctx.add("acm-empty", "the SRDF has no disable_collisions entries: every link pair is checked, adjacent links usually touch (run setup-assist collisions)", p, 1)
+        ctx.add(
+            "acm-empty",
+            "the SRDF has no disable_collisions entries: every link pair is checked, adjacent links usually touch (run setup-assist collisions)",
+            p,
+            1,
+        )
     else:
         for j in model.joints:
             a, b = j.parent, j.child
             if model.has_link(a) and model.has_link(b) and model.link(a).has_collision and model.link(b).has_collision:
                 key = (a, b) if a <= b else (b, a)
                 if key not in pm.allowed:
-                    ctx.add("acm-adjacent-enabled", f"links {a} and {b} are joined by joint '{j.name}' but their collisions are not disabled (reason Adjacent)", p, 1)
+                    ctx.add(
+                        "acm-adjacent-enabled",
+                        f"links {a} and {b} are joined by joint '{j.name}' but their collisions are not disabled (reason Adjacent)",
+                        p,
+                        1,
+                    )
     # named poses
     names = model.active_joint_names
     lim = pm.limits
@@ -554,32 +767,67 @@ def check_model(ctx: Context) -> None:
         vals = gs.as_dict()
         for j in vals:
             if not model.has_joint(j):
-                ctx.add("srdf-unknown-joint", f"group_state '{gs.name}' sets joint '{j}', which the URDF does not have", p, gs.line)
+                ctx.add(
+                    "srdf-unknown-joint",
+                    f"group_state '{gs.name}' sets joint '{j}', which the URDF does not have",
+                    p,
+                    gs.line,
+                )
             elif j not in g.joints:
-                ctx.add("pose-unknown-joint", f"group_state '{gs.name}' sets joint '{j}', which is not in group '{gs.group}' (MoveIt rejects the state)", p, gs.line)
+                ctx.add(
+                    "pose-unknown-joint",
+                    f"group_state '{gs.name}' sets joint '{j}', which is not in group '{gs.group}' (MoveIt rejects the state)",
+                    p,
+                    gs.line,
+                )
         missing = [v for v in g.variables if v not in vals]
         if missing:
-            ctx.add("pose-incomplete", f"group_state '{gs.name}' of '{gs.group}' does not set {', '.join(missing)}", p, gs.line)
+            ctx.add(
+                "pose-incomplete",
+                f"group_state '{gs.name}' of '{gs.group}' does not set {', '.join(missing)}",
+                p,
+                gs.line,
+            )
         for j, v in vals.items():
             if j in names and model.joint(j).type != "continuous":
                 i = names.index(j)
                 lo, hi = lim.position[i]
                 if not (lo - 1e-6 <= v <= hi + 1e-6):
-                    ctx.add("pose-out-of-bounds", f"group_state '{gs.name}': {j} = {v:g} is outside its bounds [{lo:g}, {hi:g}]", p, gs.line)
+                    ctx.add(
+                        "pose-out-of-bounds",
+                        f"group_state '{gs.name}': {j} = {v:g} is outside its bounds [{lo:g}, {hi:g}]",
+                        p,
+                        gs.line,
+                    )
     # kinematics.yaml vs groups
     kdoc = ctx.layout.yaml.get("kinematics")
     for gname, ks in pm.kinematics.items():
         line = kdoc.line(gname) if kdoc else None
         if gname not in pm.groups and gname not in {g.name for g in s.groups}:
-            ctx.add("kinematics-unknown-group", f"kinematics.yaml configures group '{gname}', which the SRDF does not define (groups: {', '.join(pm.groups)})", kdoc.path if kdoc else None, line)
+            ctx.add(
+                "kinematics-unknown-group",
+                f"kinematics.yaml configures group '{gname}', which the SRDF does not define (groups: {', '.join(pm.groups)})",
+                kdoc.path if kdoc else None,
+                line,
+            )
             continue
         g = pm.groups.get(gname)
         if g is not None and ks.solver in CHAIN_SOLVERS and not _is_serial(model, g):
-            ctx.add("kinematics-group-not-chain", f"group '{gname}' is not a single serial chain; {ks.solver} needs one (use a chain group or a different solver)", kdoc.path if kdoc else None, line)
+            ctx.add(
+                "kinematics-group-not-chain",
+                f"group '{gname}' is not a single serial chain; {ks.solver} needs one (use a chain group or a different solver)",
+                kdoc.path if kdoc else None,
+                line,
+            )
     for gname, g in pm.groups.items():
         sg = s.group(gname)
         if gname not in pm.kinematics and sg.chains and len(g.variables) >= 2:
-            ctx.add("kinematics-missing-for-arm", f"chain group '{gname}' has no kinematics solver: pose goals and Cartesian paths are impossible", p, g.line)
+            ctx.add(
+                "kinematics-missing-for-arm",
+                f"chain group '{gname}' has no kinematics solver: pose goals and Cartesian paths are impossible",
+                p,
+                g.line,
+            )
     # ompl: projection evaluators name group joints
     odoc = ctx.layout.yaml.get("ompl_planning")
     for gname, gp in pm.group_planners.items():
@@ -588,7 +836,12 @@ def check_model(ctx: Context) -> None:
             js = [x.strip() for x in pe.strip()[len("joints(") : -1].split(",") if x.strip()]
             bad = [j for j in js if j not in pm.groups[gname].variables]
             if bad:
-                ctx.add("projection-evaluator-joint", f"{gname}.projection_evaluator {pe} names {', '.join(bad)}, not joints of the group", odoc.path if odoc else None, odoc.line(gname, "projection_evaluator") if odoc else None)
+                ctx.add(
+                    "projection-evaluator-joint",
+                    f"{gname}.projection_evaluator {pe} names {', '.join(bad)}, not joints of the group",
+                    odoc.path if odoc else None,
+                    odoc.line(gname, "projection_evaluator") if odoc else None,
+                )
     # controllers cover groups
     ctrls = ctx.moveit_controllers
     if ctrls:
@@ -596,13 +849,23 @@ def check_model(ctx: Context) -> None:
         for gname, g in pm.groups.items():
             miss = [v for v in g.variables if v not in covered]
             if miss:
-                ctx.add("group-not-controlled", f"group '{gname}': no controller commands {', '.join(miss)}; MoveIt cannot execute its trajectories", ctx.layout.paths.get("controllers"), None)
+                ctx.add(
+                    "group-not-controlled",
+                    f"group '{gname}': no controller commands {', '.join(miss)}; MoveIt cannot execute its trajectories",
+                    ctx.layout.paths.get("controllers"),
+                    None,
+                )
     # velocity limits usable
     jl = ctx.layout.yaml.get("joint_limits")
     for i, n in enumerate(lim.joint_names):
         if not (np.isfinite(lim.velocity[i]) and lim.velocity[i] > 0):
             if any(n in g.variables for g in pm.groups.values()):
-                ctx.add("velocity-limit-urdf-zero", f"joint {n} has velocity limit {lim.velocity[i]:g} (URDF, not overridden in joint_limits.yaml): trajectories cannot move it", jl.path if jl else model.source_path, jl.line("joint_limits", n) if jl else None)
+                ctx.add(
+                    "velocity-limit-urdf-zero",
+                    f"joint {n} has velocity limit {lim.velocity[i]:g} (URDF, not overridden in joint_limits.yaml): trajectories cannot move it",
+                    jl.path if jl else model.source_path,
+                    jl.line("joint_limits", n) if jl else None,
+                )
 
 
 def _is_serial(model, g) -> bool:
@@ -627,4 +890,9 @@ def check_pose_collisions(ctx: Context) -> None:
         if not bool(val.in_bounds(q[None])[0]):
             continue  # reported as pose-out-of-bounds
         if not bool(val.valid(q[None])[0]):
-            ctx.add("pose-in-collision", f"group_state '{gs.name}' of '{gs.group}' is in collision: {val.explain(q)}", ctx.srdf.path, gs.line)
+            ctx.add(
+                "pose-in-collision",
+                f"group_state '{gs.name}' of '{gs.group}' is in collision: {val.explain(q)}",
+                ctx.srdf.path,
+                gs.line,
+            )
