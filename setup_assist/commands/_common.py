@@ -31,6 +31,23 @@ def add_model_arguments(parser: argparse.ArgumentParser, *, robot: bool = True) 
     )
 
 
+#: ``--geometry`` choices (same as :data:`setup_assist.collision.GEOMETRY_MODES`, tested; literal so
+#: that building the parser does not import the collision stage).
+GEOMETRY_CHOICES = ("hull", "mesh", "decomposed")
+BACKEND_CHOICES = ("coal", "fcl")
+
+
+def add_geometry_arguments(group, *, geometry_help: str) -> None:
+    """``--geometry``, ``--decomposition-dir`` and ``--backend`` (collisions, audit, generate)."""
+    group.add_argument("--geometry", choices=GEOMETRY_CHOICES, default="hull", help=geometry_help)
+    group.add_argument(
+        "--decomposition-dir",
+        metavar="DIR",
+        help="with --geometry decomposed: the output of 'setup-assist decompose' (default: decompose now, cached)",
+    )
+    group.add_argument("--backend", choices=BACKEND_CHOICES, default="coal", help="collision library (default coal)")
+
+
 def load_options_from_args(args: argparse.Namespace, *, load_meshes: bool = True):
     """Build :class:`setup_assist.model.LoadOptions` from parsed model arguments."""
     from setup_assist.model import LoadOptions, parse_xacro_args

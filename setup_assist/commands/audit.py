@@ -6,6 +6,7 @@ import argparse
 import sys
 
 from setup_assist.commands._common import (
+    add_geometry_arguments,
     add_model_arguments,
     add_report_argument,
     decomposition_from_args,
@@ -53,18 +54,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     g = parser.add_argument_group("search")
     g.add_argument("--samples", type=_positive_int, default=10_000, help="uniform samples of stage 1 (default 10000)")
     g.add_argument("--seed", type=_positive_int, default=0, help="random seed (default 0); same seed, same report")
-    g.add_argument(
-        "--geometry",
-        choices=("mesh", "hull", "decomposed"),
-        default="hull",
-        help="geometry of the search (default hull); witnesses are always re-verified on mesh",
+    add_geometry_arguments(
+        g, geometry_help="geometry of the search (default hull); witnesses are always re-verified on mesh"
     )
-    g.add_argument(
-        "--decomposition-dir",
-        metavar="DIR",
-        help="convex pieces from `setup-assist decompose` for --geometry decomposed (default: decompose now, cached)",
-    )
-    g.add_argument("--backend", choices=("coal", "fcl"), default="coal", help="collision backend (default coal)")
     g.add_argument(
         "--margin", type=_nonneg_float, default=0.005, metavar="M", help="near-miss distance [m] (default 0.005)"
     )

@@ -6,6 +6,7 @@ import argparse
 import sys
 
 from setup_assist.commands._common import (
+    add_geometry_arguments,
     add_model_arguments,
     add_report_argument,
     decomposition_from_args,
@@ -83,18 +84,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--jobs", "-j", type=_pos_int, default=None, metavar="J", help="worker processes (default: all cores)"
     )
     g = parser.add_argument_group("geometry")
-    g.add_argument(
-        "--geometry",
-        choices=("hull", "mesh", "decomposed"),
-        default="hull",
-        help="hull: convex hull per mesh (default; conservative); mesh: triangles as MoveIt; decomposed: convex pieces",
+    add_geometry_arguments(
+        g,
+        geometry_help="hull: convex hull per mesh (default; conservative); mesh: triangles as MoveIt; "
+        "decomposed: convex pieces",
     )
-    g.add_argument(
-        "--decomposition-dir",
-        metavar="DIR",
-        help="output of 'setup-assist decompose' for --geometry decomposed (default: decompose now, cached)",
-    )
-    g.add_argument("--backend", choices=("coal", "fcl"), default="coal", help="collision library (default coal)")
 
 
 def run(args: argparse.Namespace) -> int:

@@ -6,6 +6,7 @@ import argparse
 import sys
 
 from setup_assist.commands._common import (
+    add_geometry_arguments,
     add_model_arguments,
     add_report_argument,
     emit_json,
@@ -39,9 +40,6 @@ def _nonneg_int(s: str) -> int:
     return v
 
 
-#: Mirrors of ``setup_assist.collision.GEOMETRY_MODES`` / ``BACKENDS`` (kept light for ``--help``; a test checks them).
-GEOMETRY_MODES = ("mesh", "hull", "decomposed")
-BACKENDS = ("coal", "fcl")
 #: Same as ``setup_assist.emit.spec.ROS_DISTROS`` (tested); literal so that building the CLI
 #: parser does not import the emit stage (0.15 s on every command).
 ROS_DISTROS = ("humble", "jazzy")
@@ -86,18 +84,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="S",
         help="sampling seed (default 0); same inputs + seed = same package",
     )
-    g.add_argument(
-        "--geometry",
-        choices=GEOMETRY_MODES,
-        default="hull",
-        help="collision geometry for sampling (default hull: conservative, fast)",
-    )
-    g.add_argument(
-        "--decomposition-dir",
-        metavar="DIR",
-        help="with --geometry decomposed: output of 'setup-assist decompose' (default: decompose now, cached)",
-    )
-    g.add_argument("--backend", choices=BACKENDS, default="coal", help="collision backend (default coal)")
+    add_geometry_arguments(g, geometry_help="collision geometry for sampling (default hull: conservative, fast)")
     g.add_argument(
         "--min-collision-fraction",
         type=float,

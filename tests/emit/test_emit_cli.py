@@ -88,10 +88,10 @@ def test_unknown_distro_and_bad_numbers(tmp_path, demo_xacro, capsys):
 
 def test_cli_choices_mirror_the_collision_stage():
     from setup_assist import collision
-    from setup_assist.commands import generate as cmd
+    from setup_assist.commands import _common as cmd
 
-    assert tuple(cmd.GEOMETRY_MODES) == tuple(collision.GEOMETRY_MODES)
-    assert tuple(cmd.BACKENDS) == tuple(collision.BACKENDS)
+    assert set(cmd.GEOMETRY_CHOICES) == set(collision.GEOMETRY_MODES)
+    assert tuple(cmd.BACKEND_CHOICES) == tuple(collision.BACKENDS)
 
 
 def test_dev_demo_command_default_samples(tmp_path, capsys):
