@@ -57,3 +57,18 @@ def test_parser_does_not_import_heavy_stages():
     )
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert r.stdout.strip() == ""
+
+
+def test_cli_reference_lists_every_option():
+    """docs/cli.md (scripts/gen_cli_docs.py) is in step with the parser."""
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "cli.md").read_text()
+    sub = next(a for a in build_parser()._actions if a.dest == "command")
+    for name, parser in sub.choices.items():
+        head = f"## `setup-assist {name}`"
+        assert head in text, f"{name} missing from docs/cli.md: run scripts/gen_cli_docs.py"
+        section = text.split(head, 1)[1].split("\n## ", 1)[0]
+        for action in parser._actions:
+            for opt in action.option_strings:
+                assert opt in section, f"{name} {opt} missing from docs/cli.md: run scripts/gen_cli_docs.py"
