@@ -33,8 +33,9 @@ DEFAULT_VELOCITY_SCALING = 0.1
 DEFAULT_ACCELERATION_SCALING = 0.1
 #: Default acceleration limit = max_velocity / this time [s] (full speed after one second).
 DEFAULT_ACCELERATION_TIME = 1.0
-#: Acceleration limit for joints without a velocity limit [rad/s² or m/s²].
-FALLBACK_ACCELERATION = 1.0
+#: Velocity limit written for joints whose URDF velocity is 0 or absent (MSA writes
+#: ``has_velocity_limits: false``, and such a joint cannot be time-parameterized) [rad/s], [m/s].
+FALLBACK_VELOCITY = {"revolute": 1.0, "continuous": 1.0, "prismatic": 0.1}
 DEFAULT_PLANNER = "RRTConnect"
 LONGEST_VALID_SEGMENT_FRACTION = 0.005
 COMMAND_INTERFACES = ("position",)
@@ -243,27 +244,32 @@ def joint_limits_context(inp: PackageInputs) -> dict[str, Any]:
                     path=spec.path,
                 )
     joints = []
-    any_default = False
+    any_default = any_default_velocity = False
     for n in names:
         j = model.joint(n)
         urdf_v = j.limit.velocity if j.limit is not None else float("inf")
         v = vel.get(n, urdf_v)
-        has_v = v == v and 0.0 < v < float("inf")
+        v_note = ""
+        if not (v == v and 0.0 < v < float("inf")):  # 0, missing (inf) or NaN
+            v = FALLBACK_VELOCITY[j.type]
+            v_note = "  # no velocity limit in the URDF: default, see above"
+            any_default_velocity = True
         if n in acc:
             a, note = acc[n], ""
         elif spec.default_max_acceleration is not None:
             a, note = spec.default_max_acceleration, "  # spec default_max_acceleration"
         else:
-            a = v / DEFAULT_ACCELERATION_TIME if has_v else FALLBACK_ACCELERATION
+            a = v / DEFAULT_ACCELERATION_TIME
             note = "  # default, see above: replace with the real limit"
             any_default = True
         joints.append(
             {
                 "name": n,
-                "has_velocity_limits": "true" if has_v else "false",
-                "max_velocity": yaml_float(v if has_v else 0.0),
+                "has_velocity_limits": "true",
+                "max_velocity": yaml_float(v),
                 "max_acceleration": yaml_float(a),
                 "note": note,
+                "velocity_note": v_note,
             }
         )
     return {
@@ -271,8 +277,9 @@ def joint_limits_context(inp: PackageInputs) -> dict[str, Any]:
         "acceleration_scaling": yaml_float(spec.acceleration_scaling or DEFAULT_ACCELERATION_SCALING),
         "joints": joints,
         "any_default": any_default,
+        "any_default_velocity": any_default_velocity,
+        "fallback_velocity": {k: yaml_float(v) for k, v in FALLBACK_VELOCITY.items()},
         "acceleration_time": yaml_float(DEFAULT_ACCELERATION_TIME),
-        "fallback_acceleration": yaml_float(FALLBACK_ACCELERATION),
     }
 
 
@@ -607,9 +614,23 @@ def control_joints(inp: PackageInputs) -> list[dict[str, Any]]:
     return out
 
 
+def ros2_control_macro_name(robot_name: str) -> str:
+    """The xacro macro of ``<robot>.ros2_control.xacro``: ``<robot>_ros2_control`` as MSA names it,
+    made a valid XML name (a robot called ``2dof_planar`` gets ``robot_2dof_planar_ros2_control``)."""
+    name = re.sub(r"[^A-Za-z0-9_.-]", "_", robot_name)
+    if not re.match(r"[A-Za-z_]", name):
+        name = f"robot_{name}"
+    return f"{name}_ros2_control"
+
+
 def ros2_control_context(inp: PackageInputs) -> dict[str, Any]:
     """``config/<robot>.ros2_control.xacro``."""
-    return {"robot_name": inp.robot_name, "joints": control_joints(inp), "distro": inp.ros_distro}
+    return {
+        "robot_name": inp.robot_name,
+        "macro_name": ros2_control_macro_name(inp.robot_name),
+        "joints": control_joints(inp),
+        "distro": inp.ros_distro,
+    }
 
 
 def initial_positions_context(inp: PackageInputs) -> dict[str, Any]:
@@ -621,7 +642,12 @@ def initial_positions_context(inp: PackageInputs) -> dict[str, Any]:
 
 def urdf_xacro_context(inp: PackageInputs) -> dict[str, Any]:
     """``config/<robot>.urdf.xacro`` (the modified URDF moveit_configs_utils loads first)."""
-    return {"robot_name": inp.robot_name, "urdf_location": inp.urdf.location, "control": bool(control_joints(inp))}
+    return {
+        "robot_name": inp.robot_name,
+        "macro_name": ros2_control_macro_name(inp.robot_name),
+        "urdf_location": inp.urdf.location,
+        "control": bool(control_joints(inp)),
+    }
 
 
 # ---------------------------------------------------------------------------------------------

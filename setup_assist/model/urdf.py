@@ -51,19 +51,21 @@ class _Ctx:
         )
 
 
-def _floats(ctx: _Ctx, el: etree._Element, attr: str, n: int, what: str, default: str | None = None) -> tuple[float, ...]:
+def _floats(
+    ctx: _Ctx, el: etree._Element, attr: str, n: int, what: str, default: str | None = None
+) -> tuple[float, ...]:
     raw = el.get(attr, default)
     if raw is None:
         raise ctx.error(el, what, f"missing attribute '{attr}' ({n} numbers expected)")
     parts = raw.split()
     if len(parts) != n:
-        raise ctx.error(el, what, f"attribute {attr}=\"{raw}\" must have {n} numbers, got {len(parts)}")
+        raise ctx.error(el, what, f'attribute {attr}="{raw}" must have {n} numbers, got {len(parts)}')
     try:
         vals = tuple(float(p) for p in parts)
     except ValueError:
-        raise ctx.error(el, what, f"attribute {attr}=\"{raw}\" is not a list of numbers") from None
+        raise ctx.error(el, what, f'attribute {attr}="{raw}" is not a list of numbers') from None
     if not all(math.isfinite(v) for v in vals):
-        raise ctx.error(el, what, f"attribute {attr}=\"{raw}\" contains NaN or inf; use finite numbers")
+        raise ctx.error(el, what, f'attribute {attr}="{raw}" contains NaN or inf; use finite numbers')
     return vals
 
 
@@ -78,9 +80,9 @@ def _float(
     try:
         v = float(raw)
     except ValueError:
-        raise ctx.error(el, what, f"attribute {attr}=\"{raw}\" is not a number") from None
+        raise ctx.error(el, what, f'attribute {attr}="{raw}" is not a number') from None
     if math.isnan(v) or (math.isinf(v) and not allow_inf):
-        raise ctx.error(el, what, f"attribute {attr}=\"{raw}\" must be a finite number")
+        raise ctx.error(el, what, f'attribute {attr}="{raw}" must be a finite number')
     return v
 
 
@@ -132,7 +134,7 @@ def _parse_collision(ctx: _Ctx, link: str, index: int, el: etree._Element) -> Co
     if g.tag == "box":
         size = _floats(ctx, g, "size", 3, what)
         if min(size) <= 0.0:
-            raise ctx.error(g, what, f"box size=\"{g.get('size')}\" must be positive in every dimension")
+            raise ctx.error(g, what, f'box size="{g.get("size")}" must be positive in every dimension')
         return CollisionElement(link, index, "box", origin, size=size, name=name, source=loc)
     if g.tag in ("cylinder", "capsule"):
         r = _positive(ctx, g, "radius", what)
@@ -147,7 +149,7 @@ def _parse_collision(ctx: _Ctx, link: str, index: int, el: etree._Element) -> Co
             raise ctx.error(g, what, "<mesh> has no filename attribute")
         scale = _floats(ctx, g, "scale", 3, what, default="1 1 1")
         if any(s == 0.0 for s in scale):
-            raise ctx.error(g, what, f"mesh scale=\"{g.get('scale')}\" has a zero component (the mesh would be flat)")
+            raise ctx.error(g, what, f'mesh scale="{g.get("scale")}" has a zero component (the mesh would be flat)')
         path = resolve_mesh_uri(uri, ctx.base_dir, ctx.packages, source=ctx.path, line=g.sourceline, element=what)
         ctx.resolved.append(ResolvedMesh(link, uri, str(path), "collision"))
         mesh = None
@@ -162,7 +164,16 @@ def _parse_collision(ctx: _Ctx, link: str, index: int, el: etree._Element) -> Co
                 )
                 return None
         return CollisionElement(
-            link, index, "mesh", origin, mesh_uri=uri, mesh_path=str(path), scale=scale, mesh=mesh, name=name, source=loc  # type: ignore[arg-type]
+            link,
+            index,
+            "mesh",
+            origin,
+            mesh_uri=uri,
+            mesh_path=str(path),
+            scale=scale,
+            mesh=mesh,
+            name=name,
+            source=loc,  # type: ignore[arg-type]
         )
     raise ctx.error(g, what, f"unknown geometry <{g.tag}>; expected box, cylinder, sphere or mesh")
 
@@ -178,7 +189,9 @@ def _parse_link(ctx: _Ctx, el: etree._Element) -> Link:
             collisions.append(ce)
     # re-index in case empty meshes were dropped, so indices stay contiguous
     collisions = [
-        CollisionElement(c.link, k, c.kind, c.origin, c.size, c.mesh_uri, c.mesh_path, c.scale, c.mesh, c.name, c.source)
+        CollisionElement(
+            c.link, k, c.kind, c.origin, c.size, c.mesh_uri, c.mesh_path, c.scale, c.mesh, c.name, c.source
+        )
         if c.index != k
         else c
         for k, c in enumerate(collisions)
@@ -227,7 +240,7 @@ def _parse_joint(ctx: _Ctx, el: etree._Element) -> Joint:
     if jtype in ("revolute", "continuous", "prismatic", "planar"):
         n = float(np.linalg.norm(axis))
         if n < 1e-12:
-            raise ctx.error(a, what, "axis xyz=\"0 0 0\" is a zero vector; give the joint a unit axis")
+            raise ctx.error(a, what, 'axis xyz="0 0 0" is a zero vector; give the joint a unit axis')
         if abs(n - 1.0) > 1e-6:
             ctx.diag("info", "axis-normalized", f"{what}: axis has norm {n:g}; normalised to unit length", a)
         axis = axis / n
@@ -239,6 +252,15 @@ def _parse_joint(ctx: _Ctx, el: etree._Element) -> Joint:
     if lim is not None and jtype in ("revolute", "prismatic", "continuous"):
         lower = _float(ctx, lim, "lower", what, default=0.0)
         upper = _float(ctx, lim, "upper", what, default=0.0)
+        if jtype != "continuous" and lower == upper:
+            missing = [a for a in ("lower", "upper") if a not in lim.attrib]
+            why = f" (no {' and no '.join(missing)} attribute: URDF defaults them to 0)" if missing else ""
+            ctx.diag(
+                "warning",
+                "joint-zero-range",
+                f"{what}: position range [{lower:g}, {upper:g}] has zero width{why}; the joint cannot move",
+                lim,
+            )
         if jtype == "continuous":
             lower, upper = -math.inf, math.inf
         elif lower > upper:
@@ -260,7 +282,9 @@ def _parse_joint(ctx: _Ctx, el: etree._Element) -> Joint:
             hi = min(upper, soft_hi) if soft_hi is not None else upper
             if lo > hi:
                 raise ctx.error(
-                    sc, what, f"soft limits [{soft_lo}, {soft_hi}] do not overlap the hard limits [{lower:g}, {upper:g}]"
+                    sc,
+                    what,
+                    f"soft limits [{soft_lo}, {soft_hi}] do not overlap the hard limits [{lower:g}, {upper:g}]",
                 )
         limit = JointLimit(lower, upper, velocity, effort, soft_lo, soft_hi)
     mimic = None
@@ -299,7 +323,9 @@ def _check_tree(ctx: _Ctx, robot: etree._Element, links: list[Link], joints: lis
         je = joint_els[j.name]
         for role, ln in (("parent", j.parent), ("child", j.child)):
             if ln not in names:
-                raise ctx.error(je, f"joint '{j.name}'", f"{role} link '{ln}' does not exist; define <link name=\"{ln}\">")
+                raise ctx.error(
+                    je, f"joint '{j.name}'", f"{role} link '{ln}' does not exist; define <link name=\"{ln}\">"
+                )
         if j.parent == j.child:
             raise ctx.error(je, f"joint '{j.name}'", f"joint connects link '{j.parent}' to itself")
         if j.child in children:
@@ -334,12 +360,16 @@ def _check_tree(ctx: _Ctx, robot: etree._Element, links: list[Link], joints: lis
     lost = [ln.name for ln in links if ln.name not in reach]
     if lost:
         bad = next(j for j in joints if j.child in lost)
-        raise ctx.error(joint_els[bad.name], f"joint '{bad.name}'", f"joints form a cycle through links {', '.join(lost[:8])}")
+        raise ctx.error(
+            joint_els[bad.name], f"joint '{bad.name}'", f"joints form a cycle through links {', '.join(lost[:8])}"
+        )
     jnames = {j.name for j in joints}
     for j in joints:
         if j.mimic is not None:
             if j.mimic.joint not in jnames:
-                raise ctx.error(joint_els[j.name], f"joint '{j.name}'", f"mimics joint '{j.mimic.joint}', which does not exist")
+                raise ctx.error(
+                    joint_els[j.name], f"joint '{j.name}'", f"mimics joint '{j.mimic.joint}', which does not exist"
+                )
             seen = {j.name}
             cur = j
             while cur.mimic is not None:
@@ -359,7 +389,9 @@ def _check_unique(ctx: _Ctx, robot: etree._Element, tag: str) -> None:
         n = el.get("name")
         if n in seen:
             raise ctx.error(
-                el, f"{tag} '{n}'", f"duplicate {tag} name '{n}' (first defined at line {seen[n]}); names must be unique"
+                el,
+                f"{tag} '{n}'",
+                f"duplicate {tag} name '{n}' (first defined at line {seen[n]}); names must be unique",
             )
         seen[n] = el.sourceline
 
@@ -386,7 +418,9 @@ def parse_urdf_tree(
     link_els = robot.findall("link")
     if not link_els:
         raise ctx.error(
-            robot, f"robot '{name or ''}'", "the <robot> element has no <link>: the description is empty; pass the real URDF"
+            robot,
+            f"robot '{name or ''}'",
+            "the <robot> element has no <link>: the description is empty; pass the real URDF",
         )
     if not name:
         raise ctx.error(robot, "robot", "<robot> has no name attribute")

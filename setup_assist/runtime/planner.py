@@ -171,7 +171,9 @@ def _projection(space, variables: tuple[str, ...], spec: str | None):
             return ob.RealVectorOrthogonalProjectionEvaluator(space, [variables.index(n) for n in names])
         log.warning("projection_evaluator %s names joints outside the group; using OMPL's default projection", spec)
         return None
-    log.warning("projection_evaluator %s is not supported by the bundled runtime (only joints(...)); using OMPL's default", spec)
+    log.warning(
+        "projection_evaluator %s is not supported by the bundled runtime (only joints(...)); using OMPL's default", spec
+    )
     return None
 
 
@@ -203,6 +205,12 @@ class _Problem:
         self.validity = validity
         lo = pm.limits.position[self.idx, 0]
         hi = pm.limits.position[self.idx, 1]
+        if not np.any(hi > lo):
+            raise PlanningError(
+                f"group '{group}' cannot move: every joint has a zero-width position range "
+                f"({', '.join(f'{v} [{a:g}, {b:g}]' for v, a, b in zip(g.variables, lo, hi))}); "
+                "a URDF <limit> without lower/upper attributes means [0, 0]"
+            )
         space = ob.RealVectorStateSpace(self.n)
         b = ob.RealVectorBounds(self.n)
         for i in range(self.n):
@@ -318,7 +326,9 @@ def plan(
     checks0 = (validity.n_checks, validity.n_states)
     prob = _Problem(pm, group, start, validity, lvsf)
     planner = make_planner(prob.si, name, config)
-    pe = _projection(prob.space, g.variables, (gs.projection_evaluator if gs else None) or config.get("projection_evaluator"))
+    pe = _projection(
+        prob.space, g.variables, (gs.projection_evaluator if gs else None) or config.get("projection_evaluator")
+    )
     if pe is not None and hasattr(planner, "setProjectionEvaluator"):
         planner.setProjectionEvaluator(pe)
     prob.ss.setPlanner(planner)
@@ -328,7 +338,17 @@ def plan(
 
     def fail(status: str, msg: str, path=None, t_plan=0.0) -> PlanResult:
         return PlanResult(
-            False, group, name, ptype, status, msg, t_plan, path, None, g.variables, timings,
+            False,
+            group,
+            name,
+            ptype,
+            status,
+            msg,
+            t_plan,
+            path,
+            None,
+            g.variables,
+            timings,
             {"state_batches": validity.n_checks - checks0[0], "states": validity.n_states - checks0[1]},
         )
 
@@ -341,7 +361,9 @@ def plan(
     st = status.asString() if hasattr(status, "asString") else str(status)
     exact = prob.ss.haveExactSolutionPath()
     if not exact:
-        return fail(st.lower().replace(" ", "-"), f"no solution within {options.time:g} s ({st})", t_plan=timings["solve"])
+        return fail(
+            st.lower().replace(" ", "-"), f"no solution within {options.time:g} s ({st})", t_plan=timings["solve"]
+        )
     path = prob.ss.getSolutionPath()
     t1 = time.perf_counter()
     W = None

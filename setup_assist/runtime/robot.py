@@ -201,7 +201,15 @@ def resolve_group(model, srdf, name: str, _stack: tuple[str, ...] = ()) -> tuple
     except KeyError:
         return None, [Diagnostic("error", "srdf-unknown-group", f"group '{name}' is not defined in the SRDF", path)]
     if name in _stack:
-        return None, [Diagnostic("error", "srdf-group-cycle", f"group '{name}' contains itself through subgroups {' -> '.join((*_stack, name))}", path, g.line)]
+        return None, [
+            Diagnostic(
+                "error",
+                "srdf-group-cycle",
+                f"group '{name}' contains itself through subgroups {' -> '.join((*_stack, name))}",
+                path,
+                g.line,
+            )
+        ]
     joints: list[str] = []
     links: list[str] = []
     base = tip = None
@@ -218,12 +226,28 @@ def resolve_group(model, srdf, name: str, _stack: tuple[str, ...] = ()) -> tuple
             vj = {v.name for v in srdf.virtual_joints}
             if jn in vj:
                 continue  # the virtual joint is a (fixed) frame here
-            diags.append(Diagnostic("error", "srdf-unknown-joint", f"group '{name}' names joint '{jn}', which the URDF does not have", path, g.line))
+            diags.append(
+                Diagnostic(
+                    "error",
+                    "srdf-unknown-joint",
+                    f"group '{name}' names joint '{jn}', which the URDF does not have",
+                    path,
+                    g.line,
+                )
+            )
             continue
         add_joint(jn)
     for ln in g.links:
         if not model.has_link(ln):
-            diags.append(Diagnostic("error", "srdf-unknown-link", f"group '{name}' names link '{ln}', which the URDF does not have", path, g.line))
+            diags.append(
+                Diagnostic(
+                    "error",
+                    "srdf-unknown-link",
+                    f"group '{name}' names link '{ln}', which the URDF does not have",
+                    path,
+                    g.line,
+                )
+            )
             continue
         if ln not in links:
             links.append(ln)
@@ -234,7 +258,15 @@ def resolve_group(model, srdf, name: str, _stack: tuple[str, ...] = ()) -> tuple
         bad = [x for x in (b, t) if not model.has_link(x)]
         if bad:
             for x in bad:
-                diags.append(Diagnostic("error", "srdf-unknown-link", f"group '{name}' chain names link '{x}', which the URDF does not have", path, g.line))
+                diags.append(
+                    Diagnostic(
+                        "error",
+                        "srdf-unknown-link",
+                        f"group '{name}' chain names link '{x}', which the URDF does not have",
+                        path,
+                        g.line,
+                    )
+                )
             continue
         try:
             chain = model.chain(b, t)
@@ -288,11 +320,18 @@ def resolve_group(model, srdf, name: str, _stack: tuple[str, ...] = ()) -> tuple
         )
     variables = tuple(j for j in joints if j in active and j not in passive)
     if not variables:
-        diags.append(Diagnostic("warning", "group-no-variables", f"group '{name}' has no active joints to plan for", path, g.line))
+        diags.append(
+            Diagnostic(
+                "warning", "group-no-variables", f"group '{name}' has no active joints to plan for", path, g.line
+            )
+        )
     if base is None and joints:
         base = model.joint(joints[0]).parent
     if tip is None:
-        ee = next((e.parent_link for e in srdf.end_effectors if e.parent_group == name and model.has_link(e.parent_link)), None)
+        ee = next(
+            (e.parent_link for e in srdf.end_effectors if e.parent_group == name and model.has_link(e.parent_link)),
+            None,
+        )
         if ee is None and variables:
             ee = _deepest(model, links)
         tip = ee
@@ -350,7 +389,11 @@ def compute_acm(model, srdf) -> tuple[frozenset[tuple[str, str]], tuple[tuple[st
             )
         seen.setdefault(d.key, d.line)
         if d.link1 == d.link2:
-            diags.append(Diagnostic("warning", "acm-self-pair", f"disable_collisions pairs link '{d.link1}' with itself", path, d.line))
+            diags.append(
+                Diagnostic(
+                    "warning", "acm-self-pair", f"disable_collisions pairs link '{d.link1}' with itself", path, d.line
+                )
+            )
         specific[d.key] = True
     for e in srdf.enabled:
         if e.key in seen:
@@ -404,8 +447,12 @@ def _boolish(v) -> bool | None:
     return None
 
 
-def read_limits(model, doc: YamlDoc | None) -> tuple[Limits, list[Diagnostic]]:
+def read_limits(model, doc: YamlDoc | None, planned: set[str] | None = None) -> tuple[Limits, list[Diagnostic]]:
     """Limits from joint_limits.yaml over the URDF (MoveIt's ``robot_description_planning``).
+
+    ``planned``: the joints of the SRDF's groups. Missing entries and accelerations are only
+    reported for them (MSA writes only group joints; a joint in no group is never planned).
+    None: every active joint.
 
     Findings: bad types (``joint-limits-schema``), unknown joints (``joint-limits-unknown-joint``),
     non-positive limits (``velocity-limit-nonpositive``, ``acceleration-limit-nonpositive``),
@@ -423,13 +470,25 @@ def read_limits(model, doc: YamlDoc | None) -> tuple[Limits, list[Diagnostic]]:
     p = doc.path
     data = doc.data
     if not isinstance(data, dict):
-        diags.append(Diagnostic("error", "joint-limits-schema", "joint_limits.yaml must be a mapping with a 'joint_limits' key", p, 1))
+        diags.append(
+            Diagnostic(
+                "error", "joint-limits-schema", "joint_limits.yaml must be a mapping with a 'joint_limits' key", p, 1
+            )
+        )
         return Limits(names, pos, vel, acc, vs, as_), diags
     for key in ("default_velocity_scaling_factor", "default_acceleration_scaling_factor"):
         if key in data:
             v = _num(data[key])
             if v is None or not (0.0 < v <= 1.0):
-                diags.append(Diagnostic("error", "scaling-factor-range", f"{key} must be a number in (0, 1], got {data[key]!r}", p, doc.line(key)))
+                diags.append(
+                    Diagnostic(
+                        "error",
+                        "scaling-factor-range",
+                        f"{key} must be a number in (0, 1], got {data[key]!r}",
+                        p,
+                        doc.line(key),
+                    )
+                )
                 continue
             if key.startswith("default_velocity"):
                 vs = v
@@ -437,17 +496,33 @@ def read_limits(model, doc: YamlDoc | None) -> tuple[Limits, list[Diagnostic]]:
                 as_ = v
     jl = data.get("joint_limits")
     if jl is None:
-        diags.append(Diagnostic("error", "joint-limits-schema", "joint_limits.yaml has no 'joint_limits' mapping", p, 1))
+        diags.append(
+            Diagnostic("error", "joint-limits-schema", "joint_limits.yaml has no 'joint_limits' mapping", p, 1)
+        )
         jl = {}
     if not isinstance(jl, dict):
-        diags.append(Diagnostic("error", "joint-limits-schema", "'joint_limits' must be a mapping of joint name -> limits", p, doc.line("joint_limits")))
+        diags.append(
+            Diagnostic(
+                "error",
+                "joint-limits-schema",
+                "'joint_limits' must be a mapping of joint name -> limits",
+                p,
+                doc.line("joint_limits"),
+            )
+        )
         jl = {}
     mimic = {j.name for j in model.mimic_joints}
     for jn, ent in jl.items():
         ln = doc.line("joint_limits", jn)
         if not model.has_joint(jn):
             diags.append(
-                Diagnostic("error", "joint-limits-unknown-joint", f"joint_limits.yaml names joint '{jn}', which the URDF does not have", p, ln)
+                Diagnostic(
+                    "error",
+                    "joint-limits-unknown-joint",
+                    f"joint_limits.yaml names joint '{jn}', which the URDF does not have",
+                    p,
+                    ln,
+                )
             )
             continue
         if not isinstance(ent, dict):
@@ -456,11 +531,21 @@ def read_limits(model, doc: YamlDoc | None) -> tuple[Limits, list[Diagnostic]]:
         for k, v in ent.items():
             kl = doc.line("joint_limits", jn, k)
             if k.startswith("has_") and _boolish(v) is None:
-                diags.append(Diagnostic("error", "joint-limits-schema", f"{jn}.{k} must be true/false, got {v!r}", p, kl))
+                diags.append(
+                    Diagnostic("error", "joint-limits-schema", f"{jn}.{k} must be true/false, got {v!r}", p, kl)
+                )
             elif (k.startswith("max_") or k.startswith("min_")) and _num(v) is None:
                 diags.append(Diagnostic("error", "joint-limits-schema", f"{jn}.{k} must be a number, got {v!r}", p, kl))
             elif k not in _LIMIT_KEYS:
-                diags.append(Diagnostic("warning", "joint-limits-unknown-key", f"{jn}: unknown key '{k}' (known: {', '.join(sorted(_LIMIT_KEYS))})", p, kl))
+                diags.append(
+                    Diagnostic(
+                        "warning",
+                        "joint-limits-unknown-key",
+                        f"{jn}: unknown key '{k}' (known: {', '.join(sorted(_LIMIT_KEYS))})",
+                        p,
+                        kl,
+                    )
+                )
         if jn not in names:
             continue  # fixed or mimic joints: MoveIt reads them, we have no variable for them
         i = names.index(jn)
@@ -498,7 +583,11 @@ def read_limits(model, doc: YamlDoc | None) -> tuple[Limits, list[Diagnostic]]:
             lo, hi = _num(ent.get("min_position")), _num(ent.get("max_position"))
             if lo is not None and hi is not None:
                 if lo > hi:
-                    diags.append(Diagnostic("error", "joint-limits-schema", f"{jn}: min_position {lo:g} > max_position {hi:g}", p, ln))
+                    diags.append(
+                        Diagnostic(
+                            "error", "joint-limits-schema", f"{jn}: min_position {lo:g} > max_position {hi:g}", p, ln
+                        )
+                    )
                 else:
                     if lo < pos[i, 0] - 1e-9 or hi > pos[i, 1] + 1e-9:
                         diags.append(
@@ -511,7 +600,8 @@ def read_limits(model, doc: YamlDoc | None) -> tuple[Limits, list[Diagnostic]]:
                             )
                         )
                     pos[i] = (lo, hi)
-    missing_acc = [n for n in names if not np.isfinite(acc[names.index(n)])]
+    relevant = [n for n in names if planned is None or n in planned]
+    missing_acc = [n for n in relevant if not np.isfinite(acc[names.index(n)])]
     if missing_acc:
         diags.append(
             Diagnostic(
@@ -523,7 +613,7 @@ def read_limits(model, doc: YamlDoc | None) -> tuple[Limits, list[Diagnostic]]:
                 doc.line("joint_limits"),
             )
         )
-    not_listed = [n for n in names if n not in jl and n not in mimic]
+    not_listed = [n for n in relevant if n not in jl and n not in mimic]
     if not_listed and isinstance(jl, dict):
         diags.append(
             Diagnostic(
@@ -571,7 +661,9 @@ def read_kinematics(doc: YamlDoc | None) -> tuple[dict[str, KinematicsSettings],
     if isinstance(data, dict) and "/**" in data:  # ROS 2 parameter-file style
         data = (data.get("/**") or {}).get("ros__parameters", {}).get("robot_description_kinematics", data)
     if not isinstance(data, dict):
-        diags.append(Diagnostic("error", "kinematics-schema", "kinematics.yaml must map group name -> solver settings", p, 1))
+        diags.append(
+            Diagnostic("error", "kinematics-schema", "kinematics.yaml must map group name -> solver settings", p, 1)
+        )
         return out, diags
     for g, ent in data.items():
         ln = doc.line(g)
@@ -580,7 +672,11 @@ def read_kinematics(doc: YamlDoc | None) -> tuple[dict[str, KinematicsSettings],
             continue
         solver = ent.get("kinematics_solver")
         if not isinstance(solver, str) or not solver:
-            diags.append(Diagnostic("error", "kinematics-schema", f"group '{g}': 'kinematics_solver' (a plugin name) is required", p, ln))
+            diags.append(
+                Diagnostic(
+                    "error", "kinematics-schema", f"group '{g}': 'kinematics_solver' (a plugin name) is required", p, ln
+                )
+            )
             continue
         vals = {}
         for key, kind in (
@@ -590,9 +686,19 @@ def read_kinematics(doc: YamlDoc | None) -> tuple[dict[str, KinematicsSettings],
         ):
             if key in ent:
                 v = ent[key]
-                ok = (isinstance(v, (int, float)) and not isinstance(v, bool)) and (kind is float or float(v).is_integer())
+                ok = (isinstance(v, (int, float)) and not isinstance(v, bool)) and (
+                    kind is float or float(v).is_integer()
+                )
                 if not ok or v <= 0:
-                    diags.append(Diagnostic("error", "kinematics-schema", f"group '{g}': {key} must be a positive number, got {v!r}", p, doc.line(g, key)))
+                    diags.append(
+                        Diagnostic(
+                            "error",
+                            "kinematics-schema",
+                            f"group '{g}': {key} must be a positive number, got {v!r}",
+                            p,
+                            doc.line(g, key),
+                        )
+                    )
                     continue
                 vals[key] = kind(v)
         out[g] = KinematicsSettings(
@@ -607,30 +713,110 @@ def read_kinematics(doc: YamlDoc | None) -> tuple[dict[str, KinematicsSettings],
 #: ``moveit_configs_utils/default_configs/ompl_defaults.yaml``: merged when a package's
 #: ompl_planning.yaml has no ``planner_configs``.
 OMPL_DEFAULTS: dict[str, dict] = {
-    "AnytimePathShortening": {"type": "geometric::AnytimePathShortening", "shortcut": 1, "hybridize": 1, "max_hybrid_paths": 24, "num_planners": 4, "planners": ""},
+    "AnytimePathShortening": {
+        "type": "geometric::AnytimePathShortening",
+        "shortcut": 1,
+        "hybridize": 1,
+        "max_hybrid_paths": 24,
+        "num_planners": 4,
+        "planners": "",
+    },
     "SBL": {"type": "geometric::SBL", "range": 0.0},
     "EST": {"type": "geometric::EST", "range": 0.0, "goal_bias": 0.05},
     "LBKPIECE": {"type": "geometric::LBKPIECE", "range": 0.0, "border_fraction": 0.9, "min_valid_path_fraction": 0.5},
-    "BKPIECE": {"type": "geometric::BKPIECE", "range": 0.0, "border_fraction": 0.9, "failed_expansion_score_factor": 0.5, "min_valid_path_fraction": 0.5},
-    "KPIECE": {"type": "geometric::KPIECE", "range": 0.0, "goal_bias": 0.05, "border_fraction": 0.9, "failed_expansion_score_factor": 0.5, "min_valid_path_fraction": 0.5},
+    "BKPIECE": {
+        "type": "geometric::BKPIECE",
+        "range": 0.0,
+        "border_fraction": 0.9,
+        "failed_expansion_score_factor": 0.5,
+        "min_valid_path_fraction": 0.5,
+    },
+    "KPIECE": {
+        "type": "geometric::KPIECE",
+        "range": 0.0,
+        "goal_bias": 0.05,
+        "border_fraction": 0.9,
+        "failed_expansion_score_factor": 0.5,
+        "min_valid_path_fraction": 0.5,
+    },
     "RRT": {"type": "geometric::RRT", "range": 0.0, "goal_bias": 0.05},
     "RRTConnect": {"type": "geometric::RRTConnect", "range": 0.0},
     "RRTstar": {"type": "geometric::RRTstar", "range": 0.0, "goal_bias": 0.05, "delay_collision_checking": 1},
-    "TRRT": {"type": "geometric::TRRT", "range": 0.0, "goal_bias": 0.05, "max_states_failed": 10, "temp_change_factor": 2.0, "min_temperature": 10e-10, "init_temperature": 10e-6, "frountier_threshold": 0.0, "frountierNodeRatio": 0.1, "k_constant": 0.0},
+    "TRRT": {
+        "type": "geometric::TRRT",
+        "range": 0.0,
+        "goal_bias": 0.05,
+        "max_states_failed": 10,
+        "temp_change_factor": 2.0,
+        "min_temperature": 10e-10,
+        "init_temperature": 10e-6,
+        "frountier_threshold": 0.0,
+        "frountierNodeRatio": 0.1,
+        "k_constant": 0.0,
+    },
     "PRM": {"type": "geometric::PRM", "max_nearest_neighbors": 10},
     "PRMstar": {"type": "geometric::PRMstar"},
-    "FMT": {"type": "geometric::FMT", "num_samples": 1000, "radius_multiplier": 1.1, "nearest_k": 1, "cache_cc": 1, "heuristics": 0, "extended_fmt": 1},
-    "BFMT": {"type": "geometric::BFMT", "num_samples": 1000, "radius_multiplier": 1.0, "nearest_k": 1, "balanced": 0, "optimality": 1, "heuristics": 1, "cache_cc": 1, "extended_fmt": 1},
+    "FMT": {
+        "type": "geometric::FMT",
+        "num_samples": 1000,
+        "radius_multiplier": 1.1,
+        "nearest_k": 1,
+        "cache_cc": 1,
+        "heuristics": 0,
+        "extended_fmt": 1,
+    },
+    "BFMT": {
+        "type": "geometric::BFMT",
+        "num_samples": 1000,
+        "radius_multiplier": 1.0,
+        "nearest_k": 1,
+        "balanced": 0,
+        "optimality": 1,
+        "heuristics": 1,
+        "cache_cc": 1,
+        "extended_fmt": 1,
+    },
     "PDST": {"type": "geometric::PDST"},
-    "STRIDE": {"type": "geometric::STRIDE", "range": 0.0, "goal_bias": 0.05, "use_projected_distance": 0, "degree": 16, "max_degree": 18, "min_degree": 12, "max_pts_per_leaf": 6, "estimated_dimension": 0.0, "min_valid_path_fraction": 0.2},
-    "BiTRRT": {"type": "geometric::BiTRRT", "range": 0.0, "temp_change_factor": 0.1, "init_temperature": 100, "frountier_threshold": 0.0, "frountier_node_ratio": 0.1, "cost_threshold": 1e300},
+    "STRIDE": {
+        "type": "geometric::STRIDE",
+        "range": 0.0,
+        "goal_bias": 0.05,
+        "use_projected_distance": 0,
+        "degree": 16,
+        "max_degree": 18,
+        "min_degree": 12,
+        "max_pts_per_leaf": 6,
+        "estimated_dimension": 0.0,
+        "min_valid_path_fraction": 0.2,
+    },
+    "BiTRRT": {
+        "type": "geometric::BiTRRT",
+        "range": 0.0,
+        "temp_change_factor": 0.1,
+        "init_temperature": 100,
+        "frountier_threshold": 0.0,
+        "frountier_node_ratio": 0.1,
+        "cost_threshold": 1e300,
+    },
     "LBTRRT": {"type": "geometric::LBTRRT", "range": 0.0, "goal_bias": 0.05, "epsilon": 0.4},
     "BiEST": {"type": "geometric::BiEST", "range": 0.0},
     "ProjEST": {"type": "geometric::ProjEST", "range": 0.0, "goal_bias": 0.05},
     "LazyPRM": {"type": "geometric::LazyPRM", "range": 0.0},
     "LazyPRMstar": {"type": "geometric::LazyPRMstar"},
-    "SPARS": {"type": "geometric::SPARS", "stretch_factor": 3.0, "sparse_delta_fraction": 0.25, "dense_delta_fraction": 0.001, "max_failures": 1000},
-    "SPARStwo": {"type": "geometric::SPARStwo", "stretch_factor": 3.0, "sparse_delta_fraction": 0.25, "dense_delta_fraction": 0.001, "max_failures": 5000},
+    "SPARS": {
+        "type": "geometric::SPARS",
+        "stretch_factor": 3.0,
+        "sparse_delta_fraction": 0.25,
+        "dense_delta_fraction": 0.001,
+        "max_failures": 1000,
+    },
+    "SPARStwo": {
+        "type": "geometric::SPARStwo",
+        "stretch_factor": 3.0,
+        "sparse_delta_fraction": 0.25,
+        "dense_delta_fraction": 0.001,
+        "max_failures": 5000,
+    },
 }
 
 #: Keys of ompl_planning.yaml that are pipeline settings, not groups.
@@ -657,7 +843,9 @@ GROUP_KEYS = {
 }
 
 
-def read_ompl(doc: YamlDoc | None, group_names: tuple[str, ...]) -> tuple[dict[str, dict], dict[str, GroupPlannerSettings], list[Diagnostic]]:
+def read_ompl(
+    doc: YamlDoc | None, group_names: tuple[str, ...]
+) -> tuple[dict[str, dict], dict[str, GroupPlannerSettings], list[Diagnostic]]:
     """Planner configs and per-group settings from ompl_planning.yaml (defaults when absent)."""
     diags: list[Diagnostic] = []
     groups: dict[str, GroupPlannerSettings] = {g: GroupPlannerSettings() for g in group_names}
@@ -672,14 +860,30 @@ def read_ompl(doc: YamlDoc | None, group_names: tuple[str, ...]) -> tuple[dict[s
     if pcs is None:
         configs = dict(OMPL_DEFAULTS)
     elif not isinstance(pcs, dict):
-        diags.append(Diagnostic("error", "ompl-schema", "'planner_configs' must map config name -> {type: geometric::NAME, ...}", p, doc.line("planner_configs")))
+        diags.append(
+            Diagnostic(
+                "error",
+                "ompl-schema",
+                "'planner_configs' must map config name -> {type: geometric::NAME, ...}",
+                p,
+                doc.line("planner_configs"),
+            )
+        )
         configs = dict(OMPL_DEFAULTS)
     else:
         configs = {}
         for name, ent in pcs.items():
             ln = doc.line("planner_configs", name)
             if not isinstance(ent, dict) or not isinstance(ent.get("type"), str):
-                diags.append(Diagnostic("error", "ompl-schema", f"planner config '{name}' needs a string 'type' (geometric::NAME)", p, ln))
+                diags.append(
+                    Diagnostic(
+                        "error",
+                        "ompl-schema",
+                        f"planner config '{name}' needs a string 'type' (geometric::NAME)",
+                        p,
+                        ln,
+                    )
+                )
                 continue
             configs[str(name)] = dict(ent)
     for g in group_names:
@@ -692,11 +896,27 @@ def read_ompl(doc: YamlDoc | None, group_names: tuple[str, ...]) -> tuple[dict[s
             continue
         dpc = ent.get("default_planner_config")
         if dpc is not None and not isinstance(dpc, str):
-            diags.append(Diagnostic("error", "ompl-schema", f"{g}.default_planner_config must be a string", p, doc.line(g, "default_planner_config")))
+            diags.append(
+                Diagnostic(
+                    "error",
+                    "ompl-schema",
+                    f"{g}.default_planner_config must be a string",
+                    p,
+                    doc.line(g, "default_planner_config"),
+                )
+            )
             dpc = None
         lst = ent.get("planner_configs", [])
         if not isinstance(lst, list) or not all(isinstance(x, str) for x in lst):
-            diags.append(Diagnostic("error", "ompl-schema", f"{g}.planner_configs must be a list of config names", p, doc.line(g, "planner_configs")))
+            diags.append(
+                Diagnostic(
+                    "error",
+                    "ompl-schema",
+                    f"{g}.planner_configs must be a list of config names",
+                    p,
+                    doc.line(g, "planner_configs"),
+                )
+            )
             lst = []
         lvsf = ent.get("longest_valid_segment_fraction", DEFAULT_LVSF)
         if _num(lvsf) is None or not (0.0 < float(lvsf) < 1.0):
@@ -712,17 +932,43 @@ def read_ompl(doc: YamlDoc | None, group_names: tuple[str, ...]) -> tuple[dict[s
             lvsf = DEFAULT_LVSF
         pe = ent.get("projection_evaluator")
         if pe is not None and not isinstance(pe, str):
-            diags.append(Diagnostic("error", "ompl-schema", f"{g}.projection_evaluator must be a string such as joints(j1,j2)", p, doc.line(g, "projection_evaluator")))
+            diags.append(
+                Diagnostic(
+                    "error",
+                    "ompl-schema",
+                    f"{g}.projection_evaluator must be a string such as joints(j1,j2)",
+                    p,
+                    doc.line(g, "projection_evaluator"),
+                )
+            )
             pe = None
         for k in ent:
             if k not in GROUP_KEYS:
-                diags.append(Diagnostic("warning", "ompl-unknown-key", f"{g}: unknown key '{k}' (known: {', '.join(sorted(GROUP_KEYS))})", p, doc.line(g, k)))
+                diags.append(
+                    Diagnostic(
+                        "warning",
+                        "ompl-unknown-key",
+                        f"{g}: unknown key '{k}' (known: {', '.join(sorted(GROUP_KEYS))})",
+                        p,
+                        doc.line(g, k),
+                    )
+                )
         groups[g] = GroupPlannerSettings(
             default_planner_config=dpc,
             planner_configs=tuple(lst),
             projection_evaluator=pe,
             longest_valid_segment_fraction=float(lvsf),
-            extra={k: v for k, v in ent.items() if k not in ("default_planner_config", "planner_configs", "projection_evaluator", "longest_valid_segment_fraction")},
+            extra={
+                k: v
+                for k, v in ent.items()
+                if k
+                not in (
+                    "default_planner_config",
+                    "planner_configs",
+                    "projection_evaluator",
+                    "longest_valid_segment_fraction",
+                )
+            },
         )
     return configs, groups, diags
 
@@ -731,7 +977,9 @@ def read_ompl(doc: YamlDoc | None, group_names: tuple[str, ...]) -> tuple[dict[s
 # loading
 
 
-def load_planning_model(pkg_dir: str | Path, options: PackageOptions | None = None, *, load_meshes: bool = True) -> PlanningModel:
+def load_planning_model(
+    pkg_dir: str | Path, options: PackageOptions | None = None, *, load_meshes: bool = True
+) -> PlanningModel:
     """Load a MoveIt config package for planning.
 
     Raises:
@@ -777,7 +1025,8 @@ def build_planning_model(layout: PackageLayout, *, model=None, srdf=None, load_m
             groups[g.name] = info
     allowed, enabled, d = compute_acm(model, srdf)
     diags += d
-    limits, d = read_limits(model, layout.yaml.get("joint_limits"))
+    planned = {j for info in groups.values() for j in info.joints}
+    limits, d = read_limits(model, layout.yaml.get("joint_limits"), planned)
     diags += d
     kin, d = read_kinematics(layout.yaml.get("kinematics"))
     diags += d

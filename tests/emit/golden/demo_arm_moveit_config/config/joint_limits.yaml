@@ -10,9 +10,9 @@ default_acceleration_scaling_factor: 0.1
 # Joint limits can be turned off with [has_velocity_limits, has_acceleration_limits]
 #
 # A URDF has no acceleration limits, and MoveIt's time parameterization needs them. Joints marked
-# "default" use max_acceleration = max_velocity / 1.0 s (full speed after 1.0 s;
-# 1.0 where the URDF has no velocity limit). That is a conservative guess, not your
-# robot's real limit: put the data sheet values here, or in the spec (joint_limits.max_acceleration).
+# "default" use max_acceleration = max_velocity / 1.0 s (full speed after 1.0 s).
+# That is a conservative guess, not your robot's real limit: put the data sheet values here,
+# or in the spec (joint_limits.max_acceleration).
 joint_limits:
   finger_left_joint:
     has_velocity_limits: true
