@@ -76,6 +76,12 @@ class ModelLoadError(SetupAssistError):
         return base
 
 
+class InputNotFoundError(ModelLoadError):
+    """An input file does not exist, is a directory or cannot be read (a usage problem: exit 2)."""
+
+    exit_code = 2
+
+
 class XacroError(ModelLoadError):
     """xacro failed to expand the description (undefined property, missing arg, ...)."""
 

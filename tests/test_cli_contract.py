@@ -72,3 +72,12 @@ def test_cli_reference_lists_every_option():
         for action in parser._actions:
             for opt in action.option_strings:
                 assert opt in section, f"{name} {opt} missing from docs/cli.md: run scripts/gen_cli_docs.py"
+
+
+@pytest.mark.parametrize("argv", [["inspect"], ["collisions"], ["generate", "-o", "OUT"], ["decompose", "-o", "OUT"]])
+def test_missing_robot_file_is_exit_2(tmp_path, capsys, argv):
+    missing = str(tmp_path / "nope.urdf")
+    argv = [a.replace("OUT", str(tmp_path / "out")) for a in argv]
+    rc = main([argv[0], missing, *argv[1:]])
+    err = capsys.readouterr().err
+    assert rc == 2 and "does not exist" in err and missing in err

@@ -122,8 +122,11 @@ def _summary(res, out) -> None:
         "removed": "removed (no longer generated)",
         "stale": "kept (edited, no longer generated)",
     }
+    hand_added = bool(res.semantics.kept) or bool(getattr(acm, "kept_user", 0))
     for a in w.actions:
-        if a.action == "kept":
+        if a.action == "merged" and not hand_added:
+            out.write(f"  updated {a.path}\n")
+        elif a.action == "kept":
             out.write(f"  kept {a.path}: you edited it; the new version is in {a.new_path} (--force to overwrite)\n")
         elif a.action in labels:
             out.write(f"  {labels[a.action]} {a.path}\n")

@@ -10,7 +10,7 @@ from setup_assist.commands._common import emit_json
 NAME = "plan"
 HELP = "plan a collision-free, time-parameterized motion with a MoveIt config package (OMPL, no ROS)"
 EXAMPLES = """\
-  setup-assist plan demo_arm_moveit_config --group arm --start home --goal-joints joint_1=1.0,joint_2=0.3
+  setup-assist plan out/demo_arm_moveit_config --package-path robots --group arm --start home --goal-joints joint_1=1.0,joint_2=0.3
   setup-assist plan panda_moveit_config --group arm --start ready --goal extended --planner RRTConnect --json plan.json
   setup-assist plan panda_moveit_config --group arm --start ready --goal-pose 0.4,0.2,0.5,1,0,0,0 --scene table.scene
   setup-assist plan panda_moveit_config --group arm --start ready --goal-pose 0.3,0,0.5,1,0,0,0 --cartesian --eef-step 0.005

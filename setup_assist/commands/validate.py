@@ -10,7 +10,7 @@ from setup_assist.commands._common import emit_json
 NAME = "validate"
 HELP = "check a MoveIt config package (files, names, limits, controllers, poses) and plan with it; JSON/JUnit for CI"
 EXAMPLES = """\
-  setup-assist validate out/demo_arm_moveit_config
+  setup-assist validate out/demo_arm_moveit_config --package-path robots   # after ./dev demo
   setup-assist validate panda_moveit_config --package-path /path/to/share --junit validate.xml --json validate.json
   setup-assist validate PKG --strict --queries 20 --seed 1
   setup-assist validate PKG --no-dynamic            # static checks only (seconds)

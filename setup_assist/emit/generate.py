@@ -394,7 +394,7 @@ def _package_diagnostics(model: RobotModel, inputs: PackageInputs) -> list[Diagn
         out.append(
             Diagnostic(
                 "warning",
-                "mesh-relative-uri",
+                "mesh-uri-relative",
                 f"mesh URIs relative to the URDF file ({', '.join(rel[:4])}{' ...' if len(rel) > 4 else ''}) do not resolve once the "
                 "description is a robot_description string in ROS; use package://<package>/... URIs",
             )

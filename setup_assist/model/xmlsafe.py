@@ -6,7 +6,7 @@ from pathlib import Path
 
 from lxml import etree
 
-from setup_assist.errors import ModelLoadError
+from setup_assist.errors import InputNotFoundError, ModelLoadError
 
 _MAX_BYTES = 512 * 1024 * 1024
 
@@ -25,13 +25,13 @@ def _parser() -> etree.XMLParser:
 def read_text_file(path: Path, what: str = "robot description") -> bytes:
     """Read ``path`` as bytes, refusing missing, empty and binary files with clear errors."""
     if not path.exists():
-        raise ModelLoadError(f"{what} file does not exist", path=path)
+        raise InputNotFoundError(f"{what} file does not exist", path=path)
     if path.is_dir():
-        raise ModelLoadError(f"{what} path is a directory, expected a file", path=path)
+        raise InputNotFoundError(f"{what} path is a directory, expected a file", path=path)
     try:
         data = path.read_bytes()
     except OSError as e:
-        raise ModelLoadError(f"cannot read {what}: {e.strerror}", path=path) from e
+        raise InputNotFoundError(f"cannot read {what}: {e.strerror}", path=path) from e
     check_xml_bytes(data, path, what)
     return data
 

@@ -181,7 +181,7 @@ def _projection(space, variables: tuple[str, ...], spec: str | None):
 # planning
 
 
-def _check_endpoint(pm: PlanningModel, validity: StateValidity, q: np.ndarray, what: str) -> None:
+def check_endpoint(pm: PlanningModel, validity: StateValidity, q: np.ndarray, what: str) -> None:
     if bool(validity.valid(q[None])[0]):
         return
     why = validity.explain(q)
@@ -319,8 +319,8 @@ def plan(
     start = np.asarray(start, dtype=float)
     goal_full = start.copy()
     goal_full[g.indices] = np.asarray(goal, dtype=float)[g.indices]
-    _check_endpoint(pm, validity, start, "start")
-    _check_endpoint(pm, validity, goal_full, "goal")
+    check_endpoint(pm, validity, start, "start")
+    check_endpoint(pm, validity, goal_full, "goal")
     ou.setLogLevel(ou.LogLevel.LOG_WARN if log.isEnabledFor(logging.DEBUG) else ou.LogLevel.LOG_ERROR)
     _seed_ompl(options.seed)
     checks0 = (validity.n_checks, validity.n_states)

@@ -15,7 +15,7 @@ import numpy as np
 from setup_assist.errors import PlanningError, UsageError
 from setup_assist.runtime.cartesian import CartesianResult, cartesian_path
 from setup_assist.runtime.ik import IKOptions, pose_from_xyzq, solve_ik
-from setup_assist.runtime.planner import PlanOptions, PlanResult, plan
+from setup_assist.runtime.planner import PlanOptions, PlanResult, check_endpoint, plan
 
 
 def parse_joint_values(text: str, flag: str = "--start-joints") -> dict[str, float]:
@@ -62,7 +62,9 @@ def state_from(pm, group: str, spec: str | dict | None, base: np.ndarray) -> np.
     names = pm.model.active_joint_names
     for j, v in spec.items():
         if j not in names:
-            raise PlanningError(f"unknown joint '{j}'; joints of group '{group}': {', '.join(pm.group(group).variables)}")
+            raise PlanningError(
+                f"unknown joint '{j}'; joints of group '{group}': {', '.join(pm.group(group).variables)}"
+            )
         q[names.index(j)] = v
     return pm.wrap_continuous(q)
 
@@ -104,6 +106,8 @@ def run_request(pm, req: PlanRequest, validity, options: PlanOptions | None = No
     start = state_from(pm, req.group, req.start, base)
     if (req.goal is None) == (req.goal_pose is None):
         raise PlanningError("give exactly one goal: a named pose / joint values, or a tip pose")
+    # refuse an invalid start before any IK search (a start inside an obstacle says so at once)
+    check_endpoint(pm, validity, start, "start")
     if req.cartesian:
         if req.goal_pose is None:
             raise PlanningError("a Cartesian path needs a goal pose (--goal-pose)")

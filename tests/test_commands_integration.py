@@ -1,4 +1,4 @@
-"""``--report`` on generate and audit writes the HTML report with the robot's matrix."""
+"""Commands working together: --report on generate/audit/collisions, plan refusals, generate + validate."""
 
 from __future__ import annotations
 
@@ -59,3 +59,17 @@ def test_collisions_report_and_reasonless_notice(tmp_path, erd, capsys):
     err = capsys.readouterr().err
     assert "srdf-no-reason" in err and f"{r.srdf}:" in err
     assert _cells(rep) == 8 * 7 // 2  # ur5 has 8 links with collision geometry
+
+
+def test_plan_refuses_a_start_inside_an_obstacle_before_ik(tmp_path, demo_xacro, capsys):
+    pkg = tmp_path / "pkg"
+    assert main(["generate", str(demo_xacro), "-o", str(pkg), "--samples", "1000", "-q"]) == 0
+    scene = tmp_path / "scene.yaml"
+    scene.write_text("- name: crate\n  type: box\n  size: [0.5, 0.5, 0.5]\n  pose: [0, 0, 0.3, 0, 0, 0, 1]\n")
+    capsys.readouterr()
+    rc = main(
+        ["plan", str(pkg), "--package-path", str(demo_xacro.parents[2]), "--group", "arm",
+         "--goal-pose", "0.4,0.0,0.5,0,0,0,1", "--scene", str(scene), "-q"]
+    )  # fmt: skip
+    err = capsys.readouterr().err
+    assert rc == 1 and "start state is inside world object(s) 'crate'" in err
