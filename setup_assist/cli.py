@@ -101,21 +101,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_INTERNAL
 
 
-def _silence_exit_noise() -> None:
-    """Hide nanobind's leak report that the ompl bindings print at interpreter exit."""
-    if "ompl" in sys.modules:
-        import os
-
-        sys.stdout.flush()
-        sys.stderr.flush()
-        os.dup2(os.open(os.devnull, os.O_WRONLY), 2)
-
-
 def entrypoint() -> None:
     """Console-script entry point."""
-    code = main()
-    _silence_exit_noise()
-    sys.exit(code)
+    sys.exit(main())
 
 
 if __name__ == "__main__":

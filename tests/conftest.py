@@ -66,24 +66,3 @@ def erd_model(erd):
     return get
 
 
-
-def _silence_nanobind_leak_report() -> None:
-    import os
-    import sys
-
-    if "ompl" in sys.modules:
-        sys.stdout.flush()
-        sys.stderr.flush()
-        os.dup2(os.open(os.devnull, os.O_WRONLY), 2)
-
-
-def pytest_unconfigure(config):
-    """Silence nanobind's leak report, printed by the ompl bindings at interpreter exit.
-
-    It is harmless (reference cycles through OMPL objects at shutdown) but would bury pytest's
-    summary line at the end of CI logs. atexit runs after pytest has printed everything and
-    restored its captured file descriptors, and before the bindings are finalised.
-    """
-    import atexit
-
-    atexit.register(_silence_nanobind_leak_report)

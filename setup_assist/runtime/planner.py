@@ -222,7 +222,9 @@ class _Problem:
         self.space = space
         self.ss = og.SimpleSetup(space)
         self.si = self.ss.getSpaceInformation()
-        self.ss.setStateValidityChecker(self._state_valid)
+        # OMPL (C++) holds these callbacks: they reach this object only through a weak reference,
+        # so no reference cycle runs through C++ and everything is freed when planning ends
+        self.ss.setStateValidityChecker(_weak_call(self, "_state_valid"))
         self.seg = lvsf * space.getMaximumExtent()
         self._mv = _make_motion_validator(self.si, self)
         self.si.setMotionValidator(self._mv)
@@ -255,8 +257,23 @@ class _Problem:
         return s
 
 
+def _weak_call(obj, method: str):
+    """A callable running ``obj.<method>(...)`` that does not keep ``obj`` alive."""
+    import weakref
+
+    ref = weakref.ref(obj)
+
+    def call(*args):
+        target = ref()
+        return False if target is None else getattr(target, method)(*args)
+
+    return call
+
+
 def _make_motion_validator(si, problem: _Problem):
     import ompl.base as ob
+
+    motion_valid = _weak_call(problem, "motion_valid")
 
     class _BatchMotionValidator(ob.MotionValidator):
         """All states of a motion checked in one batch (OMPL's DiscreteMotionValidator spacing)."""
@@ -265,7 +282,7 @@ def _make_motion_validator(si, problem: _Problem):
             super().__init__(si_)
 
         def checkMotion(self, s1, s2, *rest):  # noqa: N802 - OMPL's name
-            return problem.motion_valid(s1, s2)
+            return motion_valid(s1, s2)
 
     return _BatchMotionValidator(si)
 
