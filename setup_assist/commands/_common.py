@@ -104,12 +104,23 @@ def write_report_from_args(args: argparse.Namespace, model, **inputs: Any) -> No
         print(f"wrote {args.report} ({size / 1024:.0f} KiB)", file=sys.stderr)
 
 
+def check_geometry_arguments(args: argparse.Namespace) -> None:
+    """Refuse ``--decomposition-dir`` without ``--geometry decomposed`` (call before loading)."""
+    if getattr(args, "decomposition_dir", None) and args.geometry != "decomposed":
+        from setup_assist.errors import UsageError
+
+        raise UsageError("--decomposition-dir is only used with --geometry decomposed")
+
+
 def decomposition_from_args(args: argparse.Namespace, model):
-    """Convex pieces for ``--geometry decomposed``.
+    """Convex pieces for ``--geometry decomposed`` (None for the other geometry modes).
 
     From ``--decomposition-dir`` (a ``setup-assist decompose`` output) when given, else computed
     now through the decomposition cache (a second run does no decomposition).
     """
+    check_geometry_arguments(args)
+    if args.geometry != "decomposed":
+        return None
     directory = getattr(args, "decomposition_dir", None)
     if directory:
         from setup_assist.geometry import load_decomposition

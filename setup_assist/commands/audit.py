@@ -9,6 +9,7 @@ from setup_assist.commands._common import (
     add_geometry_arguments,
     add_model_arguments,
     add_report_argument,
+    check_geometry_arguments,
     decomposition_from_args,
     emit_json,
     load_robot_from_args,
@@ -107,6 +108,7 @@ def run(args: argparse.Namespace) -> int:
 
     if args.jobs is not None and args.jobs < 1:
         raise UsageError(f"--jobs must be >= 1, got {args.jobs}")
+    check_geometry_arguments(args)
     if not 0.0 < args.min_collision_fraction <= 1.0:
         raise UsageError(f"--min-collision-fraction must be in (0, 1], got {args.min_collision_fraction}")
     try:
@@ -120,13 +122,11 @@ def run(args: argparse.Namespace) -> int:
         srdf = parse_srdf(path, text=text)
     except SrdfError as e:
         raise AuditInputError(e.message, path=e.path, line=e.line) from e
-    decomposition = None
-    if args.decomposition_dir or args.geometry == "decomposed":
-        try:
-            decomposition = decomposition_from_args(args, model)
-        except SetupAssistError as e:
-            e.exit_code = 2  # unreadable input; 1 is reserved for "unsafe"
-            raise
+    try:
+        decomposition = decomposition_from_args(args, model)
+    except SetupAssistError as e:
+        e.exit_code = 2  # unreadable input; 1 is reserved for "unsafe"
+        raise
     options = AuditOptions(
         samples=args.samples,
         seed=args.seed,

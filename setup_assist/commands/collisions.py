@@ -9,6 +9,7 @@ from setup_assist.commands._common import (
     add_geometry_arguments,
     add_model_arguments,
     add_report_argument,
+    check_geometry_arguments,
     decomposition_from_args,
     emit_json,
     load_robot_from_args,
@@ -94,18 +95,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """Compute, then print / write; exit 0 on success."""
     from setup_assist.collision import CollisionOptions, compute_collision_matrix
-    from setup_assist.errors import UsageError
     from setup_assist.progress import progress_bar
 
-    if args.decomposition_dir and args.geometry != "decomposed":
-        raise UsageError("--decomposition-dir is only used with --geometry decomposed")
+    check_geometry_arguments(args)
     model = load_robot_from_args(args)
     srdf_text, srdf_diags = None, []
     if args.srdf:
         srdf_text, srdf_diags = check_srdf(args.srdf, model)
-    decomposition = None
-    if args.geometry == "decomposed":
-        decomposition = decomposition_from_args(args, model)
+    decomposition = decomposition_from_args(args, model)
     opts = CollisionOptions(
         samples=args.samples,
         seed=args.seed,

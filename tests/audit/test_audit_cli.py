@@ -126,6 +126,7 @@ def test_usage_errors_exit_2(panda, tmp_path, capsys, audit_data):
     assert ex.value.code == 2
     missing = str(tmp_path / "no_decomposition")
     assert main(["audit", *args, str(r.srdf), "--geometry", "decomposed", "--decomposition-dir", missing]) == 2
+    assert main(["audit", *args, str(r.srdf), "--decomposition-dir", missing]) == 2  # needs --geometry decomposed
     assert main(["audit", str(tmp_path / "none.urdf"), str(r.srdf)]) == 2  # unreadable robot
     empty = tmp_path / "pkg"
     empty.mkdir()
