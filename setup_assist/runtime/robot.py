@@ -549,36 +549,39 @@ def read_limits(model, doc: YamlDoc | None, planned: set[str] | None = None) -> 
         if jn not in names:
             continue  # fixed or mimic joints: MoveIt reads them, we have no variable for them
         i = names.index(jn)
-        if _boolish(ent.get("has_velocity_limits")):
-            v = _num(ent.get("max_velocity"))
-            if v is not None:
-                if v <= 0:
-                    diags.append(
-                        Diagnostic(
-                            "error",
-                            "velocity-limit-nonpositive",
-                            f"{jn}: max_velocity is {v:g}; it must be > 0 (time parameterization divides by it)",
-                            p,
-                            doc.line("joint_limits", jn, "max_velocity"),
-                        )
+        for flag, key, code, out, why in (
+            (
+                "has_velocity_limits",
+                "max_velocity",
+                "velocity-limit-nonpositive",
+                vel,
+                "time parameterization divides by it",
+            ),
+            (
+                "has_acceleration_limits",
+                "max_acceleration",
+                "acceleration-limit-nonpositive",
+                acc,
+                "has_acceleration_limits is true",
+            ),
+        ):
+            if not _boolish(ent.get(flag)):
+                continue
+            x = _num(ent.get(key))
+            if x is None:
+                continue
+            if x <= 0:
+                diags.append(
+                    Diagnostic(
+                        "error",
+                        code,
+                        f"{jn}: {key} is {x:g}; it must be > 0 ({why})",
+                        p,
+                        doc.line("joint_limits", jn, key),
                     )
-                else:
-                    vel[i] = v
-        if _boolish(ent.get("has_acceleration_limits")):
-            a = _num(ent.get("max_acceleration"))
-            if a is not None:
-                if a <= 0:
-                    diags.append(
-                        Diagnostic(
-                            "error",
-                            "acceleration-limit-nonpositive",
-                            f"{jn}: max_acceleration is {a:g} with has_acceleration_limits true; it must be > 0",
-                            p,
-                            doc.line("joint_limits", jn, "max_acceleration"),
-                        )
-                    )
-                else:
-                    acc[i] = a
+                )
+            else:
+                out[i] = x
         if _boolish(ent.get("has_position_limits")):
             lo, hi = _num(ent.get("min_position")), _num(ent.get("max_position"))
             if lo is not None and hi is not None:
