@@ -236,6 +236,12 @@ class PairSearcher:
         best = max(v for v in inside if v <= s / 2.0) if s <= 0.128 else inside[-1]
         return np.clip(x_hit + best * d, lo, hi)
 
+    def _targeted_witness(self, k, q, evals: int, exhausted: bool) -> _Outcome:
+        """Outcome for a configuration ``q`` the targeted search found colliding on the mesh geometry."""
+        return _Outcome(
+            witness=tuple(q), contact=self.contact(k, q), found_by="targeted", evaluations=evals, exhausted=exhausted
+        )
+
     def refine_on_mesh(
         self, k: int, q_start: np.ndarray, rng, deadline
     ) -> tuple[np.ndarray | None, float, np.ndarray, int, bool]:
@@ -282,13 +288,7 @@ class PairSearcher:
                 if same and self.collides_mesh(k, q):
                     q = self.full(k, self.push_in(k, res.x, res.x_before_hit))
                 if self.collides_mesh(k, q):
-                    return _Outcome(
-                        witness=tuple(q),
-                        contact=self.contact(k, q),
-                        found_by="targeted",
-                        evaluations=evals,
-                        exhausted=exhausted,
-                    )
+                    return self._targeted_witness(k, q, evals, exhausted)
                 if same:  # distance says touching but the collision query disagrees (at the tolerance)
                     return _Outcome(
                         min_distance=max(res.value, 0.0), closest=tuple(q), evaluations=evals, exhausted=exhausted
@@ -302,13 +302,7 @@ class PairSearcher:
                 evals += n
                 exhausted |= ex
                 if wq is not None:
-                    return _Outcome(
-                        witness=tuple(wq),
-                        contact=self.contact(k, wq),
-                        found_by="targeted",
-                        evaluations=evals,
-                        exhausted=exhausted,
-                    )
+                    return self._targeted_witness(k, wq, evals, exhausted)
                 return _Outcome(min_distance=v, closest=tuple(bq), evaluations=evals, exhausted=exhausted)
         # a witness on the search geometry that the mesh geometry does not confirm
         hull_contact = self.search_contact(k, hull_q)
@@ -316,13 +310,7 @@ class PairSearcher:
         evals += n
         exhausted |= ex
         if wq is not None:
-            return _Outcome(
-                witness=tuple(wq),
-                contact=self.contact(k, wq),
-                found_by="targeted",
-                evaluations=evals,
-                exhausted=exhausted,
-            )
+            return self._targeted_witness(k, wq, evals, exhausted)
         return _Outcome(
             hull_witness=tuple(hull_q),
             hull_contact=hull_contact,
