@@ -171,7 +171,7 @@ def run(args: argparse.Namespace) -> int:
         from setup_assist.srdf import parse_srdf
 
         srdf_rel = next(p for p in res.files if p.startswith("config/") and p.endswith(".srdf"))
-        srdf = parse_srdf(res.root / srdf_rel)
+        srdf = parse_srdf(res.root / srdf_rel)  # what is on disk (the report shows the package as written)
         matrix = res.acm.matrix if res.acm.source != "reused" else None
         write_report_from_args(args, model, srdf=srdf, acm=matrix)
     return 0
