@@ -231,10 +231,12 @@ class RobotModel:
     xacro_args: tuple[tuple[str, str], ...] = ()
     _link_index: dict[str, int] = field(default_factory=dict, repr=False, compare=False)
     _joint_index: dict[str, int] = field(default_factory=dict, repr=False, compare=False)
+    _parent_joint: dict[str, Joint] = field(default_factory=dict, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         self._link_index.update({ln.name: i for i, ln in enumerate(self.links)})
         self._joint_index.update({j.name: i for i, j in enumerate(self.joints)})
+        self._parent_joint.update({j.child: j for j in self.joints})
 
     # ---- lookup -------------------------------------------------------------------------
     def link(self, name: str) -> Link:
@@ -265,10 +267,7 @@ class RobotModel:
     # ---- tree ---------------------------------------------------------------------------
     def parent_joint(self, link: str) -> Joint | None:
         """The joint whose child is ``link`` (None for the root)."""
-        for j in self.joints:
-            if j.child == link:
-                return j
-        return None
+        return self._parent_joint.get(link)
 
     def child_joints(self, link: str) -> tuple[Joint, ...]:
         """Joints whose parent is ``link``."""
