@@ -35,12 +35,6 @@ def test_unknown_flag_is_exit_2(capsys):
     assert e.value.code == 2
 
 
-def test_cli_distro_list_matches_the_emit_stage():
-    from setup_assist.commands.generate import ROS_DISTROS
-    from setup_assist.emit.spec import ROS_DISTROS as EMIT_DISTROS
-
-    assert ROS_DISTROS == EMIT_DISTROS
-
 
 def test_console_script_runs_without_traceback(tmp_path):
     bad = tmp_path / "bad.urdf"

@@ -21,12 +21,11 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from setup_assist.choices import BACKENDS
 from setup_assist.collision.shapes import CollisionSetupError, Shape
 
 #: Shapes closer than this [m] are in collision (touching counts); see the module docstring.
 CONTACT_TOLERANCE = 1e-6
-
-BACKENDS: tuple[str, ...] = ("coal", "fcl")
 
 
 class Backend(Protocol):

@@ -24,11 +24,12 @@ from typing import Any, Literal
 
 import numpy as np
 
+from setup_assist.choices import GEOMETRY_MODES
 from setup_assist.errors import SetupAssistError
 from setup_assist.model.types import CollisionElement, RobotModel, frozen_array
 
 GeometryMode = Literal["mesh", "hull", "decomposed"]
-GEOMETRY_MODES: tuple[str, ...] = ("mesh", "hull", "decomposed")
+
 ShapeKind = Literal["box", "sphere", "cylinder", "capsule", "convex", "mesh"]
 
 

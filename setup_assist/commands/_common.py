@@ -6,6 +6,7 @@ import argparse
 import sys
 from typing import Any
 
+from setup_assist.choices import BACKENDS, GEOMETRY_MODES
 from setup_assist.fileio import dumps_json, write_text_atomic
 
 
@@ -31,21 +32,15 @@ def add_model_arguments(parser: argparse.ArgumentParser, *, robot: bool = True) 
     )
 
 
-#: ``--geometry`` choices (same as :data:`setup_assist.collision.GEOMETRY_MODES`, tested; literal so
-#: that building the parser does not import the collision stage).
-GEOMETRY_CHOICES = ("hull", "mesh", "decomposed")
-BACKEND_CHOICES = ("coal", "fcl")
-
-
 def add_geometry_arguments(group, *, geometry_help: str) -> None:
     """``--geometry``, ``--decomposition-dir`` and ``--backend`` (collisions, audit, generate)."""
-    group.add_argument("--geometry", choices=GEOMETRY_CHOICES, default="hull", help=geometry_help)
+    group.add_argument("--geometry", choices=GEOMETRY_MODES, default="hull", help=geometry_help)
     group.add_argument(
         "--decomposition-dir",
         metavar="DIR",
         help="with --geometry decomposed: the output of 'setup-assist decompose' (default: decompose now, cached)",
     )
-    group.add_argument("--backend", choices=BACKEND_CHOICES, default="coal", help="collision library (default coal)")
+    group.add_argument("--backend", choices=BACKENDS, default="coal", help="collision library (default coal)")
 
 
 def load_options_from_args(args: argparse.Namespace, *, load_meshes: bool = True):

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from setup_assist.choices import ROS_DISTROS
 from setup_assist.commands._common import (
     add_geometry_arguments,
     add_model_arguments,
@@ -38,11 +39,6 @@ def _nonneg_int(s: str) -> int:
     if v < 0:
         raise argparse.ArgumentTypeError(f"must be >= 0, got {s}")
     return v
-
-
-#: Same as ``setup_assist.emit.spec.ROS_DISTROS`` (tested); literal so that building the CLI
-#: parser does not import the emit stage (0.15 s on every command).
-ROS_DISTROS = ("humble", "jazzy")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

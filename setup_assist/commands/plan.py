@@ -23,32 +23,61 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("package", metavar="PKG", help="MoveIt config package directory")
     parser.add_argument("--group", "-g", required=True, help="planning group (SRDF)")
     s = parser.add_mutually_exclusive_group()
-    s.add_argument("--start", metavar="POSE", help="start at this named pose (SRDF group_state); default: MoveIt's default state")
+    s.add_argument(
+        "--start", metavar="POSE", help="start at this named pose (SRDF group_state); default: MoveIt's default state"
+    )
     s.add_argument("--start-joints", metavar="J=V,...", help="start joint values (others: default state)")
     gl = parser.add_mutually_exclusive_group(required=True)
     gl.add_argument("--goal", metavar="POSE", help="goal named pose")
     gl.add_argument("--goal-joints", metavar="J=V,...", help="goal joint values (others: as in the start)")
-    gl.add_argument("--goal-pose", metavar="x,y,z,qx,qy,qz,qw", help="goal pose of the group's tip link in the planning frame (IK)")
+    gl.add_argument(
+        "--goal-pose", metavar="x,y,z,qx,qy,qz,qw", help="goal pose of the group's tip link in the planning frame (IK)"
+    )
     p = parser.add_argument_group("planning")
-    p.add_argument("--planner", metavar="NAME", help="planner config (ompl_planning.yaml) or type; default: the group's default_planner_config")
+    p.add_argument(
+        "--planner",
+        metavar="NAME",
+        help="planner config (ompl_planning.yaml) or type; default: the group's default_planner_config",
+    )
     p.add_argument("--time", type=float, default=5.0, metavar="T", help="allowed planning time [s] (default 5)")
     p.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default 0)")
     p.add_argument("--ik-link", metavar="LINK", help="link placed by --goal-pose (default: the group's tip)")
     p.add_argument("--velocity-scaling", type=float, metavar="F", help="override default_velocity_scaling_factor")
-    p.add_argument("--acceleration-scaling", type=float, metavar="F", help="override default_acceleration_scaling_factor")
+    p.add_argument(
+        "--acceleration-scaling", type=float, metavar="F", help="override default_acceleration_scaling_factor"
+    )
     p.add_argument("--no-time-parameterization", action="store_true", help="return the geometric path only")
     c = parser.add_argument_group("cartesian")
     c.add_argument("--cartesian", action="store_true", help="move the tip in a straight line to --goal-pose")
     c.add_argument("--eef-step", type=float, default=0.01, metavar="M", help="Cartesian step [m] (default 0.01)")
-    c.add_argument("--jump-threshold", type=float, default=2.0, metavar="R", help="relative joint-space jump threshold (default 2.0; 0 is refused)")
+    c.add_argument(
+        "--jump-threshold",
+        type=float,
+        default=2.0,
+        metavar="R",
+        help="relative joint-space jump threshold (default 2.0; 0 is refused)",
+    )
     w = parser.add_argument_group("world")
     w.add_argument("--scene", metavar="FILE", help="collision objects: MoveIt .scene file or YAML list")
-    w.add_argument("--padding", type=float, default=0.0, metavar="M", help="clearance [m] kept from world objects (default 0)")
-    w.add_argument("--geometry", choices=("mesh", "hull", "decomposed"), default="mesh", help="robot collision geometry (default mesh, as MoveIt)")
+    w.add_argument(
+        "--padding", type=float, default=0.0, metavar="M", help="clearance [m] kept from world objects (default 0)"
+    )
+    w.add_argument(
+        "--geometry",
+        choices=("mesh", "hull", "decomposed"),
+        default="mesh",
+        help="robot collision geometry (default mesh, as MoveIt)",
+    )
     o = parser.add_argument_group("output")
     o.add_argument("--json", metavar="OUT", help="write the trajectory JSON here ('-' for stdout)")
     m = parser.add_argument_group("robot model")
-    m.add_argument("--xacro-arg", action="append", default=[], metavar="NAME:=VALUE", help="xacro argument (repeatable; overrides .setup_assistant's)")
+    m.add_argument(
+        "--xacro-arg",
+        action="append",
+        default=[],
+        metavar="NAME:=VALUE",
+        help="xacro argument (repeatable; overrides .setup_assistant's)",
+    )
     m.add_argument(
         "--package-path",
         action="append",
@@ -139,7 +168,9 @@ def run(args: argparse.Namespace) -> int:
             )
             if t is not None:
                 v = np.max(np.abs(t.velocities), axis=0)
-                sys.stdout.write("  peak |velocity| per joint: " + ", ".join(f"{n}={x:.3g}" for n, x in zip(t.joint_names, v)) + "\n")
+                sys.stdout.write(
+                    "  peak |velocity| per joint: " + ", ".join(f"{n}={x:.3g}" for n, x in zip(t.joint_names, v)) + "\n"
+                )
         else:
             sys.stdout.write(f"planning failed ({res.status}): {res.message}\n")
     return 0 if ok else 1

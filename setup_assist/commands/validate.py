@@ -23,20 +23,39 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("package", metavar="PKG", help="MoveIt config package directory")
     o = parser.add_argument_group("report")
     o.add_argument("--json", metavar="OUT", help="write the JSON report here ('-' for stdout)")
-    o.add_argument("--junit", metavar="OUT.xml", help="write a JUnit XML report (one test case per check and per group)")
+    o.add_argument(
+        "--junit", metavar="OUT.xml", help="write a JUnit XML report (one test case per check and per group)"
+    )
     o.add_argument("--strict", action="store_true", help="warnings fail too (exit 1)")
     o.add_argument("--no-info", action="store_true", help="leave info findings out of the text report")
     d = parser.add_argument_group("dynamic checks")
-    d.add_argument("--dynamic", dest="dynamic", action="store_true", default=True, help="plan with the package (default)")
+    d.add_argument(
+        "--dynamic", dest="dynamic", action="store_true", default=True, help="plan with the package (default)"
+    )
     d.add_argument("--no-dynamic", dest="dynamic", action="store_false", help="static checks only")
-    d.add_argument("--queries", type=int, default=10, metavar="K", help="random start/goal pairs per group (default 10)")
-    d.add_argument("--seed", type=int, default=0, metavar="S", help="seed of random configurations and planners (default 0)")
+    d.add_argument(
+        "--queries", type=int, default=10, metavar="K", help="random start/goal pairs per group (default 10)"
+    )
+    d.add_argument(
+        "--seed", type=int, default=0, metavar="S", help="seed of random configurations and planners (default 0)"
+    )
     d.add_argument("--time", type=float, default=2.0, metavar="T", help="planning time per query [s] (default 2)")
     d.add_argument("--group", action="append", default=[], metavar="G", help="plan only for this group (repeatable)")
     d.add_argument("--planner", metavar="NAME", help="planner config for every group (default: each group's default)")
-    d.add_argument("--geometry", choices=("mesh", "hull", "decomposed"), default="mesh", help="robot collision geometry (default mesh, as MoveIt)")
+    d.add_argument(
+        "--geometry",
+        choices=("mesh", "hull", "decomposed"),
+        default="mesh",
+        help="robot collision geometry (default mesh, as MoveIt)",
+    )
     m = parser.add_argument_group("robot model")
-    m.add_argument("--xacro-arg", action="append", default=[], metavar="NAME:=VALUE", help="xacro argument (repeatable; overrides .setup_assistant's)")
+    m.add_argument(
+        "--xacro-arg",
+        action="append",
+        default=[],
+        metavar="NAME:=VALUE",
+        help="xacro argument (repeatable; overrides .setup_assistant's)",
+    )
     m.add_argument(
         "--package-path",
         action="append",
@@ -63,7 +82,9 @@ def run(args: argparse.Namespace) -> int:
         package=package_options_from_args(args),
         dynamic=args.dynamic,
         geometry=args.geometry,
-        dynamic_options=DynamicOptions(queries=args.queries, seed=args.seed, time=args.time, groups=tuple(args.group), planner=args.planner),
+        dynamic_options=DynamicOptions(
+            queries=args.queries, seed=args.seed, time=args.time, groups=tuple(args.group), planner=args.planner
+        ),
     )
     with progress_bar("planning", enabled=show_progress(args)) as cb:
         report = validate_config(args.package, opts, on_progress=cb)

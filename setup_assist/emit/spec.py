@@ -17,10 +17,10 @@ from typing import Any
 
 import yaml
 
+#: ROS 2 distributions whose MoveIt schema we know (pipeline adapters, gripper controller type).
+from setup_assist.choices import ROS_DISTROS
 from setup_assist.errors import SpecError
 
-#: ROS 2 distributions whose MoveIt schema we know (pipeline adapters, gripper controller type).
-ROS_DISTROS = ("humble", "jazzy")
 DEFAULT_ROS_DISTRO = "jazzy"
 
 #: The planners of ``moveit_configs_utils/default_configs/ompl_defaults.yaml``, in its order.

@@ -86,13 +86,6 @@ def test_unknown_distro_and_bad_numbers(tmp_path, demo_xacro, capsys):
     assert e.value.code == 2
 
 
-def test_cli_choices_mirror_the_collision_stage():
-    from setup_assist import collision
-    from setup_assist.commands import _common as cmd
-
-    assert set(cmd.GEOMETRY_CHOICES) == set(collision.GEOMETRY_MODES)
-    assert tuple(cmd.BACKEND_CHOICES) == tuple(collision.BACKENDS)
-
 
 def test_dev_demo_command_default_samples(tmp_path, capsys):
     """What ``./dev demo`` runs (default 100000 samples), timed."""
