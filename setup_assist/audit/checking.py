@@ -9,8 +9,8 @@ The audit asks two questions about a fixed list of link pairs on one geometry:
   the path's kinematics (:mod:`.kinpath`), so it needs the distance from link poses rather
   than from a full configuration. The stage's ``Checker.distance(q, k)`` runs the whole
   robot's FK per call (about 4x the cost on the panda); until it offers a pose-based variant,
-  :class:`_PoseDistance` computes it from the *same* pieces: the stage's shapes
-  (:func:`~setup_assist.collision.shapes.robot_shapes`) and backends (``Backend.distance``).
+  :class:`_PoseDistance` computes it from the *same* pieces: the stage checker's own shapes
+  and backend geometries (built once) and ``Backend.distance``.
 
 Pairs keep the caller's order and orientation here (the stage's checker sorts them).
 """
@@ -48,16 +48,13 @@ class PairDistance:
 class _PoseDistance:
     """Distances between two links' shapes placed at given link poses (stage shapes + backend)."""
 
-    def __init__(self, model: RobotModel, geometry: str, backend: str, links: set[str], decomposition: Any = None):
-        from setup_assist.collision.backends import make_backend
-        from setup_assist.collision.shapes import robot_shapes
-
-        shapes, _ = robot_shapes(model, geometry, decomposition)
-        self.backend = make_backend(backend)
+    def __init__(self, shapes: list, geoms: list, backend: Any, links: set[str]):
+        """``shapes`` and their backend ``geoms`` (the stage checker's own: no second build)."""
+        self.backend = backend
         self.by_link: dict[str, list[tuple[Any, Any]]] = {}
-        for s in shapes:
+        for s, g in zip(shapes, geoms):
             if s.body in links:
-                self.by_link.setdefault(s.body, []).append((s, self.backend.make(s)))
+                self.by_link.setdefault(s.body, []).append((s, g))
 
     def n_elements(self, link: str) -> int:
         return len(self.by_link.get(link, []))
@@ -104,7 +101,8 @@ class AuditChecker:
             self._cols = np.array([index[(a, b) if a < b else (b, a)] for a, b in self.pairs], dtype=np.int64)
         except KeyError as e:
             raise ValueError(f"pair {e.args[0]} has no usable collision geometry") from None
-        self._dist = _PoseDistance(model, geometry, backend, {x for p in self.pairs for x in p}, decomposition)
+        eng = self._chk._engine
+        self._dist = _PoseDistance(eng.shapes, eng.geoms, eng.backend, {x for p in self.pairs for x in p})
         self._kin = self._chk.kin
         self._link_index = {n: i for i, n in enumerate(self._kin.link_names)}
 

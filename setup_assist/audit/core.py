@@ -52,7 +52,9 @@ _SEARCH_PHASE = 7
 
 
 @dataclass(frozen=True, slots=True)
-class _Task:
+class Task:
+    """One pair to search: its index in the checkers and, if stage 1 has one, a colliding sample."""
+
     index: int  # pair index in the checkers
     link1: str
     link2: str
@@ -121,6 +123,7 @@ class PairSearcher:
         self.base = model.default_configuration()
         self.bounds = model.bounds
         self.paths: dict[int, PairPath] = {}
+        self._fcl_mesh: Any = None
 
     def path(self, k: int) -> PairPath:
         if k not in self.paths:
@@ -166,15 +169,32 @@ class PairSearcher:
         return bool(self.mesh.collide(np.asarray(q, float)[None, :])[0, k])
 
     def contact(self, k: int, q: np.ndarray) -> Contact:
-        """Elements and depth of a mesh-verified witness."""
+        """Elements and depth of a mesh-verified witness, the depth measured on the meshes too.
+
+        coal reports overlapping triangle meshes at distance 0 (no depth); python-fcl's contact
+        query gives the deepest triangle contact, so that is asked then. The hull's depth in the
+        same configuration is *not* used: it measures another geometry.
+        """
         pm = self.mesh.distance(np.asarray(q, float), k)
         depth: float | None = -float(pm.distance) if pm.distance < 0 else None
-        dgeo = "mesh"
-        if depth is None and self.search is not self.mesh:
-            ps = self.search.distance(np.asarray(q, float), k)
-            if ps.distance < 0:
-                depth, dgeo = -float(ps.distance), self.geometry
-        return Contact(depth, str(pm.element1), str(pm.element2), "mesh", dgeo if depth is not None else "")
+        if depth is None:
+            depth = self._fcl_mesh_depth(k, q)
+        return Contact(depth, str(pm.element1), str(pm.element2), "mesh", "mesh" if depth is not None else "")
+
+    def _fcl_mesh_depth(self, k: int, q: np.ndarray) -> float | None:
+        """Penetration depth of pair ``k`` on the meshes from python-fcl's triangle contacts (None if unavailable)."""
+        if self.options.backend == "fcl":
+            return None  # the mesh checker is fcl already: it found no depth
+        if self._fcl_mesh is None:
+            try:
+                self._fcl_mesh = make_checker(self.model, "mesh", "fcl", list(self.pairs))
+            except Exception as e:  # noqa: BLE001 - python-fcl missing: depth not measurable
+                log.debug("no python-fcl for mesh depths (%s)", e)
+                self._fcl_mesh = False
+        if self._fcl_mesh is False:
+            return None
+        d = float(self._fcl_mesh.distance(np.asarray(q, float), k).distance)
+        return -d if d < 0 else None
 
     def search_contact(self, k: int, q: np.ndarray) -> Contact:
         ps = self.search.distance(np.asarray(q, float), k)
@@ -263,7 +283,7 @@ class PairSearcher:
             return q, res.value, q, res.evaluations, res.exhausted
         return None, res.value, q, res.evaluations, res.exhausted
 
-    def run(self, task: _Task, deadline: float | None) -> _Outcome:
+    def run(self, task: Task, deadline: float | None) -> _Outcome:
         """Everything stages 2-4 do for one pair."""
         k = task.index
         rng = pair_rng(self.options.seed, task.link1, task.link2)
@@ -322,7 +342,7 @@ class PairSearcher:
         )
 
 
-def _worker_run(task: _Task) -> _Outcome:
+def _worker_run(task: Task) -> _Outcome:
     searcher: PairSearcher = _W["searcher"]
     deadline = _W["deadline"]
     cap = _W["per_pair_s"]
@@ -338,14 +358,35 @@ def _worker_init() -> None:
     _W["blas_limit"].__enter__()
 
 
-def _run_tasks(tasks: list[_Task], jobs: int, on_progress: ProgressCallback | None) -> list[_Outcome]:
+def run_searches(
+    searcher: PairSearcher,
+    tasks: list[Task],
+    *,
+    jobs: int = 1,
+    on_progress: ProgressCallback | None = None,
+    deadline: float | None = None,
+    per_pair_s: float | None = None,
+) -> list[_Outcome]:
+    """Stages 2-4 for every task (in forked workers when there are enough), in task order.
+
+    The one entry point of the targeted search: the audit and the collision stage's
+    falsification (:mod:`.falsify`) both call it.
+    """
+    _W.update(searcher=searcher, deadline=deadline, per_pair_s=per_pair_s)
+    try:
+        return _run_tasks(tasks, jobs, on_progress)
+    finally:
+        _W.clear()
+
+
+def _run_tasks(tasks: list[Task], jobs: int, on_progress: ProgressCallback | None) -> list[_Outcome]:
     if jobs <= 1 or len(tasks) < 4 * jobs:  # forking costs more than a few searches
         with single_threaded_blas():
             return _run_inline(tasks, on_progress)
     return _run_pool(tasks, jobs, on_progress)
 
 
-def _run_inline(tasks: list[_Task], on_progress: ProgressCallback | None) -> list[_Outcome]:
+def _run_inline(tasks: list[Task], on_progress: ProgressCallback | None) -> list[_Outcome]:
     if on_progress:
         on_progress(0, len(tasks))
     out = []
@@ -356,7 +397,7 @@ def _run_inline(tasks: list[_Task], on_progress: ProgressCallback | None) -> lis
     return out
 
 
-def _run_pool(tasks: list[_Task], jobs: int, on_progress: ProgressCallback | None) -> list[_Outcome]:
+def _run_pool(tasks: list[Task], jobs: int, on_progress: ProgressCallback | None) -> list[_Outcome]:
     import multiprocessing as mp
 
     if on_progress:
@@ -579,7 +620,7 @@ def audit_srdf(
                 if first is not None:
                     stage1[k] = (first, "sampling")
     tasks = [
-        _Task(keys.index(key), key[0], key[1], *(stage1[key] if key in stage1 else (None, None))) for key in to_search
+        Task(keys.index(key), key[0], key[1], *(stage1[key] if key in stage1 else (None, None))) for key in to_search
     ]
 
     # ---- stages 2-4 ---------------------------------------------------------------------------
@@ -590,11 +631,9 @@ def audit_srdf(
     if opts.budget_s is not None:
         deadline = time.monotonic() + opts.budget_s
         per_pair = max(4.0 * opts.budget_s * jobs / max(1, n_targeted), 0.5)
-    _W.update(searcher=searcher, deadline=deadline, per_pair_s=per_pair)
-    try:
-        outcomes = dict(zip(to_search, _run_tasks(tasks, jobs, on_progress)))
-    finally:
-        _W.clear()
+    outcomes = dict(
+        zip(to_search, run_searches(searcher, tasks, jobs=jobs, on_progress=on_progress, deadline=deadline, per_pair_s=per_pair))
+    )
     timing["search"] = time.perf_counter() - t1
 
     names = model.active_joint_names

@@ -10,7 +10,8 @@ ancestor's frame serves as well as the root's.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -62,6 +63,7 @@ class PairPath:
     steps1: tuple[PathStep, ...]
     steps2: tuple[PathStep, ...]
     columns: tuple[int, ...]
+    compiled: tuple = field(default=(), compare=False, repr=False)
 
     @property
     def joint_names(self) -> tuple[str, ...]:
@@ -106,7 +108,22 @@ def pair_path(model: RobotModel, link1: str, link2: str) -> PairPath:
             )
         sides.append(tuple(steps))
     cols = tuple(sorted({s.column for s in sides[0] + sides[1] if s.kind != _FIXED}))
-    return PairPath(link1, link2, ancestor, sides[0], sides[1], cols)
+    return PairPath(link1, link2, ancestor, sides[0], sides[1], cols, (_compile(sides[0]), _compile(sides[1])))
+
+
+def _compile(steps: tuple[PathStep, ...]) -> tuple[tuple, np.ndarray]:
+    """Fold fixed joints into the next moving joint's origin: ``((origin, kind, axis, ax, ay, az, column,
+    multiplier, offset), ...)`` and the fixed transform after the last moving joint."""
+    out = []
+    acc = np.eye(4)
+    for st in steps:
+        acc = acc @ st.origin
+        if st.kind == _FIXED:
+            continue
+        ax, ay, az = (float(v) for v in st.axis)
+        out.append((acc, st.kind, np.asarray(st.axis, float), ax, ay, az, st.column, st.multiplier, st.offset))
+        acc = np.eye(4)
+    return tuple(out), acc
 
 
 @dataclass(frozen=True, slots=True)
@@ -124,39 +141,37 @@ class PathPose:
     frames: tuple[tuple[int, int, float, bool, np.ndarray, np.ndarray], ...]
 
 
-def _rot(axis: np.ndarray, angle: float) -> np.ndarray:
-    x, y, z = axis
-    c, s = np.cos(angle), np.sin(angle)
-    C = 1.0 - c
-    return np.array(
-        [
-            [c + x * x * C, x * y * C - z * s, x * z * C + y * s, 0.0],
-            [y * x * C + z * s, c + y * y * C, y * z * C - x * s, 0.0],
-            [z * x * C - y * s, z * y * C + x * s, c + z * z * C, 0.0],
-            [0.0, 0.0, 0.0, 1.0],
-        ]
-    )
-
-
 def path_forward(path: PairPath, q: np.ndarray) -> PathPose:
-    """Poses of both links (ancestor frame) and the moving joints' axes for ``q`` ``(n_dof,)``."""
+    """Poses of both links (ancestor frame) and the moving joints' axes for ``q`` ``(n_dof,)``.
+
+    Fixed joints are folded into the next moving joint's origin (:func:`_compile`), and each
+    rotation is applied to the 3x3 block only: about 3x fewer numpy calls than composing every
+    joint's 4x4 transform (this is the targeted search's inner loop).
+    """
     frames = []
     out = []
-    for side, steps in ((1, path.steps1), (2, path.steps2)):
+    sides = path.compiled or (_compile(path.steps1), _compile(path.steps2))
+    for side, (moving, tail) in ((1, sides[0]), (2, sides[1])):
         T = np.eye(4)
-        for st in steps:
-            T = T @ st.origin
-            if st.kind == _FIXED:
-                continue
-            v = st.multiplier * q[st.column] + st.offset
-            if st.kind == _REVOLUTE:
-                T = T @ _rot(st.axis, v)
+        for origin, kind, axis, ax, ay, az, col, mult, off in moving:
+            T = T @ origin
+            v = mult * float(q[col]) + off
+            R = T[:3, :3]
+            w = R @ axis  # the joint axis in the ancestor's frame (a rotation about it keeps it)
+            if kind == _REVOLUTE:
+                c, sn = math.cos(v), math.sin(v)
+                C = 1.0 - c
+                T[:3, :3] = R @ np.array(
+                    (
+                        (c + ax * ax * C, ax * ay * C - az * sn, ax * az * C + ay * sn),
+                        (ay * ax * C + az * sn, c + ay * ay * C, ay * az * C - ax * sn),
+                        (az * ax * C - ay * sn, az * ay * C + ax * sn, c + az * az * C),
+                    )
+                )
             else:
-                M = np.eye(4)
-                M[:3, 3] = st.axis * v
-                T = T @ M
-            frames.append((side, st.column, st.multiplier, st.kind == _PRISMATIC, T[:3, :3] @ st.axis, T[:3, 3].copy()))
-        out.append(T)
+                T[:3, 3] += w * v
+            frames.append((side, col, mult, kind == _PRISMATIC, w, T[:3, 3].copy()))
+        out.append(T @ tail)
     return PathPose(out[0], out[1], tuple(frames))
 
 

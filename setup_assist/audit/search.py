@@ -157,8 +157,6 @@ def minimize_signed_distance(
             overhead per step) or ``lbfgsb`` (scipy's L-BFGS-B: fewer steps on smooth functions
             but 50-400 µs of overhead per step here, more than a distance query).
     """
-    from scipy.optimize import minimize
-
     bounds = np.asarray(bounds, dtype=float).reshape(-1, 2)
     lo, hi = bounds[:, 0].copy(), bounds[:, 1].copy()
     k = len(lo)
@@ -189,6 +187,8 @@ def minimize_signed_distance(
             if method == "spg":
                 _spg(tr, x0, lo, hi, max_iter)
             else:
+                from scipy.optimize import minimize  # imported only here: 0.3 s, more than a whole spg search
+
                 _local(minimize, tr, x0, bounds, max_iter)
             if tr.best_v < hit_below:
                 break

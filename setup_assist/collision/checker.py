@@ -169,6 +169,9 @@ class Checker:
         shapes, _ = robot_shapes(model, options.geometry, options.decomposition)
         self.links = tuple(sorted({s.body for s in shapes}))
         self.pairs = pairs
+        if not world:  # only the pairs' links are ever checked: build no narrow-phase geometry for the rest
+            used = {x for p in pairs for x in p}
+            shapes = [s for s in shapes if s.body in used]
         link_idx = {n: i for i, n in enumerate(self.kin.link_names)}
         nl = len(self.kin.link_names)
         world_shapes = [w.shape() for w in world]

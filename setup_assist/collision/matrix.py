@@ -53,6 +53,11 @@ ALWAYS_BATCH = 200
 #: Samples per main-phase chunk (fixed: results must not depend on the number of processes).
 CHUNK = 1000
 REASONS = ("Adjacent", "Default", "Always", "Never")
+#: Restarts of the targeted search per Never candidate (the falsification budget, measured in
+#: docs/collisions.md; the audit's default is 32).
+FALSIFY_RESTARTS = 8
+#: Why a pair the sampling would have disabled stays enabled (``PairResult.note``).
+NOTES = ("falsified", "default_hides_collisions", "hull_default_only", "hull_always_only")
 
 
 @dataclass(frozen=True, slots=True)
@@ -68,6 +73,14 @@ class CollisionOptions:
         backend: ``coal`` (default) or ``fcl``.
         jobs: Worker processes; None = every available core.
         decomposition: For ``decomposed``: the decomposition result (``.pieces``).
+        decision_geometry: Geometry Default and Always are decided on (``mesh``: what MoveIt
+            checks, so an over-approximation never disables a pair); None = ``geometry``.
+        falsify: Run the audit's targeted search on every Never candidate; a pair it finds
+            colliding stays enabled (False: MoveIt's plain sampling).
+        falsify_restarts: Restarts of that search per pair (its budget).
+        default_hide_limit: Default pairs colliding on the meshes in at least this fraction of
+            uniform samples (and less than half) stay enabled; 1.0 = MoveIt's rule (disable
+            every Default pair); None = do not measure.
     """
 
     samples: int = 100_000
@@ -77,6 +90,10 @@ class CollisionOptions:
     backend: str = "coal"
     jobs: int | None = None
     decomposition: Any = field(default=None, compare=False)
+    decision_geometry: str | None = "mesh"
+    falsify: bool = True
+    falsify_restarts: int = FALSIFY_RESTARTS
+    default_hide_limit: float | None = 0.01
 
     def __post_init__(self) -> None:
         if int(self.samples) < 0:
@@ -94,6 +111,12 @@ class CollisionOptions:
             raise CollisionSetupError(f"unknown backend '{self.backend}'; choose one of {', '.join(BACKENDS)}")
         if self.jobs is not None and int(self.jobs) < 1:
             raise CollisionSetupError(f"jobs must be >= 1, got {self.jobs}")
+        if self.decision_geometry is not None and self.decision_geometry not in GEOMETRY_MODES:
+            raise CollisionSetupError(f"unknown decision geometry '{self.decision_geometry}'")
+        if int(self.falsify_restarts) < 1:
+            raise CollisionSetupError(f"falsify-restarts must be >= 1, got {self.falsify_restarts}")
+        if self.default_hide_limit is not None and not (0.0 <= float(self.default_hide_limit) <= 1.0):
+            raise CollisionSetupError(f"default-hide-limit must be in [0, 1], got {self.default_hide_limit}")
 
     @property
     def always_limit(self) -> int:
@@ -115,6 +138,20 @@ class PairResult:
         min_distance: For Never: the smallest distance [m] the narrow phase measured (samples the
             prefilter could not clear); None when every sample was cleared cheaply (never close).
         witness: For pairs seen colliding: ``((joint, value), ...)`` of one colliding configuration.
+        note: Why a pair the sampling would have disabled stays enabled (one of :data:`NOTES`):
+            ``falsified`` (the targeted search found a collision), ``default_hides_collisions``
+            (Default, but it collides elsewhere too), ``hull_default_only`` /
+            ``hull_always_only`` (only the hulls overlap: the meshes do not confirm it).
+        decided_on: Geometry a Default / Always decision was taken on.
+        mesh_collisions: Default / Always: uniform samples in collision on the decision geometry
+            (Default: away from the default state; Always: the best batch of 200).
+        mesh_samples: The samples behind ``mesh_collisions``.
+        falsify_evaluations: Distance evaluations the targeted search spent on this pair.
+        closest_distance: Never: the closest approach [m] sampling and search found.
+        witness_geometry: Falsified pairs: ``mesh`` when the URDF's meshes collide at the
+            witness too, else the Never geometry.
+        depth: Falsified pairs: penetration depth [m] on ``witness_geometry`` (None if not measurable).
+        elements: Falsified pairs: the colliding collision elements.
     """
 
     link1: str
@@ -125,6 +162,15 @@ class PairResult:
     p_upper_95: float | None = None
     min_distance: float | None = None
     witness: tuple[tuple[str, float], ...] | None = None
+    note: str | None = None
+    decided_on: str | None = None
+    mesh_collisions: int | None = None
+    mesh_samples: int | None = None
+    falsify_evaluations: int | None = None
+    closest_distance: float | None = None
+    witness_geometry: str | None = None
+    depth: float | None = None
+    elements: tuple[str, str] | None = None
 
     @property
     def disabled(self) -> bool:
@@ -146,6 +192,23 @@ class PairResult:
             d["min_distance"] = self.min_distance
         if self.witness is not None:
             d["witness"] = dict(self.witness)
+        for k in ("note", "decided_on", "mesh_collisions", "mesh_samples", "witness_geometry", "depth"):
+            v = getattr(self, k)
+            if v is not None:
+                d[k] = v
+        if self.mesh_collisions is not None and self.mesh_samples:
+            d["mesh_fraction"] = round(self.mesh_collisions / self.mesh_samples, 6)
+        if self.elements is not None:
+            d["elements"] = list(self.elements)
+        if self.reason == "Never":
+            d["established"] = {
+                "samples": self.samples,
+                "falsify_evaluations": self.falsify_evaluations or 0,
+                "closest_distance": self.closest_distance if self.closest_distance is not None else self.min_distance,
+                "p_upper_95": self.p_upper_95,
+            }
+        elif self.note == "falsified":
+            d["falsify_evaluations"] = self.falsify_evaluations
         return d
 
 
@@ -166,6 +229,12 @@ class CollisionMatrix:
         contact_tolerance: Distance [m] below which shapes count as colliding.
         elapsed_s: Wall time of the computation [s] (the only field that varies between runs).
         diagnostics: Non-fatal findings.
+        decision_geometry: Geometry Default and Always were decided on.
+        falsify: Whether Never candidates were falsified by the targeted search.
+        falsify_restarts: Its restarts per pair (0 when off).
+        falsify_evaluations: Its distance evaluations over all pairs.
+        default_hide_limit: The Default policy's threshold (None: not measured).
+        refine_s: Wall time of the post-pass (decisions on the meshes, falsification) [s].
     """
 
     robot: str
@@ -180,6 +249,12 @@ class CollisionMatrix:
     contact_tolerance: float
     elapsed_s: float
     diagnostics: tuple[Diagnostic, ...] = ()
+    decision_geometry: str | None = None
+    falsify: bool = False
+    falsify_restarts: int = 0
+    falsify_evaluations: int = 0
+    default_hide_limit: float | None = None
+    refine_s: float = 0.0
 
     def pair(self, a: str, b: str) -> PairResult:
         """The result for links ``a`` and ``b`` (either order; KeyError if not a pair)."""
@@ -216,6 +291,15 @@ class CollisionMatrix:
             "contact_tolerance": self.contact_tolerance,
             "elapsed_s": round(self.elapsed_s, 3),
             "counts": self.counts(),
+            "decision_geometry": self.decision_geometry or self.geometry,
+            "falsify": {
+                "enabled": self.falsify,
+                "restarts": self.falsify_restarts,
+                "evaluations": self.falsify_evaluations,
+                "falsified": sum(1 for p in self.pairs if p.note == "falsified"),
+            },
+            "default_hide_limit": self.default_hide_limit,
+            "kept_enabled": {n: sum(1 for p in self.pairs if p.note == n) for n in NOTES},
             "pairs": [p.to_dict() for p in self.pairs],
             "diagnostics": [d.to_dict() for d in self.diagnostics],
         }
@@ -331,7 +415,12 @@ def compute_collision_matrix(
     """
     opts = options or CollisionOptions()
     with _single_threaded_blas():
-        return _compute(model, opts, on_progress)
+        cm = _compute(model, opts, on_progress)
+        if opts.falsify or (opts.decision_geometry or opts.geometry) != opts.geometry or opts.default_hide_limit is not None:
+            from setup_assist.collision.safety import refine_matrix
+
+            cm = refine_matrix(model, cm, opts)
+        return cm
 
 
 def _single_threaded_blas():

@@ -1,0 +1,179 @@
+"""Falsify Never candidates with the audit's targeted search (one implementation for both stages).
+
+The collision stage writes ``Never`` only after uniform sampling *and* this search failed to
+find a collision. It is the very search ``setup-assist audit`` runs on a Never entry
+(:class:`~setup_assist.audit.core.PairSearcher`: the joints on the kinematic path between the
+two links, random restarts, a projected-gradient optimiser on the signed distance, the same
+per-pair generator :func:`~setup_assist.audit.core.pair_rng`), so with the same seed and
+restarts an audit of the generated SRDF repeats the falsification exactly, and cannot call a
+Never we wrote unsafe unless it spends more restarts, more samples or another geometry.
+
+The search runs on the Never geometry (an outer bound of what MoveIt checks: hulls, or covering
+convex pieces). A collision found there refutes the Never whether or not the URDF's meshes
+confirm it (a Never must hold on the outer bound); the mesh check only says how real it is.
+
+Determinism: no time limit; the budget is ``restarts`` x ``max_iter`` per pair, and every pair
+has its own generator, so results do not depend on ``jobs``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from setup_assist.model import RobotModel
+
+
+@dataclass(frozen=True, slots=True)
+class Falsification:
+    """The targeted search's result for one Never candidate.
+
+    Attributes:
+        link1, link2: The pair (``link1 < link2``).
+        collides: A collision was found on the search geometry: the pair is not Never.
+        witness: ``(n_dof,)`` colliding configuration (active joints, model order), or None.
+        witness_geometry: ``mesh`` when the URDF's meshes collide there too, else the search
+            geometry (``hull``/``decomposed``); None without a witness.
+        depth: [m] penetration depth at the witness measured on ``witness_geometry`` (None
+            when not measurable there).
+        element1, element2: Colliding collision elements (labels), or None.
+        closest_distance: [m] closest approach found without collision (None with a witness).
+        evaluations: Distance evaluations the search spent.
+    """
+
+    link1: str
+    link2: str
+    collides: bool
+    witness: tuple[float, ...] | None
+    witness_geometry: str | None
+    depth: float | None
+    element1: str | None
+    element2: str | None
+    closest_distance: float | None
+    evaluations: int
+
+
+class LazyChecker:
+    """A checker built on first use (the mesh BVHs cost more than a search that finds nothing)."""
+
+    def __init__(self, build: Callable[[], Any]) -> None:
+        self._build = build
+        self._chk: Any = None
+
+    def __getattr__(self, name: str) -> Any:
+        if name.startswith("_"):
+            raise AttributeError(name)
+        if self._chk is None:
+            self._chk = self._build()
+        return getattr(self._chk, name)
+
+
+def falsify_pairs(
+    model: RobotModel,
+    pairs: list[tuple[str, str]],
+    *,
+    geometry: str = "hull",
+    backend: str = "coal",
+    decomposition: Any = None,
+    seed: int = 0,
+    restarts: int = 8,
+    max_iter: int = 60,
+    jobs: int = 1,
+    on_progress: Callable[[int, int], None] | None = None,
+    universe: list[tuple[str, str]] | None = None,
+    mesh_checker: Any = None,
+) -> list[Falsification]:
+    """Run the audit's targeted search on every pair of ``pairs`` (one result each, same order).
+
+    Args:
+        model: The robot (meshes loaded).
+        pairs: Never candidates, ``(link1, link2)`` with ``link1 < link2``.
+        geometry: The Never geometry the search runs on.
+        backend: ``coal`` or ``fcl``.
+        decomposition: For ``geometry="decomposed"``.
+        seed: Seed of the per-pair generators (the collision stage's seed).
+        restarts: Restarts per pair (the audit's ``--restarts``).
+        max_iter: Optimiser iterations per restart.
+        jobs: Worker processes.
+        on_progress: ``callback(done_pairs, total_pairs)``.
+        universe: The pairs of ``mesh_checker`` (a superset of ``pairs``; default ``pairs``).
+        mesh_checker: An :class:`~setup_assist.audit.checking.AuditChecker` on the meshes for
+            ``universe`` to reuse (default: one built on first use).
+    """
+    from setup_assist.audit import core
+    from setup_assist.audit.checking import make_checker
+    from setup_assist.audit.types import AuditOptions
+
+    if not pairs:
+        return []
+    opts = AuditOptions(
+        seed=int(seed),
+        geometry=geometry,  # type: ignore[arg-type]
+        backend=backend,
+        restarts=int(restarts),
+        max_iter=int(max_iter),
+        budget_s=None,
+        jobs=jobs,
+        decomposition=decomposition,
+    )
+    universe = list(universe or pairs)
+    index = {p: i for i, p in enumerate(universe)}
+    mesh: Any = mesh_checker or LazyChecker(lambda: make_checker(model, "mesh", backend, universe))
+    search = mesh if geometry == "mesh" else make_checker(model, geometry, backend, universe, decomposition)
+    searcher = core.PairSearcher(model, universe, search, mesh, opts, geometry)
+    tasks = [core.Task(index[(a, b)], a, b, None, None) for a, b in pairs]
+    outcomes = core.run_searches(searcher, tasks, jobs=jobs, on_progress=on_progress)
+    out = []
+    for (a, b), o in zip(pairs, outcomes):
+        if o.witness is not None:
+            c = o.contact
+            out.append(
+                Falsification(
+                    a,
+                    b,
+                    True,
+                    tuple(o.witness),
+                    "mesh",
+                    c.depth if c else None,
+                    c.element1 if c else None,
+                    c.element2 if c else None,
+                    None,
+                    o.evaluations,
+                )
+            )
+        elif o.hull_witness is not None:
+            c = o.hull_contact
+            out.append(
+                Falsification(
+                    a,
+                    b,
+                    True,
+                    tuple(o.hull_witness),
+                    geometry,
+                    c.depth if c else None,
+                    c.element1 if c else None,
+                    c.element2 if c else None,
+                    None,
+                    o.evaluations,
+                )
+            )
+        else:
+            d = o.min_distance
+            out.append(
+                Falsification(
+                    a,
+                    b,
+                    False,
+                    None,
+                    None,
+                    None,
+                    None,
+                    None,
+                    None if d is None or not np.isfinite(d) else float(d),
+                    o.evaluations,
+                )
+            )
+    return out
