@@ -550,6 +550,8 @@ def audit_srdf(
             backend=opts.backend,
             jobs=opts.jobs,
             decomposition=opts.decomposition,
+            falsify=False,  # stage 2 below is that search
+            default_hide_limit=None,  # measured below for the entries that need it
         ),
         on_progress=on_progress,
     )

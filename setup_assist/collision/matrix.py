@@ -399,6 +399,8 @@ def compute_collision_matrix(
     model: RobotModel,
     options: CollisionOptions | None = None,
     on_progress: Callable[[int, int], None] | None = None,
+    *,
+    on_stage: Callable[[str, int, int], None] | None = None,
 ) -> CollisionMatrix:
     """Classify every pair of links with collision geometry (MoveIt's ACM semantics).
 
@@ -406,6 +408,7 @@ def compute_collision_matrix(
         model: The robot (meshes loaded).
         options: Samples, seed, geometry, backend, jobs, ...
         on_progress: ``callback(done_samples, total_samples)``, called from this process.
+        on_stage: ``callback(stage, done, total)`` of the post-pass (``falsify``: pairs searched).
 
     Returns:
         The frozen :class:`CollisionMatrix`.
@@ -419,7 +422,7 @@ def compute_collision_matrix(
         if opts.falsify or (opts.decision_geometry or opts.geometry) != opts.geometry or opts.default_hide_limit is not None:
             from setup_assist.collision.safety import refine_matrix
 
-            cm = refine_matrix(model, cm, opts)
+            cm = refine_matrix(model, cm, opts, on_stage)
         return cm
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from contextlib import ExitStack
 
 from setup_assist.commands._common import (
     add_geometry_arguments,
@@ -17,6 +18,9 @@ from setup_assist.commands._common import (
     write_report_from_args,
 )
 
+#: Restarts per Never candidate (kept here too so that ``--help`` does not import the stage).
+FALSIFY_RESTARTS = 8
+
 NAME = "collisions"
 HELP = "sample configurations and classify link pairs Adjacent/Default/Always/Never (MoveIt's ACM), write the SRDF"
 EXAMPLES = """\
@@ -26,6 +30,15 @@ EXAMPLES = """\
   setup-assist collisions robot.urdf --json report.json --geometry mesh --backend fcl --jobs 2
   setup-assist collisions robot.urdf --geometry decomposed --decomposition-dir build/decomposed -o robot.srdf
   setup-assist collisions robot.urdf -o robot.srdf --report collisions.html
+  setup-assist collisions robot.urdf --no-falsify --default-hide-limit 1 -o robot.srdf  # MoveIt's plain rules
+  setup-assist collisions robot.urdf --geometry mesh -o robot.srdf                  # one geometry for every decision
+
+Each decision is taken on the geometry that makes it safe: Never on an outer bound of the
+URDF's collision geometry (hulls; --geometry decomposed: convex pieces that cover the meshes),
+after the audit's targeted search failed to find a collision (--no-falsify: sampling only);
+Default and Always on the URDF's meshes, what MoveIt checks. A Default pair that also collides
+in at least --default-hide-limit of random configurations (and less than half) stays enabled.
+An explicit --geometry uses that one geometry for every decision.
 """
 
 
@@ -40,6 +53,13 @@ def _pos_int(s: str) -> int:
     v = int(s)
     if v < 1:
         raise argparse.ArgumentTypeError(f"must be >= 1, got {s}")
+    return v
+
+
+def _unit(s: str) -> float:
+    v = float(s)
+    if not (0.0 <= v <= 1.0):
+        raise argparse.ArgumentTypeError(f"must be in [0, 1], got {s}")
     return v
 
 
@@ -84,12 +104,35 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     s.add_argument(
         "--jobs", "-j", type=_pos_int, default=None, metavar="J", help="worker processes (default: all cores)"
     )
+    s.add_argument(
+        "--no-falsify",
+        dest="falsify",
+        action="store_false",
+        help="write Never from the samples alone (MoveIt's rule), without the targeted search for a collision",
+    )
+    s.add_argument(
+        "--falsify-restarts",
+        type=_pos_int,
+        default=FALSIFY_RESTARTS,
+        metavar="R",
+        help=f"restarts of the targeted search per Never candidate (default {FALSIFY_RESTARTS}; the audit uses 32)",
+    )
+    s.add_argument(
+        "--default-hide-limit",
+        type=_unit,
+        default=0.01,
+        metavar="F",
+        help="a Default pair colliding on the meshes in at least F (and under half) of random configurations "
+        "stays enabled (default 0.01; 1 = disable every Default pair, as MoveIt's assistant)",
+    )
     g = parser.add_argument_group("geometry")
     add_geometry_arguments(
         g,
-        geometry_help="hull: convex hull per mesh (default; conservative); mesh: triangles as MoveIt; "
-        "decomposed: convex pieces",
+        geometry_help="default: Never on convex hulls (an outer bound), Default/Always on the meshes; "
+        "given explicitly, that one geometry decides everything (hull, mesh: triangles as MoveIt, "
+        "decomposed: convex pieces)",
     )
+    parser.set_defaults(geometry=None)  # None = the per-decision default above
 
 
 def run(args: argparse.Namespace) -> int:
@@ -97,6 +140,8 @@ def run(args: argparse.Namespace) -> int:
     from setup_assist.collision import CollisionOptions, compute_collision_matrix
     from setup_assist.progress import progress_bar
 
+    one_geometry = args.geometry is not None
+    args.geometry = args.geometry or "hull"
     check_geometry_arguments(args)
     model = load_robot_from_args(args)
     srdf_text, srdf_diags = None, []
@@ -111,9 +156,24 @@ def run(args: argparse.Namespace) -> int:
         backend=args.backend,
         jobs=args.jobs,
         decomposition=decomposition,
+        decision_geometry=None if one_geometry else "mesh",
+        falsify=args.falsify,
+        falsify_restarts=args.falsify_restarts,
+        default_hide_limit=args.default_hide_limit,
     )
-    with progress_bar("collision samples", enabled=show_progress(args), unit="sample") as cb:
-        cm = compute_collision_matrix(model, opts, on_progress=cb)
+    with ExitStack() as stack:
+        cb = stack.enter_context(progress_bar("collision samples", enabled=show_progress(args), unit="sample"))
+        bars: dict = {}
+
+        def on_stage(stage: str, done: int, total: int) -> None:
+            if stage not in bars:
+                bars[stage] = stack.enter_context(
+                    progress_bar("targeted search of Never pairs", enabled=show_progress(args), unit="pair")
+                )
+            if bars[stage]:
+                bars[stage](done, total)
+
+        cm = compute_collision_matrix(model, opts, on_progress=cb, on_stage=on_stage)
     diags = list(srdf_diags) + list(cm.diagnostics)
     if srdf_text is not None:
         diags += _reasonless_notice(args.srdf, srdf_text)
@@ -239,7 +299,7 @@ def format_summary(cm, *, output: str | None = None) -> str:
     lines = [
         f"{cm.robot}: {len(cm.links)} links with collision geometry, {len(cm.pairs)} pairs; "
         f"{cm.samples} samples + {cm.always_samples} for Always, seed {cm.seed}, "
-        f"geometry {cm.geometry}, backend {cm.backend}, {cm.elapsed_s:.2f} s",
+        f"geometry {_geometry_text(cm)}, backend {cm.backend}, {cm.elapsed_s:.2f} s",
         "  "
         + "  ".join(f"{k} {c[k]}" for k in ("Adjacent", "Default", "Always", "Never"))
         + f"  enabled {c['enabled']}",
@@ -255,10 +315,18 @@ def format_summary(cm, *, output: str | None = None) -> str:
             note = f"p<{p.p_upper_95:.2g}"
             if p.min_distance is not None:
                 note += f", closest seen {p.min_distance * 1000:.1f} mm"
+            if p.falsify_evaluations:
+                note += f", targeted search: no collision in {p.falsify_evaluations} evaluations"
         elif p.reason == "Default":
             note = "in collision at the default state"
+            if p.mesh_samples:
+                note += f"; disabling hides collisions in {p.mesh_collisions / p.mesh_samples:.1%} of configurations"
+        elif p.note:
+            note = _NOTE_TEXT[p.note](p)
         lines.append(f"{p.link1:<{w1}}  {p.link2:<{w2}}  {p.reason or '-':<8}  {hits:>17}  {note}".rstrip())
     lines.append("")
+    for text in _kept_lines(cm):
+        lines.append(text)
     lines.append(
         f"Never: not seen colliding in {n_total} samples; p = 95 % upper bound on the chance a random "
         "configuration collides. '-' = stays enabled (checked at run time)."
@@ -266,3 +334,50 @@ def format_summary(cm, *, output: str | None = None) -> str:
     if output:
         lines.append(f"wrote {output}")
     return "\n".join(lines) + "\n"
+
+
+def _geometry_text(cm) -> str:
+    dg = cm.decision_geometry or cm.geometry
+    return cm.geometry if dg == cm.geometry else f"{cm.geometry} for Never, {dg} for Default/Always"
+
+
+def _depth(p) -> str:
+    return "" if p.depth is None else f", {p.depth * 1000:.2f} mm deep on {p.witness_geometry}"
+
+
+_NOTE_TEXT = {
+    "falsified": lambda p: f"enabled: the targeted search found a collision ({' x '.join(p.elements or ('?', '?'))}"
+    f"{_depth(p)}; meshes {'collide' if p.witness_geometry == 'mesh' else 'do not collide'} there)",
+    "default_hides_collisions": lambda p: "enabled: in collision at the default state, and in "
+    f"{p.mesh_collisions / max(p.mesh_samples or 1, 1):.1%} of random configurations (disabling would hide those)",
+    "hull_default_only": lambda p: "enabled: only the hulls overlap at the default state, not the meshes",
+    "hull_always_only": lambda p: "enabled: the hulls almost always overlap, the meshes only in "
+    f"{(p.mesh_collisions or 0)}/{p.mesh_samples or 200} samples",
+}
+
+
+def _kept_lines(cm) -> list[str]:
+    """One summary line per reason a pair was kept enabled that sampling alone would disable."""
+    out = []
+    fals = [p for p in cm.pairs if p.note == "falsified"]
+    if cm.falsify:
+        out.append(
+            f"Targeted search ({cm.falsify_restarts} restarts per Never candidate, {cm.falsify_evaluations} "
+            f"evaluations): {len(fals)} Never candidate(s) found colliding, kept enabled"
+            + (": " + ", ".join(f"{p.link1}/{p.link2}" for p in fals) if fals else "")
+        )
+    else:
+        out.append("Targeted search off (--no-falsify): Never rests on the samples alone")
+    hid = [p for p in cm.pairs if p.note == "default_hides_collisions"]
+    if hid:
+        out.append(
+            f"Default kept enabled ({len(hid)}): "
+            + ", ".join(f"{p.link1}/{p.link2} collides in {p.mesh_collisions / p.mesh_samples:.1%}" for p in hid)
+            + f" of configurations (--default-hide-limit {cm.default_hide_limit:g})"
+        )
+    hull = [p for p in cm.pairs if p.note in ("hull_default_only", "hull_always_only")]
+    if hull:
+        out.append(
+            f"Kept enabled, hull-only overlap ({len(hull)}): " + ", ".join(f"{p.link1}/{p.link2}" for p in hull)
+        )
+    return out

@@ -11,7 +11,7 @@ from collision_helpers import box_link, joint
 
 from setup_assist.collision import CollisionOptions, CollisionSetupError, compute_collision_matrix, p_upper_95
 from setup_assist.collision.checker import CheckerOptions, build_checker
-from setup_assist.collision.matrix import ALWAYS_BATCH, CHUNK
+from setup_assist.collision.matrix import ALWAYS_BATCH, CHUNK, NOTES
 from setup_assist.collision.sampling import PHASE_MAIN, sample_batch
 from setup_assist.fileio import dumps_json
 
@@ -45,8 +45,10 @@ def test_matrix_laws(demo_model, demo_matrix):
             assert p.collisions == 0 and p.witness is None
             assert p.samples == N + cm.always_samples
             assert p.p_upper_95 == pytest.approx(1 - 0.05 ** (1 / p.samples), rel=1e-5)
-        elif p.reason is None:
+        elif p.reason is None and p.note is None:
             assert 0 < p.collisions < p.samples and p.witness is not None
+        elif p.reason is None:  # kept enabled by the post-pass: a witness on the Never geometry
+            assert p.note in NOTES and p.witness is not None
         if p.witness is not None:
             assert [j for j, _ in p.witness] == list(demo_model.active_joint_names)
     assert cm.disabled == tuple((p.link1, p.link2, p.reason) for p in cm.pairs if p.reason)
