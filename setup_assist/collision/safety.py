@@ -172,7 +172,12 @@ def refine_matrix(
                         pairs[k] = replace(p, decided_on=decide, mesh_collisions=best, mesh_samples=200)
                     else:
                         pairs[k] = replace(
-                            p, reason=None, note="hull_always_only", decided_on=decide, mesh_collisions=best, mesh_samples=200
+                            p,
+                            reason=None,
+                            note="hull_always_only",
+                            decided_on=decide,
+                            mesh_collisions=best,
+                            mesh_samples=200,
                         )
     # ---- Default pairs that collide elsewhere ------------------------------------------------
     defaults = sorted(k for k, p in pairs.items() if p.reason == "Default")

@@ -105,13 +105,30 @@ def test_falsification_does_not_depend_on_jobs(tiny_robot):
 
 def _u_mesh(path) -> None:
     """A U-shaped open box (floor and two walls, 0.2 m wide) as a binary STL."""
-    boxes = [((0.0, 0.0, 0.0), (0.2, 0.05, 0.01)), ((-0.1, 0.0, 0.1), (0.01, 0.05, 0.2)), ((0.1, 0.0, 0.1), (0.01, 0.05, 0.2))]
+    boxes = [
+        ((0.0, 0.0, 0.0), (0.2, 0.05, 0.01)),
+        ((-0.1, 0.0, 0.1), (0.01, 0.05, 0.2)),
+        ((0.1, 0.0, 0.1), (0.01, 0.05, 0.2)),
+    ]
     tris = []
     for (cx, cy, cz), (sx, sy, sz) in boxes:
         c = np.array([cx, cy, cz])
         h = np.array([sx, sy, sz]) / 2
         v = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]) * h + c
-        for f in ((0, 1, 3), (0, 3, 2), (4, 6, 7), (4, 7, 5), (0, 4, 5), (0, 5, 1), (2, 3, 7), (2, 7, 6), (0, 2, 6), (0, 6, 4), (1, 5, 7), (1, 7, 3)):
+        for f in (
+            (0, 1, 3),
+            (0, 3, 2),
+            (4, 6, 7),
+            (4, 7, 5),
+            (0, 4, 5),
+            (0, 5, 1),
+            (2, 3, 7),
+            (2, 7, 6),
+            (0, 2, 6),
+            (0, 6, 4),
+            (1, 5, 7),
+            (1, 7, 3),
+        ):
             tris.append(v[list(f)])
     tris = np.array(tris, dtype=np.float32)
     head = b"\0" * 80 + np.uint32(len(tris)).tobytes()
