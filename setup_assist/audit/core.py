@@ -597,6 +597,27 @@ def audit_srdf(
             collisions=pr.collisions,
             samples=pr.samples,
         )
+    # the collisions a Default / Always / User entry hides: uniform samples on the meshes
+    from setup_assist.audit.judge import effective_reason, justification
+    from setup_assist.collision.safety import mesh_collision_rates
+
+    rate_keys = sorted(
+        {
+            entries[i].key
+            for i in todo
+            if not pre[entries[i].key].adjacent
+            and (
+                effective_reason(entries[i].reason) in ("Default", "Always", "User")
+                or (entries[i].reason is None and justification(None, pre[entries[i].key]) in ("Default", "Always"))
+            )
+        }
+    )
+    rates = mesh_collision_rates(
+        model, rate_keys, backend=opts.backend, seed=opts.seed, thresholds=(0.001, 0.01, 0.5), checker=mesh
+    )
+    for key, rt in rates.items():
+        pre[key] = replace(pre[key], hidden=(rt.collisions, rt.samples))
+    timing["rates"] = time.perf_counter() - t1
     to_search = sorted(
         {
             entries[i].key
@@ -670,6 +691,7 @@ def audit_srdf(
                 searched=True,
                 search_evaluations=o.evaluations,
                 budget_exhausted=o.exhausted,
+                hidden=facts.hidden,
             )
         results[i] = judge(d.link1, d.link2, d.reason, d.line, facts, margin=opts.margin, check_user=opts.check_user)
     if any(r is not None and r.budget_exhausted for r in results):

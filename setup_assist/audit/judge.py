@@ -19,7 +19,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from setup_assist.audit.types import Contact, EntryAudit
+from setup_assist.audit.types import OVERLAP_FRACTION, Contact, EntryAudit, hide_severity
 from setup_assist.srdf import REASONS
 
 
@@ -43,6 +43,8 @@ class PairFacts:
         searched: A witness search ran.
         search_evaluations: Distance evaluations of stage 2.
         budget_exhausted: The time cap cut the search short.
+        hidden: ``(collisions, samples)`` of uniform samples on the meshes (Default / Always /
+            User entries: the collisions disabling the pair hides), or None.
     """
 
     adjacent: bool = False
@@ -60,6 +62,7 @@ class PairFacts:
     searched: bool = False
     search_evaluations: int = 0
     budget_exhausted: bool = False
+    hidden: tuple[int, int] | None = None
 
 
 def effective_reason(reason: str | None) -> str | None:
@@ -147,11 +150,17 @@ def judge(
         budget_exhausted=facts.budget_exhausted,
         min_distance=facts.min_distance,
         closest=facts.closest,
+        hidden_collisions=facts.hidden[0] if facts.hidden else None,
+        hidden_samples=facts.hidden[1] if facts.hidden else None,
     )
     stale = _stale_verdict(r, facts)
     if r == "User" and not check_user:
+        hid = _hides(facts, "reason User (a deliberate choice, not searched: --check-user)", upper=1.01)
+        if hid is not None:
+            return EntryAudit(verdict="hides_collisions", message=hid[0], severity=hid[1], **base)
+        rate = "" if facts.hidden is None else f"; no collision in {facts.hidden[1]} uniform samples on the meshes"
         return EntryAudit(
-            verdict="user", message="reason User: a deliberate choice, not searched (use --check-user)", **base
+            verdict="user", message=f"reason User: a deliberate choice, not searched (use --check-user){rate}", **base
         )
     if not facts.searched:
         if stale is not None:
@@ -162,6 +171,12 @@ def judge(
             "Default": "the pair is in collision in the default state",
             "Always": "the pair is in collision in almost every sample",
         }.get(now or "", "")
+        if now in ("Default", "Always") and r in ("Default", "Always", None):
+            hid = _hides(facts, why, upper=OVERLAP_FRACTION if now == "Default" else 1.01, always=now == "Always")
+            if hid is not None:
+                return EntryAudit(verdict="hides_collisions", message=hid[0], severity=hid[1], **base)
+            if facts.hidden is not None:
+                why += f"; on the meshes it collides in {facts.hidden[0]} of {facts.hidden[1]} random configurations"
         return EntryAudit(verdict="confirmed", message=why or "justified", **base)
     prefix = f"{stale[1]}, and " if stale is not None else ""
     if facts.witness is not None:
@@ -205,3 +220,23 @@ def judge(
         )
     d = "" if facts.min_distance is None else f", closest approach {facts.min_distance * 1000:.1f} mm"
     return EntryAudit(verdict="confirmed", message=f"no collision found{d}", **base)
+
+
+def _hides(facts: PairFacts, why: str, *, upper: float, always: bool = False) -> tuple[str, str] | None:
+    """``(message, severity)`` when the disabled pair collides on the meshes in ``(0, upper)`` of random samples.
+
+    Always entries are exempt (colliding almost everywhere is what justifies them) unless the
+    meshes miss the Always threshold, which the stale verdict ``not_always`` reports instead.
+    A Default pair colliding in at least :data:`OVERLAP_FRACTION` overlaps by construction.
+    """
+    if facts.hidden is None or always:
+        return None
+    k, n = facts.hidden
+    frac = k / n if n else 0.0
+    if k == 0 or frac >= upper:
+        return None
+    return (
+        f"{why}, but disabling it hides collisions in {frac:.2%} of configurations "
+        f"({k} of {n} uniform samples collide on the meshes)",
+        hide_severity(frac),
+    )

@@ -19,6 +19,8 @@ def _p(v: float | None) -> str:
 def _detail(e: EntryAudit) -> str:
     if e.contact is not None:
         return f"{e.contact.describe()}, by {e.found_by}"
+    if e.severity is not None:
+        return f"[{e.severity}] {e.message}"
     return e.message
 
 

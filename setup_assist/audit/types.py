@@ -16,6 +16,7 @@ Geometry = Literal["mesh", "hull", "decomposed"]
 VERDICTS = (
     "unsafe",  # the pair collides on the URDF's collision geometry: here is a configuration
     "near_miss",  # no collision found, but the pair comes closer than the margin
+    "hides_collisions",  # Default / Always / User: justified, but the pair collides elsewhere (severity by rate)
     "not_adjacent",  # reason Adjacent, but the links are no longer adjacent
     "not_default",  # reason Default, but the pair no longer collides in the default state
     "not_always",  # reason Always, but the pair is no longer (almost) always in collision
@@ -29,6 +30,7 @@ VERDICTS = (
 Verdict = Literal[
     "unsafe",
     "near_miss",
+    "hides_collisions",
     "not_adjacent",
     "not_default",
     "not_always",
@@ -44,6 +46,17 @@ STALE_VERDICTS = frozenset({"not_adjacent", "not_default", "not_always", "missin
 
 #: Reasons whose entries get a witness search (see docs/audit.md). ``None`` = no reason attribute.
 SEARCHED_REASONS = ("Never", None)
+
+
+#: ``hides_collisions`` severity by the share of uniform samples in which the pair collides on the meshes.
+SEVERITY_LEVELS = (("high", 0.01), ("medium", 0.001), ("low", 0.0))
+#: A Default entry colliding in at least this share overlaps by construction (the matrix keeps it Default).
+OVERLAP_FRACTION = 0.5
+
+
+def hide_severity(fraction: float) -> str:
+    """``high`` (>= 1 %), ``medium`` (>= 0.1 %) or ``low`` for a pair colliding in ``fraction`` of samples."""
+    return next(name for name, lo in SEVERITY_LEVELS if fraction >= lo)
 
 
 def severity_rank(verdict: str) -> int:
@@ -174,6 +187,11 @@ class EntryAudit:
         search_evaluations: Distance evaluations of the targeted search (stage 2).
         found_by: ``sampling`` / ``targeted`` / ``default_state`` for witnesses, else None.
         budget_exhausted: The time cap cut this entry's targeted search short.
+        hidden_collisions: Default / Always / User entries: uniform samples in which the pair
+            collides on the meshes (what disabling it hides), of ``hidden_samples``; None when
+            not measured.
+        hidden_samples: See ``hidden_collisions``.
+        severity: ``hides_collisions`` only: ``high``/``medium``/``low`` (:func:`hide_severity`).
     """
 
     link1: str
@@ -194,6 +212,16 @@ class EntryAudit:
     search_evaluations: int = 0
     found_by: str | None = None
     budget_exhausted: bool = False
+    hidden_collisions: int | None = None
+    hidden_samples: int | None = None
+    severity: str | None = None
+
+    @property
+    def hidden_fraction(self) -> float | None:
+        """``hidden_collisions / hidden_samples`` or None."""
+        if self.hidden_collisions is None or not self.hidden_samples:
+            return None
+        return self.hidden_collisions / self.hidden_samples
 
     @property
     def key(self) -> tuple[str, str]:
@@ -221,6 +249,10 @@ class EntryAudit:
             "search_evaluations": self.search_evaluations,
             "found_by": self.found_by,
             "budget_exhausted": self.budget_exhausted,
+            "hidden_collisions": self.hidden_collisions,
+            "hidden_samples": self.hidden_samples,
+            "hidden_fraction": None if self.hidden_fraction is None else round(self.hidden_fraction, 6),
+            "severity": self.severity,
         }
 
 

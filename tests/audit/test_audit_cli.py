@@ -66,7 +66,16 @@ def test_correct_srdf_exits_0_and_prints_a_table(panda, capsys):
     out = capsys.readouterr().out
     lines = out.splitlines()
     assert lines[0].split()[:3] == ["verdict", "link1", "link2"]
-    assert "35 entries: 35 confirmed" in out
+    # the reference's three Default entries collide elsewhere on the meshes: exit 0 still (not unsafe)
+    assert "35 entries: 3 hides_collisions, 32 confirmed" in out
+    hides = {tuple(ln.split()[1:3]): ln for ln in lines if ln.startswith("hides_collisions")}
+    assert set(hides) == {
+        ("panda_hand", "panda_link5"),
+        ("panda_link5", "panda_link7"),
+        ("panda_leftfinger", "panda_rightfinger"),
+    }
+    assert "[high]" in hides[("panda_hand", "panda_link5")] and "[high]" in hides[("panda_link5", "panda_link7")]
+    assert "[high]" not in hides[("panda_leftfinger", "panda_rightfinger")]  # closed fingers: a sliver
 
 
 def test_json_to_stdout(panda, audit_data, capsys):

@@ -28,7 +28,7 @@ def test_every_planted_entry_gets_its_verdict(planted):
     got = {k: e.verdict for k, e in _by_pair(rep).items()}
     assert got == {
         ("panda_link0", "panda_link1", "Adjacent"): "confirmed",
-        ("panda_link5", "panda_link7", "Default"): "confirmed",
+        ("panda_link5", "panda_link7", "Default"): "hides_collisions",  # collides elsewhere on the meshes
         ("panda_link0", "panda_link2", "Never"): "confirmed",
         ("panda_link1", "panda_link2", None): "confirmed",
         ("panda_link0", "panda_link6", "Never"): "unsafe",
@@ -38,7 +38,7 @@ def test_every_planted_entry_gets_its_verdict(planted):
         ("panda_link0", "panda_link9", "Never"): "missing_link",
         ("panda_link0", "panda_link8", "Never"): "no_geometry",
         ("panda_link2", "panda_link0", "Never"): "duplicate",
-        ("panda_hand", "panda_link1", "User"): "user",
+        ("panda_hand", "panda_link1", "User"): "hides_collisions",  # a deliberate choice, but it does collide
     }
     assert [e.line for e in rep.entries] == sorted(e.line for e in rep.entries)  # file order kept
     assert rep.has_unsafe and len(rep.unsafe) == 2
@@ -109,7 +109,7 @@ def test_same_seed_same_report_any_jobs(erd, erd_model):
     a = report_to_dict(audit_srdf(model, srdf, AuditOptions(samples=1000, seed=3, jobs=1, budget_s=None)), timing=False)
     b = report_to_dict(audit_srdf(model, srdf, AuditOptions(samples=1000, seed=3, jobs=2, budget_s=None)), timing=False)
     assert a == b
-    assert a["counts"] == {"confirmed": 35}
+    assert a["counts"] == {"hides_collisions": 3, "confirmed": 32}
 
 
 def test_the_independent_check_can_say_no(planted, panda_independent):
@@ -137,3 +137,24 @@ def test_progress_callback_sees_sampling_then_search(erd_model, audit_data):
     )
     assert calls[0][1] >= 2000 and all(0 <= d <= t for d, t in calls)
     assert calls[-1] == (5, 5)  # the 5 searched entries' pairs
+
+
+def test_hiding_entries_get_their_rate_and_severity(planted):
+    _, rep = planted
+    by = _by_pair(rep)
+    d = by[("panda_link5", "panda_link7", "Default")]
+    assert d.verdict == "hides_collisions" and d.severity == "high"
+    assert 0.02 < d.hidden_fraction < 0.12  # measured 5.5 % (issue: 5.8 %)
+    u = by[("panda_hand", "panda_link1", "User")]
+    assert u.verdict == "hides_collisions" and u.hidden_collisions > 0 and u.severity is not None
+    assert not any(e.verdict == "hides_collisions" for e in rep.unsafe)  # exit code 1 stays for unsafe only
+    adj = by[("panda_link0", "panda_link1", "Adjacent")]
+    assert adj.verdict == "confirmed" and adj.hidden_samples is None  # Adjacent: judged by topology
+
+
+def test_witness_depths_are_measured_on_the_meshes_they_were_verified_on(planted):
+    _, rep = planted
+    for e in rep.unsafe:
+        c = e.contact.to_dict()
+        assert c["geometry"] == "mesh" and c["depth_geometry"] == "mesh"  # not the hull's depth
+        assert c["depth"] is not None and c["depth"] > 0  # python-fcl's triangle contacts
