@@ -80,7 +80,10 @@ class CollisionOptions:
         falsify_restarts: Restarts of that search per pair (its budget).
         default_hide_limit: Default pairs colliding on the meshes in at least this fraction of
             uniform samples (and less than half) stay enabled; 1.0 = MoveIt's rule (disable
-            every Default pair); None = do not measure.
+            every Default pair, but measure and report the rate); None = do not measure. The
+            library default is 1.0 because ``generate`` takes MoveIt's default state as every
+            group's ``home`` pose (an enabled Default pair puts it in collision); the
+            ``collisions`` command defaults to 0.01 (see docs/collisions.md).
     """
 
     samples: int = 100_000
@@ -93,7 +96,7 @@ class CollisionOptions:
     decision_geometry: str | None = "mesh"
     falsify: bool = True
     falsify_restarts: int = FALSIFY_RESTARTS
-    default_hide_limit: float | None = 0.01
+    default_hide_limit: float | None = 1.0
 
     def __post_init__(self) -> None:
         if int(self.samples) < 0:

@@ -180,7 +180,7 @@ def _default_body(reach: float) -> str:
 def test_default_pair_that_collides_often_elsewhere_stays_enabled(tiny_robot):
     m = tiny_robot("dflt", _default_body(0.05))
     # base/arm overlap for |q1| < ~0.4 rad of [-pi, pi] (~12 %); base/glued overlap whatever j4 does (100 %)
-    cm = compute_collision_matrix(m, CollisionOptions(samples=1000, jobs=1))
+    cm = compute_collision_matrix(m, CollisionOptions(samples=1000, jobs=1, default_hide_limit=0.01))
     arm = cm.pair("arm", "base")
     assert arm.reason is None and arm.note == "default_hides_collisions"
     frac = arm.mesh_collisions / arm.mesh_samples
@@ -190,8 +190,8 @@ def test_default_pair_that_collides_often_elsewhere_stays_enabled(tiny_robot):
     glued = cm.pair("base", "glued")
     assert glued.reason == "Default" and glued.mesh_collisions == glued.mesh_samples  # overlaps by construction
     assert any(d.code == "default-kept-enabled" for d in cm.diagnostics)
-    # MoveIt's rule on request
-    msa = compute_collision_matrix(m, CollisionOptions(samples=1000, jobs=1, default_hide_limit=1.0))
+    # MoveIt's rule (the library's default, which generate uses), still measured and reported
+    msa = compute_collision_matrix(m, CollisionOptions(samples=1000, jobs=1))
     assert msa.pair("arm", "base").reason == "Default"
     assert msa.pair("arm", "base").mesh_samples > 0  # still measured and reported
 
@@ -203,3 +203,18 @@ def test_default_policy_threshold(tiny_robot, limit):
     p = cm.pair("arm", "base")
     frac = p.mesh_collisions / p.mesh_samples
     assert (p.reason is None) == (limit <= frac < 0.5)
+
+
+def test_collisions_command_keeps_hiding_default_pairs_enabled(tiny_robot, tmp_path, capsys):
+    from setup_assist.cli import main
+
+    m = tiny_robot("dflt", _default_body(0.05))
+    urdf = tmp_path / "dflt.urdf"
+    urdf.write_text(m.urdf_xml)
+    out = tmp_path / "out.srdf"
+    assert main(["collisions", str(urdf), "--samples", "500", "--jobs", "1", "-q", "-o", str(out)]) == 0
+    text = out.read_text()
+    assert 'link1="arm" link2="base"' not in text and 'link1="base" link2="glued" reason="Default"' in text
+    assert main(["collisions", str(urdf), "--samples", "500", "--jobs", "1", "--default-hide-limit", "1"]) == 0
+    summary = capsys.readouterr().out
+    assert "disabling hides collisions in" in summary
