@@ -112,8 +112,9 @@ def pair_path(model: RobotModel, link1: str, link2: str) -> PairPath:
 
 
 def _compile(steps: tuple[PathStep, ...]) -> tuple[tuple, np.ndarray]:
-    """Fold fixed joints into the next moving joint's origin: ``((origin, kind, axis, ax, ay, az, column,
-    multiplier, offset), ...)`` and the fixed transform after the last moving joint."""
+    """Fold fixed joints into the next moving joint's origin: ``((R, t, kind, ax, ay, az, column,
+    multiplier, offset), ...)`` (``R``, ``t`` of the origin as Python floats) and the fixed
+    transform after the last moving joint."""
     out = []
     acc = np.eye(4)
     for st in steps:
@@ -121,7 +122,9 @@ def _compile(steps: tuple[PathStep, ...]) -> tuple[tuple, np.ndarray]:
         if st.kind == _FIXED:
             continue
         ax, ay, az = (float(v) for v in st.axis)
-        out.append((acc, st.kind, np.asarray(st.axis, float), ax, ay, az, st.column, st.multiplier, st.offset))
+        R = tuple(tuple(float(v) for v in row) for row in acc[:3, :3])
+        t = tuple(float(v) for v in acc[:3, 3])
+        out.append((R, t, st.kind, ax, ay, az, st.column, float(st.multiplier), float(st.offset)))
         acc = np.eye(4)
     return tuple(out), acc
 
@@ -138,39 +141,62 @@ class PathPose:
 
     T1: np.ndarray
     T2: np.ndarray
-    frames: tuple[tuple[int, int, float, bool, np.ndarray, np.ndarray], ...]
+    frames: tuple[tuple[int, int, float, bool, tuple[float, float, float], tuple[float, float, float]], ...]
+
+
+def _mm(A, B) -> tuple:
+    """3x3 product of nested tuples (plain floats: 3x cheaper than numpy at this size)."""
+    (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = A
+    (b00, b01, b02), (b10, b11, b12), (b20, b21, b22) = B
+    return (
+        (a00 * b00 + a01 * b10 + a02 * b20, a00 * b01 + a01 * b11 + a02 * b21, a00 * b02 + a01 * b12 + a02 * b22),
+        (a10 * b00 + a11 * b10 + a12 * b20, a10 * b01 + a11 * b11 + a12 * b21, a10 * b02 + a11 * b12 + a12 * b22),
+        (a20 * b00 + a21 * b10 + a22 * b20, a20 * b01 + a21 * b11 + a22 * b21, a20 * b02 + a21 * b12 + a22 * b22),
+    )
+
+
+_I3 = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
 
 
 def path_forward(path: PairPath, q: np.ndarray) -> PathPose:
     """Poses of both links (ancestor frame) and the moving joints' axes for ``q`` ``(n_dof,)``.
 
-    Fixed joints are folded into the next moving joint's origin (:func:`_compile`), and each
-    rotation is applied to the 3x3 block only: about 3x fewer numpy calls than composing every
-    joint's 4x4 transform (this is the targeted search's inner loop).
+    Fixed joints are folded into the next moving joint's origin (:func:`_compile`) and the
+    chain is composed in plain Python floats (the targeted search's inner loop: 3x4 products of
+    numpy arrays cost more in call overhead than in arithmetic).
     """
     frames = []
     out = []
     sides = path.compiled or (_compile(path.steps1), _compile(path.steps2))
+    qv = q.tolist() if isinstance(q, np.ndarray) else list(q)
     for side, (moving, tail) in ((1, sides[0]), (2, sides[1])):
-        T = np.eye(4)
-        for origin, kind, axis, ax, ay, az, col, mult, off in moving:
-            T = T @ origin
-            v = mult * float(q[col]) + off
-            R = T[:3, :3]
-            w = R @ axis  # the joint axis in the ancestor's frame (a rotation about it keeps it)
-            if kind == _REVOLUTE:
+        R, t = _I3, (0.0, 0.0, 0.0)
+        for OR, Ot, kind, ax, ay, az, col, mult, off in moving:
+            (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R
+            t = (
+                r00 * Ot[0] + r01 * Ot[1] + r02 * Ot[2] + t[0],
+                r10 * Ot[0] + r11 * Ot[1] + r12 * Ot[2] + t[1],
+                r20 * Ot[0] + r21 * Ot[1] + r22 * Ot[2] + t[2],
+            )
+            R = _mm(R, OR)
+            (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R
+            w = (r00 * ax + r01 * ay + r02 * az, r10 * ax + r11 * ay + r12 * az, r20 * ax + r21 * ay + r22 * az)
+            v = mult * qv[col] + off
+            if kind == _REVOLUTE:  # a rotation about the axis keeps the axis and the origin
                 c, sn = math.cos(v), math.sin(v)
                 C = 1.0 - c
-                T[:3, :3] = R @ np.array(
+                R = _mm(
+                    R,
                     (
                         (c + ax * ax * C, ax * ay * C - az * sn, ax * az * C + ay * sn),
                         (ay * ax * C + az * sn, c + ay * ay * C, ay * az * C - ax * sn),
                         (az * ax * C - ay * sn, az * ay * C + ax * sn, c + az * az * C),
-                    )
+                    ),
                 )
             else:
-                T[:3, 3] += w * v
-            frames.append((side, col, mult, kind == _PRISMATIC, w, T[:3, 3].copy()))
+                t = (t[0] + w[0] * v, t[1] + w[1] * v, t[2] + w[2] * v)
+            frames.append((side, col, mult, kind == _PRISMATIC, w, t))
+        T = np.array((R[0] + (t[0],), R[1] + (t[1],), R[2] + (t[2],), (0.0, 0.0, 0.0, 1.0)))
         out.append(T @ tail)
     return PathPose(out[0], out[1], tuple(frames))
 
@@ -202,22 +228,23 @@ def distance_gradient(
         # swaps them in some configurations, measured on panda), so the sign is unknown; the
         # caller falls back to finite differences for the short penetrating phase.
         return None
-    p1, p2 = np.asarray(point1, float), np.asarray(point2, float)
-    diff = p2 - p1
-    norm = float(np.linalg.norm(diff))
+    p1 = tuple(float(v) for v in point1)
+    p2 = tuple(float(v) for v in point2)
+    dx, dy, dz = p2[0] - p1[0], p2[1] - p1[1], p2[2] - p1[2]
+    norm = math.sqrt(dx * dx + dy * dy + dz * dz)
     if norm < 1e-9 or abs(norm - distance) > 1e-4 + 1e-3 * distance:
         return None
-    n = diff / distance
-    grad = np.zeros(len(path.columns))
-    pos = {c: i for i, c in enumerate(path.columns)}
-    nx, ny, nz = float(n[0]), float(n[1]), float(n[2])
+    nx, ny, nz = dx / distance, dy / distance, dz / distance
+    cols = path.columns
+    grad = [0.0] * len(cols)
+    pos = {c: i for i, c in enumerate(cols)}
     for side, col, mult, prismatic, a, o in pose.frames:
-        p = p1 if side == 1 else p2
-        ax, ay, az = float(a[0]), float(a[1]), float(a[2])
+        px, py, pz = p1 if side == 1 else p2
+        ax, ay, az = a
         if prismatic:
             vx, vy, vz = ax, ay, az
-        else:  # a x (p - o), written out: np.cross costs ~20 us per call
-            rx, ry, rz = float(p[0] - o[0]), float(p[1] - o[1]), float(p[2] - o[2])
+        else:  # a x (p - o), written out (plain floats: np.cross costs ~20 us per call)
+            rx, ry, rz = px - o[0], py - o[1], pz - o[2]
             vx, vy, vz = ay * rz - az * ry, az * rx - ax * rz, ax * ry - ay * rx
         grad[pos[col]] += (-1.0 if side == 1 else 1.0) * mult * (nx * vx + ny * vy + nz * vz)
-    return grad
+    return np.array(grad)

@@ -33,9 +33,14 @@ PHASE_RATES = 3
 #: Samples per chunk of :func:`mesh_collision_rates`, and the cap per pair.
 RATE_CHUNK = 500
 RATE_MAX_SAMPLES = 4000
+#: Pairs colliding in some but fewer than :data:`OVERLAP` of the samples get at least this many
+#: (their rate is quoted to the user: about +-1 % at 5 %).
+RATE_MIN_PARTIAL = 2000
+#: Colliding in at least this share of samples: the meshes overlap by construction.
+OVERLAP = 0.5
 #: Default pairs colliding on the meshes in a fraction of uniform samples in ``[lo, hi)`` stay
 #: enabled (``--default-hide-limit`` sets ``lo``; ``hi`` is fixed): see docs/collisions.md.
-DEFAULT_HIDE_BAND = (0.01, 0.5)
+DEFAULT_HIDE_BAND = (0.01, OVERLAP)
 
 
 @dataclass(frozen=True, slots=True)
@@ -101,7 +106,8 @@ def mesh_collision_rates(
             hits[p] += int(h[:, col[p]].sum())
             done[p] += n
             lo, hi = _interval(hits[p], done[p])
-            if any(lo <= t <= hi for t in thresholds):
+            partial = 0 < hits[p] < OVERLAP * done[p] and done[p] < RATE_MIN_PARTIAL  # a rate worth quoting
+            if partial or any(lo <= t <= hi for t in thresholds):
                 still.append(p)
         active = still
         c += 1
