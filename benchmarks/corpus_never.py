@@ -80,6 +80,7 @@ def main() -> int:
     ap.add_argument("--keep", metavar="DIR", help="keep the packages and reports here")
     args = ap.parse_args()
     sys.path.insert(0, str(REPO))
+    from setup_assist.errors import SrdfError
     from setup_assist.model import LoadOptions, load_robot
     from setup_assist.srdf import parse_srdf
 
@@ -132,7 +133,11 @@ def main() -> int:
         if name == "panda" and MOVEIT_PANDA.is_file():
             refs.append(("moveit_resources", MOVEIT_PANDA))
         for label, path in refs:
-            theirs = {d.key: d.reason for d in parse_srdf(path).disabled}
+            try:
+                theirs = {d.key: d.reason for d in parse_srdf(path).disabled}
+            except SrdfError as e:
+                diffs.append((name, label, "-", "-", None, None, f"reference unreadable: {e}", {}))
+                continue
             for a, b, o, t in differences(ours, theirs, geo):
                 p = by.get((a, b), {})
                 why = p.get("note") or ("collided in sampling" if o is None and p.get("collisions") else "")
