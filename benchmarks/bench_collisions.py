@@ -2,6 +2,9 @@
 
 Prints tables (markdown) for:
 
+0. the falsification overhead: the whole command at its defaults (targeted search of every
+   Never candidate) against ``--no-falsify`` (MoveIt's plain sampling), in the same run,
+   alternating, best of ``--falsify-reps``: panda, talos, tiago at 100k samples;
 1. the whole command, start to finish (a fresh process: imports, loading, Default, Always and
    the main samples), for the panda at 10k and 100k samples and a large robot at 100k, with
    the peak RSS of the largest process;
@@ -16,6 +19,7 @@ Run::
 
     .venv/bin/python benchmarks/bench_collisions.py                 # tables 1, 2, 4
     .venv/bin/python benchmarks/bench_collisions.py --with-mplib    # and MPLib (installs it once)
+    .venv/bin/python benchmarks/bench_collisions.py --only-falsify  # table 0 only
 """
 
 from __future__ import annotations
@@ -56,17 +60,52 @@ def run_measured(argv: list[str]) -> dict:
     return res
 
 
-def command(robot: str, samples: int, jobs: int, tmp: Path, geometry: str = "hull") -> tuple[dict, dict]:
-    """Time ``setup-assist collisions`` on an example-robot-data robot; return (measure, report)."""
+def command(
+    robot: str, samples: int, jobs: int, tmp: Path, geometry: str | None = None, extra: tuple[str, ...] = ()
+) -> tuple[dict, dict]:
+    """Time ``setup-assist collisions`` (this checkout) on an example-robot-data robot; return (measure, report).
+
+    ``geometry`` None = the command's default (Never on hulls, Default/Always on the meshes).
+    """
     from setup_assist import corpus
 
     r = corpus.locate(robot)
     rep = tmp / f"{robot}_{samples}.json"
-    exe = str(Path(PY).with_name("setup-assist"))
-    argv = [exe, "collisions", str(r.urdf), "--package-path", str(r.share), "--samples", str(samples)]
-    argv += ["--jobs", str(jobs), "--geometry", geometry, "-q", "--json", str(rep), "-o", str(tmp / f"{robot}.srdf")]
-    m = run_measured(argv)
+    argv = [PY, "-m", "setup_assist", "collisions", str(r.urdf), "--package-path", str(r.share)]
+    argv += ["--samples", str(samples), "--jobs", str(jobs), "-q", "--json", str(rep), "-o", str(tmp / f"{robot}.srdf")]
+    if geometry:
+        argv += ["--geometry", geometry]
+    m = run_measured(argv + list(extra))
     return m, json.loads(rep.read_text())
+
+
+def falsify_table(robots: list[str], samples: int, jobs: int, tmp: Path, reps: int) -> None:
+    """The whole command with the targeted search (default) against ``--no-falsify``, same run, alternating."""
+    print(f"\nfalsification overhead: whole `collisions` command, {samples} samples, jobs {jobs}, best of {reps}:\n")
+    print(
+        "| robot | Never candidates | falsified | search evaluations | --no-falsify wall [s] | default wall [s] | "
+        "ratio (wall) | --no-falsify CPU [s] | default CPU [s] | ratio (CPU) |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for robot in robots:
+        best: dict[str, dict] = {}
+        rep_on = None
+        for _ in range(reps):
+            for mode, extra in (("off", ("--no-falsify",)), ("on", ())):
+                m, rep = command(robot, samples, jobs, tmp, extra=extra)
+                if mode == "on":
+                    rep_on = rep
+                b = best.setdefault(mode, m)
+                best[mode] = {"wall": min(b["wall"], m["wall"]), "cpu": min(b["cpu"], m["cpu"])}
+        assert rep_on is not None
+        f = rep_on["falsify"]
+        cand = rep_on["counts"]["Never"] + f["falsified"]
+        off, on = best["off"], best["on"]
+        print(
+            f"| {robot} | {cand} | {f['falsified']} | {f['evaluations']} | {off['wall']:.2f} | {on['wall']:.2f} | "
+            f"{on['wall'] / off['wall']:.2f} | {off['cpu']:.2f} | {on['cpu']:.2f} | {on['cpu'] / off['cpu']:.2f} |",
+            flush=True,
+        )
 
 
 def fcl_baseline(robot: str, n: int, seed: int = 0) -> tuple[float, float]:
@@ -199,14 +238,24 @@ def main() -> int:
     ap.add_argument("--agreement-samples", type=int, default=100_000)
     ap.add_argument("--agreement-geometry", default="hull", help="comma-separated geometry modes (default hull)")
     ap.add_argument("--skip-agreement", action="store_true")
+    ap.add_argument("--falsify-robots", default="panda,talos,tiago", help="robots of the falsification table")
+    ap.add_argument("--falsify-reps", type=int, default=2, help="runs per mode (best is kept)")
+    ap.add_argument("--only-falsify", action="store_true", help="only the falsification table")
     args = ap.parse_args()
 
     sys.path.insert(0, str(REPO))
+    os.environ["PYTHONPATH"] = str(REPO)  # the child processes run this checkout
     from setup_assist import corpus
     from setup_assist.model import LoadOptions, load_robot
 
     tmp = Path(tempfile.mkdtemp(prefix="bench_collisions_"))
-    print(f"machine: {os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f}; jobs {args.jobs}; geometry hull\n")
+    print(
+        f"machine: {os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f}; jobs {args.jobs}; default geometry\n"
+    )
+    falsify_table([r for r in args.falsify_robots.split(",") if r], args.samples, args.jobs, tmp, args.falsify_reps)
+    if args.only_falsify:
+        shutil.rmtree(tmp, ignore_errors=True)
+        return 0
 
     # ---- 1. the command ------------------------------------------------------------------
     runs = [("panda", args.small), ("panda", args.samples)] + [(r, args.samples) for r in args.large.split(",") if r]
