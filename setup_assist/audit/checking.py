@@ -108,7 +108,8 @@ class AuditChecker:
 
     def collide(self, q: np.ndarray) -> np.ndarray:
         """``(n, n_dof)`` → ``(n, n_pairs) bool`` in this checker's pair order."""
-        hits = self._chk.collide(np.asarray(q, dtype=np.float64).reshape(-1, self._kin.n_dof))
+        q = np.asarray(q, dtype=np.float64)
+        hits = self._chk.collide(q if q.ndim == 2 else q.reshape(1, -1))
         return hits[:, self._cols]
 
     def element_pairs(self, pair_index: int) -> list[tuple[int, int]]:

@@ -32,7 +32,8 @@ def test_reference_never_pairs_we_see_colliding_have_real_witnesses(name, erd, e
     assert ours_adj == {k for k, r in ref.items() if r == "Adjacent"}
     contested = [k for k, r in ref.items() if r == "Never" and by_key[k]["reason"] != "Never"]
     for k in contested:
-        assert by_key[k]["collisions"] > 0 or by_key[k]["reason"] == "Default"
+        # seen colliding in the samples, Default, or found colliding by the targeted search
+        assert by_key[k]["collisions"] > 0 or by_key[k]["reason"] == "Default" or by_key[k].get("note") == "falsified"
         assert "witness" in by_key[k], k
     if contested:  # re-check every witness with the other library
         chk = build_checker(model, CheckerOptions(geometry="hull", backend="fcl"), pairs=contested)
