@@ -686,8 +686,9 @@ def audit_srdf(
                 found_by=o.found_by,
                 hull_witness=as_dict(o.hull_witness),
                 hull_contact=o.hull_contact,
-                min_distance=o.min_distance,
-                closest=as_dict(o.closest),
+                # inf when the time budget ran out before the first evaluation: nothing measured
+                min_distance=o.min_distance if o.min_distance is not None and np.isfinite(o.min_distance) else None,
+                closest=as_dict(o.closest) if o.min_distance is not None and np.isfinite(o.min_distance) else None,
                 searched=True,
                 search_evaluations=o.evaluations,
                 budget_exhausted=o.exhausted,
