@@ -163,7 +163,11 @@ def minimize_signed_distance(
     fd_step = np.maximum(1e-6, 1e-4 * (hi - lo))
     pieces = list(fun) if isinstance(fun, (list, tuple)) else [fun]
     tr = _Tracker(pieces[0], lo, hi, min_depth, deadline, max_evaluations, fd_step, hit_below)
-    given = np.empty((0, k)) if starts is None else np.asarray(starts, dtype=float).reshape(-1, k)
+    if starts is None:
+        given = np.empty((0, k))
+    else:
+        st = np.asarray(starts, dtype=float)
+        given = st.reshape(st.shape[0] if st.ndim == 2 else 1, k)  # reshape(-1, 0) is ambiguous
     started = 0
     stall = 0
     try:

@@ -96,3 +96,11 @@ def test_deadline_and_evaluation_cap():
 def test_no_free_variable_is_one_evaluation():
     res = minimize_signed_distance(lambda x: (-0.01, None), np.zeros((0, 2)), np.random.default_rng(0))
     assert res.hit and res.evaluations == 1 and res.x.shape == (0,)
+
+
+def test_no_variables_with_a_start_point():
+    """A pair no joint moves (k = 0) can still get a start point (the mesh refinement passes one)."""
+    from setup_assist.audit.search import minimize_signed_distance
+
+    res = minimize_signed_distance(lambda x: (0.5, None), np.zeros((0, 2)), np.random.default_rng(0), starts=np.zeros((1, 0)))
+    assert not res.hit and res.value == 0.5 and res.evaluations >= 1
