@@ -78,6 +78,7 @@ def main() -> int:
     ap.add_argument("--robots", default=None, help="comma-separated subset (default: every robot with meshes)")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--keep", metavar="DIR", help="keep the packages and reports here")
+    ap.add_argument("--reuse", action="store_true", help="with --keep: reuse the reports already there")
     args = ap.parse_args()
     sys.path.insert(0, str(REPO))
     from setup_assist.errors import SrdfError
@@ -97,16 +98,23 @@ def main() -> int:
         pkg = tmp / f"{name}_moveit_config"
         gen_json, aud_json = tmp / f"{name}_generate.json", tmp / f"{name}_audit.json"
         pp = [x for p in pkgs for x in ("--package-path", str(p))]
-        rc, t_gen, err = run(["generate", str(urdf), *pp, "-o", str(pkg), "--force", "-q", "--json", str(gen_json)])
+        rc, t_gen, err = (
+            (0, float("nan"), "")
+            if args.reuse and gen_json.is_file()
+            else run(["generate", str(urdf), *pp, "-o", str(pkg), "--force", "-q", "--json", str(gen_json)])
+        )
         if rc not in (0, 1) or not gen_json.is_file():
             print(f"| {name} | generate failed (exit {rc}): {err.strip().splitlines()[-1] if err.strip() else ''} |")
             continue
         srdf = next((pkg / "config").glob("*.srdf"))
-        rc_a, t_aud, err_a = run(
-            ["audit", str(urdf), *pp, str(srdf), "--jobs", str(args.jobs), "-q", "--json", str(aud_json)]
+        rc_a, t_aud, err_a = (
+            (0, float("nan"), "")
+            if args.reuse and aud_json.is_file()
+            else run(["audit", str(urdf), *pp, str(srdf), "--jobs", str(args.jobs), "-q", "--json", str(aud_json)])
         )
+
         aud = json.loads(aud_json.read_text()) if aud_json.is_file() else None
-        cm = _matrix(tmp / f"{name}_collisions.json", urdf, pp, args.jobs)
+        cm = _matrix(tmp / f"{name}_collisions.json", urdf, pp, args.jobs, args.reuse)
         pairs = cm["pairs"]
         same = {(p["link1"], p["link2"]): p["reason"] for p in pairs if p["reason"]} == {
             d.key: d.reason for d in parse_srdf(srdf).disabled
@@ -133,26 +141,51 @@ def main() -> int:
         if name == "panda" and MOVEIT_PANDA.is_file():
             refs.append(("moveit_resources", MOVEIT_PANDA))
         for label, path in refs:
+            note = ""
             try:
                 theirs = {d.key: d.reason for d in parse_srdf(path).disabled}
-            except SrdfError as e:
-                diffs.append((name, label, "-", "-", None, None, f"reference unreadable: {e}", {}))
-                continue
-            for a, b, o, t in differences(ours, theirs, geo):
+            except SrdfError as e:  # srdfdom skips a bad element and reads on: so do we, for the ACM
+                theirs, note = _lenient_acm(path), f" (reference read leniently: {e.message})"
+            reasonless = not any(theirs.values())
+            mine = {k: ("disabled" if reasonless else r) for k, r in ours.items()}
+            if reasonless:
+                theirs = dict.fromkeys(theirs, "disabled")
+                label += " (no reasons: compared as disabled sets)"
+            label += note
+            for a, b, o, t in differences(mine, theirs, geo):
                 p = by.get((a, b), {})
                 why = p.get("note") or ("collided in sampling" if o is None and p.get("collisions") else "")
                 diffs.append((name, label, a, b, o, t, why, p))
     print("\nreasons that differ from the reference SRDFs (pairs whose links both have collision geometry):\n")
-    print("| robot | reference | link1 | link2 | ours | reference | why (our JSON) |")
+    print("| robot | reference | ours | reference | why (our JSON) | pairs | examples |")
     print("|---|---|---|---|---|---|---|")
+    groups: dict[tuple, list] = {}
     for name, label, a, b, o, t, why, p in diffs:
         extra = ""
         if p.get("mesh_samples"):
-            extra = f" ({p['mesh_collisions']}/{p['mesh_samples']} on the meshes)"
+            extra = f"{p['mesh_collisions']}/{p['mesh_samples']} on the meshes"
         elif p.get("collisions"):
-            extra = f" ({p['collisions']}/{p['samples']} samples)"
-        print(f"| {name} | {label} | {a} | {b} | {o or 'enabled'} | {t or 'enabled'} | {why}{extra} |")
+            extra = f"{p['collisions']}/{p['samples']} samples"
+        groups.setdefault((name, label, o or "enabled", t or "enabled", why), []).append(
+            f"{a}/{b}" + (f" ({extra})" if extra else "")
+        )
+    for (name, label, o, t, why), items in groups.items():
+        ex = ", ".join(items[:4]) + (" ..." if len(items) > 4 else "")
+        print(f"| {name} | {label} | {o} | {t} | {why or '-'} | {len(items)} | {ex} |")
     return 0
+
+
+def _lenient_acm(path: Path) -> dict:
+    """``disable_collisions`` of an SRDF our strict reader refuses (read as srdfdom would: skip, go on)."""
+    from lxml import etree
+
+    root = etree.parse(str(path)).getroot()
+    out = {}
+    for el in root.iter("disable_collisions"):
+        a, b = el.get("link1"), el.get("link2")
+        if a and b:
+            out[(a, b) if a < b else (b, a)] = el.get("reason")
+    return out
 
 
 def _hiding(pairs: list[dict]) -> str:
@@ -163,9 +196,11 @@ def _hiding(pairs: list[dict]) -> str:
     )
 
 
-def _matrix(path: Path, urdf: Path, pp: list[str], jobs: int) -> dict:
+def _matrix(path: Path, urdf: Path, pp: list[str], jobs: int, reuse: bool) -> dict:
     """The per-pair report of ``collisions`` at generate's defaults (the same seeded computation:
     generate's JSON has counts only); the caller checks that both wrote the same ACM."""
+    if reuse and path.is_file():
+        return json.loads(path.read_text())
     run(["collisions", str(urdf), *pp, "--jobs", str(jobs), "--default-hide-limit", "1", "-q", "--json", str(path)])
     return json.loads(path.read_text())
 
