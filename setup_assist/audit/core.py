@@ -226,6 +226,7 @@ class PairSearcher:
             starts=starts,
             deadline=deadline,
             hit_below=self.tol,
+            patience=self.options.patience,
         )
         if fun is not f and not res.hit:  # a piece's value bounds the pair's distance from above
             res = replace(res, value=min(res.value, f(res.x)[0]), evaluations=res.evaluations + 1)

@@ -81,6 +81,7 @@ def falsify_pairs(
     seed: int = 0,
     restarts: int = 8,
     max_iter: int = 60,
+    patience: int = 4,
     jobs: int = 1,
     on_progress: Callable[[int, int], None] | None = None,
     universe: list[tuple[str, str]] | None = None,
@@ -97,6 +98,7 @@ def falsify_pairs(
         seed: Seed of the per-pair generators (the collision stage's seed).
         restarts: Restarts per pair (the audit's ``--restarts``).
         max_iter: Optimiser iterations per restart.
+        patience: Restarts without improvement after which a far-apart pair (> 5 cm) is left.
         jobs: Worker processes.
         on_progress: ``callback(done_pairs, total_pairs)``.
         universe: The pairs of ``mesh_checker`` (a superset of ``pairs``; default ``pairs``).
@@ -115,6 +117,7 @@ def falsify_pairs(
         backend=backend,
         restarts=int(restarts),
         max_iter=int(max_iter),
+        patience=int(patience),
         budget_s=None,
         jobs=jobs,
         decomposition=decomposition,

@@ -86,6 +86,9 @@ class AuditOptions:
         check_user: Also search ``User`` entries (and reasons MoveIt does not know).
         min_collision_fraction: Always threshold of the ACM stage.
         decomposition: For ``geometry="decomposed"``: the convex decomposition (``.pieces``).
+        patience: The search gives up on a pair after this many restarts in a row without
+            improvement while it stays more than 5 cm apart (see
+            :func:`~setup_assist.audit.search.minimize_signed_distance`).
     """
 
     samples: int = 10_000
@@ -101,6 +104,7 @@ class AuditOptions:
     check_user: bool = False
     min_collision_fraction: float = 0.95
     decomposition: Any = field(default=None, compare=False, repr=False)
+    patience: int = 4
 
     def __post_init__(self) -> None:
         if self.samples < 0:

@@ -220,7 +220,7 @@ def refine_matrix(
     n_eval = 0
     if never and opts.falsify:
         from setup_assist.audit.falsify import falsify_pairs
-        from setup_assist.collision.matrix import default_jobs
+        from setup_assist.collision.matrix import FALSIFY_PATIENCE, default_jobs
 
         jobs = int(opts.jobs) if opts.jobs else default_jobs()
         prog = (lambda d, t: on_stage("falsify", d, t)) if on_stage else None
@@ -232,6 +232,7 @@ def refine_matrix(
             decomposition=opts.decomposition,
             seed=cm.seed,
             restarts=opts.falsify_restarts,
+            patience=FALSIFY_PATIENCE,
             jobs=jobs,
             on_progress=prog,
             universe=universe,
