@@ -79,7 +79,7 @@ def falsify_pairs(
     backend: str = "coal",
     decomposition: Any = None,
     seed: int = 0,
-    restarts: int = 8,
+    restarts: int = 32,
     max_iter: int = 60,
     patience: int = 4,
     jobs: int = 1,

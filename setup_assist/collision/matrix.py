@@ -53,12 +53,12 @@ ALWAYS_BATCH = 200
 #: Samples per main-phase chunk (fixed: results must not depend on the number of processes).
 CHUNK = 1000
 REASONS = ("Adjacent", "Default", "Always", "Never")
-#: Restarts of the targeted search per Never candidate (the falsification budget, measured in
-#: docs/collisions.md; the audit's default is 32).
-FALSIFY_RESTARTS = 8
-#: Restarts without improvement after which the search leaves a pair that stays > 5 cm apart
-#: (the audit's is 4): measured on panda, 22 % fewer evaluations, the same pairs found.
-FALSIFY_PATIENCE = 2
+#: Restarts of the targeted search per Never candidate and its patience: exactly the audit's
+#: defaults, so an audit of the SRDF repeats this search (same generator per pair) and cannot
+#: find a collision through it on a Never we wrote (measured on tiago: with 8 restarts and
+#: patience 2, the audit found 2 of our Never pairs colliding). Costs in docs/collisions.md.
+FALSIFY_RESTARTS = 32
+FALSIFY_PATIENCE = 4
 #: Why a pair the sampling would have disabled stays enabled (``PairResult.note``).
 NOTES = ("falsified", "default_hides_collisions", "hull_default_only", "hull_always_only")
 

@@ -19,7 +19,7 @@ from setup_assist.commands._common import (
 )
 
 #: Restarts per Never candidate (kept here too so that ``--help`` does not import the stage).
-FALSIFY_RESTARTS = 8
+FALSIFY_RESTARTS = 32
 
 NAME = "collisions"
 HELP = "sample configurations and classify link pairs Adjacent/Default/Always/Never (MoveIt's ACM), write the SRDF"
@@ -115,7 +115,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         type=_pos_int,
         default=FALSIFY_RESTARTS,
         metavar="R",
-        help=f"restarts of the targeted search per Never candidate (default {FALSIFY_RESTARTS}; the audit uses 32)",
+        help=f"restarts of the targeted search per Never candidate (default {FALSIFY_RESTARTS}, as the audit: "
+        "then an audit repeats the same search)",
     )
     s.add_argument(
         "--default-hide-limit",
