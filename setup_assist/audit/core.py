@@ -158,6 +158,18 @@ class PairSearcher:
                 p1, p2 = R.T @ (np.asarray(pd.point1) - t), R.T @ (np.asarray(pd.point2) - t)
             return float(pd.distance), distance_gradient(path, pose, p1, p2, float(pd.distance))
 
+        if by_poses is not None:
+
+            def value_only(x: np.ndarray) -> float:
+                """``f(x)[0]`` without the gradient (the restarts' uniform probes need no slope)."""
+                q = base.copy()
+                q[cols] = x
+                pose = path_forward(path, q, frames=False)
+                pd = by_poses(pose.T1, pose.T2, k) if element is None else by_poses(pose.T1, pose.T2, k, element)
+                return float(pd.distance)
+
+            f.value_only = value_only  # type: ignore[attr-defined]
+
         return f, cols
 
     def full(self, k: int, x: np.ndarray) -> np.ndarray:

@@ -158,14 +158,15 @@ def _mm(A, B) -> tuple:
 _I3 = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
 
 
-def path_forward(path: PairPath, q: np.ndarray) -> PathPose:
+def path_forward(path: PairPath, q: np.ndarray, *, frames: bool = True) -> PathPose:
     """Poses of both links (ancestor frame) and the moving joints' axes for ``q`` ``(n_dof,)``.
 
     Fixed joints are folded into the next moving joint's origin (:func:`_compile`) and the
     chain is composed in plain Python floats (the targeted search's inner loop: 3x4 products of
-    numpy arrays cost more in call overhead than in arithmetic).
+    numpy arrays cost more in call overhead than in arithmetic). ``frames=False`` leaves out the
+    joints' axes (``PathPose.frames`` empty): the poses are the same, for a value without gradient.
     """
-    frames = []
+    axes: list = []
     out = []
     sides = path.compiled or (_compile(path.steps1), _compile(path.steps2))
     qv = q.tolist() if isinstance(q, np.ndarray) else list(q)
@@ -195,10 +196,11 @@ def path_forward(path: PairPath, q: np.ndarray) -> PathPose:
                 )
             else:
                 t = (t[0] + w[0] * v, t[1] + w[1] * v, t[2] + w[2] * v)
-            frames.append((side, col, mult, kind == _PRISMATIC, w, t))
+            if frames:
+                axes.append((side, col, mult, kind == _PRISMATIC, w, t))
         T = np.array((R[0] + (t[0],), R[1] + (t[1],), R[2] + (t[2],), (0.0, 0.0, 0.0, 1.0)))
         out.append(T @ tail)
-    return PathPose(out[0], out[1], tuple(frames))
+    return PathPose(out[0], out[1], tuple(axes))
 
 
 def distance_gradient(

@@ -18,7 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-#: ``fun(x (k,)) -> (signed distance [m], gradient (k,) or None)``.
+#: ``fun(x (k,)) -> (signed distance [m], gradient (k,) or None)``; a ``fun.value_only(x) -> float``
+#: attribute, when present, is used where no gradient is needed (the uniform probes).
 DistanceFunction = Callable[[np.ndarray], "tuple[float, np.ndarray | None]"]
 
 
@@ -75,10 +76,11 @@ class _Tracker:
             self.exhausted = True
             raise _Stop
 
-    def value(self, x: np.ndarray) -> tuple[float, np.ndarray | None]:
+    def value(self, x: np.ndarray, need_grad: bool = True) -> tuple[float, np.ndarray | None]:
         self._check_limits()
         x = np.clip(x, self.lo, self.hi)
-        v, g = self.fun(x)
+        vo = None if need_grad else getattr(self.fun, "value_only", None)
+        v, g = (vo(x), None) if vo is not None else self.fun(x)
         self.n += 1
         v = float(v)
         if v < self.best_v:
@@ -186,7 +188,7 @@ def minimize_signed_distance(
                 tr.fun = pieces[0]
             else:
                 cand = lo + (hi - lo) * rng.random((max(1, probes), k))
-                vals = [tr.value(c)[0] for c in cand]
+                vals = [tr.value(c, need_grad=False)[0] for c in cand]
                 x0 = cand[int(np.argmin(vals))]
             if method == "spg":
                 _spg(tr, x0, lo, hi, max_iter)
