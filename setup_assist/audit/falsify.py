@@ -12,8 +12,9 @@ The search runs on the Never geometry (an outer bound of what MoveIt checks: hul
 convex pieces). A collision found there refutes the Never whether or not the URDF's meshes
 confirm it (a Never must hold on the outer bound); the mesh check only says how real it is.
 
-Determinism: no time limit; the budget is ``restarts`` x ``max_iter`` per pair, and every pair
-has its own generator, so results do not depend on ``jobs``.
+Determinism: no time limit; the budget is ``restarts`` x ``max_iter`` per pair (the audit's
+defaults in the collision stage: 32 x 60, patience 4), and every pair has its own generator, so
+results do not depend on ``jobs``.
 """
 
 from __future__ import annotations
