@@ -84,14 +84,14 @@ def falsify_table(robots: list[str], samples: int, jobs: int, tmp: Path, reps: i
     print(f"\nfalsification overhead: whole `collisions` command, {samples} samples, jobs {jobs}, best of {reps}:\n")
     print(
         "| robot | Never candidates | falsified | search evaluations | --no-falsify wall [s] | default wall [s] | "
-        "ratio (wall) | --no-falsify CPU [s] | default CPU [s] | ratio (CPU) |"
+        "ratio (wall) | --no-falsify CPU [s] | default CPU [s] | ratio (CPU) | --falsify-restarts 8: wall, ratio |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for robot in robots:
         best: dict[str, dict] = {}
         rep_on = None
         for _ in range(reps):
-            for mode, extra in (("off", ("--no-falsify",)), ("on", ())):
+            for mode, extra in (("off", ("--no-falsify",)), ("on", ()), ("r8", ("--falsify-restarts", "8"))):
                 m, rep = command(robot, samples, jobs, tmp, extra=extra)
                 if mode == "on":
                     rep_on = rep
@@ -103,7 +103,8 @@ def falsify_table(robots: list[str], samples: int, jobs: int, tmp: Path, reps: i
         off, on = best["off"], best["on"]
         print(
             f"| {robot} | {cand} | {f['falsified']} | {f['evaluations']} | {off['wall']:.2f} | {on['wall']:.2f} | "
-            f"{on['wall'] / off['wall']:.2f} | {off['cpu']:.2f} | {on['cpu']:.2f} | {on['cpu'] / off['cpu']:.2f} |",
+            f"{on['wall'] / off['wall']:.2f} | {off['cpu']:.2f} | {on['cpu']:.2f} | {on['cpu'] / off['cpu']:.2f} | "
+            f"{best['r8']['wall']:.2f}, {best['r8']['wall'] / off['wall']:.2f} |",
             flush=True,
         )
 
