@@ -106,11 +106,16 @@ class AuditChecker:
         self._kin = self._chk.kin
         self._link_index = {n: i for i, n in enumerate(self._kin.link_names)}
 
-    def collide(self, q: np.ndarray) -> np.ndarray:
-        """``(n, n_dof)`` → ``(n, n_pairs) bool`` in this checker's pair order."""
+    def collide(self, q: np.ndarray, only: Any = None) -> np.ndarray:
+        """``(n, n_dof)`` → ``(n, n_pairs) bool`` in this checker's pair order.
+
+        ``only``: indices into :attr:`pairs`: check just those (columns in that order).
+        """
         q = np.asarray(q, dtype=np.float64)
-        hits = self._chk.collide(q if q.ndim == 2 else q.reshape(1, -1))
-        return hits[:, self._cols]
+        q = q if q.ndim == 2 else q.reshape(1, -1)
+        if only is not None:
+            return self._chk.collide(q, self._cols[np.asarray(only, dtype=np.int64)])
+        return self._chk.collide(q)[:, self._cols]
 
     def element_pairs(self, pair_index: int) -> list[tuple[int, int]]:
         """``(i, j)`` of every shape pair of pair ``pair_index`` (shape ``i`` of link1, ``j`` of link2)."""

@@ -211,10 +211,14 @@ class Checker:
             raise ValueError(f"q must have shape (n, {self.n_dof}) in model.active_joint_names order, got {q.shape}")
         return q
 
-    def collide(self, q: np.ndarray) -> np.ndarray:
-        """``(n, n_dof)`` → ``(n, len(pairs)) bool``: which self pairs collide in each configuration."""
+    def collide(self, q: np.ndarray, subset: np.ndarray | None = None) -> np.ndarray:
+        """``(n, n_dof)`` → ``(n, len(pairs)) bool``: which self pairs collide in each configuration.
+
+        ``subset``: indices into :attr:`pairs` to check only those (columns in that order).
+        """
         q = self._q(q)
-        hits, _ = self._engine.evaluate(q, self._self_idx)
+        idx = self._self_idx if subset is None else self._self_idx[np.asarray(subset, dtype=np.int64)]
+        hits, _ = self._engine.evaluate(q, idx)
         return hits
 
     def any_collision(self, q: np.ndarray) -> np.ndarray:

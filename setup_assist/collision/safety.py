@@ -87,11 +87,11 @@ def mesh_collision_rates(
     its rate contains none of ``thresholds`` (so the decision against them is settled), or
     ``max_samples``. Chunk ``c`` always holds the same samples: the result depends on the seed only.
     """
-    from setup_assist.collision.checker import CheckerOptions, build_checker
+    from setup_assist.audit.checking import make_checker
 
     if not pairs:
         return {}
-    chk = checker or build_checker(model, CheckerOptions("mesh", backend), pairs=pairs)
+    chk = checker or make_checker(model, "mesh", backend, list(pairs))
     col = {tuple(p): i for i, p in enumerate(chk.pairs)}
     hits = dict.fromkeys(pairs, 0)
     done = dict.fromkeys(pairs, 0)
@@ -100,10 +100,10 @@ def mesh_collision_rates(
     while active and c * RATE_CHUNK < max_samples:
         n = min(RATE_CHUNK, max_samples - c * RATE_CHUNK)
         q = sample_batch(model.bounds, n, seed, PHASE_RATES, c)
-        h = chk.collide(q)
+        h = chk.collide(q, only=[col[p] for p in active])  # only the pairs still undecided
         still = []
-        for p in active:
-            hits[p] += int(h[:, col[p]].sum())
+        for j, p in enumerate(active):
+            hits[p] += int(h[:, j].sum())
             done[p] += n
             lo, hi = _interval(hits[p], done[p])
             partial = 0 < hits[p] < OVERLAP * done[p] and done[p] < RATE_MIN_PARTIAL  # a rate worth quoting
@@ -158,17 +158,19 @@ def refine_matrix(
                 else LazyChecker(lambda: make_checker(model, decide, opts.backend, universe, opts.decomposition))
             )
             col = {p: i for i, p in enumerate(universe)}
-            d0 = chk.collide(q0[None, :])[0]
+            d0 = dict(zip(cand, chk.collide(q0[None, :], only=[col[k] for k in cand])[0]))
             always = [k for k in cand if pairs[k].reason == "Always"]
             counts = {k: [] for k in always}
             if always:
                 for b in range(cm.always_samples // 200):
-                    h = chk.collide(sample_batch(model.bounds, 200, cm.seed, PHASE_ALWAYS, b))
-                    for k in always:
-                        counts[k].append(int(h[:, col[k]].sum()))
+                    h = chk.collide(
+                        sample_batch(model.bounds, 200, cm.seed, PHASE_ALWAYS, b), only=[col[k] for k in always]
+                    )
+                    for j, k in enumerate(always):
+                        counts[k].append(int(h[:, j].sum()))
             for k in cand:
                 p = pairs[k]
-                if p.reason == "Default" and not d0[col[k]]:
+                if p.reason == "Default" and not d0[k]:
                     pairs[k] = replace(p, reason=None, note="hull_default_only", decided_on=decide)
                 elif p.reason == "Default":
                     pairs[k] = replace(p, decided_on=decide)
