@@ -22,6 +22,9 @@ EXAMPLES = """\
   setup-assist generate robots/demo_arm/urdf/demo_arm.urdf.xacro -o out/demo_arm_moveit_config
   setup-assist generate robot.urdf.xacro -o ws/src/robot_moveit_config --spec robot_spec.yaml --ros-distro humble
   setup-assist generate panda.urdf --package-path SHARE -o panda_moveit_config --samples 20000 --seed 1 --json report.json
+  setup-assist generate panda.urdf --package-path example-robot-data=DIR -o panda_moveit_config
+  setup-assist generate ~/Downloads/robot.urdf -o ws/src/robot_moveit_config          # copies it in: --vendor-description
+  setup-assist generate robot.urdf.xacro --description-package my_robot_description=ws/src/my_robot_description -o pkg
   setup-assist generate robot.urdf.xacro -o robot_moveit_config --report robot_moveit_config/collision_report.html
   setup-assist generate robot.urdf -o pkg --force      # regenerate, replacing files you edited
 """
@@ -65,6 +68,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--json", metavar="REPORT", help="write a JSON report of what was done ('-' for stdout)")
     add_report_argument(parser)
+    d = parser.add_argument_group(
+        "robot description in the package (no absolute path is ever written; see docs/generate.md)"
+    ).add_mutually_exclusive_group()
+    d.add_argument(
+        "--description-package",
+        metavar="NAME[=DIR]",
+        help="refer to the robot file through ROS package NAME (at DIR; default: the package holding the file). "
+        "Default without this: the package holding the file, by the name ROS resolves it by",
+    )
+    d.add_argument(
+        "--vendor-description",
+        action="store_true",
+        help="copy the expanded URDF and its meshes into the package (description/) and refer to them there; "
+        "the default for a file that is not inside a ROS package",
+    )
     g = parser.add_argument_group("collision matrix (ACM)")
     g.add_argument(
         "--samples",
@@ -132,6 +150,8 @@ def _summary(res, out) -> None:
     for d in res.diagnostics:
         if d.severity != "info":
             out.write(f"{d}\n")
+    flags = "".join(f" --package-path {p}" for p in res.check_package_paths)
+    out.write(f"loads as MoveIt will load it; check it with: setup-assist validate {res.root}{flags}\n")
     out.write(f"done in {res.elapsed_s:.1f} s\n")
 
 
@@ -139,9 +159,12 @@ def run(args: argparse.Namespace) -> int:
     """Generate; exit 0 on success."""
     from pathlib import Path
 
-    from setup_assist.emit import GenerateOptions, empty_spec, generate_package, load_spec
+    from setup_assist.emit import DescriptionOptions, GenerateOptions, empty_spec, generate_package, load_spec
     from setup_assist.progress import progress_bar
 
+    description = DescriptionOptions.parse(args.description_package, vendor=args.vendor_description)
+    if description.package_dir is not None:  # the robot's package:// URIs may name it too
+        args.package_path = [*args.package_path, f"{description.package}={description.package_dir}"]
     spec = load_spec(args.spec) if args.spec else empty_spec()
     model = load_robot_from_args(args)
     opts = GenerateOptions(
@@ -156,6 +179,8 @@ def run(args: argparse.Namespace) -> int:
         min_collision_fraction=args.min_collision_fraction,
         force=args.force,
         decomposition_dir=Path(args.decomposition_dir) if args.decomposition_dir else None,
+        package_paths=tuple(args.package_path),
+        description=description,
     )
     with progress_bar("collision samples", enabled=show_progress(args), unit="sample") as cb:
         res = generate_package(model, opts, on_progress=cb)

@@ -9,6 +9,7 @@
 
 from setup_assist.emit.acm import PoseCollisionError
 from setup_assist.emit.context import PackageInputs, UrdfRef, default_package_name
+from setup_assist.emit.description import DescriptionOptions
 from setup_assist.emit.generate import GenerateOptions, GenerateResult, generate_package, urdf_reference
 from setup_assist.emit.groups import infer_arms
 from setup_assist.emit.render import MANIFEST_NAME, render_config
@@ -24,6 +25,7 @@ __all__ = [
     "PoseCollisionError",
     "Semantics",
     "Spec",
+    "DescriptionOptions",
     "UrdfRef",
     "WriteReport",
     "build_semantics",

@@ -105,6 +105,7 @@ def urdf_xacro_context(inp: PackageInputs) -> dict[str, Any]:
         "robot_name": inp.robot_name,
         "macro_name": ros2_control_macro_name(inp.robot_name),
         "urdf_location": inp.urdf.location,
+        "initial_positions_arg": inp.urdf.initial_positions_arg,
         "control": bool(control_joints(inp)),
     }
 
@@ -160,7 +161,7 @@ def package_xml_context(inp: PackageInputs) -> dict[str, Any]:
         "xacro",
         "joint_state_broadcaster",
     }
-    if inp.urdf.package:
+    if inp.urdf.package != inp.package_name:  # not when the description is vendored
         deps.add(inp.urdf.package)
     for c in controllers(inp):
         deps.add(c.ros2_type.split("/")[0])
@@ -191,7 +192,7 @@ def setup_assistant_context(inp: PackageInputs) -> dict[str, Any]:
     """``.setup_assistant`` (what MSA and moveit_configs_utils read back)."""
     spec = inp.spec
     return {
-        "urdf_package": yaml_scalar(inp.urdf.package or ""),
+        "urdf_package": yaml_scalar(inp.urdf.package),
         "urdf_relative_path": yaml_scalar(inp.urdf.relative_path),
         "xacro_args": yaml_scalar(inp.urdf.xacro_args_text) if inp.urdf.xacro_args else None,
         "srdf_relative_path": yaml_scalar(inp.srdf_relpath),
@@ -206,4 +207,4 @@ def setup_assistant_context(inp: PackageInputs) -> dict[str, Any]:
 
 def cmake_context(inp: PackageInputs) -> dict[str, Any]:
     """``CMakeLists.txt``."""
-    return {"package_name": inp.package_name}
+    return {"package_name": inp.package_name, "vendored": inp.urdf.package == inp.package_name}

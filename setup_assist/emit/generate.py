@@ -7,8 +7,14 @@
    fingerprint as in the manifest), else computed by the collision stage (User entries kept);
 3. the semantic model (:func:`~setup_assist.emit.semantics.build_semantics`);
 4. every named pose checked within limits and collision-free;
-5. :func:`~setup_assist.emit.render.render_config` (pure), then
-   :func:`~setup_assist.emit.write.write_config` (atomic, edits kept, manifest last).
+5. :func:`~setup_assist.emit.render.render_config` (pure), plus the vendored description if
+   any (:mod:`~setup_assist.emit.description`), then
+   :func:`~setup_assist.emit.write.write_config` (atomic, edits kept, manifest last);
+6. the self-check (:mod:`~setup_assist.emit.selfcheck`): the package, read back as MoveIt will
+   read it, loads.
+
+No generated file holds an absolute path: the description is referred to through a package,
+and the manifest records the input files relative to the package.
 
 Same inputs and seed give byte-identical files: the only clock value, ``.setup_assistant``'s
 ``generated_timestamp``, comes from the manifest when the inputs are unchanged (else from
@@ -19,7 +25,6 @@ from __future__ import annotations
 
 import logging
 import os
-import re
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
@@ -29,6 +34,13 @@ from typing import Any
 from setup_assist import __version__
 from setup_assist.emit.acm import AcmOutcome, check_poses, compute_acm, reuse_acm
 from setup_assist.emit.context import PackageInputs, UrdfRef, default_package_name
+from setup_assist.emit.description import (
+    DescriptionOptions,
+    DescriptionRef,
+    declared_xacro_args,
+    find_enclosing_package,
+    urdf_reference,
+)
 from setup_assist.emit.render import MANIFEST_NAME, render_config
 from setup_assist.emit.semantics import Semantics, build_semantics
 from setup_assist.emit.spec import DEFAULT_ROS_DISTRO, ROS_DISTROS, Spec, empty_spec
@@ -41,7 +53,6 @@ from setup_assist.srdf import Srdf, parse_srdf
 log = logging.getLogger(__name__)
 
 MANIFEST_FORMAT = 1
-_NAME_RE = re.compile(r"<name>\s*([^<\s]+)\s*</name>")
 _LIBRARIES = ("numpy", "lxml", "xacro", "trimesh", "coal", "python-fcl", "pin", "jinja2", "pyyaml", "coacd")
 
 
@@ -60,6 +71,10 @@ class GenerateOptions:
         pose_geometry: Geometry of the named-pose collision check (``mesh``: as MoveIt checks).
         decomposition_dir: For ``geometry="decomposed"``: output of ``setup-assist decompose``
             (None: decompose now, through the decomposition cache).
+        package_paths: ``--package-path`` values: package names ROS resolves, and where the
+            self-check finds the installed packages (None: those the model was loaded with).
+        description: ``--description-package`` / ``--vendor-description``.
+        verify: Run the self-check after writing (load the package as MoveIt will).
     """
 
     output_dir: Path
@@ -75,6 +90,9 @@ class GenerateOptions:
     timestamp: int | None = None
     pose_geometry: str = "mesh"
     decomposition_dir: Path | None = None
+    package_paths: tuple[str, ...] | None = None
+    description: DescriptionOptions = field(default_factory=DescriptionOptions)
+    verify: bool = True
 
     def __post_init__(self) -> None:
         if self.ros_distro is not None and self.ros_distro not in ROS_DISTROS:
@@ -98,6 +116,7 @@ class GenerateResult:
         urdf: How the package refers to the robot description.
         elapsed_s: Wall time [s].
         diagnostics: Every finding (model, ACM, semantics, package).
+        check_package_paths: ``--package-path`` values that load the package (the self-check's).
     """
 
     root: Path
@@ -110,6 +129,7 @@ class GenerateResult:
     urdf: UrdfRef
     elapsed_s: float
     diagnostics: tuple[Diagnostic, ...] = ()
+    check_package_paths: tuple[str, ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
         """JSON report (``--json``)."""
@@ -126,7 +146,9 @@ class GenerateResult:
                 "package": self.urdf.package,
                 "relative_path": self.urdf.relative_path,
                 "xacro_args": dict(self.urdf.xacro_args),
+                "vendored": self.urdf.package == self.package_name,
             },
+            "validate_package_paths": list(self.check_package_paths),
             "elapsed_s": round(self.elapsed_s, 3),
             "diagnostics": [d.to_dict() for d in self.diagnostics],
         }
@@ -136,42 +158,63 @@ class GenerateResult:
 # inputs
 
 
-def find_enclosing_package(path: str | Path) -> tuple[str, Path] | None:
-    """``(package name, package dir)`` of the ROS package holding ``path``, or None."""
-    p = Path(path).resolve()
-    for d in p.parents:
-        pxml = d / "package.xml"
-        if pxml.is_file():
-            m = _NAME_RE.search(pxml.read_text(encoding="utf-8", errors="replace"))
-            if m:
-                return m.group(1), d
-    return None
+def _package_map(model: RobotModel, options: GenerateOptions):
+    """The package map the robot was loaded with (the flags, the environment, its workspace)."""
+    from setup_assist.model.load import LoadOptions, build_package_map
+
+    return build_package_map(Path(model.source_path), LoadOptions(package_paths=_flags(model, options)))
 
 
-def urdf_reference(model: RobotModel) -> tuple[UrdfRef, list[Diagnostic]]:
-    """How ``.setup_assistant`` and ``config/<robot>.urdf.xacro`` refer to the description."""
-    diags: list[Diagnostic] = []
+def _flags(model: RobotModel, options: GenerateOptions) -> tuple[str, ...]:
+    return tuple(model.package_paths if options.package_paths is None else options.package_paths)
+
+
+def describe(model: RobotModel, options: GenerateOptions, package_name: str) -> tuple[DescriptionRef, tuple[str, ...]]:
+    """The description reference, and the ``--package-path`` values that load the package.
+
+    Those are the user's flags plus, for a description package, ``NAME=DIR`` (ROS finds it
+    installed; we find it where the robot came from) and the workspace holding it.
+    """
+    from setup_assist.model import PackageMap
+    from setup_assist.model.packages import enclosing_package_parent
+
+    pm = _package_map(model, options)
+    ref = urdf_reference(model, packages=pm, options=options.description, package_name=package_name)
+    paths = list(_flags(model, options))
+    if ref.vendored:
+        return ref, tuple(paths)
+    ref = replace(ref, urdf=replace(ref.urdf, robot_args=declared_xacro_args(model, pm)))
     src = Path(model.source_path).resolve()
-    args = tuple(model.xacro_args)
-    for k, v in args:
-        if " " in v or " " in k:
-            raise UsageError(
-                f"--xacro-arg {k}:={v}: values with spaces cannot be stored in .setup_assistant (MoveIt splits xacro_args on spaces)"
-            )
-    found = find_enclosing_package(src)
-    if found is None:
-        diags.append(
-            Diagnostic(
-                "warning",
-                "urdf-not-in-package",
-                f"{src} is not inside a ROS package (no package.xml above it): the config refers to it by absolute path, "
-                "so it only works on this machine. Put the description in a package to make the config portable.",
-                path=str(src),
-            )
-        )
-        return UrdfRef(None, str(src), args), diags
-    name, d = found
-    return UrdfRef(name, src.relative_to(d).as_posix(), args), diags
+    d = options.description.package_dir
+    if d is None:
+        found = find_enclosing_package(src)
+        d = found[1] if found else pm.find(ref.urdf.package)
+    if d is not None and PackageMap.from_options(paths).find(ref.urdf.package) != d.resolve():
+        paths.append(f"{ref.urdf.package}={d}")
+    # the description's workspace, when the robot uses packages the flags alone do not find
+    ws = enclosing_package_parent(src)
+    flagged = PackageMap.from_options(paths)
+    used = {
+        m.uri[len("package://") :].lstrip("/").partition("/")[0]
+        for m in model.resolved_meshes
+        if m.uri.startswith("package://")
+    }
+    if ws is not None and any(p and flagged.find(p) is None for p in sorted(used)):
+        paths.append(str(ws))
+    return ref, tuple(dict.fromkeys(paths))
+
+
+def _source_ref(model: RobotModel, urdf: UrdfRef, desc: DescriptionRef, root: Path) -> str:
+    """Where the robot came from, as the manifest records it: ``package://pkg/path``, or (vendored)
+    relative to the package."""
+    if desc.vendored:
+        return _relative(model.source_path, root)
+    return f"package://{urdf.package}/{urdf.relative_path}"
+
+
+def _relative(path: str | Path, root: Path) -> str:
+    """``path`` relative to the package (the manifest holds no absolute path)."""
+    return Path(os.path.relpath(Path(path).resolve(), root.resolve())).as_posix()
 
 
 def _robot_fingerprint(model: RobotModel) -> dict[str, Any]:
@@ -267,8 +310,9 @@ def generate_package(
     previous = read_manifest(root)
     distro = options.ros_distro or spec.ros_distro or DEFAULT_ROS_DISTRO
     package_name = spec.package_name or default_package_name(model.name)
-    urdf, d = urdf_reference(model)
-    diags += d
+    desc, check_paths = describe(model, options, package_name)
+    urdf = desc.urdf
+    diags += desc.diagnostics
 
     srdf_rel = f"config/{model.name}.srdf"
     existing = _read_existing_srdf(root / srdf_rel, options.force, diags)
@@ -350,8 +394,9 @@ def generate_package(
     )
     timestamp = _timestamp(options, previous, inputs_fp)
     inputs = PackageInputs(model, sem, srdf, spec, distro, package_name, urdf, timestamp, initial)
-    files = render_config(inputs)
-    diags += _package_diagnostics(model, inputs)
+    files: dict[str, str | bytes] = dict(render_config(inputs))
+    files.update(desc.files)
+    diags += _package_diagnostics(model, inputs, vendored=desc.vendored)
 
     manifest = {
         "format": MANIFEST_FORMAT,
@@ -361,20 +406,34 @@ def generate_package(
         "ros_distro": distro,
         "package_name": package_name,
         "inputs": {
-            "robot": {"path": str(Path(model.source_path).resolve()), "xacro_args": dict(model.xacro_args), **robot_fp},
-            "spec": {"path": str(Path(spec.path).resolve()), "sha256": spec.sha256} if spec.path else None,
+            "robot": {"path": _source_ref(model, urdf, desc, root), "xacro_args": dict(model.xacro_args), **robot_fp},
+            "spec": {"path": _relative(spec.path, root), "sha256": spec.sha256} if spec.path else None,
         },
         "acm": {**acm_settings, "counts": acm.counts},
         "fingerprints": {"acm": acm_fp, "inputs": inputs_fp},
         "srdf_generated": sem.generated,
     }
     report = write_config(root, files, manifest, previous=previous, force=options.force, merge_paths=(srdf_rel,))
+    if options.verify:
+        from setup_assist.emit.selfcheck import check_package_loads
+
+        check_package_loads(root, check_paths, model)
     return GenerateResult(
-        root, package_name, distro, files, report, acm, sem, urdf, time.perf_counter() - t0, tuple(diags)
+        root,
+        package_name,
+        distro,
+        files,
+        report,
+        acm,
+        sem,
+        urdf,
+        time.perf_counter() - t0,
+        tuple(diags),
+        check_paths,
     )
 
 
-def _package_diagnostics(model: RobotModel, inputs: PackageInputs) -> list[Diagnostic]:
+def _package_diagnostics(model: RobotModel, inputs: PackageInputs, *, vendored: bool = False) -> list[Diagnostic]:
     """Findings about the package as MoveIt will run it."""
     out = []
     grouped = {j for g in inputs.semantics.groups.values() for j in g.variables}
@@ -390,7 +449,7 @@ def _package_diagnostics(model: RobotModel, inputs: PackageInputs) -> list[Diagn
         )
     rel = sorted({c.mesh_uri for ln in model.links for c in ln.collisions if c.mesh_uri and "://" not in c.mesh_uri})
     rel += sorted({m.uri for m in model.resolved_meshes if "://" not in m.uri and m.uri not in rel})
-    if rel:
+    if rel and not vendored:  # a vendored copy has them rewritten
         out.append(
             Diagnostic(
                 "warning",
@@ -436,4 +495,11 @@ def _initial_positions(model: RobotModel, srdf: Srdf, spec: Spec) -> dict[str, f
     return values
 
 
-__all__ = ["MANIFEST_NAME", "GenerateOptions", "GenerateResult", "generate_package", "urdf_reference"]
+__all__ = [
+    "MANIFEST_NAME",
+    "DescriptionOptions",
+    "GenerateOptions",
+    "GenerateResult",
+    "generate_package",
+    "urdf_reference",
+]

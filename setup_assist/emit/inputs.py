@@ -33,20 +33,38 @@ LAUNCH_FILES = (
 class UrdfRef:
     """How the package refers to the robot description.
 
+    Never an absolute path (see :mod:`setup_assist.emit.description`).
+
     Attributes:
-        package: ROS package holding the file (None when it is not inside a package).
-        relative_path: Path inside that package (the absolute path when ``package`` is None).
+        package: ROS package holding the file (the config package itself when vendored).
+        relative_path: Path inside that package.
         xacro_args: ``(name, value)`` pairs recorded in ``.setup_assistant``.
+        robot_args: Names of the ``<xacro:arg>`` the description declares itself (the config's
+            ``<robot>.urdf.xacro`` must not shadow them).
     """
 
-    package: str | None
+    package: str
     relative_path: str
     xacro_args: tuple[tuple[str, str], ...] = ()
+    robot_args: frozenset[str] = frozenset()
+
+    def __post_init__(self) -> None:
+        if not self.package or self.relative_path.startswith("/"):
+            raise ValueError(f"a package-relative description reference is needed, got {self!r}")
 
     @property
     def location(self) -> str:
-        """``$(find pkg)/rel/path`` or the absolute path, as xacro includes it."""
-        return f"$(find {self.package})/{self.relative_path}" if self.package else self.relative_path
+        """``$(find pkg)/rel/path``, as xacro includes it."""
+        return f"$(find {self.package})/{self.relative_path}"
+
+    @property
+    def initial_positions_arg(self) -> str:
+        """The wrapper's xacro arg for ``initial_positions.yaml``: MSA's ``initial_positions_file``,
+        unless the description declares an argument of that name itself."""
+        name = "initial_positions_file"
+        while name in self.robot_args:
+            name = f"moveit_{name}"
+        return name
 
     @property
     def xacro_args_text(self) -> str:

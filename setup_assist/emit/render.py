@@ -67,7 +67,7 @@ def package_files(inp: PackageInputs) -> list[tuple[str, str, dict]]:
             ("config/initial_positions.yaml", "config/initial_positions.yaml.j2", ctx.initial_positions_context(inp)),
             (f"config/{r}.ros2_control.xacro", "config/robot.ros2_control.xacro.j2", ctx.ros2_control_context(inp)),
         ]
-    if control or not inp.urdf.package:  # also when MoveIt could not find the description through a package
+    if control:
         files.append((f"config/{r}.urdf.xacro", "config/robot.urdf.xacro.j2", ctx.urdf_xacro_context(inp)))
     files.append(("config/moveit.rviz", "config/moveit.rviz.j2", ctx.rviz_context(inp)))
     if inp.spec.sensors:

@@ -82,7 +82,7 @@ def check_output_dir(root: Path) -> None:
 
 def write_config(
     root: str | Path,
-    files: Mapping[str, str],
+    files: Mapping[str, str | bytes],
     manifest: dict[str, Any],
     *,
     previous: Mapping[str, Any] | None = None,
@@ -93,7 +93,7 @@ def write_config(
 
     Args:
         root: Package directory (created if needed).
-        files: ``{relative path: text}``.
+        files: ``{relative path: text}`` (bytes for binary files, e.g. vendored meshes).
         manifest: Manifest content; ``files`` and ``pending_new`` are filled in here.
         previous: The manifest of the last run (None: nothing here is ours).
         force: Overwrite files the user edited.
@@ -108,7 +108,8 @@ def write_config(
     hashes: dict[str, str] = {}
     pending: dict[str, str] = {}
     for rel in files:
-        data = files[rel].encode("utf-8")
+        text = files[rel]
+        data = text if isinstance(text, bytes) else text.encode("utf-8")
         h = sha256_bytes(data)
         hashes[rel] = h
         path = root / rel

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from setup_assist.errors import ModelLoadError, UsageError
@@ -83,7 +83,7 @@ def load_robot(path: str | Path, options: LoadOptions | None = None) -> RobotMod
         raise ModelLoadError(
             f"root element is <{tree.getroot().tag}>, expected <robot>: this is not a URDF", path=display, line=tree.getroot().sourceline
         )
-    return parse_urdf_tree(
+    model = parse_urdf_tree(
         tree,
         display_path=display,
         base_dir=path.resolve().parent,
@@ -93,3 +93,4 @@ def load_robot(path: str | Path, options: LoadOptions | None = None) -> RobotMod
         load_meshes=options.load_meshes,
         xacro_args=tuple(sorted(options.xacro_args.items())),
     )
+    return replace(model, package_paths=tuple(options.package_paths)) if options.package_paths else model

@@ -3,6 +3,13 @@
 Packages are found, in order, from explicit ``NAME=DIR`` entries, then from search roots
 scanned for ``package.xml`` (``--package-path DIR``, ``ROS_PACKAGE_PATH``), then from
 ``AMENT_PREFIX_PATH`` prefixes (``<prefix>/share/<name>``).
+
+One package, two names: ``NAME=DIR`` where ``DIR/package.xml`` declares another name makes
+the directory answer to both. The pip/cmeel install of example-robot-data is the case in
+point: its meshes are ``package://example-robot-data/...`` and ROS's ament index registers it
+as ``example-robot-data`` (``share/example-robot-data``), while its ``package.xml`` says
+``example_robot_descriptions``. :meth:`PackageMap.ros_name` says which of the names ROS
+itself resolves, so a generated package refers to the directory by that one.
 """
 
 from __future__ import annotations
@@ -63,11 +70,14 @@ class PackageMap:
         explicit: ``{name: dir}`` given with ``--package-path NAME=DIR``; always wins.
         roots: Directories scanned (recursively) for ``package.xml``.
         ament_prefixes: Install prefixes; a package ``p`` is ``<prefix>/share/p``.
+        aliases: ``{package.xml name: dir}`` of explicit dirs whose ``package.xml`` declares a
+            name other than the one given (a name given explicitly wins over an alias).
     """
 
     explicit: Mapping[str, Path] = field(default_factory=dict)
     roots: tuple[Path, ...] = ()
     ament_prefixes: tuple[Path, ...] = ()
+    aliases: Mapping[str, Path] = field(default_factory=dict)
     _scanned: dict[str, Path] = field(default_factory=dict, repr=False, compare=False)
     _scanned_roots: set = field(default_factory=set, repr=False, compare=False)
 
@@ -108,11 +118,17 @@ class PackageMap:
         prefixes = tuple(
             Path(r).resolve() for r in env.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if r and Path(r).is_dir()
         )
-        return cls(explicit=explicit, roots=tuple(dict.fromkeys(roots)), ament_prefixes=prefixes)
+        aliases: dict[str, Path] = {}
+        for d in explicit.values():
+            declared = _package_name(d / "package.xml")
+            if declared and declared not in explicit:
+                aliases.setdefault(declared, d)
+        return cls(explicit=explicit, roots=tuple(dict.fromkeys(roots)), ament_prefixes=prefixes, aliases=aliases)
 
     def searched(self, name: str) -> tuple[str, ...]:
         """Every location consulted for ``name``, for error messages."""
         out = [f"{name}={p}" for n, p in self.explicit.items() if n == name]
+        out += [f"{name}={p} (its package.xml name)" for n, p in self.aliases.items() if n == name]
         out += [str(r) for r in self.roots]
         out += [str(p / "share" / name) for p in self.ament_prefixes]
         return tuple(out)
@@ -130,6 +146,8 @@ class PackageMap:
         """Return the directory of package ``name``, or None."""
         if name in self.explicit:
             return self.explicit[name]
+        if name in self.aliases:
+            return self.aliases[name]
         for r in self.roots:  # install-space layout: share/<name>/package.xml (name may differ inside)
             d = r / name
             if (d / "package.xml").is_file():
@@ -154,8 +172,26 @@ class PackageMap:
         """All packages this map can see (explicit and scanned)."""
         self._scan_roots()
         out = dict(self._scanned)
+        out.update(self.aliases)
         out.update(self.explicit)
         return out
+
+    def ros_name(self, package_dir: Path) -> str | None:
+        """The name ROS resolves ``package_dir`` by (``$(find NAME)``, ``package://NAME``), or None.
+
+        In order: the name the user gave it (``NAME=DIR``: the description's own URIs use it);
+        an install space's ament index name (``<prefix>/share/NAME`` registered in
+        ``share/ament_index/resource_index/packages/NAME``, what ``ros2 pkg prefix`` answers);
+        else its ``package.xml`` name (a source workspace, which colcon installs under that name).
+        """
+        d = Path(package_dir).resolve()
+        for n, p in self.explicit.items():
+            if p == d:
+                return n
+        share = d.parent
+        if share.name == "share" and (share / "ament_index" / "resource_index" / "packages" / d.name).is_file():
+            return d.name
+        return _package_name(d / "package.xml")
 
 
 def enclosing_package_parent(path: Path) -> Path | None:

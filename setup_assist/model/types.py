@@ -218,6 +218,8 @@ class RobotModel:
         diagnostics: Non-fatal findings (visual-only links, dropped empty meshes, ...).
         resolved_meshes: Every mesh URI and the file it resolved to.
         xacro_args: The xacro arguments used (empty for plain URDF).
+        package_paths: The ``--package-path`` values it was loaded with (``generate`` finds the
+            same packages again when it checks its output).
     """
 
     name: str
@@ -229,6 +231,7 @@ class RobotModel:
     diagnostics: tuple = ()
     resolved_meshes: tuple[ResolvedMesh, ...] = ()
     xacro_args: tuple[tuple[str, str], ...] = ()
+    package_paths: tuple[str, ...] = ()
     _link_index: dict[str, int] = field(default_factory=dict, repr=False, compare=False)
     _joint_index: dict[str, int] = field(default_factory=dict, repr=False, compare=False)
     _parent_joint: dict[str, Joint] = field(default_factory=dict, repr=False, compare=False)

@@ -56,7 +56,7 @@ def test_manifest_records_inputs_options_and_every_file(demo_pkg, demo_xacro):
     assert m["tool"] == {"name": "setup-assist", "version": __version__}
     assert {"numpy", "coal", "jinja2", "xacro"} <= set(m["libraries"])
     assert m["generated_timestamp"] == TIMESTAMP and m["ros_distro"] == "jazzy"
-    assert m["inputs"]["robot"]["path"] == str(demo_xacro.resolve())
+    assert m["inputs"]["robot"]["path"] == "package://demo_arm_description/urdf/demo_arm.urdf.xacro"  # no machine path
     assert len(m["inputs"]["robot"]["urdf_sha256"]) == 64 and m["inputs"]["robot"]["collision_meshes"]
     assert m["acm"]["samples"] == SAMPLES and m["acm"]["seed"] == 0 and m["acm"]["geometry"] == "hull"
     files = {

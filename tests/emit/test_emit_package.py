@@ -301,21 +301,25 @@ def test_spec_package(tmp_path, demo_model):
     assert sa["package_settings"]["author_name"] == "Jane Doe"
 
 
-def test_urdf_outside_a_package_uses_an_absolute_path(tmp_path, demo_model):
+def test_urdf_outside_a_package_is_vendored(tmp_path, demo_model):
+    """No package.xml above the file: the description is copied in, never referred to by absolute path."""
     from setup_assist.emit import urdf_reference
 
     urdf = tmp_path / "plain" / "demo.urdf"
     urdf.parent.mkdir()
     urdf.write_text(demo_model.urdf_xml)
-    (tmp_path / "meshes").symlink_to(REPO / "robots/demo_arm/meshes")
     model = load_robot(urdf, LoadOptions(package_paths=(str(REPO / "robots"),), load_meshes=False))
-    ref, diags = urdf_reference(model)
-    assert ref.package is None and ref.relative_path == str(urdf.resolve())
-    assert [d.code for d in diags] == ["urdf-not-in-package"] and d_ok(diags[0].message)
-
-
-def d_ok(msg: str) -> bool:
-    return "absolute path" in msg and "package.xml" in msg
+    ref = urdf_reference(model, packages=PackageMap.from_options((str(REPO / "robots"),)), package_name="p_cfg")
+    assert ref.urdf.package == "p_cfg" and ref.urdf.relative_path == "description/urdf/demo_arm.urdf"
+    assert [d.code for d in ref.diagnostics] == ["urdf-vendored"]
+    assert "--description-package" in ref.diagnostics[0].message
+    meshes = sorted(k for k in ref.files if k.startswith("description/meshes/"))
+    assert meshes and all(k.startswith("description/meshes/demo_arm_description/meshes/") for k in meshes)
+    text = ref.files["description/urdf/demo_arm.urdf"]
+    uris = etree.fromstring(text.encode()).xpath("//mesh/@filename")
+    assert uris and all(u.startswith("package://p_cfg/description/meshes/") for u in uris)
+    assert {u[len("package://p_cfg/") :] for u in uris} <= set(meshes)
+    assert str(tmp_path) not in text and str(REPO) not in text
 
 
 def test_xacro_args_recorded(tmp_path, demo_xacro):
@@ -358,13 +362,16 @@ def test_robot_without_joints_outside_a_package(tmp_path):
     model = load_robot(urdf)
     res = generate(model, tmp_path / "pkg", samples=100)
     assert res.semantics.groups == {}
-    assert {"no-groups", "urdf-not-in-package"} <= {d.code for d in res.diagnostics}
-    # not findable through a package and no fake hardware: the modified URDF still points MoveIt at it
-    xacro = res.files["config/statue.urdf.xacro"]
-    assert f'<xacro:include filename="{urdf.resolve()}" />' in xacro and "ros2_control" not in xacro
-    loaded = load_package(tmp_path / "pkg", "statue", lambda n: pytest.fail(f"looked up package {n!r}"))
-    assert loaded.urdf_rule == "modified urdf.xacro" and loaded.kinematics == {}
+    assert {"no-groups", "urdf-vendored"} <= {d.code for d in res.diagnostics}
+    # vendored, and no fake hardware: MoveIt finds the copy through .setup_assistant (the package itself)
+    assert "config/statue.urdf.xacro" not in res.files and "description/urdf/statue.urdf" in res.files
+    pkg = tmp_path / "pkg"
+    loaded = load_package(pkg, "statue", lambda n: pkg if n == "statue_moveit_config" else pytest.fail(n))
+    assert loaded.urdf_rule == ".setup_assistant urdf" and loaded.kinematics == {}
+    assert loaded.urdf_path == pkg / "description/urdf/statue.urdf"
     assert loaded.trajectory_execution["moveit_simple_controller_manager"]["controller_names"] == []
     sa = yaml.safe_load(res.files[".setup_assistant"])["moveit_setup_assistant_config"]
-    assert sa["urdf"] == {"package": "", "relative_path": str(urdf.resolve())}  # as MSA records it
+    assert sa["urdf"] == {"package": "statue_moveit_config", "relative_path": "description/urdf/statue.urdf"}
+    assert "install(DIRECTORY description DESTINATION" in res.files["CMakeLists.txt"]
+    assert "<exec_depend>statue_moveit_config</exec_depend>" not in res.files["package.xml"]
     assert [d.key for d in parse_srdf(tmp_path / "pkg/config/statue.srdf").disabled] == [("base", "head")]

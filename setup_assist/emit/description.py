@@ -1,0 +1,341 @@
+"""How a config package refers to the robot description, with no machine path in it.
+
+Three ways, chosen by :func:`urdf_reference`:
+
+* **the enclosing package** (default when the URDF/xacro lies inside a ROS package): the package
+  is referred to by the name ROS resolves it by (:meth:`PackageMap.ros_name`: the ``NAME`` of a
+  ``--package-path NAME=DIR`` flag naming it, else an install space's ament index name, else
+  its ``package.xml`` name), and the file by its path inside the package;
+* **a named package** (``--description-package NAME[=DIR]``): the same, with the package given;
+* **vendored** (``--vendor-description``, and the default for a file outside any package): the
+  expanded URDF is copied to ``description/urdf/<robot>.urdf`` in the config package, every
+  mesh it uses to ``description/meshes/...``, and the mesh URIs are rewritten to
+  ``package://<config package>/description/meshes/...``.
+
+Absolute paths never reach a generated file: the vendored URDF loses xacro's banner (which
+names the input file) and any remaining absolute path of a package it came from is written as
+``$(find pkg)`` (moveit_configs_utils runs every description through xacro).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import logging
+import re
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path, PurePosixPath
+
+from setup_assist.emit.inputs import UrdfRef
+from setup_assist.errors import Diagnostic, UsageError
+from setup_assist.model import PackageMap, RobotModel
+
+log = logging.getLogger(__name__)
+
+_NAME_RE = re.compile(r"<name>\s*([^<\s]+)\s*</name>")
+VENDOR_DIR = "description"
+
+
+@dataclass(frozen=True)
+class DescriptionOptions:
+    """Where the package finds the robot description.
+
+    Attributes:
+        package: ``--description-package NAME``: refer to the description through this package.
+        package_dir: ``--description-package NAME=DIR``: the package's directory.
+        vendor: ``--vendor-description``: copy the description into the config package.
+    """
+
+    package: str | None = None
+    package_dir: Path | None = None
+    vendor: bool = False
+
+    def __post_init__(self) -> None:
+        if self.vendor and self.package:
+            raise UsageError("--vendor-description and --description-package exclude each other: choose one")
+
+    @classmethod
+    def parse(cls, spec: str | None, *, vendor: bool = False) -> DescriptionOptions:
+        """From ``NAME`` or ``NAME=DIR`` (``--description-package``) and ``--vendor-description``."""
+        if not spec:
+            return cls(vendor=vendor)
+        name, sep, d = spec.partition("=")
+        if not name or not _valid_package_name(name):
+            raise UsageError(
+                f"--description-package {spec!r}: '{name}' is not a ROS package name (letters, digits, '_' and '-')"
+            )
+        if not sep:
+            return cls(package=name, vendor=vendor)
+        p = Path(d).expanduser()
+        if not p.is_dir():
+            raise UsageError(f"--description-package {spec!r}: {d} is not a directory")
+        return cls(package=name, package_dir=p.resolve(), vendor=vendor)
+
+
+@dataclass(frozen=True)
+class DescriptionRef:
+    """The outcome of :func:`urdf_reference`: the reference, files to add, findings."""
+
+    urdf: UrdfRef
+    files: Mapping[str, str | bytes]
+    diagnostics: tuple[Diagnostic, ...] = ()
+
+    @property
+    def vendored(self) -> bool:
+        """Whether the description was copied into the package."""
+        return bool(self.files)
+
+
+def _valid_package_name(name: str) -> bool:
+    return re.fullmatch(r"[A-Za-z][A-Za-z0-9_-]*", name) is not None
+
+
+def find_enclosing_package(path: str | Path) -> tuple[str, Path] | None:
+    """``(package.xml name, package dir)`` of the ROS package holding ``path``, or None."""
+    p = Path(path).resolve()
+    for d in p.parents:
+        pxml = d / "package.xml"
+        if pxml.is_file():
+            m = _NAME_RE.search(pxml.read_text(encoding="utf-8", errors="replace"))
+            if m:
+                return m.group(1), d
+    return None
+
+
+def _check_args(model: RobotModel) -> tuple[tuple[str, str], ...]:
+    args = tuple(model.xacro_args)
+    for k, v in args:
+        if " " in v or " " in k:
+            raise UsageError(
+                f"--xacro-arg {k}:={v}: values with spaces cannot be stored in .setup_assistant "
+                "(MoveIt splits xacro_args on spaces)"
+            )
+    return args
+
+
+def urdf_reference(
+    model: RobotModel,
+    *,
+    packages: PackageMap | None = None,
+    options: DescriptionOptions | None = None,
+    package_name: str = "",
+) -> DescriptionRef:
+    """Decide how ``.setup_assistant`` and ``config/<robot>.urdf.xacro`` refer to the description.
+
+    Args:
+        model: The robot (its ``source_path`` is the description file).
+        packages: The package map the robot was loaded with (names ROS resolves).
+        options: ``--description-package`` / ``--vendor-description``.
+        package_name: The config package's name (vendored files are referred to through it).
+
+    Raises:
+        UsageError: ``--description-package`` names a package that does not hold the file, or
+            a xacro argument cannot be recorded.
+    """
+    options = options or DescriptionOptions()
+    packages = packages or PackageMap()
+    src = Path(model.source_path).resolve()
+    args = _check_args(model)
+    if options.vendor:
+        return vendor_description(model, package_name, packages)
+    if options.package:
+        return _named_package(src, args, options, packages)
+    found = find_enclosing_package(src)
+    if found is None:
+        ref = vendor_description(model, package_name, packages)
+        note = Diagnostic(
+            "warning",
+            "urdf-vendored",
+            f"{src} is not inside a ROS package (no package.xml above it), so it was copied into the config package "
+            f"({VENDOR_DIR}/, with the {len(ref.files) - 1} mesh file(s) it uses) to keep the package portable; "
+            "to refer to a description package instead, put the file in one or pass --description-package NAME=DIR",
+            path=str(src),
+        )
+        return DescriptionRef(ref.urdf, ref.files, (note, *ref.diagnostics))
+    xml_name, d = found
+    name = packages.ros_name(d) or xml_name
+    diags: list[Diagnostic] = []
+    if name != xml_name:
+        diags.append(
+            Diagnostic(
+                "info",
+                "urdf-package-name",
+                f"the config refers to {d} as package '{name}' (the name ROS resolves it by: your --package-path, or "
+                f"the ament index); its package.xml calls it '{xml_name}'. Both names work with --package-path {name}={d}",
+                path=str(d / "package.xml"),
+            )
+        )
+    return DescriptionRef(UrdfRef(name, src.relative_to(d).as_posix(), args), {}, tuple(diags))
+
+
+def _named_package(
+    src: Path, args: tuple[tuple[str, str], ...], options: DescriptionOptions, packages: PackageMap
+) -> DescriptionRef:
+    name = options.package or ""
+    d = options.package_dir
+    if d is None:
+        found = find_enclosing_package(src)
+        d = found[1] if found else packages.find(name)
+    if d is None:
+        raise UsageError(
+            f"--description-package {name}: package '{name}' is not found and {src} is not inside a ROS package; "
+            f"give its directory: --description-package {name}=DIR"
+        )
+    d = d.resolve()
+    if not src.is_relative_to(d):
+        raise UsageError(
+            f"--description-package {name}: the robot file {src} is not inside the package directory {d}; "
+            "move the file into the package, or use --vendor-description to copy it into the config package"
+        )
+    return DescriptionRef(UrdfRef(name, src.relative_to(d).as_posix(), args), {}, ())
+
+
+# ---------------------------------------------------------------------------------------------
+# vendoring
+
+
+def _mesh_dest(uri: str, path: Path, used: dict[str, Path], packages: PackageMap) -> str:
+    """``description/meshes/<pkg>/<path in pkg>`` for a mesh inside a package, else ``.../<dir>/<file>``."""
+    found = find_enclosing_package(path)
+    if found is not None:
+        rel = f"{packages.ros_name(found[1]) or found[0]}/{path.relative_to(found[1]).as_posix()}"
+    elif uri.startswith("package://"):
+        rel = uri[len("package://") :].lstrip("/")
+    else:
+        rel = f"{path.parent.name or 'mesh'}/{path.name}"
+    parts = [p for p in PurePosixPath(rel).parts if p not in ("", ".", "..")]
+    dest = f"{VENDOR_DIR}/meshes/" + "/".join(parts or [path.name])
+    if dest in used and used[dest] != path:
+        h = hashlib.sha256(str(path).encode()).hexdigest()[:8]
+        dest = f"{VENDOR_DIR}/meshes/{h}/{path.name}"
+    used[dest] = path
+    return dest
+
+
+def _companions(path: Path) -> list[Path]:
+    """Files a mesh file refers to by relative path: an OBJ's ``mtllib``, a DAE's images."""
+    try:
+        text = path.read_text(encoding="utf-8", errors="replace") if path.suffix.lower() in (".obj", ".dae") else ""
+    except OSError:
+        return []
+    if path.suffix.lower() == ".obj":
+        names = re.findall(r"^\s*mtllib\s+(\S+)", text, re.M)
+    else:
+        names = re.findall(r"<init_from>\s*([^<\s]+)\s*</init_from>", text)
+    out = []
+    for n in names:
+        if "://" in n or n.startswith("/"):
+            continue
+        c = (path.parent / n).resolve()
+        if c.is_file() and c.is_relative_to(path.parent.resolve()):
+            out.append(c)
+    return out
+
+
+def vendor_description(model: RobotModel, package_name: str, packages: PackageMap) -> DescriptionRef:
+    """Copy the expanded URDF and every mesh it uses into the package (see the module docstring)."""
+    from lxml import etree
+
+    if not package_name:
+        raise UsageError("vendoring the description needs the config package's name")
+    resolved = {m.uri: Path(m.path) for m in model.resolved_meshes}
+    root = etree.fromstring(model.urdf_xml.encode("utf-8"), etree.XMLParser(remove_blank_text=False))
+    diags: list[Diagnostic] = []
+    files: dict[str, str | bytes] = {}
+    used: dict[str, Path] = {}
+    dest_of: dict[Path, str] = {}
+    for mesh in root.iter("mesh"):
+        uri = mesh.get("filename")
+        if not uri:
+            continue
+        path = resolved.get(uri)
+        if path is None:  # an unresolved visual mesh (a warning at load): MoveIt would not find it either
+            vis = mesh.getparent().getparent() if mesh.getparent() is not None else None
+            if vis is not None and vis.tag == "visual" and vis.getparent() is not None:
+                vis.getparent().remove(vis)
+                diags.append(
+                    Diagnostic("warning", "vendor-visual-dropped", f"visual mesh {uri} not found: left out of the copy")
+                )
+            continue
+        if path not in dest_of:
+            dest_of[path] = _mesh_dest(uri, path, used, packages)
+            for comp in _companions(path):
+                cd = str(PurePosixPath(dest_of[path]).parent / comp.relative_to(path.parent.resolve()).as_posix())
+                if cd not in files:
+                    files[cd] = comp.read_bytes()
+        mesh.set("filename", f"package://{package_name}/{dest_of[path]}")
+    for path, dest in dest_of.items():
+        files[dest] = path.read_bytes()
+    text = etree.tostring(root, encoding="unicode")
+    text = _unabsolute(text, packages, Path(model.source_path).resolve())
+    rel = f"{VENDOR_DIR}/urdf/{model.name}.urdf"
+    out = {rel: '<?xml version="1.0" encoding="utf-8"?>\n' + text + ("" if text.endswith("\n") else "\n")}
+    out.update(sorted(files.items()))
+    return DescriptionRef(UrdfRef(package_name, rel, ()), out, tuple(diags))
+
+
+def _unabsolute(text: str, packages: PackageMap, src: Path) -> str:
+    """Write known packages' absolute directories as ``$(find pkg)``; drop comments naming the source."""
+    text = re.sub(r"<!--((?!-->).)*?autogenerated by xacro from((?!-->).)*-->\n?", "", text, flags=re.S)
+    dirs: dict[str, str] = {}
+    for name, d in {**packages.aliases, **packages.explicit}.items():
+        dirs.setdefault(str(d), name)
+    found = find_enclosing_package(src)
+    if found:
+        dirs.setdefault(str(found[1]), packages.ros_name(found[1]) or found[0])
+    for d in sorted(dirs, key=len, reverse=True):
+        text = text.replace(d + "/", f"$(find {dirs[d]})/")
+    return text
+
+
+# ---------------------------------------------------------------------------------------------
+# the robot's own xacro arguments
+
+
+def declared_xacro_args(model: RobotModel, packages: PackageMap) -> frozenset[str]:
+    """Names of every ``<xacro:arg>`` the robot's xacro files declare (empty for a plain URDF).
+
+    The config's ``<robot>.urdf.xacro`` must not declare one of them itself: xacro keeps the first
+    declaration's default, so the wrapper's would shadow the robot's.
+    """
+    src = Path(model.source_path)
+    try:
+        raw = src.read_text(encoding="utf-8", errors="replace")
+    except OSError:
+        return frozenset()
+    if "xacro" not in raw and "$(" not in raw:
+        return frozenset()
+    import contextlib
+    import io
+
+    import xacro
+
+    from setup_assist.model.xacro_expand import _find_hook
+
+    mappings = _Recorder(model.xacro_args)
+    try:
+        with (
+            _find_hook(packages, src),
+            contextlib.redirect_stderr(io.StringIO()),
+            contextlib.redirect_stdout(io.StringIO()),
+        ):
+            xacro.process_file(str(src), mappings=mappings)  # each <xacro:arg> asks ``name in mappings``
+    except Exception as e:  # noqa: BLE001 - it expanded once already; the self-check reports real failures
+        log.debug("re-expanding %s for its xacro args failed: %s", src, e)
+    finally:
+        xacro.filestack = []
+        xacro.macrostack = []
+    return frozenset(mappings.asked)
+
+
+class _Recorder(dict):
+    """A mappings dict that records the names xacro checks (one per ``<xacro:arg>`` declaration)."""
+
+    def __init__(self, items) -> None:
+        super().__init__(items)
+        self.asked: set[str] = set()
+
+    def __contains__(self, key: object) -> bool:
+        if isinstance(key, str):
+            self.asked.add(key)
+        return super().__contains__(key)
