@@ -50,7 +50,7 @@ def main() -> None:
         model = load_robot(path, LoadOptions(package_paths=pp))
         with tempfile.TemporaryDirectory() as tmp:
 
-            def run(verify: bool, i=[0]) -> None:  # noqa: B006 - a fresh directory per run
+            def run(verify: bool, model=model, i=[0]) -> None:  # noqa: B006 - a fresh directory per run
                 i[0] += 1
                 opts = GenerateOptions(
                     output_dir=Path(tmp) / f"p{i[0]}", samples=a.samples, jobs=1, timestamp=0, verify=verify

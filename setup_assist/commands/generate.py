@@ -83,6 +83,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="copy the expanded URDF and its meshes into the package (description/) and refer to them there; "
         "the default for a file that is not inside a ROS package",
     )
+    parser.add_argument(
+        "--no-self-check",
+        action="store_true",
+        help="do not load the written package back as MoveIt will (default: load it, and exit 1 when it does not load)",
+    )
     g = parser.add_argument_group("collision matrix (ACM)")
     g.add_argument(
         "--samples",
@@ -111,7 +116,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def _summary(res, out) -> None:
+def _summary(res, out, args) -> None:
     w = res.write
     acm = res.acm
     out.write(f"package {res.package_name} ({res.ros_distro}) in {res.root}\n")
@@ -151,7 +156,8 @@ def _summary(res, out) -> None:
         if d.severity != "info":
             out.write(f"{d}\n")
     flags = "".join(f" --package-path {p}" for p in res.check_package_paths)
-    out.write(f"loads as MoveIt will load it; check it with: setup-assist validate {res.root}{flags}\n")
+    loads = "loads as MoveIt will load it; " if not args.no_self_check else ""
+    out.write(f"{loads}check it with: setup-assist validate {res.root}{flags}\n")
     out.write(f"done in {res.elapsed_s:.1f} s\n")
 
 
@@ -181,13 +187,14 @@ def run(args: argparse.Namespace) -> int:
         decomposition_dir=Path(args.decomposition_dir) if args.decomposition_dir else None,
         package_paths=tuple(args.package_path),
         description=description,
+        verify=not args.no_self_check,
     )
     with progress_bar("collision samples", enabled=show_progress(args), unit="sample") as cb:
         res = generate_package(model, opts, on_progress=cb)
     if args.json:
         emit_json(res.to_dict(), args.json)
     if not args.quiet and args.json != "-":
-        _summary(res, sys.stdout)
+        _summary(res, sys.stdout, args)
     if args.report:
         from setup_assist.srdf import parse_srdf
 

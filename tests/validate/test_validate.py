@@ -139,7 +139,8 @@ def test_generated_bundled_robot_validates_in_place(tmp_path):
 
 def test_relative_mesh_path_is_reported(tmp_path):
     desc = _demo_copy(tmp_path, relative_mesh=True)
-    pkg = generate(desc / "urdf" / "demo_arm.urdf.xacro", tmp_path / "src" / "demo_arm_moveit_config")
+    # generate's own self-check refuses this package (exit 1): switched off to validate it
+    pkg = generate(desc / "urdf" / "demo_arm.urdf.xacro", tmp_path / "src" / "demo_arm_moveit_config", "--no-self-check")
     r = validate_config(pkg, ValidateOptions(package=PackageOptions(environ={}), dynamic=False))
     found = [f for f in r.findings if f.code in ("mesh-uri-relative", "urdf-load")]
     assert found, [str(f) for f in r.findings]
