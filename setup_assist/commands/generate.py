@@ -142,7 +142,14 @@ def _summary(res, out, args) -> None:
         "stale": "kept (edited, no longer generated)",
     }
     hand_added = bool(res.semantics.kept) or bool(getattr(acm, "kept_user", 0))
+    meshes = "description/meshes/"
+    for action in ("created", "updated", "removed"):
+        n = sum(1 for a in w.actions if a.action == action and a.path.startswith(meshes))
+        if n:
+            out.write(f"  {labels[action]} {n} mesh file(s) in {meshes} (the vendored description)\n")
     for a in w.actions:
+        if a.path.startswith(meshes) and a.action in ("created", "updated", "removed"):
+            continue
         if a.action == "merged" and not hand_added:
             out.write(f"  updated {a.path}\n")
         elif a.action == "kept":

@@ -204,17 +204,22 @@ def describe(model: RobotModel, options: GenerateOptions, package_name: str) -> 
     return ref, tuple(dict.fromkeys(paths))
 
 
-def _source_ref(model: RobotModel, urdf: UrdfRef, desc: DescriptionRef, root: Path) -> str:
-    """Where the robot came from, as the manifest records it: ``package://pkg/path``, or (vendored)
-    relative to the package."""
+def _source_ref(model: RobotModel, urdf: UrdfRef, desc: DescriptionRef) -> str:
+    """Where the robot came from, as the manifest records it (no machine path): ``package://pkg/path``,
+    or the file name of a vendored file that is in no package (its hash is recorded beside it)."""
+    src = Path(model.source_path).resolve()
     if desc.vendored:
-        return _relative(model.source_path, root)
+        found = find_enclosing_package(src)
+        if found is None:
+            return src.name
+        return f"package://{found[0]}/{src.relative_to(found[1]).as_posix()}"
     return f"package://{urdf.package}/{urdf.relative_path}"
 
 
-def _relative(path: str | Path, root: Path) -> str:
-    """``path`` relative to the package (the manifest holds no absolute path)."""
-    return Path(os.path.relpath(Path(path).resolve(), root.resolve())).as_posix()
+def _spec_ref(path: str | Path, root: Path) -> str:
+    """The spec file relative to the package when inside it, else its name (no machine path)."""
+    p, r = Path(path).resolve(), root.resolve()
+    return p.relative_to(r).as_posix() if p.is_relative_to(r) else p.name
 
 
 def _robot_fingerprint(model: RobotModel) -> dict[str, Any]:
@@ -406,8 +411,8 @@ def generate_package(
         "ros_distro": distro,
         "package_name": package_name,
         "inputs": {
-            "robot": {"path": _source_ref(model, urdf, desc, root), "xacro_args": dict(model.xacro_args), **robot_fp},
-            "spec": {"path": _relative(spec.path, root), "sha256": spec.sha256} if spec.path else None,
+            "robot": {"path": _source_ref(model, urdf, desc), "xacro_args": dict(model.xacro_args), **robot_fp},
+            "spec": {"path": _spec_ref(spec.path, root), "sha256": spec.sha256} if spec.path else None,
         },
         "acm": {**acm_settings, "counts": acm.counts},
         "fingerprints": {"acm": acm_fp, "inputs": inputs_fp},

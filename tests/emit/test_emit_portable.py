@@ -266,3 +266,22 @@ def test_shadowing_wrapper_is_caught_by_the_self_check(tmp_path, monkeypatch, ca
     err = capsys.readouterr().err
     assert rc == 1
     assert "does not load as MoveIt will load it" in err and "initial_positions.yaml" in err
+
+
+REALPKGS = (REPO.parent / "shared" / "realpkgs" / "moveit_resources").resolve()
+
+
+@pytest.mark.parametrize("robot", ["panda", "fanuc"])
+def test_real_description_package_is_referred_to_as_msa_does(robot, tmp_path):
+    """On moveit_resources' descriptions the reference is what the real Setup Assistant wrote."""
+    if not REALPKGS.is_dir():
+        pytest.skip(f"{REALPKGS} is absent (real MoveIt packages, see /work/shared/realpkgs/README.md)")
+    urdf = REALPKGS / f"{robot}_description" / "urdf" / f"{robot}.urdf"
+    pkg = tmp_path / f"{robot}_moveit_config"
+    rep = gen(urdf, pkg, samples=300)
+    real = yaml.safe_load((REALPKGS / f"{robot}_moveit_config" / ".setup_assistant").read_text())
+    want = real["moveit_setup_assistant_config"]["URDF"]
+    assert (rep["urdf"]["package"], rep["urdf"]["relative_path"]) == (want["package"], want["relative_path"])
+    assert rep["validate_package_paths"] == [f"{want['package']}={REALPKGS / f'{robot}_description'}"]
+    assert main(["validate", str(pkg), *flags(REALPKGS), "--no-dynamic", "-q"]) == 0
+    assert_no_machine_paths(pkg, tmp_path, REALPKGS)
