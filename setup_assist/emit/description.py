@@ -3,9 +3,8 @@
 Three ways, chosen by :func:`urdf_reference`:
 
 * **the enclosing package** (default when the URDF/xacro lies inside a ROS package): the package
-  is referred to by the name ROS resolves it by (:meth:`PackageMap.ros_name`: the ``NAME`` of a
-  ``--package-path NAME=DIR`` flag naming it, else an install space's ament index name, else
-  its ``package.xml`` name), and the file by its path inside the package;
+  is referred to by the name ROS resolves it by (:meth:`PackageMap.ros_name`: an install space's
+  ament index name, else its ``package.xml`` name), and the file by its path inside the package;
 * **a named package** (``--description-package NAME[=DIR]``): the same, with the package given;
 * **vendored** (``--vendor-description``, and the default for a file outside any package): the
   expanded URDF is copied to ``description/urdf/<robot>.urdf`` in the config package, every
@@ -160,12 +159,39 @@ def urdf_reference(
             Diagnostic(
                 "info",
                 "urdf-package-name",
-                f"the config refers to {d} as package '{name}' (the name ROS resolves it by: your --package-path, or "
-                f"the ament index); its package.xml calls it '{xml_name}'. Both names work with --package-path {name}={d}",
+                f"the config refers to {d} as package '{name}', the name the ament index of its install space "
+                f"registers (what ROS resolves); its package.xml calls it '{xml_name}'. Our commands accept both "
+                f"with --package-path {name}={d}",
                 path=str(d / "package.xml"),
             )
         )
+    diags += _mesh_name_mismatch(model, packages, d, name)
     return DescriptionRef(UrdfRef(name, src.relative_to(d).as_posix(), args), {}, tuple(diags))
+
+
+def _mesh_name_mismatch(model: RobotModel, packages: PackageMap, d: Path, name: str) -> list[Diagnostic]:
+    """A warning when the robot's ``package://`` URIs call its own package by a name ROS does not know."""
+    other = sorted(
+        {
+            p
+            for m in model.resolved_meshes
+            if m.uri.startswith("package://")
+            and (p := m.uri[len("package://") :].lstrip("/").partition("/")[0]) != name
+            and packages.find(p) == d
+        }
+    )
+    if not other:
+        return []
+    return [
+        Diagnostic(
+            "warning",
+            "mesh-package-name",
+            f"mesh URIs call {d} 'package://{other[0]}/...', but ROS knows that package as '{name}' (its "
+            f"package.xml / ament index): RViz and MoveIt will not find those meshes once the package is installed. "
+            f"Use package://{name}/... in the description",
+            path=str(model.source_path),
+        )
+    ]
 
 
 def _named_package(

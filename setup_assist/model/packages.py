@@ -9,7 +9,8 @@ the directory answer to both. The pip/cmeel install of example-robot-data is the
 point: its meshes are ``package://example-robot-data/...`` and ROS's ament index registers it
 as ``example-robot-data`` (``share/example-robot-data``), while its ``package.xml`` says
 ``example_robot_descriptions``. :meth:`PackageMap.ros_name` says which of the names ROS
-itself resolves, so a generated package refers to the directory by that one.
+itself resolves (here the ament index one), so a generated package refers to the directory by
+that one, and our commands accept either.
 """
 
 from __future__ import annotations
@@ -179,19 +180,22 @@ class PackageMap:
     def ros_name(self, package_dir: Path) -> str | None:
         """The name ROS resolves ``package_dir`` by (``$(find NAME)``, ``package://NAME``), or None.
 
-        In order: the name the user gave it (``NAME=DIR``: the description's own URIs use it);
-        an install space's ament index name (``<prefix>/share/NAME`` registered in
-        ``share/ament_index/resource_index/packages/NAME``, what ``ros2 pkg prefix`` answers);
-        else its ``package.xml`` name (a source workspace, which colcon installs under that name).
+        In order: an install space's ament index name (``<prefix>/share/NAME`` registered in
+        ``share/ament_index/resource_index/packages/NAME``: what ``ros2 pkg prefix`` answers);
+        else its ``package.xml`` name (a source package, which colcon installs under that name);
+        else the name a ``NAME=DIR`` flag gives it.
         """
         d = Path(package_dir).resolve()
-        for n, p in self.explicit.items():
-            if p == d:
-                return n
         share = d.parent
         if share.name == "share" and (share / "ament_index" / "resource_index" / "packages" / d.name).is_file():
             return d.name
-        return _package_name(d / "package.xml")
+        declared = _package_name(d / "package.xml")
+        if declared:
+            return declared
+        for n, p in self.explicit.items():
+            if p == d:
+                return n
+        return None
 
 
 def enclosing_package_parent(path: Path) -> Path | None:

@@ -55,7 +55,9 @@ def test_a_named_dir_answers_to_both_names(erd_share, tmp_path):
     d = erd_share / "example-robot-data"
     pm = PackageMap.from_options([f"example-robot-data={d}"], environ={})
     assert pm.find("example-robot-data") == d and pm.find("example_robot_descriptions") == d
-    assert pm.ros_name(d) == "example-robot-data"  # the flag's name: the URDF's package:// URIs use it
+    assert pm.ros_name(d) == "example-robot-data"  # the ament index name (the URDF's package:// URIs use it)
+    pm = PackageMap.from_options([f"example_robot_descriptions={d}"], environ={})
+    assert pm.find("example-robot-data") is None and pm.ros_name(d) == "example-robot-data"  # still what ROS says
     # a search root: the install space's ament index name, which ROS's $(find) resolves
     assert PackageMap.from_options([str(erd_share)], environ={}).ros_name(d) == "example-robot-data"
     # a source package: its package.xml name; an explicit name still wins over the alias
@@ -67,6 +69,22 @@ def test_a_named_dir_answers_to_both_names(erd_share, tmp_path):
     other.mkdir()
     pm = PackageMap.from_options([f"alias={src}", f"real_name={other}"], environ={})
     assert pm.find("alias") == src and pm.find("real_name") == other.resolve()
+    pm = PackageMap.from_options([f"alias={src}"], environ={})
+    assert pm.find("real_name") == src and pm.ros_name(src) == "real_name"  # colcon installs it as real_name
+
+
+def test_mesh_uris_naming_the_package_otherwise_are_flagged(tmp_path, demo_model):
+    """A source package whose URDF calls it by a name its package.xml does not declare: a warning."""
+    d = tmp_path / "ws" / "demo_arm"
+    shutil.copytree(REPO / "robots/demo_arm", d)
+    (d / "package.xml").write_text((d / "package.xml").read_text().replace("demo_arm_description", "other_name"))
+    (d / "urdf/plain.urdf").write_text(demo_model.urdf_xml)
+    pkg = tmp_path / "ws" / "cfg"
+    rep = gen(d / "urdf/plain.urdf", pkg, *flags(f"demo_arm_description={d}"), samples=300)
+    assert rep["urdf"]["package"] == "other_name"
+    (w,) = [x for x in rep["diagnostics"] if x["code"] == "mesh-package-name"]
+    assert "package://demo_arm_description/" in w["message"] and "'other_name'" in w["message"]
+    assert main(["validate", str(pkg), *flags(f"demo_arm_description={d}"), "--no-dynamic", "-q"]) == 0
 
 
 ERD_ROBOTS = ("panda", "ur5", "xarm7")
