@@ -207,4 +207,5 @@ def setup_assistant_context(inp: PackageInputs) -> dict[str, Any]:
 
 def cmake_context(inp: PackageInputs) -> dict[str, Any]:
     """``CMakeLists.txt``."""
-    return {"package_name": inp.package_name, "vendored": inp.urdf.package == inp.package_name}
+    own = inp.urdf.package == inp.package_name and inp.urdf.relative_path.startswith("description/")
+    return {"package_name": inp.package_name, "vendored": own}

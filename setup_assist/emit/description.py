@@ -118,6 +118,7 @@ def urdf_reference(
     packages: PackageMap | None = None,
     options: DescriptionOptions | None = None,
     package_name: str = "",
+    package_root: Path | None = None,
 ) -> DescriptionRef:
     """Decide how ``.setup_assistant`` and ``config/<robot>.urdf.xacro`` refer to the description.
 
@@ -126,6 +127,8 @@ def urdf_reference(
         packages: The package map the robot was loaded with (names ROS resolves).
         options: ``--description-package`` / ``--vendor-description``.
         package_name: The config package's name (vendored files are referred to through it).
+        package_root: The config package's directory: a file in its installed ``config/`` or
+            ``description/`` is referred to where it is (the same on every run).
 
     Raises:
         UsageError: ``--description-package`` names a package that does not hold the file, or
@@ -135,6 +138,10 @@ def urdf_reference(
     packages = packages or PackageMap()
     src = Path(model.source_path).resolve()
     args = _check_args(model)
+    if package_root is not None and src.is_relative_to(Path(package_root).resolve()) and not options.package:
+        rel = src.relative_to(Path(package_root).resolve()).as_posix()
+        if rel.split("/")[0] in ("config", VENDOR_DIR):  # installed by CMakeLists.txt
+            return DescriptionRef(UrdfRef(package_name, rel, args), {}, ())
     if options.vendor:
         return vendor_description(model, package_name, packages)
     if options.package:

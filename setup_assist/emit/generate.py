@@ -179,9 +179,11 @@ def describe(model: RobotModel, options: GenerateOptions, package_name: str) -> 
     from setup_assist.model.packages import enclosing_package_parent
 
     pm = _package_map(model, options)
-    ref = urdf_reference(model, packages=pm, options=options.description, package_name=package_name)
+    ref = urdf_reference(
+        model, packages=pm, options=options.description, package_name=package_name, package_root=options.output_dir
+    )
     paths = list(_flags(model, options))
-    if ref.vendored:
+    if ref.vendored or ref.urdf.package == package_name:
         return ref, tuple(paths)
     ref = replace(ref, urdf=replace(ref.urdf, robot_args=declared_xacro_args(model, pm)))
     src = Path(model.source_path).resolve()
@@ -202,6 +204,26 @@ def describe(model: RobotModel, options: GenerateOptions, package_name: str) -> 
     if ws is not None and any(p and flagged.find(p) is None for p in sorted(used)):
         paths.append(str(ws))
     return ref, tuple(dict.fromkeys(paths))
+
+
+def _own_description_files(
+    model: RobotModel, root: Path, urdf: UrdfRef, package_name: str, files: dict
+) -> dict[str, bytes]:
+    """Regenerating from a file inside the package (its own ``description/`` copy): that file and
+    the meshes it uses there stay ours, as they are on disk, so they are never removed as
+    "no longer generated"."""
+    if urdf.package != package_name or Path(urdf.relative_path).is_absolute():
+        return {}
+    src = root / urdf.relative_path
+    out: dict[str, bytes] = {urdf.relative_path: src.read_bytes()} if src.is_file() else {}
+    base = (root / "description").resolve()
+    for m in model.resolved_meshes:
+        p = Path(m.path).resolve()
+        if p.is_relative_to(base) and p.is_file():
+            rel = p.relative_to(root.resolve()).as_posix()
+            if rel not in files:
+                out[rel] = p.read_bytes()
+    return out
 
 
 def _source_ref(model: RobotModel, urdf: UrdfRef, desc: DescriptionRef) -> str:
@@ -401,6 +423,7 @@ def generate_package(
     inputs = PackageInputs(model, sem, srdf, spec, distro, package_name, urdf, timestamp, initial)
     files: dict[str, str | bytes] = dict(render_config(inputs))
     files.update(desc.files)
+    files.update(_own_description_files(model, root, urdf, package_name, files))
     diags += _package_diagnostics(model, inputs, vendored=desc.vendored)
 
     manifest = {

@@ -303,3 +303,27 @@ def test_real_description_package_is_referred_to_as_msa_does(robot, tmp_path):
     assert rep["validate_package_paths"] == [f"{want['package']}={REALPKGS / f'{robot}_description'}"]
     assert main(["validate", str(pkg), *flags(REALPKGS), "--no-dynamic", "-q"]) == 0
     assert_no_machine_paths(pkg, tmp_path, REALPKGS)
+
+
+def test_regenerating_from_the_vendored_copy_keeps_it(tmp_path, demo_model):
+    """The original is gone; the package is regenerated from its own description/ copy: same reference,
+    meshes kept, and a second run is byte-identical."""
+    src = tmp_path / "dl" / "demo.urdf"
+    src.parent.mkdir()
+    src.write_text(demo_model.urdf_xml)
+    pkg = tmp_path / "demo_arm_moveit_config"
+    gen(src, pkg, *flags(REPO / "robots"), samples=300)
+    shutil.rmtree(tmp_path / "dl")
+    meshes = sorted(p for p in (pkg / "description/meshes").rglob("*") if p.is_file())
+    copy = pkg / "description/urdf/demo_arm.urdf"
+    rep = gen(copy, pkg, samples=300)
+    assert rep["urdf"]["package"] == "demo_arm_moveit_config"
+    assert rep["urdf"]["relative_path"] == "description/urdf/demo_arm.urdf"
+    assert not [f for f in rep["files"] if f["action"] == "removed"]
+    assert sorted(p for p in (pkg / "description/meshes").rglob("*") if p.is_file()) == meshes
+    assert "install(DIRECTORY description" in (pkg / "CMakeLists.txt").read_text()
+    before = {p: p.read_bytes() for p in pkg.rglob("*") if p.is_file()}
+    rep = gen(copy, pkg, samples=300)
+    assert {f["action"] for f in rep["files"]} == {"unchanged"}
+    assert {p: p.read_bytes() for p in pkg.rglob("*") if p.is_file()} == before
+    assert main(["validate", str(pkg), "--no-dynamic", "-q"]) == 0
