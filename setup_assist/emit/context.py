@@ -163,6 +163,7 @@ def package_xml_context(inp: PackageInputs) -> dict[str, Any]:
     }
     if inp.urdf.package != inp.package_name:  # not when the description is vendored
         deps.add(inp.urdf.package)
+    deps.update(inp.urdf.depends)
     for c in controllers(inp):
         deps.add(c.ros2_type.split("/")[0])
     base = (

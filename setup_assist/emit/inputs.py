@@ -41,12 +41,14 @@ class UrdfRef:
         xacro_args: ``(name, value)`` pairs recorded in ``.setup_assistant``.
         robot_args: Names of the ``<xacro:arg>`` the description declares itself (the config's
             ``<robot>.urdf.xacro`` must not shadow them).
+        depends: Other packages a vendored copy refers to (``$(find pkg)``), for ``package.xml``.
     """
 
     package: str
     relative_path: str
     xacro_args: tuple[tuple[str, str], ...] = ()
     robot_args: frozenset[str] = frozenset()
+    depends: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         if not self.package or self.relative_path.startswith("/"):

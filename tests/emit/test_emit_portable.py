@@ -327,3 +327,38 @@ def test_regenerating_from_the_vendored_copy_keeps_it(tmp_path, demo_model):
     assert {f["action"] for f in rep["files"]} == {"unchanged"}
     assert {p: p.read_bytes() for p in pkg.rglob("*") if p.is_file()} == before
     assert main(["validate", str(pkg), "--no-dynamic", "-q"]) == 0
+
+
+def test_vendored_copy_writes_package_paths_as_find_and_refuses_other_machine_paths(tmp_path, capsys):
+    """Absolute paths inside the expanded URDF (a controllers file, say): ``$(find pkg)`` when a known
+    package holds them, else a refusal that names the options to use."""
+    bringup = tmp_path / "ws" / "bringup"
+    (bringup / "config").mkdir(parents=True)
+    (bringup / "package.xml").write_text("<package><name>my_bringup</name></package>")
+    (bringup / "config/ctrl.yaml").write_text("{}\n")
+    loose = tmp_path / "loose.yaml"
+    loose.write_text("{}\n")
+    robot = (
+        '<robot name="two"><link name="a"><collision><geometry><box size="0.1 0.1 0.1"/></geometry></collision>'
+        '</link><link name="b"><collision><origin xyz="0 0 0.3"/><geometry><sphere radius="0.05"/></geometry>'
+        '</collision></link><joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 1 0"/>'
+        '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint>'
+        "<gazebo><plugin><parameters>{}</parameters></plugin></gazebo></robot>\n"
+    )
+    src = tmp_path / "dl" / "two.urdf"
+    src.parent.mkdir()
+    src.write_text(robot.format(bringup / "config/ctrl.yaml"))
+    pkg = tmp_path / "out" / "two_moveit_config"
+    gen(src, pkg, *flags(tmp_path / "ws"), samples=200)
+    text = (pkg / "description/urdf/two.urdf").read_text()
+    assert "<parameters>$(find my_bringup)/config/ctrl.yaml</parameters>" in text
+    assert "<exec_depend>my_bringup</exec_depend>" in (pkg / "package.xml").read_text()
+    assert_no_machine_paths(pkg, tmp_path)
+    assert main(["validate", str(pkg), *flags(tmp_path / "ws"), "--no-dynamic", "-q"]) == 0
+
+    src.write_text(robot.format(loose))
+    capsys.readouterr()
+    rc = main(["generate", str(src), "-o", str(tmp_path / "out2"), "--samples", "200", "-q"])
+    err = capsys.readouterr().err
+    assert rc == 2 and str(loose) in err and "--description-package" in err and "--package-path" in err
+    assert not (tmp_path / "out2").exists() or not any((tmp_path / "out2").rglob("*.urdf"))
