@@ -18,12 +18,11 @@ names the input file) and any remaining absolute path of a package it came from 
 
 from __future__ import annotations
 
-import hashlib
 import logging
 import re
 from collections.abc import Mapping
-from dataclasses import dataclass
-from pathlib import Path, PurePosixPath
+from dataclasses import dataclass, replace
+from pathlib import Path
 
 from setup_assist.emit.inputs import UrdfRef
 from setup_assist.errors import Diagnostic, UsageError
@@ -142,6 +141,8 @@ def urdf_reference(
         rel = src.relative_to(Path(package_root).resolve()).as_posix()
         if rel.split("/")[0] in ("config", VENDOR_DIR):  # installed by CMakeLists.txt
             return DescriptionRef(UrdfRef(package_name, rel, args), {}, ())
+    from setup_assist.emit.vendor import vendor_description
+
     if options.vendor:
         return vendor_description(model, package_name, packages)
     if options.package:
@@ -224,122 +225,6 @@ def _named_package(
 
 
 # ---------------------------------------------------------------------------------------------
-# vendoring
-
-
-def _mesh_dest(uri: str, path: Path, used: dict[str, Path], packages: PackageMap) -> str:
-    """``description/meshes/<pkg>/<path in pkg>`` for a mesh inside a package, else ``.../<dir>/<file>``."""
-    found = find_enclosing_package(path)
-    if found is not None:
-        rel = f"{packages.ros_name(found[1]) or found[0]}/{path.relative_to(found[1]).as_posix()}"
-    elif uri.startswith("package://"):
-        rel = uri[len("package://") :].lstrip("/")
-    else:
-        rel = f"{path.parent.name or 'mesh'}/{path.name}"
-    parts = [p for p in PurePosixPath(rel).parts if p not in ("", ".", "..")]
-    dest = f"{VENDOR_DIR}/meshes/" + "/".join(parts or [path.name])
-    if dest in used and used[dest] != path:
-        h = hashlib.sha256(str(path).encode()).hexdigest()[:8]
-        dest = f"{VENDOR_DIR}/meshes/{h}/{path.name}"
-    used[dest] = path
-    return dest
-
-
-def _companions(path: Path) -> list[Path]:
-    """Files a mesh file refers to by relative path: an OBJ's ``mtllib``, a DAE's images."""
-    try:
-        text = path.read_text(encoding="utf-8", errors="replace") if path.suffix.lower() in (".obj", ".dae") else ""
-    except OSError:
-        return []
-    if path.suffix.lower() == ".obj":
-        names = re.findall(r"^\s*mtllib\s+(\S+)", text, re.M)
-    else:
-        names = re.findall(r"<init_from>\s*([^<\s]+)\s*</init_from>", text)
-    out = []
-    for n in names:
-        if "://" in n or n.startswith("/"):
-            continue
-        c = (path.parent / n).resolve()
-        if c.is_file() and c.is_relative_to(path.parent.resolve()):
-            out.append(c)
-    return out
-
-
-def vendor_description(model: RobotModel, package_name: str, packages: PackageMap) -> DescriptionRef:
-    """Copy the expanded URDF and every mesh it uses into the package (see the module docstring)."""
-    from lxml import etree
-
-    if not package_name:
-        raise UsageError("vendoring the description needs the config package's name")
-    resolved = {m.uri: Path(m.path) for m in model.resolved_meshes}
-    root = etree.fromstring(model.urdf_xml.encode("utf-8"), etree.XMLParser(remove_blank_text=False))
-    diags: list[Diagnostic] = []
-    files: dict[str, str | bytes] = {}
-    used: dict[str, Path] = {}
-    dest_of: dict[Path, str] = {}
-    for mesh in root.iter("mesh"):
-        uri = mesh.get("filename")
-        if not uri:
-            continue
-        path = resolved.get(uri)
-        if path is None:  # an unresolved visual mesh (a warning at load): MoveIt would not find it either
-            vis = mesh.getparent().getparent() if mesh.getparent() is not None else None
-            if vis is not None and vis.tag == "visual" and vis.getparent() is not None:
-                vis.getparent().remove(vis)
-                diags.append(
-                    Diagnostic("warning", "vendor-visual-dropped", f"visual mesh {uri} not found: left out of the copy")
-                )
-            continue
-        if path not in dest_of:
-            dest_of[path] = _mesh_dest(uri, path, used, packages)
-            for comp in _companions(path):
-                cd = str(PurePosixPath(dest_of[path]).parent / comp.relative_to(path.parent.resolve()).as_posix())
-                if cd not in files:
-                    files[cd] = comp.read_bytes()
-        mesh.set("filename", f"package://{package_name}/{dest_of[path]}")
-    for path, dest in dest_of.items():
-        files[dest] = path.read_bytes()
-    text = etree.tostring(root, encoding="unicode")
-    text = _unabsolute(text, packages, Path(model.source_path).resolve())
-    rel = f"{VENDOR_DIR}/urdf/{model.name}.urdf"
-    out = {rel: '<?xml version="1.0" encoding="utf-8"?>\n' + text + ("" if text.endswith("\n") else "\n")}
-    out.update(sorted(files.items()))
-    deps = tuple(sorted(set(re.findall(r"\$\(find ([^)\s]+)\)", text)) - {package_name}))
-    return DescriptionRef(UrdfRef(package_name, rel, (), depends=deps), out, tuple(diags))
-
-
-_ABS_PATH_RE = re.compile(r"(?<![\w:/.$-])/(?:[\w.+-]+/)*[\w.+-]+")
-
-
-def _unabsolute(text: str, packages: PackageMap, src: Path) -> str:
-    """Write known packages' absolute directories as ``$(find pkg)``; drop comments naming the source.
-
-    Raises:
-        UsageError: an absolute path of this machine is left that no known package holds.
-    """
-    text = re.sub(r"<!--((?!-->).)*?autogenerated by xacro from((?!-->).)*-->\n?", "", text, flags=re.S)
-    dirs: dict[str, str] = {}
-    for d in sorted({*packages.known().values()}, key=str):
-        name = packages.ros_name(d)
-        if name:
-            dirs.setdefault(str(d), name)
-    found = find_enclosing_package(src)
-    if found:
-        dirs.setdefault(str(found[1]), packages.ros_name(found[1]) or found[0])
-    for d in sorted(dirs, key=len, reverse=True):
-        text = text.replace(d + "/", f"$(find {dirs[d]})/")
-    left = sorted({m for m in _ABS_PATH_RE.findall(text) if len(m) > 1 and Path(m).exists()})
-    if left:
-        raise UsageError(
-            f"{src}: the description holds absolute path(s) of this machine that no known ROS package holds "
-            f"({', '.join(left[:3])}{' ...' if len(left) > 3 else ''}), so it cannot be copied into the package "
-            "without them; pass --package-path NAME=DIR for the package they are in, or refer to the description "
-            "where it is with --description-package NAME=DIR"
-        )
-    return text
-
-
-# ---------------------------------------------------------------------------------------------
 # the robot's own xacro arguments
 
 
@@ -390,3 +275,55 @@ class _Recorder(dict):
         if isinstance(key, str):
             self.asked.add(key)
         return super().__contains__(key)
+
+
+# ---------------------------------------------------------------------------------------------
+# the whole decision, for generate
+
+
+def resolve_description(
+    model: RobotModel,
+    *,
+    package_paths: tuple[str, ...] | None,
+    options: DescriptionOptions,
+    package_name: str,
+    output_dir: Path,
+) -> tuple[DescriptionRef, tuple[str, ...]]:
+    """The description reference, and the ``--package-path`` values that load the package.
+
+    Args:
+        package_paths: The flags (None: those ``model`` was loaded with).
+
+    Those are the user's flags plus, for a description package, ``NAME=DIR`` (ROS finds it
+    installed; we find it where the robot came from) and the workspace holding it when the
+    robot uses packages the flags alone do not find.
+    """
+    from setup_assist.model.load import LoadOptions, build_package_map
+    from setup_assist.model.packages import enclosing_package_parent
+
+    flags = tuple(model.package_paths if package_paths is None else package_paths)
+    src = Path(model.source_path).resolve()
+    pm = build_package_map(src, LoadOptions(package_paths=flags))
+    ref = urdf_reference(model, packages=pm, options=options, package_name=package_name, package_root=output_dir)
+    paths = list(flags)
+    if ref.vendored:  # an expanded copy: no xacro args of its own
+        return ref, tuple(paths)
+    ref = DescriptionRef(replace(ref.urdf, robot_args=declared_xacro_args(model, pm)), ref.files, ref.diagnostics)
+    if ref.urdf.package == package_name:  # a file inside the package itself
+        return ref, tuple(paths)
+    d = options.package_dir
+    if d is None:
+        found = find_enclosing_package(src)
+        d = found[1] if found else pm.find(ref.urdf.package)
+    if d is not None and PackageMap.from_options(paths).find(ref.urdf.package) != d.resolve():
+        paths.append(f"{ref.urdf.package}={d}")
+    ws = enclosing_package_parent(src)
+    flagged = PackageMap.from_options(paths)
+    used = {
+        m.uri[len("package://") :].lstrip("/").partition("/")[0]
+        for m in model.resolved_meshes
+        if m.uri.startswith("package://")
+    }
+    if ws is not None and any(p and flagged.find(p) is None for p in sorted(used)):
+        paths.append(str(ws))
+    return ref, tuple(dict.fromkeys(paths))

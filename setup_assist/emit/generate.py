@@ -37,13 +37,14 @@ from setup_assist.emit.context import PackageInputs, UrdfRef, default_package_na
 from setup_assist.emit.description import (
     DescriptionOptions,
     DescriptionRef,
-    declared_xacro_args,
     find_enclosing_package,
+    resolve_description,
     urdf_reference,
 )
 from setup_assist.emit.render import MANIFEST_NAME, render_config
 from setup_assist.emit.semantics import Semantics, build_semantics
 from setup_assist.emit.spec import DEFAULT_ROS_DISTRO, ROS_DISTROS, Spec, empty_spec
+from setup_assist.emit.vendor import own_description_files
 from setup_assist.emit.write import WriteReport, check_output_dir, read_manifest, write_config
 from setup_assist.errors import Diagnostic, SrdfError, UsageError
 from setup_assist.fileio import dumps_json, sha256_bytes
@@ -158,74 +159,6 @@ class GenerateResult:
 # inputs
 
 
-def _package_map(model: RobotModel, options: GenerateOptions):
-    """The package map the robot was loaded with (the flags, the environment, its workspace)."""
-    from setup_assist.model.load import LoadOptions, build_package_map
-
-    return build_package_map(Path(model.source_path), LoadOptions(package_paths=_flags(model, options)))
-
-
-def _flags(model: RobotModel, options: GenerateOptions) -> tuple[str, ...]:
-    return tuple(model.package_paths if options.package_paths is None else options.package_paths)
-
-
-def describe(model: RobotModel, options: GenerateOptions, package_name: str) -> tuple[DescriptionRef, tuple[str, ...]]:
-    """The description reference, and the ``--package-path`` values that load the package.
-
-    Those are the user's flags plus, for a description package, ``NAME=DIR`` (ROS finds it
-    installed; we find it where the robot came from) and the workspace holding it.
-    """
-    from setup_assist.model import PackageMap
-    from setup_assist.model.packages import enclosing_package_parent
-
-    pm = _package_map(model, options)
-    ref = urdf_reference(
-        model, packages=pm, options=options.description, package_name=package_name, package_root=options.output_dir
-    )
-    paths = list(_flags(model, options))
-    if ref.vendored or ref.urdf.package == package_name:
-        return ref, tuple(paths)
-    ref = replace(ref, urdf=replace(ref.urdf, robot_args=declared_xacro_args(model, pm)))
-    src = Path(model.source_path).resolve()
-    d = options.description.package_dir
-    if d is None:
-        found = find_enclosing_package(src)
-        d = found[1] if found else pm.find(ref.urdf.package)
-    if d is not None and PackageMap.from_options(paths).find(ref.urdf.package) != d.resolve():
-        paths.append(f"{ref.urdf.package}={d}")
-    # the description's workspace, when the robot uses packages the flags alone do not find
-    ws = enclosing_package_parent(src)
-    flagged = PackageMap.from_options(paths)
-    used = {
-        m.uri[len("package://") :].lstrip("/").partition("/")[0]
-        for m in model.resolved_meshes
-        if m.uri.startswith("package://")
-    }
-    if ws is not None and any(p and flagged.find(p) is None for p in sorted(used)):
-        paths.append(str(ws))
-    return ref, tuple(dict.fromkeys(paths))
-
-
-def _own_description_files(
-    model: RobotModel, root: Path, urdf: UrdfRef, package_name: str, files: dict
-) -> dict[str, bytes]:
-    """Regenerating from a file inside the package (its own ``description/`` copy): that file and
-    the meshes it uses there stay ours, as they are on disk, so they are never removed as
-    "no longer generated"."""
-    if urdf.package != package_name or Path(urdf.relative_path).is_absolute():
-        return {}
-    src = root / urdf.relative_path
-    out: dict[str, bytes] = {urdf.relative_path: src.read_bytes()} if src.is_file() else {}
-    base = (root / "description").resolve()
-    for m in model.resolved_meshes:
-        p = Path(m.path).resolve()
-        if p.is_relative_to(base) and p.is_file():
-            rel = p.relative_to(root.resolve()).as_posix()
-            if rel not in files:
-                out[rel] = p.read_bytes()
-    return out
-
-
 def _source_ref(model: RobotModel, urdf: UrdfRef, desc: DescriptionRef) -> str:
     """Where the robot came from, as the manifest records it (no machine path): ``package://pkg/path``,
     or the file name of a vendored file that is in no package (its hash is recorded beside it)."""
@@ -337,7 +270,13 @@ def generate_package(
     previous = read_manifest(root)
     distro = options.ros_distro or spec.ros_distro or DEFAULT_ROS_DISTRO
     package_name = spec.package_name or default_package_name(model.name)
-    desc, check_paths = describe(model, options, package_name)
+    desc, check_paths = resolve_description(
+        model,
+        package_paths=options.package_paths,
+        options=options.description,
+        package_name=package_name,
+        output_dir=root,
+    )
     urdf = desc.urdf
     diags += desc.diagnostics
 
@@ -423,7 +362,7 @@ def generate_package(
     inputs = PackageInputs(model, sem, srdf, spec, distro, package_name, urdf, timestamp, initial)
     files: dict[str, str | bytes] = dict(render_config(inputs))
     files.update(desc.files)
-    files.update(_own_description_files(model, root, urdf, package_name, files))
+    files.update(own_description_files(model, root, urdf, package_name, files))
     diags += _package_diagnostics(model, inputs, vendored=desc.vendored)
 
     manifest = {
