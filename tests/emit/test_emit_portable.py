@@ -276,9 +276,9 @@ def test_broken_wrapper_makes_generate_exit_1_with_the_reason(tmp_path, demo_xac
 
 def test_shadowing_wrapper_is_caught_by_the_self_check(tmp_path, monkeypatch, capsys):
     """The known failure, reproduced by switching the fix off: generate exits 1 with xacro's reason."""
-    import setup_assist.emit.generate as g
+    import setup_assist.emit.description as d
 
-    monkeypatch.setattr(g, "declared_xacro_args", lambda model, packages: frozenset())
+    monkeypatch.setattr(d, "declared_xacro_args", lambda model, packages: frozenset())
     xacro = _ipf_package(tmp_path / "ws")
     rc = main(["generate", str(xacro), "-o", str(tmp_path / "ws" / "ipf_moveit_config"), "--samples", "200", "-q"])
     err = capsys.readouterr().err
