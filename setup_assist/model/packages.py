@@ -153,6 +153,8 @@ class PackageMap:
             d = r / name
             if (d / "package.xml").is_file():
                 return d
+            if r.name == name and (r / "package.xml").is_file():  # the root is that package's share dir
+                return r
         self._scan_roots()
         if name in self._scanned:
             return self._scanned[name]

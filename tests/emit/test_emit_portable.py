@@ -131,13 +131,16 @@ def test_an_old_package_naming_the_package_xml_name_still_validates(erd, tmp_pat
     assert main(["validate", str(pkg), *same, "--no-dynamic", "-q"]) == 0
 
 
-def test_a_search_root_flag_works_too(erd, tmp_path):
-    """``--package-path SHARE``: the name written is the ament index one, and the same flag validates."""
+@pytest.mark.parametrize("root", ["share", "package dir"])
+def test_a_search_root_flag_works_too(root, erd, tmp_path):
+    """``--package-path SHARE`` or ``--package-path SHARE/example-robot-data``: the name written is the
+    ament index one, and the same flag validates (the package dir answers to its directory name too)."""
     r = erd("ur5")
+    same = flags(r.share if root == "share" else r.share / "example-robot-data")
     pkg = tmp_path / "ur5_moveit_config"
-    rep = gen(r.urdf, pkg, *flags(r.share), samples=300)
+    rep = gen(r.urdf, pkg, *same, samples=300)
     assert rep["urdf"]["package"] == "example-robot-data"
-    assert main(["validate", str(pkg), *flags(r.share), "--no-dynamic", "-q"]) == 0
+    assert main(["validate", str(pkg), *same, "--no-dynamic", "-q"]) == 0
 
 
 # ---------------------------------------------------------------------------------------------
