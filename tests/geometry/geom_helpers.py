@@ -8,16 +8,48 @@ import numpy as np
 
 
 def boxes_union(boxes: list[tuple[tuple[float, float, float], tuple[float, float, float]]]):
-    """Watertight union of axis-aligned boxes ``[(lo, hi), ...]`` → ``(vertices, faces)``."""
-    import manifold3d
+    """Watertight union of axis-aligned boxes ``[(lo, hi), ...]`` → ``(vertices, faces)``.
 
-    parts = []
-    for lo, hi in boxes:
-        size = np.subtract(hi, lo)
-        parts.append(manifold3d.Manifold.cube(size.tolist()).translate(list(lo)))
-    u = manifold3d.Manifold.batch_boolean(parts, manifold3d.OpType.Add)
-    m = u.to_mesh()
-    return np.asarray(m.vert_properties, dtype=np.float64)[:, :3], np.asarray(m.tri_verts, dtype=np.int64)
+    Built on the grid of all box coordinates, two outward triangles per boundary cell face, in
+    plain numpy: the fixture's triangulation must not depend on a mesh library's version (a new
+    manifold3d triangulated the same union differently, which changed CoACD's cut of it).
+    """
+    lo = np.array([b[0] for b in boxes], dtype=np.float64)
+    hi = np.array([b[1] for b in boxes], dtype=np.float64)
+    axes = [np.unique(np.concatenate([lo[:, a], hi[:, a]])) for a in range(3)]
+    mids = np.meshgrid(*[0.5 * (g[:-1] + g[1:]) for g in axes], indexing="ij")
+    c = np.stack(mids, axis=-1)
+    occ = np.zeros(c.shape[:3], dtype=bool)
+    for bl, bh in zip(lo, hi):
+        occ |= np.all((c > bl) & (c < bh), axis=-1)
+    node_id = {}
+    verts: list[tuple[float, float, float]] = []
+    faces: list[tuple[int, int, int]] = []
+
+    def node(ijk):
+        if ijk not in node_id:
+            node_id[ijk] = len(verts)
+            verts.append(tuple(float(axes[a][ijk[a]]) for a in range(3)))
+        return node_id[ijk]
+
+    for a in range(3):
+        b, d = (a + 1) % 3, (a + 2) % 3
+        pad = [(0, 0)] * 3
+        pad[a] = (1, 1)
+        o = np.pad(occ, pad)
+        lower = np.take(o, range(0, o.shape[a] - 1), axis=a)
+        upper = np.take(o, range(1, o.shape[a]), axis=a)
+        for idx in np.argwhere(lower != upper):
+            i, j, k = int(idx[a]), int(idx[b]), int(idx[d])
+            corners = []
+            for dj, dk in ((0, 0), (1, 0), (1, 1), (0, 1)):
+                ijk = [0, 0, 0]
+                ijk[a], ijk[b], ijk[d] = i, j + dj, k + dk
+                corners.append(node(tuple(ijk)))
+            if not lower[tuple(idx)]:  # solid above the plane: the outward normal is -axis
+                corners = corners[::-1]
+            faces += [(corners[0], corners[1], corners[2]), (corners[0], corners[2], corners[3])]
+    return np.asarray(verts, dtype=np.float64), np.asarray(faces, dtype=np.int64)
 
 
 def l_shape():
