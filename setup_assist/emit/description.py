@@ -65,7 +65,7 @@ class DescriptionOptions:
         if not sep:
             return cls(package=name, vendor=vendor)
         p = Path(d).expanduser()
-        if not p.is_dir():
+        if not d or not p.is_dir():
             raise UsageError(f"--description-package {spec!r}: {d} is not a directory")
         return cls(package=name, package_dir=p.resolve(), vendor=vendor)
 

@@ -120,6 +120,21 @@ def test_erd_robot_with_name_dir_flags_end_to_end(name, erd, tmp_path):
     assert_no_machine_paths(pkg, tmp_path, r.share, REPO)
 
 
+def test_summary_says_it_loads_and_how_to_check_it(erd, tmp_path, capsys):
+    r = erd("ur5")
+    d = r.share / "example-robot-data"
+    pkg = tmp_path / "ur5_moveit_config"
+    assert main(["generate", str(r.urdf), "-o", str(pkg), "--samples", "200", *flags(f"example-robot-data={d}")]) == 0
+    out = capsys.readouterr().out
+    assert (
+        f"loads as MoveIt will load it; check it with: setup-assist validate {pkg} --package-path example-robot-data={d}\n"
+        in out
+    )
+    for bad in (f"a={tmp_path / 'nope'}", "a=", "=x", "9bad"):  # clear usage errors, nothing written
+        assert main(["generate", str(r.urdf), "-o", str(tmp_path / "x"), "--description-package", bad]) == 2
+    assert not (tmp_path / "x").exists()
+
+
 def test_an_old_package_naming_the_package_xml_name_still_validates(erd, tmp_path):
     """``$(find example_robot_descriptions)`` (what generate wrote before) resolves with the same flag."""
     r = erd("ur5")
