@@ -64,6 +64,13 @@ def check_package_loads(root: Path, package_paths: tuple[str, ...], model: Robot
             f"{layout.urdf_rule} lacks {', '.join(missing[:5])}{' ...' if len(missing) > 5 else ''} of the robot",
             path=str(layout.urdf_path),
         )
+    differs = _collision_difference(model, loaded)
+    if differs:
+        raise fail(
+            f"{layout.urdf_rule} has other collision geometry than the robot the collision matrix was computed "
+            f"for ({differs}); the matrix would not fit what MoveIt checks",
+            path=str(layout.urdf_path),
+        )
     assert layout.srdf_path is not None  # discovery reported an error otherwise
     try:
         srdf = parse_srdf(layout.srdf_path)
@@ -75,3 +82,35 @@ def check_package_loads(root: Path, package_paths: tuple[str, ...], model: Robot
         d = errors[0]
         raise fail(d.message, path=d.path, line=d.line)
     log.info("self-check: %s loads (%s, %s)", root, layout.urdf_rule, layout.srdf_rule)
+
+
+def _collision_difference(model: RobotModel, loaded: RobotModel) -> str:
+    """``''`` when both have the same collision geometry (mesh files compared by content), else
+    the first difference. A collision only ``loaded`` has is allowed when ``model`` dropped empty
+    meshes (``loaded`` is read without loading meshes, so it keeps them)."""
+    from collections import Counter
+
+    from setup_assist.fileio import sha256_file
+
+    hashes: dict[str, str] = {}
+
+    def signature(m: RobotModel) -> Counter:
+        out: Counter = Counter()
+        for ln in m.links:
+            for c in ln.collisions:
+                h = None
+                if c.kind == "mesh" and c.mesh_path:
+                    h = hashes.get(c.mesh_path) or hashes.setdefault(c.mesh_path, sha256_file(c.mesh_path))
+                out[(ln.name, c.kind, tuple(c.origin.ravel().tolist()), tuple(c.size), tuple(c.scale), h)] += 1
+        return out
+
+    a, b = signature(model), signature(loaded)
+    missing, extra = a - b, b - a
+    if missing:
+        link, kind = next(iter(missing))[:2]
+        return f"link '{link}': a {kind} of the robot is not there or differs"
+    dropped_empty = any(getattr(d, "code", "") == "empty-collision-mesh" for d in model.diagnostics)
+    if extra and not dropped_empty:
+        link, kind = next(iter(extra))[:2]
+        return f"link '{link}': an extra {kind}"
+    return ""

@@ -380,3 +380,23 @@ def test_vendored_copy_writes_package_paths_as_find_and_refuses_other_machine_pa
     err = capsys.readouterr().err
     assert rc == 2 and str(loose) in err and "--description-package" in err and "--package-path" in err
     assert not (tmp_path / "out2").exists() or not any((tmp_path / "out2").rglob("*.urdf"))
+
+
+def test_wrapper_with_other_collision_geometry_is_caught(tmp_path, monkeypatch, capsys):
+    """The package must load the very geometry the collision matrix was computed on."""
+    from setup_assist.emit import context
+
+    xacro = _ipf_package(tmp_path / "ws")
+    fat = xacro.with_name("ipf_fat.urdf.xacro")
+    fat.write_text(IPF_XACRO.replace('radius="0.03"', 'radius="0.05"'))
+    real = context.urdf_xacro_context
+    monkeypatch.setattr(
+        context,
+        "urdf_xacro_context",
+        lambda inp: {**real(inp), "urdf_location": real(inp)["urdf_location"].replace("ipf.urdf", "ipf_fat.urdf")},
+    )
+    rc = main(["generate", str(xacro), "-o", str(tmp_path / "ws" / "ipf_moveit_config"), "--samples", "200", "-q"])
+    err = capsys.readouterr().err
+    assert rc == 1
+    assert "other collision geometry than the robot the collision matrix was computed for" in err
+    assert "link 'l1'" in err
