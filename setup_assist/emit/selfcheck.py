@@ -6,7 +6,8 @@ package answers to its ``package.xml`` name), expands ``config/<robot>.urdf.xacr
 ``.setup_assistant`` description) with the xacro args recorded in ``.setup_assistant`` and no
 others, with packages found the way ROS would find the installed ones (the config package, the
 description package, and the ``--package-path`` flags), loads the result and the SRDF, and
-checks that every group, link and joint the SRDF names is there.
+checks that every group, link and joint the SRDF names is there, and that the result has the
+very collision geometry the ACM was computed for.
 """
 
 from __future__ import annotations
