@@ -109,6 +109,13 @@ def test_erd_robot_with_name_dir_flags_end_to_end(name, erd, tmp_path):
     assert sa["urdf"]["package"] == "example-robot-data"
     assert "<exec_depend>example-robot-data</exec_depend>" in (pkg / "package.xml").read_text()
 
+    # moveit_configs_utils' rules (tests/emit/moveit_rules.py), packages found as ROS would find them installed
+    pm = PackageMap.from_options(
+        [f"example-robot-data={r.share / 'example-robot-data'}", f"{rep['package_name']}={pkg}"]
+    )
+    loaded = load_package(pkg, model_name, lambda n: pm.find(n) or pytest.fail(f"package {n} not installed"))
+    assert not loaded.warnings and loaded.urdf_path.is_file()
+
     validate = ["validate", str(pkg), *same, "-q"]
     assert main(validate + (["--queries", "1", "--time", "1"] if name == "panda" else ["--no-dynamic"])) == 0
     group, pose = rep["named_poses"][0].split("/")
