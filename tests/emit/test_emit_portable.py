@@ -19,6 +19,7 @@ import yaml
 from emit_helpers import REPO
 from moveit_rules import load_package
 
+from setup_assist import corpus
 from setup_assist.cli import main
 from setup_assist.model import PackageMap
 
@@ -407,3 +408,25 @@ def test_wrapper_with_other_collision_geometry_is_caught(tmp_path, monkeypatch, 
     assert rc == 1
     assert "other collision geometry than the robot the collision matrix was computed for" in err
     assert "link 'l1'" in err
+
+
+OTHER_ERD = sorted(set(corpus.ROBOTS) - set(ERD_ROBOTS))
+
+
+@pytest.mark.slow
+@pytest.mark.erd
+@pytest.mark.parametrize("name", OTHER_ERD)
+def test_every_erd_robot_makes_a_package_that_loads_anywhere(name, erd, tmp_path):
+    """Every corpus robot: generated with NAME=DIR (every other one vendored), moved, validated there."""
+    r = erd(name)
+    same = flags(f"example-robot-data={r.share / 'example-robot-data'}")
+    vendor = OTHER_ERD.index(name) % 2 == 1
+    pkg = tmp_path / "a" / "cfg"
+    rep = gen(r.urdf, pkg, *same, *(["--vendor-description"] if vendor else []), samples=200)
+    assert rep["urdf"]["vendored"] == vendor
+    assert rep["urdf"]["package"] == (rep["package_name"] if vendor else "example-robot-data")
+    assert_no_machine_paths(pkg, tmp_path, r.share, REPO)
+    moved = tmp_path / "b" / "c" / "cfg"
+    moved.parent.mkdir(parents=True)
+    shutil.move(str(pkg), str(moved))
+    assert main(["validate", str(moved), *([] if vendor else same), "--no-dynamic", "-q"]) == 0
