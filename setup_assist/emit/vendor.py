@@ -65,7 +65,9 @@ def vendor_description(model: RobotModel, package_name: str, packages: PackageMa
     if not package_name:
         raise UsageError("vendoring the description needs the config package's name")
     resolved = {m.uri: Path(m.path) for m in model.resolved_meshes}
-    root = etree.fromstring(model.urdf_xml.encode("utf-8"), etree.XMLParser(remove_blank_text=False))
+    from setup_assist.model.xmlsafe import parse_xml
+
+    root = parse_xml(model.urdf_xml.encode("utf-8"), model.source_path).getroot()  # no entities, no network
     diags: list[Diagnostic] = []
     files: dict[str, str | bytes] = {}
     used: dict[str, Path] = {}
@@ -94,7 +96,10 @@ def vendor_description(model: RobotModel, package_name: str, packages: PackageMa
         files[dest] = path.read_bytes()
     text = etree.tostring(root, encoding="unicode")
     text = _unabsolute(text, packages, Path(model.source_path).resolve())
-    rel = f"{VENDOR_DIR}/urdf/{model.name}.urdf"
+    stem = (
+        re.sub(r"[^A-Za-z0-9_.-]", "_", model.name).lstrip(".") or "robot"
+    )  # a file name, whatever the robot is called
+    rel = f"{VENDOR_DIR}/urdf/{stem}.urdf"
     out = {rel: '<?xml version="1.0" encoding="utf-8"?>\n' + text + ("" if text.endswith("\n") else "\n")}
     out.update(sorted(files.items()))
     deps = tuple(sorted(set(re.findall(r"\$\(find ([^)\s]+)\)", text)) - {package_name}))
