@@ -26,6 +26,9 @@ class Limits:
             joint_limits.yaml gives none (time parameterization then refuses).
         velocity_scaling: ``default_velocity_scaling_factor``.
         acceleration_scaling: ``default_acceleration_scaling_factor``.
+        deceleration: ``(n_dof,)`` max |deceleration| (``has_deceleration_limits``, Pilz reads it;
+            the sign in the file does not matter); NaN where absent (Pilz then uses the acceleration).
+        jerk: ``(n_dof,)`` max |jerk| (``has_jerk_limits``, Ruckig reads it); NaN where absent.
     """
 
     joint_names: tuple[str, ...]
@@ -34,6 +37,14 @@ class Limits:
     acceleration: np.ndarray
     velocity_scaling: float = DEFAULT_SCALING
     acceleration_scaling: float = DEFAULT_SCALING
+    deceleration: np.ndarray | None = None
+    jerk: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        n = len(self.joint_names)
+        for name in ("deceleration", "jerk"):
+            if getattr(self, name) is None:
+                object.__setattr__(self, name, np.full(n, np.nan))
 
 
 def _num(v) -> float | None:
@@ -69,9 +80,11 @@ def read_limits(model, doc: YamlDoc | None, planned: set[str] | None = None) -> 
     pos = model.bounds.copy()
     vel = np.array([j.limit.velocity if j.limit is not None else math.inf for j in model.active_joints], dtype=float)
     acc = np.full(len(names), np.nan)
+    dec = np.full(len(names), np.nan)
+    jerk = np.full(len(names), np.nan)
     vs = as_ = DEFAULT_SCALING
     if doc is None:
-        return Limits(names, pos, vel, acc, vs, as_), diags
+        return Limits(names, pos, vel, acc, vs, as_, dec, jerk), diags
     p = doc.path
     data = doc.data
     if not isinstance(data, dict):
@@ -80,7 +93,7 @@ def read_limits(model, doc: YamlDoc | None, planned: set[str] | None = None) -> 
                 "error", "joint-limits-schema", "joint_limits.yaml must be a mapping with a 'joint_limits' key", p, 1
             )
         )
-        return Limits(names, pos, vel, acc, vs, as_), diags
+        return Limits(names, pos, vel, acc, vs, as_, dec, jerk), diags
     for key in ("default_velocity_scaling_factor", "default_acceleration_scaling_factor"):
         if key in data:
             v = _num(data[key])
@@ -187,6 +200,11 @@ def read_limits(model, doc: YamlDoc | None, planned: set[str] | None = None) -> 
                 )
             else:
                 out[i] = x
+        # Pilz writes max_deceleration negative; the magnitude is what limits the motion
+        for flag, key, out in (("has_deceleration_limits", "max_deceleration", dec), ("has_jerk_limits", "max_jerk", jerk)):
+            x = _num(ent.get(key)) if _boolish(ent.get(flag)) else None
+            if x is not None and x != 0:
+                out[i] = abs(x)
         if _boolish(ent.get("has_position_limits")):
             lo, hi = _num(ent.get("min_position")), _num(ent.get("max_position"))
             if lo is not None and hi is not None:
@@ -232,7 +250,7 @@ def read_limits(model, doc: YamlDoc | None, planned: set[str] | None = None) -> 
                 doc.line("joint_limits"),
             )
         )
-    return Limits(names, pos, vel, acc, vs, as_), diags
+    return Limits(names, pos, vel, acc, vs, as_, dec, jerk), diags
 
 
 _LIMIT_KEYS = {
