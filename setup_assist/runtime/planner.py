@@ -98,6 +98,9 @@ class PlanResult:
     timings: dict = field(default_factory=dict)
     checks: dict = field(default_factory=dict)
     dense_states: int = 0
+    pipeline: str = "ompl"
+    adapters: tuple[str, ...] = ()
+    facts: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
         """JSON shaped like trajectory_msgs/JointTrajectory, plus planner information."""
@@ -105,13 +108,18 @@ class PlanResult:
             "success": self.success,
             "group": self.group,
             "planner": self.planner,
-            "planner_type": f"geometric::{self.planner_type}",
+            "pipeline": self.pipeline,
+            "planner_type": f"geometric::{self.planner_type}" if self.pipeline == "ompl" else self.planner_type,
             "status": self.status,
             "message": self.message,
             "planning_time_s": round(self.planning_time_s, 6),
             "timings_s": {k: round(v, 6) for k, v in self.timings.items()},
             "dense_check_states": self.dense_states,
         }
+        if self.adapters:
+            out["adapters"] = list(self.adapters)
+        if self.facts:
+            out["facts"] = self.facts
         if self.trajectory is not None:
             out.update(self.trajectory.to_dict())
         else:
