@@ -27,7 +27,7 @@ import numpy as np
 from setup_assist.errors import PlanningError
 from setup_assist.runtime.ompl_planners import MOVEIT_PLANNER_TYPES, PLANNERS, make_planner, type_name
 from setup_assist.runtime.robot import OMPL_DEFAULTS, PlanningModel
-from setup_assist.runtime.timing import JointTrajectory, sample_positions, time_parameterize
+from setup_assist.runtime.timing import JointTrajectory, sample_positions
 from setup_assist.runtime.validity import StateValidity
 
 log = logging.getLogger(__name__)
@@ -47,7 +47,10 @@ class PlanOptions:
         velocity_scaling: Overrides ``default_velocity_scaling_factor``.
         acceleration_scaling: Overrides ``default_acceleration_scaling_factor``.
         parameterize: Time-parameterize the path (needs acceleration limits).
-        resample_dt: Time between trajectory points [s].
+        resample_dt: Time between trajectory points [s] (TOPP-RA; TOTG uses the pipeline's resample_dt).
+        time_parameterization: ``totg`` or ``toppra`` for the time-optimal step; None: TOTG.
+        adapters: The pipeline's adapter chain (:func:`~setup_assist.runtime.adapters.read_adapter_chain`);
+            None: MoveIt's default chain (check the start, TOTG, validate the solution).
     """
 
     planner: str | None = None
@@ -59,12 +62,16 @@ class PlanOptions:
     acceleration_scaling: float | None = None
     parameterize: bool = True
     resample_dt: float = 0.05
+    time_parameterization: str | None = None
+    adapters: object = None
 
     def __post_init__(self) -> None:
         if not (self.time > 0):
             raise PlanningError(f"planning time must be > 0, got {self.time}")
         if not (0 < self.dense_fraction <= 1):
             raise PlanningError(f"dense_fraction must be in (0, 1], got {self.dense_fraction}")
+        if self.time_parameterization not in (None, "totg", "toppra"):
+            raise PlanningError(f"time parameterization must be totg or toppra, got {self.time_parameterization!r}")
 
 
 @dataclass(frozen=True)
@@ -342,6 +349,14 @@ def plan(
     gs = pm.group_planners.get(group)
     lvsf = float(config.get("longest_valid_segment_fraction", gs.longest_valid_segment_fraction if gs else 0.005))
     start = np.asarray(start, dtype=float)
+    chain = options.adapters
+    pre = None
+    if chain is not None:
+        from setup_assist.runtime.adapters import apply_pre
+
+        chain.raise_on_errors()
+        pre = apply_pre(chain, pm, group, start, validity, options.seed)
+        start = pre.start
     goal_full = start.copy()
     goal_full[g.indices] = np.asarray(goal, dtype=float)[g.indices]
     check_endpoint(pm, validity, start, "start")
@@ -404,20 +419,27 @@ def plan(
     if W is None:
         W = np.array([path.getState(i)[0 : prob.n] for i in range(path.getStateCount())], dtype=float)
     W[0], W[-1] = start[g.indices], goal_full[g.indices]
+    if pre is not None and pre.prefix is not None:
+        W = np.concatenate([pre.prefix[g.indices][None], W])  # FixStartStateCollision: the real start first
     traj = None
+    steps: tuple[str, ...] = ()
+    notes: list[str] = list(pre.notes) if pre is not None else []
     if options.parameterize:
+        from setup_assist.runtime.adapters import time_path
+
         t2 = time.perf_counter()
-        lim = pm.limits
         try:
-            traj = time_parameterize(
+            traj, steps, more = time_path(
+                chain,
+                pm,
+                group,
                 W,
-                g.variables,
-                lim.velocity[g.indices],
-                lim.acceleration[g.indices],
-                velocity_scaling=options.velocity_scaling or lim.velocity_scaling,
-                acceleration_scaling=options.acceleration_scaling or lim.acceleration_scaling,
-                resample_dt=options.resample_dt,
+                method=options.time_parameterization,
+                velocity_scaling=options.velocity_scaling,
+                acceleration_scaling=options.acceleration_scaling,
+                toppra_dt=options.resample_dt,
             )
+            notes += more
         except PlanningError as e:
             timings["parameterize"] = time.perf_counter() - t2
             return fail("time-parameterization", e.message, W, t_plan)
@@ -454,6 +476,8 @@ def plan(
         timings,
         {"state_batches": validity.n_checks - checks0[0], "states": validity.n_states - checks0[1]},
         dense_n,
+        adapters=chain.names if chain is not None else (),
+        facts={"time_parameterization": list(steps), **({"notes": notes} if notes else {})},
     )
 
 

@@ -15,6 +15,7 @@ from setup_assist.errors import SetupAssistError
 from setup_assist.runtime.package import PackageOptions, discover_package
 from setup_assist.validate.checks import CHECKS, CheckInfo
 from setup_assist.validate.dynamic import DynamicOptions, GroupDynamics, run_dynamic
+from setup_assist.validate.execution import check_adapters, check_execution_dynamic, check_execution_static
 from setup_assist.validate.report import ValidationReport, format_text, sort_findings, to_junit
 from setup_assist.validate.static import (
     Context,
@@ -90,6 +91,7 @@ def validate_config(pkg_dir: str | Path, options: ValidateOptions | None = None,
         except SetupAssistError as e:
             ctx.add("srdf-parse", e.message, e.path or layout.srdf_path, e.line)
     check_ompl_file(ctx)
+    check_adapters(ctx)
     if ctx.srdf is not None:
         check_srdf_alone(ctx)
     if ctx.model is not None:
@@ -112,6 +114,7 @@ def validate_config(pkg_dir: str | Path, options: ValidateOptions | None = None,
                 ctx.add("collision-check-unavailable", f"collision checks skipped: {e.message}")
         if ctx.validity is not None:
             check_pose_collisions(ctx)
+        check_execution_static(ctx)
     elif ctx.model is not None:
         from setup_assist.runtime.robot import read_limits
 
@@ -120,6 +123,7 @@ def validate_config(pkg_dir: str | Path, options: ValidateOptions | None = None,
     if options.dynamic and ctx.validity is not None:
         ctx.stages.add("dynamic")
         dyn = run_dynamic(ctx, options.dynamic_options, on_progress=on_progress)
+        check_execution_dynamic(ctx)
     files = {k: str(v) for k, v in layout.paths.items() if v is not None and Path(v).is_file()}
     if layout.urdf_path is not None:
         files["urdf"] = str(layout.urdf_path)

@@ -129,6 +129,10 @@ _TABLE = [
     ("dynamic-skipped", "info", "dynamic", "dynamic checks of a group were skipped"),
 ]
 
+from setup_assist.validate.execution import ROWS as _EXECUTION_ROWS  # noqa: E402
+
+_TABLE += _EXECUTION_ROWS
+
 #: ``{id: CheckInfo}`` of every check, in documentation order.
 CHECKS: dict[str, CheckInfo] = {row[0]: CheckInfo(*row) for row in _TABLE}
 

@@ -1,0 +1,542 @@
+"""Trajectory execution through the package's controllers, as MoveIt and ros2_control would do it.
+
+:func:`read_execution_config` builds the simulated controllers from ``moveit_controllers.yaml``
+(``moveit_simple_controller_manager``: names, type, ``action_ns``, joints; ``trajectory_execution``
+settings) and ``ros2_controllers.yaml`` (controller types, ``command_interfaces`` /
+``state_interfaces``, ``constraints``, ``update_rate``), plus the ``<ros2_control>`` joints of the
+package's ``*.ros2_control.xacro`` files and of the robot description.
+
+:func:`check_execution` finds what makes MoveIt's execution fail before anything moves (every id
+is an error with file and line):
+
+- ``execution-joint-unowned``: a group joint no controller owns ("Unable to identify any set of
+  controllers that can actuate the specified joints");
+- ``execution-joint-owned-twice``: two controllers claim a joint (ros2_control refuses to activate
+  the second: both claim its command interface);
+- ``execution-action-ns``: ``action_ns`` is not the action the ros2 controller serves
+  (``follow_joint_trajectory`` for JointTrajectoryController, ``gripper_cmd`` for
+  GripperActionController), so MoveIt waits for an action server that never appears;
+- ``execution-controller-type``: the MoveIt handle type does not match the ros2 controller type;
+- ``execution-interface-missing``: a controller's command/state interface is not declared for the
+  joint in the ros2_control xacro (the controller fails to activate);
+- ``execution-partial-goal``: MoveIt would send a controller a subset of its joints while
+  ``allow_partial_joints_goal`` is false (the goal is rejected);
+- ``execution-duration-scaling``: ``allowed_execution_duration_scaling`` < 1 or a negative
+  ``allowed_goal_duration_margin``: MoveIt aborts every trajectory that runs its nominal time.
+
+:func:`simulate_execution` runs a trajectory through the controllers: the controller samples it
+at its update rate (linear interpolation between points, as a first approximation of the JTC's
+spline), a first-order joint model follows the command (``q̇ = (q_cmd − q)/τ``), the path and
+goal tolerances of ``constraints`` are checked as the JTC checks them, and MoveIt's duration
+monitoring aborts execution after ``duration × allowed_execution_duration_scaling +
+allowed_goal_duration_margin``. The result reports the tracking error per joint.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from setup_assist.errors import Diagnostic
+
+#: MoveIt's TrajectoryExecutionManager defaults.
+DEFAULT_SCALING = 1.1
+DEFAULT_MARGIN = 0.5
+DEFAULT_START_TOLERANCE = 0.01
+#: The action each ros2 controller type serves, and the MoveIt handle type that talks to it.
+ROS2_ACTION = {
+    "joint_trajectory_controller/JointTrajectoryController": ("FollowJointTrajectory", "follow_joint_trajectory"),
+    "position_controllers/GripperActionController": ("GripperCommand", "gripper_cmd"),
+    "effort_controllers/GripperActionController": ("GripperCommand", "gripper_cmd"),
+    "parallel_gripper_action_controller/GripperActionController": ("ParallelGripperCommand", "gripper_cmd"),
+}
+#: Interfaces a gripper action controller claims (command, state).
+GRIPPER_INTERFACES = {
+    "position_controllers/GripperActionController": (("position",), ("position", "velocity")),
+    "effort_controllers/GripperActionController": (("effort",), ("position", "velocity")),
+    "parallel_gripper_action_controller/GripperActionController": (("position",), ("position",)),
+}
+#: Time constant of the first-order joint model [s].
+DEFAULT_TAU = 0.02
+
+
+@dataclass(frozen=True)
+class Controller:
+    """One controller as MoveIt and ros2_control see it."""
+
+    name: str
+    moveit_type: str | None
+    action_ns: str | None
+    joints: tuple[str, ...]
+    line: int | None
+    ros2_type: str | None = None
+    ros2_line: int | None = None
+    command_interfaces: tuple[str, ...] = ()
+    state_interfaces: tuple[str, ...] = ()
+    params_line: int | None = None
+    allow_partial: bool = False
+    allow_nonzero_end_velocity: bool = False
+    stopped_velocity_tolerance: float = 0.01
+    goal_time: float = 0.0
+    path_tolerance: dict = field(default_factory=dict)
+    goal_tolerance: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class ExecutionConfig:
+    """The simulated controllers and MoveIt's execution settings of a package."""
+
+    controllers: dict[str, Controller]
+    scaling: float = DEFAULT_SCALING
+    margin: float = DEFAULT_MARGIN
+    start_tolerance: float = DEFAULT_START_TOLERANCE
+    monitoring: bool = True
+    update_rate: float = 100.0
+    interfaces: dict[str, tuple[set, set, str, int]] = field(default_factory=dict)  # joint -> (cmd, state, file, line)
+    moveit_path: str | None = None
+    ros2_path: str | None = None
+    manager: str | None = None
+    names_line: int | None = None
+    diagnostics: tuple[Diagnostic, ...] = ()
+
+
+def _num(v, default):
+    return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else default
+
+
+_JOINT_RE = re.compile(r"<joint\s+[^>]*?name\s*=\s*[\"']([^\"']+)[\"'][^>]*?(/>|>(.*?)</joint>)", re.S)
+_IFACE_RE = re.compile(r"<(command|state)_interface\s+[^>]*?name\s*=\s*[\"']([^\"']+)[\"']", re.S)
+_BLOCK_RE = re.compile(r"<ros2_control\b.*?</ros2_control>", re.S)
+
+
+def read_ros2_control_interfaces(files) -> dict[str, tuple[set, set, str, int]]:
+    """``{joint: (command interfaces, state interfaces, file, line)}`` of every ``<ros2_control>`` block."""
+    out: dict[str, tuple[set, set, str, int]] = {}
+    for f in files:
+        try:
+            text = Path(f).read_text(encoding="utf-8", errors="replace")
+        except OSError:
+            continue
+        for b in _BLOCK_RE.finditer(text):
+            for m in _JOINT_RE.finditer(b.group(0)):
+                name = m.group(1)
+                body = m.group(3) or ""
+                cmd = {x for k, x in _IFACE_RE.findall(body) if k == "command"}
+                st = {x for k, x in _IFACE_RE.findall(body) if k == "state"}
+                line = text.count("\n", 0, b.start() + m.start()) + 1
+                if name in out:
+                    c0, s0, _, _ = out[name]
+                    cmd |= c0
+                    st |= s0
+                out[name] = (cmd, st, str(f), line)
+    return out
+
+
+def read_execution_config(layout) -> ExecutionConfig:
+    """The controllers MoveIt would use (see the module doc); findings for unreadable structure."""
+    diags: list[Diagnostic] = []
+    doc = layout.yaml.get("controllers")
+    rdoc = layout.yaml.get("ros2_controllers")
+    mp = str(doc.path) if doc is not None else None
+    rp = str(rdoc.path) if rdoc is not None else None
+    data = doc.data if doc is not None and isinstance(doc.data, dict) else {}
+    te = data.get("trajectory_execution") if isinstance(data.get("trajectory_execution"), dict) else {}
+    scaling = _num(te.get("allowed_execution_duration_scaling"), DEFAULT_SCALING)
+    margin = _num(te.get("allowed_goal_duration_margin"), DEFAULT_MARGIN)
+    start_tol = _num(te.get("allowed_start_tolerance"), DEFAULT_START_TOLERANCE)
+    monitoring = te.get("execution_duration_monitoring", True) is not False
+    block, prefix = (
+        (data["moveit_simple_controller_manager"], ("moveit_simple_controller_manager",))
+        if isinstance(data.get("moveit_simple_controller_manager"), dict)
+        else (data, ())
+    )
+    names = block.get("controller_names") if isinstance(block.get("controller_names"), list) else []
+    # ros2 side
+    rdata = rdoc.data if rdoc is not None and isinstance(rdoc.data, dict) else {}
+    cm = (
+        ((rdata.get("controller_manager") or {}).get("ros__parameters") or {})
+        if isinstance(rdata.get("controller_manager"), dict)
+        else {}
+    )
+    cm = cm if isinstance(cm, dict) else {}
+    update_rate = _num(cm.get("update_rate"), 100.0)
+    ctrls: dict[str, Controller] = {}
+    for n in names:
+        if not isinstance(n, str):
+            continue
+        ent = block.get(n) if isinstance(block.get(n), dict) else {}
+        joints = (
+            tuple(j for j in (ent.get("joints") or []) if isinstance(j, str))
+            if isinstance(ent.get("joints"), list)
+            else ()
+        )
+        r_ent = cm.get(n) if isinstance(cm.get(n), dict) else None
+        params = (rdata.get(n) or {}).get("ros__parameters") if isinstance(rdata.get(n), dict) else None
+        params = params if isinstance(params, dict) else {}
+        cons = params.get("constraints") if isinstance(params.get("constraints"), dict) else {}
+        ptol, gtol = {}, {}
+        for j, c in cons.items():
+            if isinstance(c, dict):
+                if _num(c.get("trajectory"), 0.0) > 0:
+                    ptol[j] = float(c["trajectory"])
+                if _num(c.get("goal"), 0.0) > 0:
+                    gtol[j] = float(c["goal"])
+        ci = params.get("command_interfaces")
+        si = params.get("state_interfaces")
+        ctrls[n] = Controller(
+            name=n,
+            moveit_type=ent.get("type") if isinstance(ent.get("type"), str) else None,
+            action_ns=ent.get("action_ns") if isinstance(ent.get("action_ns"), str) else None,
+            joints=joints,
+            line=doc.line(*prefix, n) if doc is not None else None,
+            ros2_type=r_ent.get("type") if r_ent is not None and isinstance(r_ent.get("type"), str) else None,
+            ros2_line=rdoc.line("controller_manager", "ros__parameters", n)
+            if rdoc is not None and r_ent is not None
+            else None,
+            command_interfaces=tuple(x for x in ci if isinstance(x, str)) if isinstance(ci, list) else (),
+            state_interfaces=tuple(x for x in si if isinstance(x, str)) if isinstance(si, list) else (),
+            params_line=rdoc.line(n, "ros__parameters") if rdoc is not None and params else None,
+            allow_partial=params.get("allow_partial_joints_goal") is True,
+            allow_nonzero_end_velocity=params.get("allow_nonzero_velocity_at_trajectory_end") is True,
+            stopped_velocity_tolerance=_num(cons.get("stopped_velocity_tolerance"), 0.01),
+            goal_time=_num(cons.get("goal_time"), 0.0),
+            path_tolerance=ptol,
+            goal_tolerance=gtol,
+        )
+    files = sorted((layout.root / "config").glob("*.ros2_control.xacro")) if (layout.root / "config").is_dir() else []
+    if layout.urdf_path is not None:
+        files.append(layout.urdf_path)
+    return ExecutionConfig(
+        controllers=ctrls,
+        scaling=scaling,
+        margin=margin,
+        start_tolerance=start_tol,
+        monitoring=monitoring,
+        update_rate=update_rate if update_rate > 0 else 100.0,
+        interfaces=read_ros2_control_interfaces(files),
+        moveit_path=mp,
+        ros2_path=rp,
+        manager=data.get("moveit_controller_manager")
+        if isinstance(data.get("moveit_controller_manager"), str)
+        else None,
+        names_line=doc.line(*prefix, "controller_names") if doc is not None else None,
+        diagnostics=tuple(diags),
+    )
+
+
+def _te_line(layout, key: str) -> int | None:
+    doc = layout.yaml.get("controllers")
+    return doc.line("trajectory_execution", key) if doc is not None else None
+
+
+def check_execution(cfg: ExecutionConfig, pm) -> list[Diagnostic]:
+    """Every mismatch that makes MoveIt's execution fail (see the module doc)."""
+    out: list[Diagnostic] = []
+    mp, rp = cfg.moveit_path, cfg.ros2_path
+    if cfg.manager == "moveit_ros_control_interface/Ros2ControlManager":
+        return out  # controllers come from the running controller manager
+    if cfg.scaling < 1.0:
+        out.append(
+            Diagnostic(
+                "error",
+                "execution-duration-scaling",
+                f"trajectory_execution.allowed_execution_duration_scaling is {cfg.scaling:g} < 1: MoveIt aborts a trajectory "
+                "that takes its nominal duration once the margin is used up (TIMED_OUT); use >= 1 (MoveIt's default is 1.1)",
+                mp,
+                _te_line(pm.layout, "allowed_execution_duration_scaling"),
+            )
+        )
+    if cfg.margin < 0:
+        out.append(
+            Diagnostic(
+                "error",
+                "execution-duration-scaling",
+                f"trajectory_execution.allowed_goal_duration_margin is {cfg.margin:g} < 0: MoveIt aborts trajectories before they end",
+                mp,
+                _te_line(pm.layout, "allowed_goal_duration_margin"),
+            )
+        )
+    owners: dict[str, list[str]] = {}
+    for c in cfg.controllers.values():
+        for j in c.joints:
+            owners.setdefault(j, []).append(c.name)
+    passive = {p.name for p in pm.srdf.passive_joints}
+    mimic = {j.name for j in pm.model.mimic_joints}
+    for gname, g in pm.groups.items():
+        for j in g.variables:
+            if j in passive or j in mimic:
+                continue
+            own = owners.get(j, [])
+            if not own:
+                out.append(
+                    Diagnostic(
+                        "error",
+                        "execution-joint-unowned",
+                        f"group '{gname}': joint {j} is owned by no controller in moveit_controllers.yaml; MoveIt cannot "
+                        "execute the group's trajectories (Unable to identify any set of controllers)",
+                        mp,
+                        cfg.names_line,
+                    )
+                )
+    for j, own in owners.items():
+        if len(own) > 1:
+            c = cfg.controllers[own[1]]
+            out.append(
+                Diagnostic(
+                    "error",
+                    "execution-joint-owned-twice",
+                    f"joint {j} is owned by controllers {', '.join(own)}: both claim its command interface, so ros2_control "
+                    "cannot activate them together and MoveIt's controller choice is ambiguous",
+                    mp,
+                    c.line,
+                )
+            )
+    for c in cfg.controllers.values():
+        exp = ROS2_ACTION.get(c.ros2_type or "")
+        if exp is not None:
+            mtype, ns = exp
+            if c.moveit_type is not None and c.moveit_type != mtype:
+                # MoveIt's own assistant writes GripperCommand for the Jazzy parallel gripper controller:
+                # reported, but not as a failure of the package (it is what MSA generates)
+                msa = c.moveit_type == "GripperCommand" and mtype == "ParallelGripperCommand"
+                out.append(
+                    Diagnostic(
+                        "info" if msa else "error",
+                        "execution-controller-type",
+                        f"controller '{c.name}' is type {c.moveit_type} in moveit_controllers.yaml but runs {c.ros2_type}, "
+                        f"which MoveIt talks to as {mtype}"
+                        + (" (MoveIt Setup Assistant writes this pairing; the action types differ)" if msa else ""),
+                        mp,
+                        c.line,
+                    )
+                )
+            if c.action_ns is not None and c.action_ns.strip("/") != ns:
+                out.append(
+                    Diagnostic(
+                        "error",
+                        "execution-action-ns",
+                        f"controller '{c.name}': action_ns '{c.action_ns}' makes MoveIt connect to /{c.name}/{c.action_ns.strip('/')}, "
+                        f"but {c.ros2_type} serves /{c.name}/{ns}; execution waits for a server that never appears",
+                        mp,
+                        c.line,
+                    )
+                )
+        out += _interface_findings(cfg, c, pm)
+        for gname, g in pm.groups.items():
+            send = [j for j in c.joints if j in g.variables]
+            if send and len(send) < len(c.joints) and not c.allow_partial and c.moveit_type == "FollowJointTrajectory":
+                rest = [j for j in c.joints if j not in g.variables and j not in passive and j not in mimic]
+                if rest and set(g.variables) <= set(owners):
+                    out.append(
+                        Diagnostic(
+                            "warning",
+                            "execution-partial-goal",
+                            f"group '{gname}' moves only {len(send)} of controller '{c.name}''s joints (not {', '.join(rest)}); "
+                            "the JointTrajectoryController rejects partial goals unless allow_partial_joints_goal: true",
+                            rp or mp,
+                            c.params_line or c.line,
+                        )
+                    )
+    return out
+
+
+def _interface_findings(cfg: ExecutionConfig, c: Controller, pm) -> list[Diagnostic]:
+    out: list[Diagnostic] = []
+    if not cfg.interfaces or c.ros2_type is None:
+        return out
+    if c.ros2_type == "joint_trajectory_controller/JointTrajectoryController":
+        cmd_req, st_req = c.command_interfaces, c.state_interfaces
+    elif c.ros2_type in GRIPPER_INTERFACES:
+        cmd_req, st_req = GRIPPER_INTERFACES[c.ros2_type]
+    else:
+        return out
+    joints = c.joints
+    if c.ros2_type in GRIPPER_INTERFACES:
+        joints = c.joints[:1]
+    for j in joints:
+        if pm.model.has_joint(j) and pm.model.joint(j).mimic is not None:
+            continue
+        have = cfg.interfaces.get(j)
+        if have is None:
+            out.append(
+                Diagnostic(
+                    "error",
+                    "execution-interface-missing",
+                    f"controller '{c.name}' commands joint {j}, which no <ros2_control> block declares; the controller fails to activate",
+                    cfg.ros2_path,
+                    c.params_line or c.ros2_line,
+                )
+            )
+            continue
+        cmd, st, f, line = have
+        for kind, req, got in (("command", cmd_req, cmd), ("state", st_req, st)):
+            for iface in req:
+                if iface not in got:
+                    out.append(
+                        Diagnostic(
+                            "error",
+                            "execution-interface-missing",
+                            f"controller '{c.name}' needs the {kind} interface {j}/{iface}, but the <ros2_control> joint in "
+                            f"{Path(f).name} (line {line}) has only {', '.join(sorted(got)) or 'none'}; the controller fails to activate",
+                            cfg.ros2_path,
+                            c.params_line or c.ros2_line,
+                        )
+                    )
+    return out
+
+
+@dataclass(frozen=True)
+class ExecutionResult:
+    """Outcome of :func:`simulate_execution`.
+
+    Attributes:
+        success: Every controller reached the goal and MoveIt did not abort.
+        status: ``SUCCEEDED``, ``PATH_TOLERANCE_VIOLATED``, ``GOAL_TOLERANCE_VIOLATED``, ``TIMED_OUT``,
+            ``CONTROL_FAILED`` (no controller set / rejected).
+        message: Why it failed.
+        controllers: Controllers the trajectory was split to.
+        duration: Nominal duration [s]; ``finished_at``: when the controllers reported done [s];
+            ``allowed``: MoveIt's limit (``duration × scaling + margin``).
+        max_tracking_error: ``{joint: max |q_ref − q|}`` while executing [rad]/[m].
+        final_error: ``{joint: |q_goal − q|}`` at ``finished_at``.
+    """
+
+    success: bool
+    status: str
+    message: str
+    controllers: tuple[str, ...]
+    duration: float
+    finished_at: float
+    allowed: float
+    max_tracking_error: dict
+    final_error: dict
+
+    def to_dict(self) -> dict:
+        r = lambda d: {k: round(float(v), 9) for k, v in d.items()}  # noqa: E731
+        return {
+            "success": self.success,
+            "status": self.status,
+            "message": self.message,
+            "controllers": list(self.controllers),
+            "duration_s": round(self.duration, 6),
+            "finished_at_s": round(self.finished_at, 6),
+            "allowed_s": round(self.allowed, 6),
+            "max_tracking_error": r(self.max_tracking_error),
+            "final_error": r(self.final_error),
+        }
+
+
+def simulate_execution(
+    cfg: ExecutionConfig, traj, *, tau: float = DEFAULT_TAU, settle_limit: float = 10.0
+) -> ExecutionResult:
+    """Execute ``traj`` (a JointTrajectory) on the simulated controllers (see the module doc)."""
+    names = tuple(traj.joint_names)
+    T = float(traj.duration)
+    allowed = T * cfg.scaling + cfg.margin if cfg.monitoring else np.inf
+    owners = {j: [c for c in cfg.controllers.values() if j in c.joints] for j in names}
+    missing = [j for j, o in owners.items() if not o]
+    if missing:
+        return ExecutionResult(
+            False, "CONTROL_FAILED", f"no controller owns {', '.join(missing)}", (), T, 0.0, allowed, {}, {}
+        )
+    used = tuple(dict.fromkeys(o[0].name for o in owners.values()))
+    t = np.asarray(traj.time_from_start, dtype=float)
+    if len(t) > 1 and np.any(np.diff(t) <= 0):
+        i = int(np.flatnonzero(np.diff(t) <= 0)[0]) + 1
+        return ExecutionResult(
+            False,
+            "CONTROL_FAILED",
+            f"point {i}: time_from_start is not strictly increasing; the controller rejects the goal",
+            used,
+            T,
+            0.0,
+            allowed,
+            {},
+            {},
+        )
+    for j, o in owners.items():
+        c = o[0]
+        k = names.index(j)
+        if (
+            not c.allow_nonzero_end_velocity
+            and c.moveit_type == "FollowJointTrajectory"
+            and abs(traj.velocities[-1, k]) > 1e-6
+        ):
+            return ExecutionResult(
+                False,
+                "CONTROL_FAILED",
+                f"the trajectory ends with velocity {traj.velocities[-1, k]:.3g} on {j}; controller '{c.name}' rejects it "
+                "(allow_nonzero_velocity_at_trajectory_end is false)",
+                used,
+                T,
+                0.0,
+                allowed,
+                {},
+                {},
+            )
+    dt = 1.0 / cfg.update_rate
+    Q = np.asarray(traj.positions, dtype=float)
+    q = Q[0].copy()
+    goal = Q[-1]
+    max_err = np.zeros(len(names))
+    ptol = np.array([owners[j][0].path_tolerance.get(j, np.inf) for j in names])
+    gtol = np.array([owners[j][0].goal_tolerance.get(j, 0.0) for j in names])
+    gtime = max(owners[j][0].goal_time for j in names)
+    vtol = min(owners[j][0].stopped_velocity_tolerance for j in names)
+    a = dt / (tau + dt)  # implicit Euler of q̇ = (q_cmd − q)/τ
+    steps = int(np.ceil(T / dt)) if T > 0 else 0
+    status, msg = "SUCCEEDED", ""
+    tk = 0.0
+    for k in range(1, steps + 1):
+        tk = min(k * dt, T)
+        ref = np.array([np.interp(tk, t, Q[:, i]) for i in range(len(names))])
+        q = q + a * (ref - q)
+        err = np.abs(ref - q)
+        max_err = np.maximum(max_err, err)
+        bad = np.flatnonzero(err > ptol)
+        if len(bad):
+            i = int(bad[0])
+            status = "PATH_TOLERANCE_VIOLATED"
+            msg = f"{names[i]} lags {err[i]:.4g} behind the trajectory at t = {tk:.3f} s (path tolerance {ptol[i]:g})"
+            break
+    finished = tk
+    if status == "SUCCEEDED":
+        # after the end: the controller holds the goal until within the goal tolerance (if any)
+        need = gtol > 0
+        while need.any():
+            v = a * (goal - q) / dt
+            if np.all(np.abs(goal - q)[need] <= gtol[need]) and np.max(np.abs(v)) <= vtol:
+                break
+            q = q + a * (goal - q)
+            finished += dt
+            if gtime > 0 and finished > T + gtime:
+                bad = np.flatnonzero(need & (np.abs(goal - q) > gtol))
+                i = int(bad[0]) if len(bad) else 0
+                status = "GOAL_TOLERANCE_VIOLATED"
+                msg = f"{names[i]} is {abs(goal[i] - q[i]):.4g} from the goal {gtime:g} s after the end (goal tolerance {gtol[i]:g})"
+                break
+            if finished > T + settle_limit:
+                status = "GOAL_TOLERANCE_VIOLATED"
+                msg = f"the joints do not settle within the goal tolerances {settle_limit:g} s after the end"
+                break
+    if status == "SUCCEEDED" and finished > allowed + 1e-9:
+        status = "TIMED_OUT"
+        msg = (
+            f"the controllers finish at {finished:.3f} s but MoveIt allows {allowed:.3f} s "
+            f"(duration {T:.3f} s x allowed_execution_duration_scaling {cfg.scaling:g} + margin {cfg.margin:g}) and cancels the execution"
+        )
+    final = {j: abs(goal[i] - q[i]) for i, j in enumerate(names)}
+    return ExecutionResult(
+        status == "SUCCEEDED",
+        status,
+        msg,
+        used,
+        T,
+        finished,
+        allowed,
+        {j: float(max_err[i]) for i, j in enumerate(names)},
+        final,
+    )
