@@ -15,6 +15,10 @@ EXAMPLES = """\
   setup-assist plan panda_moveit_config --group arm --start ready --goal-pose 0.4,0.2,0.5,1,0,0,0 --scene table.scene
   setup-assist plan panda_moveit_config --group arm --start ready --goal-pose 0.3,0,0.5,1,0,0,0 --cartesian --eef-step 0.005
   setup-assist plan PKG --group arm --start ready --goal extended --package-path example-robot-data=/path/to/share/example-robot-data
+  setup-assist plan panda_moveit_config --group arm --start ready --goal extended --pipeline pilz --planner PTP --execute
+  setup-assist plan panda_moveit_config --group arm --start ready --goal-pose 0.3,0.2,0.5,1,0,0,0 --pipeline pilz --planner LIN
+  setup-assist plan panda_moveit_config --group arm --start ready --goal-pose 0.3,0.2,0.5,1,0,0,0 --pipeline pilz --planner CIRC --via-pose 0.35,0.1,0.55
+  setup-assist plan panda_moveit_config --group arm --start ready --goal extended --time-parameterization toppra
 """
 
 
@@ -47,6 +51,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--acceleration-scaling", type=float, metavar="F", help="override default_acceleration_scaling_factor"
     )
     p.add_argument("--no-time-parameterization", action="store_true", help="return the geometric path only")
+    p.add_argument(
+        "--pipeline",
+        choices=("ompl", "pilz"),
+        default="ompl",
+        help="planning pipeline: ompl (sampling-based) or pilz (PTP/LIN/CIRC via --planner); default ompl",
+    )
+    p.add_argument(
+        "--time-parameterization",
+        choices=("totg", "toppra"),
+        help="time-optimal step of the adapter chain: totg (MoveIt's, default) or toppra",
+    )
+    cv = p.add_mutually_exclusive_group()
+    cv.add_argument("--via-pose", metavar="x,y,z[,qx,qy,qz,qw]", help="Pilz CIRC: a point the arc passes through")
+    cv.add_argument("--center-pose", metavar="x,y,z[,qx,qy,qz,qw]", help="Pilz CIRC: the center of the arc")
+    p.add_argument(
+        "--execute",
+        action="store_true",
+        help="send the trajectory to simulated controllers built from moveit_controllers.yaml and ros2_controllers.yaml",
+    )
     c = parser.add_argument_group("cartesian")
     c.add_argument("--cartesian", action="store_true", help="move the tip in a straight line to --goal-pose")
     c.add_argument("--eef-step", type=float, default=0.01, metavar="M", help="Cartesian step [m] (default 0.01)")
@@ -108,6 +131,7 @@ def run(args: argparse.Namespace) -> int:
         load_planning_model,
         run_request,
     )
+    from setup_assist.runtime.adapters import read_adapter_chain
     from setup_assist.runtime.request import parse_joint_values, parse_pose
     from setup_assist.runtime.scene import load_scene, resolve_frames
 
@@ -115,6 +139,7 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"--padding must be >= 0, got {args.padding}")
     if args.cartesian and not args.goal_pose:
         raise UsageError("--cartesian needs --goal-pose")
+    aux, aux_kind = _aux_point(args, UsageError)
     start = parse_joint_values(args.start_joints, "--start-joints") if args.start_joints else args.start
     goal = parse_joint_values(args.goal_joints, "--goal-joints") if args.goal_joints else args.goal
     goal_pose = parse_pose(args.goal_pose) if args.goal_pose else None
@@ -134,6 +159,9 @@ def run(args: argparse.Namespace) -> int:
         velocity_scaling=args.velocity_scaling,
         acceleration_scaling=args.acceleration_scaling,
         parameterize=not args.no_time_parameterization,
+        time_parameterization=args.time_parameterization,
+        adapters=read_adapter_chain(pm.layout, "ompl" if args.pipeline == "ompl" else "pilz_industrial_motion_planner"),
+        pipeline=args.pipeline,
     )
     req = PlanRequest(
         group=args.group,
@@ -144,9 +172,15 @@ def run(args: argparse.Namespace) -> int:
         cartesian=args.cartesian,
         eef_step=args.eef_step,
         jump_threshold=args.jump_threshold,
+        aux_point=aux,
+        aux_kind=aux_kind,
     )
     res = run_request(pm, req, validity, options)
     out = res.to_dict()
+    exe_ok = True
+    if args.execute:
+        exe_ok, exe = _execute(pm, args.group, res)
+        out["execution"] = exe
     if args.json:
         emit_json(out, args.json)
     if hasattr(res, "fraction"):
@@ -157,15 +191,24 @@ def run(args: argparse.Namespace) -> int:
             sys.stdout.write(f"cartesian path: {res.fraction * 100:.1f}% achieved, {n} waypoints{dur}")
             sys.stdout.write(f" ({res.message})\n" if res.message else "\n")
         return 0 if res.fraction >= 1.0 - 1e-9 else 1
-    ok = res.success
+    ok = res.success and exe_ok
     if not args.quiet and args.json != "-":
-        if ok:
+        if res.success:
             t = res.trajectory
             dur = f", duration {t.duration:.3f} s, {len(t.time_from_start)} points" if t is not None else ""
+            kind = f"geometric::{res.planner_type}" if res.pipeline == "ompl" else res.planner_type
+            check = f"; dense re-check of {res.dense_states} states passed" if res.pipeline == "ompl" else ""
             sys.stdout.write(
-                f"planned {res.group} with {res.planner} (geometric::{res.planner_type}) in {res.planning_time_s * 1000:.1f} ms: "
-                f"{len(res.path)} waypoints{dur}; dense re-check of {res.dense_states} states passed\n"
+                f"planned {res.group} with {res.planner} ({kind}) in {res.planning_time_s * 1000:.1f} ms: "
+                f"{len(res.path)} waypoints{dur}{check}\n"
             )
+            steps = res.facts.get("time_parameterization")
+            if steps is not None or res.adapters:
+                sys.stdout.write(
+                    f"  adapters: {', '.join(res.adapters) or '(none)'}; timing: {', '.join(steps) if steps else 'untimed' if res.pipeline == 'ompl' else 'pilz'}\n"
+                )
+            for n in res.facts.get("notes", []):
+                sys.stdout.write(f"  note: {n}\n")
             if t is not None:
                 v = np.max(np.abs(t.velocities), axis=0)
                 sys.stdout.write(
@@ -173,4 +216,62 @@ def run(args: argparse.Namespace) -> int:
                 )
         else:
             sys.stdout.write(f"planning failed ({res.status}): {res.message}\n")
+        if args.execute and "execution" in out:
+            _print_execution(out["execution"])
     return 0 if ok else 1
+
+
+def _aux_point(args: argparse.Namespace, UsageError):  # noqa: N803 - the error class
+    """CIRC's interim/center point from ``--via-pose`` / ``--center-pose`` (position only)."""
+    import numpy as np
+
+    text, kind = (args.via_pose, "interim") if args.via_pose else (args.center_pose, "center")
+    if text is None:
+        if args.pipeline == "pilz" and (args.planner or "").upper() == "CIRC":
+            raise UsageError("--planner CIRC needs --via-pose or --center-pose")
+        return None, "interim"
+    if args.pipeline != "pilz":
+        raise UsageError("--via-pose / --center-pose are for --pipeline pilz --planner CIRC")
+    try:
+        vals = [float(x) for x in text.replace(" ", ",").split(",") if x]
+    except ValueError:
+        vals = []
+    if len(vals) not in (3, 7):
+        flag = "--via-pose" if kind == "interim" else "--center-pose"
+        raise UsageError(f"{flag} {text!r}: expected x,y,z or x,y,z,qx,qy,qz,qw")
+    return np.array(vals[:3]), kind
+
+
+def _execute(pm, group: str, res) -> tuple[bool, dict]:
+    """Controller checks for the group, then the simulated execution of the trajectory."""
+    from setup_assist.runtime.execution import check_execution, read_execution_config, simulate_execution
+
+    if pm.layout.yaml.get("controllers") is None:
+        return False, {"success": False, "status": "CONTROL_FAILED", "message": "the package has no moveit_controllers.yaml"}
+    cfg = read_execution_config(pm.layout)
+    pm.group(group)
+    errs = [d for d in check_execution(cfg, pm, (group,)) if d.severity == "error"]
+    if errs:
+        return False, {
+            "success": False,
+            "status": "CONTROL_FAILED",
+            "message": "; ".join(str(d) for d in errs),
+            "findings": [{"code": d.code, "message": d.message, "path": d.path, "line": d.line} for d in errs],
+        }
+    traj = getattr(res, "trajectory", None)
+    if traj is None:
+        return False, {"success": False, "status": "CONTROL_FAILED", "message": "no timed trajectory to execute"}
+    r = simulate_execution(cfg, traj)
+    return r.success, r.to_dict()
+
+
+def _print_execution(exe: dict) -> None:
+    if exe.get("success"):
+        err = exe.get("max_tracking_error", {})
+        worst = max(err.items(), key=lambda kv: kv[1], default=("-", 0.0))
+        sys.stdout.write(
+            f"executed on {', '.join(exe['controllers'])}: {exe['status']} at {exe['finished_at_s']:.3f} s "
+            f"(MoveIt allows {exe['allowed_s']:.3f} s); max tracking error {worst[1]:.4g} on {worst[0]}\n"
+        )
+    else:
+        sys.stdout.write(f"execution failed ({exe.get('status')}): {exe.get('message')}\n")

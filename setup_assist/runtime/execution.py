@@ -232,8 +232,11 @@ def _te_line(layout, key: str) -> int | None:
     return doc.line("trajectory_execution", key) if doc is not None else None
 
 
-def check_execution(cfg: ExecutionConfig, pm) -> list[Diagnostic]:
-    """Every mismatch that makes MoveIt's execution fail (see the module doc)."""
+def check_execution(cfg: ExecutionConfig, pm, groups: tuple[str, ...] | None = None) -> list[Diagnostic]:
+    """Every mismatch that makes MoveIt's execution fail (see the module doc).
+
+    ``groups``: only these groups and the controllers owning their joints (None: everything).
+    """
     out: list[Diagnostic] = []
     mp, rp = cfg.moveit_path, cfg.ros2_path
     if cfg.manager == "moveit_ros_control_interface/Ros2ControlManager":
@@ -265,7 +268,9 @@ def check_execution(cfg: ExecutionConfig, pm) -> list[Diagnostic]:
             owners.setdefault(j, []).append(c.name)
     passive = {p.name for p in pm.srdf.passive_joints}
     mimic = {j.name for j in pm.model.mimic_joints}
-    for gname, g in pm.groups.items():
+    sel = {k: v for k, v in pm.groups.items() if groups is None or k in groups}
+    mine = {j for g in sel.values() for j in g.variables}
+    for gname, g in sel.items():
         for j in g.variables:
             if j in passive or j in mimic:
                 continue
@@ -282,7 +287,7 @@ def check_execution(cfg: ExecutionConfig, pm) -> list[Diagnostic]:
                     )
                 )
     for j, own in owners.items():
-        if len(own) > 1:
+        if len(own) > 1 and (groups is None or j in mine):
             c = cfg.controllers[own[1]]
             out.append(
                 Diagnostic(
@@ -295,6 +300,8 @@ def check_execution(cfg: ExecutionConfig, pm) -> list[Diagnostic]:
                 )
             )
     for c in cfg.controllers.values():
+        if groups is not None and not set(c.joints) & mine:
+            continue
         exp = ROS2_ACTION.get(c.ros2_type or "")
         if exp is not None:
             mtype, ns = exp
@@ -325,7 +332,7 @@ def check_execution(cfg: ExecutionConfig, pm) -> list[Diagnostic]:
                     )
                 )
         out += _interface_findings(cfg, c, pm)
-        for gname, g in pm.groups.items():
+        for gname, g in sel.items():
             send = [j for j in c.joints if j in g.variables]
             if send and len(send) < len(c.joints) and not c.allow_partial and c.moveit_type == "FollowJointTrajectory":
                 rest = [j for j in c.joints if j not in g.variables and j not in passive and j not in mimic]

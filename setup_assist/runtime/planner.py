@@ -51,6 +51,7 @@ class PlanOptions:
         time_parameterization: ``totg`` or ``toppra`` for the time-optimal step; None: TOTG.
         adapters: The pipeline's adapter chain (:func:`~setup_assist.runtime.adapters.read_adapter_chain`);
             None: MoveIt's default chain (check the start, TOTG, validate the solution).
+        pipeline: ``ompl`` or ``pilz`` (:func:`~setup_assist.runtime.request.run_request` dispatches).
     """
 
     planner: str | None = None
@@ -64,12 +65,15 @@ class PlanOptions:
     resample_dt: float = 0.05
     time_parameterization: str | None = None
     adapters: object = None
+    pipeline: str = "ompl"
 
     def __post_init__(self) -> None:
         if not (self.time > 0):
             raise PlanningError(f"planning time must be > 0, got {self.time}")
         if not (0 < self.dense_fraction <= 1):
             raise PlanningError(f"dense_fraction must be in (0, 1], got {self.dense_fraction}")
+        if self.pipeline not in ("ompl", "pilz"):
+            raise PlanningError(f"pipeline must be ompl or pilz, got {self.pipeline!r}")
         if self.time_parameterization not in (None, "totg", "toppra"):
             raise PlanningError(f"time parameterization must be totg or toppra, got {self.time_parameterization!r}")
 

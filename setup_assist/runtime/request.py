@@ -82,6 +82,8 @@ class PlanRequest:
         cartesian: Follow a straight line to ``goal_pose`` instead of planning freely.
         eef_step: Cartesian step [m].
         jump_threshold: Cartesian relative jump threshold (0 is refused).
+        aux_point: Pilz CIRC's interim or center point ``(3,)`` in the planning frame.
+        aux_kind: ``interim`` or ``center``.
     """
 
     group: str
@@ -92,6 +94,8 @@ class PlanRequest:
     cartesian: bool = False
     eef_step: float = 0.01
     jump_threshold: float = 2.0
+    aux_point: np.ndarray | None = None
+    aux_kind: str = "interim"
 
 
 def run_request(pm, req: PlanRequest, validity, options: PlanOptions | None = None) -> PlanResult | CartesianResult:
@@ -106,6 +110,8 @@ def run_request(pm, req: PlanRequest, validity, options: PlanOptions | None = No
     start = state_from(pm, req.group, req.start, base)
     if (req.goal is None) == (req.goal_pose is None):
         raise PlanningError("give exactly one goal: a named pose / joint values, or a tip pose")
+    if options.pipeline == "pilz":
+        return _run_pilz(pm, req, start, validity, options)
     # refuse an invalid start before any IK search (a start inside an obstacle says so at once)
     check_endpoint(pm, validity, start, "start")
     if req.cartesian:
@@ -154,3 +160,41 @@ def run_request(pm, req: PlanRequest, validity, options: PlanOptions | None = No
         goal = state_from(pm, req.group, req.goal, start)
     del g
     return plan(pm, req.group, start, goal, validity, options)
+
+
+def _run_pilz(pm, req: PlanRequest, start: np.ndarray, validity, options: PlanOptions) -> PlanResult:
+    """Pilz: the pipeline's pre-adapters, then PTP/LIN/CIRC (the planner defaults to the pipeline's, else PTP)."""
+    from dataclasses import replace
+
+    from setup_assist.runtime.pilz import PilzRequest, plan_pilz
+
+    chain = options.adapters
+    notes: list[str] = []
+    if chain is not None:
+        from setup_assist.runtime.adapters import apply_pre
+
+        chain.raise_on_errors()
+        pre = apply_pre(chain, pm, req.group, start, validity, options.seed)
+        start, notes = pre.start, pre.notes
+    planner = options.planner
+    if planner is None:
+        doc = pm.layout.yaml.get("pilz_industrial_motion_planner_planning")
+        dpc = doc.data.get("default_planner_config") if doc is not None and isinstance(doc.data, dict) else None
+        planner = dpc if isinstance(dpc, str) else "PTP"
+    lim = pm.limits
+    goal_q = state_from(pm, req.group, req.goal, start) if req.goal is not None else None
+    preq = PilzRequest(
+        planner=planner.upper(),
+        goal_q=goal_q,
+        goal_pose=req.goal_pose,
+        aux_point=req.aux_point,
+        aux_kind=req.aux_kind,
+        velocity_scaling=options.velocity_scaling or lim.velocity_scaling,
+        acceleration_scaling=options.acceleration_scaling or lim.acceleration_scaling,
+        tip=req.ik_link,
+    )
+    res = plan_pilz(pm, req.group, start, preq, validity)
+    facts = dict(res.facts)
+    if notes:
+        facts["notes"] = notes
+    return replace(res, adapters=chain.names if chain is not None else (), facts=facts)

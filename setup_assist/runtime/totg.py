@@ -258,7 +258,9 @@ def totg(
         if sg.radius == 0.0:  # straight: the bound does not depend on ṡ, so the pass is a running minimum
             U = float(np.min(al_a[i0]))
             ss = s[i0 : i1 + 1]
-            cap = np.minimum.accumulate(np.concatenate([[fw[i0] - 2 * U * ss[0]], mvc[i0 + 1 : i1 + 1] - 2 * U * ss[1:]]))
+            cap = np.minimum.accumulate(
+                np.concatenate([[fw[i0] - 2 * U * ss[0]], mvc[i0 + 1 : i1 + 1] - 2 * U * ss[1:]])
+            )
             fw[i0 + 1 : i1 + 1] = np.minimum(2 * U * ss[1:] + cap[1:], mvc[i0 + 1 : i1 + 1])
             continue
         for i in range(i0, i1):
