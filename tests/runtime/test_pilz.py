@@ -193,9 +193,8 @@ def test_pilz_refuses_missing_limits(panda_pkg, panda_erd, tmp_path):
 
 def test_deceleration_limit_from_joint_limits(panda_pkg, panda_erd, tmp_path):
     """has_deceleration_limits (Pilz writes it negative) shortens nothing but the braking phase."""
-    import shutil
-
     import re
+    import shutil
 
     from setup_assist.runtime import PackageOptions, load_planning_model
 
