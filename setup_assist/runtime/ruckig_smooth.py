@@ -49,9 +49,12 @@ class SmoothedTrajectory:
         """``(t, q, v, a)`` of the jerk-limited motion every ``dt`` seconds (segment ends included)."""
         T, Q, V, A = [], [], [], []
         t0 = 0.0
-        for seg in self.segments:
+        for k, seg in enumerate(self.segments):
             d = seg.duration
             ts = np.append(np.arange(0.0, d, dt), d)
+            ts = ts[np.concatenate([[True], np.diff(ts) > 1e-12])]
+            if k:
+                ts = ts[1:]  # the previous segment's end
             for t in ts:
                 p, v, a = seg.at_time(float(t))
                 T.append(t0 + t)

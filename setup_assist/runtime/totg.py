@@ -263,11 +263,14 @@ def totg(
             )
             fw[i0 + 1 : i1 + 1] = np.minimum(2 * U * ss[1:] + cap[1:], mvc[i0 + 1 : i1 + 1])
             continue
-        for i in range(i0, i1):
-            xi = fw[i]
-            up = float(np.min(al_a[i] - be_a[i] * xi))
-            lo = float(np.max(-al_a[i] - be_a[i] * xi))
-            fw[i + 1] = min(max(xi + 2.0 * ds[i] * (up if up >= lo else 0.0), 0.0), mvc[i + 1])
+        AL, BE, DS, MV = al_a[i0:i1].tolist(), be_a[i0:i1].tolist(), ds[i0:i1].tolist(), mvc[i0 + 1 : i1 + 1].tolist()
+        xi = float(fw[i0])
+        for k2 in range(i1 - i0):
+            al, be = AL[k2], BE[k2]
+            up = min([a_ - b_ * xi for a_, b_ in zip(al, be)])
+            lo = max([-a_ - b_ * xi for a_, b_ in zip(al, be)])
+            xi = min(max(xi + 2.0 * DS[k2] * (up if up >= lo else 0.0), 0.0), MV[k2])
+            fw[i0 + k2 + 1] = xi
     # backward pass: maximum path deceleration, bounds at each interval's end
     for k in range(len(path.segments) - 1, -1, -1):
         sg = path.segments[k]
@@ -279,11 +282,19 @@ def totg(
             cap = np.minimum.accumulate(tail[::-1])[::-1]
             bw[i0:i1] = np.minimum(cap[:-1] - 2 * D * ss[:-1], mvc[i0:i1])
             continue
-        for i in range(i1, i0, -1):
-            xi = bw[i]
-            lo = float(np.max(-al_b[i] - be_b[i] * xi))
-            up = float(np.min(al_b[i] - be_b[i] * xi))
-            bw[i - 1] = min(max(xi - 2.0 * ds[i - 1] * (lo if lo <= up else 0.0), 0.0), mvc[i - 1])
+        AL, BE, DS, MV = (
+            al_b[i0 + 1 : i1 + 1].tolist(),
+            be_b[i0 + 1 : i1 + 1].tolist(),
+            ds[i0:i1].tolist(),
+            mvc[i0:i1].tolist(),
+        )
+        xi = float(bw[i1])
+        for k2 in range(i1 - i0 - 1, -1, -1):
+            al, be = AL[k2], BE[k2]
+            lo = max([-a_ - b_ * xi for a_, b_ in zip(al, be)])
+            up = min([a_ - b_ * xi for a_, b_ in zip(al, be)])
+            xi = min(max(xi - 2.0 * DS[k2] * (lo if lo <= up else 0.0), 0.0), MV[k2])
+            bw[i0 + k2] = xi
     x = np.minimum(fw, bw)
     sd = np.sqrt(np.maximum(x, 0.0))
     denom = sd[:-1] + sd[1:]
