@@ -291,12 +291,12 @@ def apply_pre(chain: AdapterChain, pm, group: str, start: np.ndarray, validity, 
                 )
             out.start = q
         elif a.short == "CheckStartStateCollision":
-            if validity is not None and not bool(validity.valid(q[None])[0]):
+            if validity is not None and bool(validity.in_collision(q[None])[0]):
                 raise PlanningError(
                     f"CheckStartStateCollision: the start state is in collision: {validity.explain(q)} (START_STATE_IN_COLLISION)"
                 )
         elif a.short == "FixStartStateCollision":
-            if validity is None or bool(validity.valid(q[None])[0]):
+            if validity is None or not bool(validity.in_collision(q[None])[0]):
                 continue
             rng = np.random.default_rng(seed)
             span = (lim[g.indices, 1] - lim[g.indices, 0]) * chain.params["jiggle_fraction"]

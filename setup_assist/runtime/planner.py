@@ -459,6 +459,11 @@ def plan(
         D = densify(W, step)
     Q = np.repeat(start[None], len(D), axis=0)
     Q[:, g.indices] = D
+    if pre is not None and pre.prefix is not None:
+        # FixStartStateCollision put the colliding original start first: MoveIt skips the states
+        # an adapter added, so the samples up to the fixed start are not checked
+        k0 = int(np.argmin(np.max(np.abs(D - start[g.indices]), axis=1)))
+        Q = Q[k0:]
     bad = validity.first_invalid(Q)
     timings["dense_check"] = time.perf_counter() - t3
     dense_n = len(D)

@@ -68,6 +68,13 @@ class StateValidity:
             ok[idx[hit]] = False
         return ok
 
+    def in_collision(self, Q: np.ndarray) -> np.ndarray:
+        """``(n,) bool``: in collision (bounds not considered), as MoveIt's ``isStateColliding``."""
+        Q = np.atleast_2d(np.asarray(Q, dtype=float))
+        self.n_checks += 1
+        self.n_states += len(Q)
+        return np.asarray(self._checker.any_collision(Q), dtype=bool)
+
     def first_invalid(self, Q: np.ndarray) -> int:
         """Index of the first invalid row of ``Q`` (-1 if all are valid)."""
         ok = self.valid(Q)
