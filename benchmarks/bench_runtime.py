@@ -6,11 +6,16 @@ median and p90 planning time (OMPL solve + simplification, what MoveIt reports a
 time), the same for the whole pipeline (+ time parameterization + dense re-check), the success
 rate, and what state validity checking costs.
 
+Then, on the same run: TOTG (MoveIt's default time parameterization, numpy) against TOPP-RA on
+the very paths the planner returned (trajectory duration and compute time, as ratios), and the
+Pilz planners: PTP between the same start/goal pairs and LIN moves of the tip by 10 cm from the
+starts (compute time, success, duration).
+
 The package: ``setup-assist generate`` for example-robot-data's panda when ``--package`` is not
 given and generate works; otherwise the hand-made test fixture (tests/runtime/pkgtools.py).
 
     .venv/bin/python benchmarks/bench_runtime.py [--queries 100] [--seed 0] [--geometry mesh|hull]
-        [--package PKG --package-path SHARE]
+        [--package PKG --package-path SHARE] [--pilz-queries 30] [--pilz-scaling 0.3]
 """
 
 from __future__ import annotations
@@ -52,6 +57,8 @@ def main(argv=None) -> int:
     ap.add_argument("--group", default="arm")
     ap.add_argument("--package")
     ap.add_argument("--package-path", action="append", default=[])
+    ap.add_argument("--pilz-queries", type=int, default=30)
+    ap.add_argument("--pilz-scaling", type=float, default=0.3)
     args = ap.parse_args(argv)
 
     from setup_assist.runtime import (
@@ -84,7 +91,7 @@ def main(argv=None) -> int:
         for _ in range(5):
             val.valid(np.repeat(V[:1], 32, axis=0) + 0.0)
         batch_us = (time.perf_counter() - t) / (5 * 32) * 1e6
-        plan_t, total_t, ok, states, batches, dense = [], [], 0, [], [], []
+        plan_t, total_t, ok, states, batches, dense, paths = [], [], 0, [], [], [], []
         plan(pm, group, Q[0], Q[1], val, PlanOptions(seed=0))  # warm-up (imports, toppra)
         for k in range(args.queries):
             a, b = Q[2 * k], Q[2 * k + 1]
@@ -96,7 +103,11 @@ def main(argv=None) -> int:
             states.append(r.checks["states"])
             batches.append(r.checks["state_batches"])
             dense.append(r.dense_states)
+            if r.success:
+                paths.append(r.path)
         name = r.planner
+        timing_rows = _timing_rows(pm, group, paths)
+        pilz_rows = _pilz_rows(pm, group, val, Q, args)
     pt, tt = np.array(plan_t) * 1e3, np.array(total_t) * 1e3
     print(f"package: {how}")
     print(f"robot {pm.model.name}, group {group} ({len(pm.groups[group].variables)} joints), planner {name}, geometry {args.geometry}, "
@@ -113,7 +124,79 @@ def main(argv=None) -> int:
     print(f"validity check cost: {single_us:.0f} us per single state, {batch_us:.1f} us per state in batches of 32")
     target = np.median(pt) <= 20 and np.percentile(pt, 90) <= 50
     print(f"target (median <= 20 ms, p90 <= 50 ms planning time): {'met' if target else 'NOT met'}")
+    print(f"\ntime parameterization on the {len(paths)} planned paths (same paths, same limits x scaling):\n")
+    print("| parameterization | median duration [s] | median compute [ms] | p90 compute [ms] | duration vs TOPP-RA (median ratio) | compute vs TOPP-RA (median ratio) |")
+    print("|---|---|---|---|---|---|")
+    for row in timing_rows:
+        print(row)
+    print(f"\nPilz (deterministic), scaling {args.pilz_scaling:g}:\n")
+    print("| planner | queries | success | median compute [ms] | p90 compute [ms] | median duration [s] |")
+    print("|---|---|---|---|---|---|")
+    for row in pilz_rows:
+        print(row)
     return 0
+
+
+def _timing_rows(pm, group, paths) -> list[str]:
+    from setup_assist.runtime.timing import time_parameterize
+    from setup_assist.runtime.totg import totg
+
+    g = pm.group(group)
+    lim = pm.limits
+    v, a = lim.velocity[g.indices], lim.acceleration[g.indices]
+    kw = {"velocity_scaling": lim.velocity_scaling, "acceleration_scaling": lim.acceleration_scaling}
+    res = {"TOTG": ([], []), "TOPP-RA": ([], [])}
+    for W in paths:
+        for name, fn in (("TOTG", lambda W: totg(W, g.variables, v, a, **kw)), ("TOPP-RA", lambda W: time_parameterize(W, g.variables, v, a, resample_dt=0.1, **kw))):
+            t = time.perf_counter()
+            tr = fn(W)
+            res[name][1].append(time.perf_counter() - t)
+            res[name][0].append(tr.duration)
+    base_d, base_c = np.array(res["TOPP-RA"][0]), np.array(res["TOPP-RA"][1])
+    rows = []
+    for name, (d, c) in res.items():
+        d, c = np.array(d), np.array(c)
+        if not len(d):
+            continue
+        rows.append(
+            f"| {name} | {np.median(d):.3f} | {np.median(c) * 1e3:.1f} | {np.percentile(c, 90) * 1e3:.1f} | "
+            f"{np.median(d / base_d):.3f} | {np.median(c / base_c):.3f} |"
+        )
+    return rows
+
+
+def _pilz_rows(pm, group, val, Q, args) -> list[str]:
+    from setup_assist.runtime.ik import TipJacobian
+    from setup_assist.runtime.pilz import PilzRequest, plan_pilz
+
+    n = min(args.pilz_queries, len(Q) // 2)
+    sc = args.pilz_scaling
+    tj = TipJacobian(pm, group)
+    rng = np.random.default_rng(args.seed)
+    rows = []
+    for planner in ("PTP", "LIN"):
+        times, durs, ok = [], [], 0
+        for k in range(n):
+            a, b = Q[2 * k], Q[2 * k + 1]
+            if planner == "PTP":
+                req = PilzRequest("PTP", goal_q=b, velocity_scaling=sc, acceleration_scaling=sc)
+            else:
+                T = tj.pose_and_jacobian(a[None])[0][0].copy()
+                d = rng.normal(size=3)
+                T[:3, 3] += 0.1 * d / np.linalg.norm(d)
+                req = PilzRequest("LIN", goal_pose=T, velocity_scaling=sc, acceleration_scaling=sc)
+            t = time.perf_counter()
+            r = plan_pilz(pm, group, a, req, val)
+            times.append(time.perf_counter() - t)
+            if r.success:
+                ok += 1
+                durs.append(r.trajectory.duration)
+        c = np.array(times) * 1e3
+        rows.append(
+            f"| {planner} | {n} | {ok}/{n} | {np.median(c):.1f} | {np.percentile(c, 90):.1f} | "
+            f"{np.median(durs) if durs else float('nan'):.3f} |"
+        )
+    return rows
 
 
 if __name__ == "__main__":

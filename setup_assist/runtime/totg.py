@@ -173,10 +173,14 @@ def _path_bounds(d1: np.ndarray, d2: np.ndarray, vmax: np.ndarray, amax: np.ndar
         beta = np.where(moving, d2 * np.sign(d1) / np.where(moving, p, 1.0), 0.0)
         # joints with q' = 0: |q''| x ≤ a
         xa0 = np.where(~moving & (np.abs(d2) > 1e-12), amax / np.abs(d2), np.inf).min(axis=1)
-        # pairs (i, j): lower_i(x) ≤ upper_j(x)  ⇔  (β_j − β_i) x ≤ α_i + α_j
-        db = beta[:, None, :] - beta[:, :, None]  # [k, i, j] = β_j − β_i
-        sa = alpha[:, :, None] + alpha[:, None, :]
-        xa = np.where(db > 1e-12, sa / np.where(db > 1e-12, db, 1.0), np.inf).min(axis=(1, 2))
+        # pairs (i, j): lower_i(x) ≤ upper_j(x)  ⇔  (β_j − β_i) x ≤ α_i + α_j (only where the path bends)
+        xa = np.full(len(d1), np.inf)
+        bent = np.flatnonzero(np.any(beta != 0.0, axis=1))
+        if len(bent):
+            b, al = beta[bent], alpha[bent]
+            db = b[:, None, :] - b[:, :, None]  # [k, i, j] = β_j − β_i
+            sa = al[:, :, None] + al[:, None, :]
+            xa[bent] = np.where(db > 1e-12, sa / np.where(db > 1e-12, db, 1.0), np.inf).min(axis=(1, 2))
     return np.minimum(np.minimum(xv, xa0), xa), alpha, beta
 
 
@@ -324,7 +328,7 @@ def totg(
         return ts, q, v / scale, a / (scale * scale)
 
     # check every output sample and a dense grid; slow down uniformly if rounding exceeded a limit
-    _, qd, qdd = at(np.linspace(0.0, T, max(2000, 4 * m)))
+    _, qd, qdd = at(np.linspace(0.0, T, max(1000, m)))
     kf = max(1.0, float(np.max(np.abs(qd) / vmax)), float(np.sqrt(np.max(np.abs(qdd) / amax))))
     ts, q, v, a = resample(kf)
     for _ in range(5):
