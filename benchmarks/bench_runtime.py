@@ -106,7 +106,9 @@ def main(argv=None) -> int:
             if r.success:
                 paths.append(r.path)
         name = r.planner
-        timing_rows = _timing_rows(pm, group, paths)
+        timing_rows = _timing_rows(pm, group, paths, "planned paths")
+        poly = _polylines(pm, group, 40, args.seed)
+        timing_rows += _timing_rows(pm, group, poly, "random 3-8 waypoint polylines")
         pilz_rows = _pilz_rows(pm, group, val, Q, args)
     pt, tt = np.array(plan_t) * 1e3, np.array(total_t) * 1e3
     print(f"package: {how}")
@@ -124,9 +126,9 @@ def main(argv=None) -> int:
     print(f"validity check cost: {single_us:.0f} us per single state, {batch_us:.1f} us per state in batches of 32")
     target = np.median(pt) <= 20 and np.percentile(pt, 90) <= 50
     print(f"target (median <= 20 ms, p90 <= 50 ms planning time): {'met' if target else 'NOT met'}")
-    print(f"\ntime parameterization on the {len(paths)} planned paths (same paths, same limits x scaling):\n")
-    print("| parameterization | median duration [s] | median compute [ms] | p90 compute [ms] | duration vs TOPP-RA (median ratio) | compute vs TOPP-RA (median ratio) |")
-    print("|---|---|---|---|---|---|")
+    print(f"\ntime parameterization, same paths and limits x scaling for both ({len(paths)} planned paths, {len(poly)} polylines):\n")
+    print("| paths | parameterization | median duration [s] | median compute [ms] | p90 compute [ms] | duration vs TOPP-RA (median ratio) | compute vs TOPP-RA (median ratio) |")
+    print("|---|---|---|---|---|---|---|")
     for row in timing_rows:
         print(row)
     print(f"\nPilz (deterministic), scaling {args.pilz_scaling:g}:\n")
@@ -137,7 +139,15 @@ def main(argv=None) -> int:
     return 0
 
 
-def _timing_rows(pm, group, paths) -> list[str]:
+def _polylines(pm, group, n, seed) -> list:
+    """Random polylines inside the joint bounds (3 to 8 waypoints), for paths with corners."""
+    g = pm.group(group)
+    lo, hi = pm.limits.position[g.indices, 0], pm.limits.position[g.indices, 1]
+    rng = np.random.default_rng(seed + 1)
+    return [rng.uniform(lo, hi, (int(rng.integers(3, 9)), len(g.indices))) for _ in range(n)]
+
+
+def _timing_rows(pm, group, paths, label) -> list[str]:
     from setup_assist.runtime.timing import time_parameterize
     from setup_assist.runtime.totg import totg
 
@@ -159,7 +169,7 @@ def _timing_rows(pm, group, paths) -> list[str]:
         if not len(d):
             continue
         rows.append(
-            f"| {name} | {np.median(d):.3f} | {np.median(c) * 1e3:.1f} | {np.percentile(c, 90) * 1e3:.1f} | "
+            f"| {label} | {name} | {np.median(d):.3f} | {np.median(c) * 1e3:.1f} | {np.percentile(c, 90) * 1e3:.1f} | "
             f"{np.median(d / base_d):.3f} | {np.median(c / base_c):.3f} |"
         )
     return rows

@@ -127,8 +127,10 @@ def test_lin_circ_within_joint_and_cartesian_limits(robot, planner, panda_pm, pa
         c = _circle(T0[:3, 3], goal[:3, 3], T0[:3, 3] + via, "interim")
         r = np.linalg.norm(P - c.center, axis=1)
         assert np.abs(r - c.radius).max() < 1e-3
-    # the profile reaches (close to) its velocity limit when the path is long enough, and never more
     assert speed <= sc * cl.max_trans_vel + 5e-3
+    # deterministic: IK by a fixed number of iterations from the previous sample, no time budget
+    again = plan_pilz(pm, group, start, req, val).trajectory
+    assert np.array_equal(again.positions, tr.positions)
 
 
 def test_circ_center_and_refusals(panda_pm, panda_validity):

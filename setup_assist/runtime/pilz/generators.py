@@ -200,6 +200,39 @@ def _circle(ps: np.ndarray, pg: np.ndarray, aux: np.ndarray, kind: str) -> _Cart
     return _CartPath("arc", ps, pg, r * abs(ang), c, x, y, r, ang)
 
 
+#: Damped least squares iterations per Cartesian sample (a fixed count, not a time budget, so
+#: the result does not depend on the machine's load).
+IK_ITERATIONS = 60
+IK_POSITION_TOLERANCE = 1e-5
+IK_ORIENTATION_TOLERANCE = 1e-4
+
+
+def _ik_from_seed(tj, pm, group: str, T: np.ndarray, seed: np.ndarray, validity) -> np.ndarray | None:
+    """IK of ``T`` by damped least squares from ``seed`` only (no random restarts: no branch jumps)."""
+    from setup_assist.runtime.ik import rotation_error
+
+    g = pm.group(group)
+    idx = g.indices
+    lo, hi = pm.limits.position[idx, 0], pm.limits.position[idx, 1]
+    q = np.asarray(seed, dtype=float).copy()
+    for _ in range(IK_ITERATIONS):
+        Tq, J = tj.pose_and_jacobian(q[None])
+        ep = T[:3, 3] - Tq[0, :3, 3]
+        eo = rotation_error(T[:3, :3], Tq[0, :3, :3][None])[0]
+        if np.linalg.norm(ep) <= IK_POSITION_TOLERANCE and np.linalg.norm(eo) <= IK_ORIENTATION_TOLERANCE:
+            if validity is not None and not bool(validity.valid(q[None])[0]):
+                return None
+            return q
+        e = np.concatenate([ep, eo])
+        Jq = J[0]
+        dx = Jq.T @ np.linalg.solve(Jq @ Jq.T + 1e-6 * np.eye(6), e)
+        m = float(np.max(np.abs(dx)))
+        if m > 0.3:
+            dx *= 0.3 / m
+        q[idx] = np.clip(q[idx] + dx, lo, hi)
+    return None
+
+
 def _sigma_min(tj, q: np.ndarray) -> float:
     _, J = tj.pose_and_jacobian(q[None])
     return float(np.linalg.svd(J[0], compute_uv=False).min())
@@ -209,7 +242,7 @@ def cartesian(
     pm, group: str, start: np.ndarray, goal_pose: np.ndarray, req: PilzRequest, validity=None
 ) -> tuple[JointTrajectory, dict]:
     """LIN or CIRC (``req.planner``) from ``start`` to ``goal_pose``; returns the trajectory and facts."""
-    from setup_assist.runtime.ik import IKOptions, TipJacobian, solve_ik
+    from setup_assist.runtime.ik import TipJacobian
 
     g = pm.group(group)
     jl = group_joint_limits(pm, group)
@@ -238,12 +271,10 @@ def cartesian(
     P = path.pos(u)
     P[-1] = p1
     R = _rot_at(T0[:3, :3], rv, u)
-    ks = pm.kinematics.get(group)
-    if ks is None:
+    if pm.kinematics.get(group) is None:
         raise PilzRefusal(
             f"group '{group}' has no kinematics.yaml entry, so Pilz {req.planner} has no IK solver", "invalid"
         )
-    opt = IKOptions(timeout=max(ks.timeout, 0.02), attempts=1, batch=1)
     q_prev = np.asarray(start, dtype=float).copy()
     rows = [q_prev[g.indices].copy()]
     v_last = np.zeros(len(g.indices))
@@ -252,8 +283,8 @@ def cartesian(
         T = np.eye(4)
         T[:3, :3] = R[k]
         T[:3, 3] = P[k]
-        r = solve_ik(pm, group, T, q_prev, validity=validity, options=opt, tip=tj.tip)
-        if not r.success:
+        rq = _ik_from_seed(tj, pm, group, T, q_prev, validity)
+        if rq is None:
             sig = _sigma_min(tj, q_prev)
             if sig < SINGULAR_SIGMA:
                 raise PilzRefusal(
@@ -266,7 +297,7 @@ def cartesian(
                 f"t = {t[k]:.2f} s, position ({', '.join(f'{x:.3f}' for x in P[k])}): unreachable",
                 "unreachable",
             )
-        qk = r.q[g.indices]
+        qk = rq[g.indices]
         dt_cur = t[k] - t[k - 1]
         vel = (qk - rows[-1]) / dt_cur
         acc = (vel - v_last) / (req.sampling_time + dt_cur) * 2.0
@@ -279,7 +310,7 @@ def cartesian(
             what = "acceleration"
         if len(bad):
             i = int(bad[0])
-            sig = _sigma_min(tj, r.q)
+            sig = _sigma_min(tj, rq)
             val, lim = (
                 (vel[i], jl.velocity[i])
                 if what == "velocity"
@@ -298,7 +329,7 @@ def cartesian(
             )
         if validity is not None:
             seg = densify(np.stack([rows[-1], qk]), 0.01)
-            Q = np.repeat(r.q[None], len(seg), axis=0)
+            Q = np.repeat(rq[None], len(seg), axis=0)
             Q[:, g.indices] = seg
             bad_i = validity.first_invalid(Q)
             if bad_i >= 0:
@@ -308,7 +339,7 @@ def cartesian(
                 )
         rows.append(qk)
         v_last = vel
-        q_prev = r.q
+        q_prev = rq
     Q = np.array(rows)
     dt = np.diff(t)
     V = np.zeros_like(Q)
