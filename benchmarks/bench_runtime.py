@@ -132,8 +132,8 @@ def main(argv=None) -> int:
     for row in timing_rows:
         print(row)
     print(f"\nPilz (deterministic), scaling {args.pilz_scaling:g}:\n")
-    print("| planner | queries | success | median compute [ms] | p90 compute [ms] | median duration [s] |")
-    print("|---|---|---|---|---|---|")
+    print("| planner | queries | success | median compute [ms] | p90 compute [ms] | median duration [s] | refusals |")
+    print("|---|---|---|---|---|---|---|")
     for row in pilz_rows:
         print(row)
     return 0
@@ -185,7 +185,7 @@ def _pilz_rows(pm, group, val, Q, args) -> list[str]:
     rng = np.random.default_rng(args.seed)
     rows = []
     for planner in ("PTP", "LIN"):
-        times, durs, ok = [], [], 0
+        times, durs, ok, why = [], [], 0, {}
         for k in range(n):
             a, b = Q[2 * k], Q[2 * k + 1]
             if planner == "PTP":
@@ -201,10 +201,12 @@ def _pilz_rows(pm, group, val, Q, args) -> list[str]:
             if r.success:
                 ok += 1
                 durs.append(r.trajectory.duration)
+            else:
+                why[r.status] = why.get(r.status, 0) + 1
         c = np.array(times) * 1e3
         rows.append(
             f"| {planner} | {n} | {ok}/{n} | {np.median(c):.1f} | {np.percentile(c, 90):.1f} | "
-            f"{np.median(durs) if durs else float('nan'):.3f} |"
+            f"{np.median(durs) if durs else float('nan'):.3f} | {', '.join(f'{k} {v}' for k, v in sorted(why.items())) or '-'} |"
         )
     return rows
 
