@@ -66,9 +66,17 @@ def check_execution_dynamic(ctx) -> None:
         try:
             a = pm.named_state(gname, poses[0])
             b = pm.named_state(gname, poses[1]) if len(poses) > 1 else pm.model.default_configuration()
+            to = poses[1] if len(poses) > 1 else "default"
+            if np.max(np.abs(b[g.indices] - a[g.indices])) < 1e-3:
+                # one pose only: a motion of a quarter of each joint's range (collisions do not
+                # matter to the controllers' timing)
+                lo, hi = pm.limits.position[g.indices, 0], pm.limits.position[g.indices, 1]
+                step = np.minimum(0.25 * (hi - lo), 1.0)
+                x = a[g.indices]
+                b = a.copy()
+                b[g.indices] = np.where(x + step <= hi, x + step, x - step)
+                to = "a quarter of each joint's range"
             W = np.stack([a[g.indices], b[g.indices]])
-            if np.max(np.abs(W[1] - W[0])) < 1e-3:
-                continue
             traj, _, _ = time_path(chain if chain.style != "none" else None, pm, gname, W)
         except SetupAssistError:
             continue  # limits problems are reported by their own checks
@@ -79,8 +87,8 @@ def check_execution_dynamic(ctx) -> None:
             worst = max(res.max_tracking_error.items(), key=lambda kv: kv[1], default=("", 0.0))
             ctx.add(
                 "execution-simulation",
-                f"group '{gname}': the motion {poses[0]} -> {poses[1] if len(poses) > 1 else 'default'} fails on the "
+                f"group '{gname}': the motion {poses[0]} -> {to} fails on the "
                 f"controllers: {res.status}: {res.message} (max tracking error {worst[1]:.3g} on {worst[0]})",
-                cfg.moveit_path,
+                cfg.ros2_path if "TOLERANCE" in res.status and cfg.ros2_path else cfg.moveit_path,
                 None,
             )

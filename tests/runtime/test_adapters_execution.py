@@ -293,3 +293,32 @@ def test_simulated_tracking_honours_tolerances(demo_copy):
 
     late = simulate_execution(replace(cfg3, scaling=0.9, margin=0.0), traj)
     assert not late.success and late.status == "TIMED_OUT"
+
+
+def test_dynamic_validate_simulates_execution(demo_copy):
+    from setup_assist.validate import ValidateOptions, validate_config
+    from setup_assist.validate.dynamic import DynamicOptions
+
+    ros2 = demo_copy / "config" / "ros2_controllers.yaml"
+    edit(ros2, "    allow_nonzero_velocity_at_trajectory_end: true\n",
+         "    allow_nonzero_velocity_at_trajectory_end: true\n    constraints:\n      joint_2:\n        trajectory: 0.0001\n")
+    r = validate_config(demo_copy, ValidateOptions(dynamic_options=DynamicOptions(queries=1, time=1.0)))
+    (f,) = [f for f in r.findings if f.code == "execution-simulation"]
+    assert "group 'arm'" in f.message and "PATH_TOLERANCE_VIOLATED" in f.message and "joint_2" in f.message
+    assert f.path.endswith("ros2_controllers.yaml")  # where the tolerance is
+
+
+def test_cli_pilz(panda_pkg, panda_erd, tmp_path, capsys):
+    args = ["plan", str(panda_pkg), "--package-path", str(panda_erd.share), "--group", "arm", "--start", "ready"]
+    out = tmp_path / "ptp.json"
+    assert main([*args, "--goal", "left", "--pipeline", "pilz", "--planner", "PTP", "--json", str(out)]) == 0
+    d = json.loads(out.read_text())
+    assert d["pipeline"] == "pilz" and d["planner"] == "PTP" and d["planner_type"] == "pilz::PTP"
+    assert d["points"][-1]["velocities"] == [0.0] * 7
+    # CIRC without an aux point is a usage error; an aux point without CIRC too
+    assert main([*args, "--goal-pose", "0.3,0.2,0.5,1,0,0,0", "--pipeline", "pilz", "--planner", "CIRC"]) == 2
+    assert main([*args, "--goal", "left", "--via-pose", "0.3,0.1,0.5"]) == 2
+    capsys.readouterr()
+    # a refusal: exit 1 with the reason
+    assert main([*args, "--goal-pose", "1.5,0,0.5,1,0,0,0", "--pipeline", "pilz", "--planner", "LIN"]) == 1
+    assert "planning failed (pilz-" in capsys.readouterr().out
