@@ -22,7 +22,8 @@ import numpy as np
 
 from setup_assist.errors import PlanningError
 from setup_assist.runtime.ik import IKOptions, TipJacobian, solve_ik
-from setup_assist.runtime.timing import JointTrajectory, densify, time_parameterize
+from setup_assist.runtime.timing import JointTrajectory, densify
+from setup_assist.runtime.totg import totg
 
 log = logging.getLogger(__name__)
 
@@ -147,7 +148,8 @@ def cartesian_path(
     traj = None
     if parameterize and len(P) >= 2:
         lim = pm.limits
-        traj = time_parameterize(
+        # move_group's compute_cartesian_path times the path with TOTG (default parameters)
+        traj = totg(
             P,
             g.variables,
             lim.velocity[g.indices],

@@ -331,12 +331,14 @@ def totg(
     _, qd, qdd = at(np.linspace(0.0, T, max(1000, m)))
     kf = max(1.0, float(np.max(np.abs(qd) / vmax)), float(np.sqrt(np.max(np.abs(qdd) / amax))))
     ts, q, v, a = resample(kf)
-    for _ in range(5):
+    for _ in range(20):
         k2 = max(float(np.max(np.abs(v) / vmax)), float(np.sqrt(np.max(np.abs(a) / amax))))
         if k2 <= 1.0:
             break
         kf *= k2 * (1.0 + 1e-9)
         ts, q, v, a = resample(kf)
+    else:
+        raise PlanningError("time parameterization (TOTG) could not bring every sample within the limits")
     q[0], q[-1] = w[0], pts[-1]
     v[0] = v[-1] = 0.0
     log.debug("TOTG: %d waypoints, path length %.4f, T=%.3f s (slow-down %.6f)", len(pts), L, ts[-1], kf)
