@@ -184,13 +184,14 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         emit_json(out, args.json)
     if hasattr(res, "fraction"):
-        ok = res.fraction > 0
         if not args.quiet and args.json != "-":
             n = len(res.path)
             dur = f", {res.trajectory.duration:.3f} s" if res.trajectory is not None else ""
             sys.stdout.write(f"cartesian path: {res.fraction * 100:.1f}% achieved, {n} waypoints{dur}")
             sys.stdout.write(f" ({res.message})\n" if res.message else "\n")
-        return 0 if res.fraction >= 1.0 - 1e-9 else 1
+            if args.execute and "execution" in out:
+                _print_execution(out["execution"])
+        return 0 if res.fraction >= 1.0 - 1e-9 and exe_ok else 1
     ok = res.success and exe_ok
     if not args.quiet and args.json != "-":
         if res.success:
