@@ -293,6 +293,10 @@ def test_simulated_tracking_honours_tolerances(demo_copy):
 
     late = simulate_execution(replace(cfg3, scaling=0.9, margin=0.0), traj)
     assert not late.success and late.status == "TIMED_OUT"
+    # a start away from the current state by more than allowed_start_tolerance (0.01) is refused
+    off = simulate_execution(cfg3, traj, current=traj.positions[0] + 0.02)
+    assert not off.success and "allowed_start_tolerance" in off.message
+    assert simulate_execution(cfg3, traj, current=traj.positions[0] + 0.005).success
 
 
 def test_dynamic_validate_simulates_execution(demo_copy):
