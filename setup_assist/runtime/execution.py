@@ -437,12 +437,32 @@ class ExecutionResult:
 
 
 def simulate_execution(
-    cfg: ExecutionConfig, traj, *, tau: float = DEFAULT_TAU, settle_limit: float = 10.0
+    cfg: ExecutionConfig, traj, *, current: np.ndarray | None = None, tau: float = DEFAULT_TAU, settle_limit: float = 10.0
 ) -> ExecutionResult:
-    """Execute ``traj`` (a JointTrajectory) on the simulated controllers (see the module doc)."""
+    """Execute ``traj`` (a JointTrajectory) on the simulated controllers (see the module doc).
+
+    ``current``: the robot's joint values (``traj``'s columns) when execution starts; MoveIt
+    refuses a trajectory whose first point is further than ``allowed_start_tolerance`` from it.
+    """
     names = tuple(traj.joint_names)
     T = float(traj.duration)
     allowed = T * cfg.scaling + cfg.margin if cfg.monitoring else np.inf
+    if current is not None and cfg.start_tolerance > 0 and len(traj.positions):
+        dev = np.abs(np.asarray(current, dtype=float) - traj.positions[0])
+        if dev.max() > cfg.start_tolerance:
+            i = int(np.argmax(dev))
+            return ExecutionResult(
+                False,
+                "CONTROL_FAILED",
+                f"the trajectory starts {dev[i]:.4g} away from the current state on {names[i]} "
+                f"(allowed_start_tolerance {cfg.start_tolerance:g}); MoveIt refuses to execute it",
+                (),
+                T,
+                0.0,
+                allowed,
+                {},
+                {},
+            )
     owners = {j: [c for c in cfg.controllers.values() if j in c.joints] for j in names}
     missing = [j for j, o in owners.items() if not o]
     if missing:
