@@ -20,7 +20,8 @@ Meanings (what each does here; in brackets MoveIt's class):
 - ``FixWorkspaceBounds`` / ``ValidateWorkspaceBounds``: MoveIt sets a 10 m workspace cube when the
   request has none; joint-space planning here never uses the workspace: no-op.
 - ``ResolveConstraintFrames``: resolves subframes of goal constraints; the requests here have
-  none: no-op.
+  none: no-op. ``FixStartStatePathConstraints`` [Humble] and ``CheckForStackedConstraints``
+  [Jazzy] act on path constraints, which the requests here never have: no-ops.
 - ``CheckStartStateBounds`` / ``CheckStartStateCollision`` [Jazzy]: refuse a start out of bounds
   (continuous joints wrapped first) or in collision.
 - ``ValidateSolution``: the trajectory is checked densely for collisions.
@@ -30,7 +31,7 @@ Meanings (what each does here; in brackets MoveIt's class):
 - ``AddRuckigTrajectorySmoothing``: jerk-limited smoothing (:mod:`setup_assist.runtime.ruckig_smooth`).
 
 An adapter MoveIt has but this runtime does not implement (``AddIterativeSplineParameterization``,
-``FixStartStatePathConstraints``...) is a warning; a name MoveIt does not have is an error
+``AddTimeParameterization``: TOTG is used instead) is a warning; a name MoveIt does not have is an error
 (pluginlib cannot load it, so move_group cannot start the pipeline).
 """
 
@@ -84,6 +85,7 @@ IMPLEMENTED = {
     "AddRuckigTrajectorySmoothing",
     "Empty",
     "CheckForStackedConstraints",
+    "FixStartStatePathConstraints",
 }
 _PREFIXES = {
     "default_planning_request_adapters": ("jazzy", "request"),

@@ -326,3 +326,22 @@ def test_cli_pilz(panda_pkg, panda_erd, tmp_path, capsys):
     # a refusal: exit 1 with the reason
     assert main([*args, "--goal-pose", "1.5,0,0.5,1,0,0,0", "--pipeline", "pilz", "--planner", "LIN"]) == 1
     assert "planning failed (pilz-" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("distro", ["humble", "jazzy"])
+def test_generated_packages_run_their_own_chain(demo_pkg, tmp_path, distro, capsys):
+    """The demo arm generated for Humble (one string) and for Jazzy (two lists): each chain runs."""
+    src = tmp_path / "src"
+    shutil.copytree(demo_pkg.parent / "demo_arm", src / "demo_arm")
+    out = src / "demo_arm_moveit_config"
+    assert main(["generate", str(src / "demo_arm" / "urdf" / "demo_arm.urdf.xacro"), "-o", str(out), "--samples", "2000",
+                 "--jobs", "1", "--ros-distro", distro, "-q"]) == 0
+    pm = load_planning_model(out)
+    chain = read_adapter_chain(pm.layout)
+    assert chain.style == distro and not chain.diagnostics, chain.diagnostics
+    expect_pre = {"humble": "FixStartStateBounds", "jazzy": "CheckStartStateBounds"}[distro]
+    assert chain.has(expect_pre) and chain.has("AddTimeOptimalParameterization")
+    rc = main(["plan", str(out), "--group", "arm", "--goal-joints", "joint_1=0.5,joint_2=0.3", "--json", "-"])
+    assert rc == 0
+    d = json.loads(capsys.readouterr().out)
+    assert expect_pre in d["adapters"] and d["facts"]["time_parameterization"] == ["totg"]
