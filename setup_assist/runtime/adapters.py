@@ -207,19 +207,21 @@ def read_adapter_chain(layout, pipeline: str = "ompl") -> AdapterChain:
     for name, key, line in entries:
         prefix, _, short = name.rpartition("/")
         known = prefix in _PREFIXES
+        why = "is not a MoveIt planning adapter"
         if known:
             flavour, kind = _PREFIXES[prefix]
             table = HUMBLE if flavour == "humble" else (REQUEST_JAZZY if kind == "request" else RESPONSE_JAZZY)
             known = short in table
-            if known and flavour == "jazzy" and key == "request_adapters" and kind == "response":
+            if known and flavour == "jazzy" and key != f"{kind}_adapters":
                 known = False
+                why = f"is a {kind} adapter listed under {key}"
         if not known:
-            hint = _suggest(short)
+            hint = _suggest(short) if why.startswith("is not") else ""
             diags.append(
                 Diagnostic(
                     "error",
                     "adapter-unknown",
-                    f"{key}: '{name}' is not a MoveIt planning adapter; pluginlib cannot load it and move_group does not "
+                    f"{key}: '{name}' {why}; pluginlib cannot load it and move_group does not "
                     f"start the {pipeline} pipeline{hint}",
                     p,
                     line,

@@ -175,6 +175,12 @@ def test_unknown_adapter_is_a_finding(panda_pkg, panda_erd, tmp_path, capsys):
     (d,) = [d for d in chain.diagnostics if d.code == "adapter-unknown"]
     assert "CheckStartStateCollisions" in d.message and "did you mean CheckStartStateCollision" in d.message
     assert d.path.endswith("ompl_planning.yaml") and d.line == 7
+    # a response adapter under request_adapters cannot be loaded either
+    pkg2 = _pkg(panda_pkg, tmp_path / "b", JAZZY_OMPL_ADAPTERS.replace(
+        "  - default_planning_request_adapters/CheckStartStateCollision\n",
+        "  - default_planning_request_adapters/CheckStartStateCollision\n  - default_planning_response_adapters/ValidateSolution\n"))
+    (d2,) = read_adapter_chain(_load(pkg2, panda_erd).layout).diagnostics
+    assert d2.code == "adapter-unknown" and "response adapter listed under request_adapters" in d2.message and d2.line == 8
     r = validate_config(pkg, ValidateOptions(package=PackageOptions(package_paths=panda_erd.package_paths), dynamic=False))
     assert any(f.code == "adapter-unknown" and f.line == 7 for f in r.findings)
     # plan refuses, naming the file and line (move_group would not start the pipeline)
