@@ -15,7 +15,12 @@ from setup_assist.errors import SetupAssistError
 from setup_assist.runtime.package import PackageOptions, discover_package
 from setup_assist.validate.checks import CHECKS, CheckInfo
 from setup_assist.validate.dynamic import DynamicOptions, GroupDynamics, run_dynamic
-from setup_assist.validate.execution import check_adapters, check_execution_dynamic, check_execution_static
+from setup_assist.validate.execution import (
+    check_adapters,
+    check_execution_dynamic,
+    check_execution_static,
+    check_pilz_dynamic,
+)
 from setup_assist.validate.report import ValidationReport, format_text, sort_findings, to_junit
 from setup_assist.validate.static import (
     Context,
@@ -124,6 +129,7 @@ def validate_config(pkg_dir: str | Path, options: ValidateOptions | None = None,
         ctx.stages.add("dynamic")
         dyn = run_dynamic(ctx, options.dynamic_options, on_progress=on_progress)
         check_execution_dynamic(ctx)
+        check_pilz_dynamic(ctx)
     files = {k: str(v) for k, v in layout.paths.items() if v is not None and Path(v).is_file()}
     if layout.urdf_path is not None:
         files["urdf"] = str(layout.urdf_path)

@@ -26,6 +26,7 @@ ROWS = [
     ("execution-partial-goal", "warning", "model", "a group sends a controller only part of its joints (rejected unless allow_partial_joints_goal)"),
     ("execution-duration-scaling", "error", "files", "allowed_execution_duration_scaling < 1 or a negative goal duration margin"),
     ("execution-simulation", "error", "dynamic", "a trajectory sent to the simulated controllers fails (tolerances, MoveIt's duration monitoring)"),
+    ("pilz-lin-refused", "warning", "dynamic", "Pilz refuses every short LIN motion from a named pose (limits or pilz_cartesian_limits.yaml)"),
 ]
 
 
@@ -92,3 +93,63 @@ def check_execution_dynamic(ctx) -> None:
                 cfg.ros2_path if "TOLERANCE" in res.status and cfg.ros2_path else cfg.moveit_path,
                 None,
             )
+
+
+#: Directions and length of the probe motions of :func:`check_pilz_dynamic` [m].
+PILZ_PROBES = ((1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1))
+PILZ_PROBE_LENGTH = 0.05
+
+
+def check_pilz_dynamic(ctx) -> None:
+    """Short Pilz LIN motions from each group's first named pose, at the default scaling factors.
+
+    A group whose probes are all refused because of a limit (a joint limit, or an unusable
+    pilz_cartesian_limits.yaml) cannot do LIN motions at all. Poses at a singularity and groups
+    without IK are skipped; refusals for reachability or collisions do not count.
+    """
+    from setup_assist.runtime.ik import TipJacobian
+    from setup_assist.runtime.pilz import PilzRequest, plan_pilz
+    from setup_assist.runtime.pilz.generators import SINGULAR_SIGMA
+
+    pm = ctx.pm
+    if pm is None or ctx.layout.yaml.get("pilz_cartesian_limits") is None:
+        return
+    lim = pm.limits
+    for gname, g in sorted(pm.groups.items()):
+        poses = pm.poses_of(gname)
+        if not g.variables or not poses or gname not in pm.kinematics or g.tip_link is None:
+            continue
+        try:
+            tj = TipJacobian(pm, gname)
+            q = pm.named_state(gname, poses[0])
+            T, J = tj.pose_and_jacobian(q[None])
+        except SetupAssistError:
+            continue
+        if len(g.variables) < 6 or float(np.linalg.svd(J[0], compute_uv=False).min()) < SINGULAR_SIGMA:
+            continue  # LIN needs a 6-DOF pose; a singular pose says nothing about the limits
+        reasons = []
+        for d in PILZ_PROBES:
+            goal = T[0].copy()
+            goal[:3, 3] += PILZ_PROBE_LENGTH * np.asarray(d, dtype=float)
+            req = PilzRequest("LIN", goal_pose=goal, velocity_scaling=lim.velocity_scaling, acceleration_scaling=lim.acceleration_scaling)
+            try:
+                r = plan_pilz(pm, gname, q, req, ctx.validity)
+            except SetupAssistError as e:
+                reasons.append(("limits-file", e.message, e.path, e.line))
+                break
+            if r.success:
+                break
+            reasons.append((r.status, r.message, None, None))
+        else:
+            if reasons and all(x[0] == "pilz-limit" for x in reasons):
+                ctx.add(
+                    "pilz-lin-refused",
+                    f"group '{gname}': Pilz refuses every {PILZ_PROBE_LENGTH * 100:g} cm LIN motion from '{poses[0]}' at the "
+                    f"default scaling factors ({reasons[0][1]}); lower max_trans_vel/max_trans_acc in "
+                    "pilz_cartesian_limits.yaml or check the joint limits",
+                    ctx.layout.paths.get("pilz_cartesian_limits"),
+                    None,
+                )
+            continue
+        if reasons and reasons[-1][0] == "limits-file":
+            ctx.add("pilz-lin-refused", f"group '{gname}': Pilz LIN cannot run: {reasons[-1][1]}", reasons[-1][2], reasons[-1][3])

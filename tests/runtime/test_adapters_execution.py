@@ -351,3 +351,18 @@ def test_generated_packages_run_their_own_chain(demo_pkg, tmp_path, distro, caps
     assert rc == 0
     d = json.loads(capsys.readouterr().out)
     assert expect_pre in d["adapters"] and d["facts"]["time_parameterization"] == ["totg"]
+
+
+def test_validate_finds_pilz_limits_that_refuse_every_lin(panda_pkg, panda_erd, tmp_path):
+    from setup_assist.validate import ValidateOptions, validate_config
+    from setup_assist.validate.dynamic import DynamicOptions
+
+    opts = ValidateOptions(package=PackageOptions(package_paths=panda_erd.package_paths), dynamic_options=DynamicOptions(queries=1, time=1.0))
+    ok = validate_config(panda_pkg, opts)
+    assert "dynamic" in ok.stages and not [f for f in ok.findings if f.code == "pilz-lin-refused"]
+    pkg = _pkg(panda_pkg, tmp_path, None)
+    edit(pkg / "config" / "pilz_cartesian_limits.yaml", "max_trans_acc: 2.25", "max_trans_acc: 500.0")
+    edit(pkg / "config" / "pilz_cartesian_limits.yaml", "max_trans_vel: 1.0", "max_trans_vel: 50.0")
+    r = validate_config(pkg, opts)
+    (f,) = [f for f in r.findings if f.code == "pilz-lin-refused"]
+    assert "group 'arm'" in f.message and "limit of panda_joint" in f.message and f.path.endswith("pilz_cartesian_limits.yaml")
