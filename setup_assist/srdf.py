@@ -104,6 +104,8 @@ class Srdf:
         robot_name: ``<robot name>``; must equal the URDF's.
         unknown_elements: ``(tag, line)`` of top-level elements MoveIt does not know
             (pinocchio/HPP extensions such as ``rotor_params``); ignored, reported by validate.
+        skipped: ``(element, line, why)`` of elements a lenient parse left out, as srdfdom
+            does (it logs an error and goes on); reported by validate, audit and plan.
         path: File it was read from, if any.
     """
 
@@ -117,6 +119,7 @@ class Srdf:
     enabled: tuple[DisabledPair, ...] = ()
     disable_default_links: tuple[str, ...] = ()
     unknown_elements: tuple[tuple[str, int | None], ...] = ()
+    skipped: tuple[tuple[str, int | None, str], ...] = ()
     path: str | None = field(default=None, compare=False)
 
     def group(self, name: str) -> Group:
@@ -162,11 +165,22 @@ def _values(raw: str, path: str, line: int | None) -> tuple[float, ...]:
         raise SrdfError(f"joint value {raw!r} is not a number", path=path, line=line) from None
 
 
-def parse_srdf(source: str | Path, *, text: str | None = None) -> Srdf:
+def parse_srdf(source: str | Path, *, text: str | None = None, lenient: bool = False, keep_lines: bool = True) -> Srdf:
     """Parse an SRDF file (or ``text``, with ``source`` used as its display name).
 
+    Args:
+        source: The file (or, with ``text``, its display name).
+        text: The SRDF text (e.g. expanded from xacro) instead of reading ``source``.
+        lenient: Read as srdfdom does: an element it skips with an error message (a
+            ``virtual_joint`` without a name, a ``disable_collisions`` without ``link2``, a
+            ``group_state`` joint whose value is not a number, ...) is left out and recorded in
+            :attr:`Srdf.skipped` instead of raising. A document srdfdom refuses (malformed XML,
+            another root element, no robot name) still raises.
+        keep_lines: Record line numbers (False for expanded xacro text, whose lines are not the file's).
+
     Raises:
-        SrdfError: unreadable file, malformed XML, wrong root element, missing attributes.
+        SrdfError: unreadable file, malformed XML, wrong root element, missing robot name, and
+            (unless ``lenient``) missing attributes or unparsable values.
     """
     path = str(source)
     if text is None:
@@ -183,63 +197,100 @@ def parse_srdf(source: str | Path, *, text: str | None = None) -> Srdf:
     root = tree.getroot()
     if root.tag != "robot":
         raise SrdfError(f"root element is <{root.tag}>, expected <robot>", path=path, line=root.sourceline)
-    groups, states, ees, vjs, pjs, dis, ena, ddl, unknown = [], [], [], [], [], [], [], [], []
+    groups, states, ees, vjs, pjs, dis, ena, ddl, unknown, skipped = [], [], [], [], [], [], [], [], [], []
+
+    def line_of(el) -> int | None:
+        return el.sourceline if keep_lines else None
+
+    def guarded(el, fn) -> None:
+        """Run ``fn()``; when lenient, an SrdfError skips ``el`` (as srdfdom's ``continue``)."""
+        try:
+            fn()
+        except SrdfError as e:
+            if not lenient:
+                raise
+            name = el.get("name")
+            what = f"<{el.tag}{f' name={name!r}' if name else ''}>"
+            skipped.append((what, line_of(el), e.message))
+
+    def read_group(el) -> None:
+        gname = _req(el, "name", path)
+        chains, joints, links, subs = [], [], [], []
+        for c in el:
+            if not isinstance(c.tag, str):
+                continue
+            if c.tag == "chain":
+                guarded(c, lambda c=c: chains.append((_req(c, "base_link", path), _req(c, "tip_link", path))))
+            elif c.tag == "joint":
+                guarded(c, lambda c=c: joints.append(_req(c, "name", path)))
+            elif c.tag == "link":
+                guarded(c, lambda c=c: links.append(_req(c, "name", path)))
+            elif c.tag == "group":
+                guarded(c, lambda c=c: subs.append(_req(c, "name", path)))
+            else:
+                unknown.append((f"group/{c.tag}", line_of(c)))
+        groups.append(Group(gname, tuple(chains), tuple(joints), tuple(links), tuple(subs), line_of(el)))
+
+    def read_state(el) -> None:
+        sname, sgroup = _req(el, "name", path), _req(el, "group", path)
+        vals = []
+        for j in el.findall("joint"):
+            guarded(j, lambda j=j: vals.append((_req(j, "name", path), _values(_req(j, "value", path), path, j.sourceline))))
+        states.append(GroupState(sname, sgroup, tuple(vals), line_of(el)))
+
     for el in root:
         if not isinstance(el.tag, str):
             continue
-        ln = el.sourceline
+        ln = line_of(el)
         if el.tag == "group":
-            chains, joints, links, subs = [], [], [], []
-            for c in el:
-                if not isinstance(c.tag, str):
-                    continue
-                if c.tag == "chain":
-                    chains.append((_req(c, "base_link", path), _req(c, "tip_link", path)))
-                elif c.tag == "joint":
-                    joints.append(_req(c, "name", path))
-                elif c.tag == "link":
-                    links.append(_req(c, "name", path))
-                elif c.tag == "group":
-                    subs.append(_req(c, "name", path))
-                else:
-                    unknown.append((f"group/{c.tag}", c.sourceline))
-            groups.append(Group(_req(el, "name", path), tuple(chains), tuple(joints), tuple(links), tuple(subs), ln))
+            guarded(el, lambda el=el: read_group(el))
         elif el.tag == "group_state":
-            vals = []
-            for j in el.findall("joint"):
-                vals.append((_req(j, "name", path), _values(_req(j, "value", path), path, j.sourceline)))
-            states.append(GroupState(_req(el, "name", path), _req(el, "group", path), tuple(vals), ln))
+            guarded(el, lambda el=el: read_state(el))
         elif el.tag == "end_effector":
-            ees.append(
-                EndEffector(
-                    _req(el, "name", path),
-                    _req(el, "parent_link", path),
-                    _req(el, "group", path),
-                    el.get("parent_group"),
-                    ln,
-                )
+            guarded(
+                el,
+                lambda el=el, ln=ln: ees.append(
+                    EndEffector(
+                        _req(el, "name", path),
+                        _req(el, "parent_link", path),
+                        _req(el, "group", path),
+                        el.get("parent_group"),
+                        ln,
+                    )
+                ),
             )
         elif el.tag == "virtual_joint":
-            vjs.append(
-                VirtualJoint(
-                    _req(el, "name", path),
-                    _req(el, "type", path),
-                    _req(el, "parent_frame", path),
-                    _req(el, "child_link", path),
-                    ln,
-                )
+            guarded(
+                el,
+                lambda el=el, ln=ln: vjs.append(
+                    VirtualJoint(
+                        _req(el, "name", path),
+                        _req(el, "type", path),
+                        _req(el, "parent_frame", path),
+                        _req(el, "child_link", path),
+                        ln,
+                    )
+                ),
             )
         elif el.tag == "passive_joint":
-            pjs.append(PassiveJoint(_req(el, "name", path), ln))
+            guarded(el, lambda el=el, ln=ln: pjs.append(PassiveJoint(_req(el, "name", path), ln)))
         elif el.tag in ("disable_collisions", "enable_collisions"):
-            d = DisabledPair(_req(el, "link1", path), _req(el, "link2", path), el.get("reason"), ln)
-            (dis if el.tag == "disable_collisions" else ena).append(d)
+            target = dis if el.tag == "disable_collisions" else ena
+            guarded(
+                el,
+                lambda el=el, ln=ln, target=target: target.append(
+                    DisabledPair(_req(el, "link1", path), _req(el, "link2", path), el.get("reason"), ln)
+                ),
+            )
         elif el.tag == "disable_default_collisions":
-            ddl.append(_req(el, "link", path))
+            guarded(el, lambda el=el: ddl.append(_req(el, "link", path)))
         elif el.tag not in KNOWN_ELEMENTS:
             unknown.append((el.tag, ln))
+    robot_name = root.get("name")
+    if not robot_name:
+        raise SrdfError("<robot> has no name attribute; srdfdom refuses the SRDF", path=path, line=root.sourceline)
     return Srdf(
-        robot_name=_req(root, "name", path),
+        robot_name=robot_name,
         groups=tuple(groups),
         group_states=tuple(states),
         end_effectors=tuple(ees),
@@ -249,6 +300,7 @@ def parse_srdf(source: str | Path, *, text: str | None = None) -> Srdf:
         enabled=tuple(ena),
         disable_default_links=tuple(ddl),
         unknown_elements=tuple(unknown),
+        skipped=tuple(skipped),
         path=path,
     )
 

@@ -123,7 +123,7 @@ def run(args: argparse.Namespace) -> int:
     if args.scene:
         from setup_assist.runtime.request import state_from
 
-        q0 = state_from(pm, args.group, start, pm.model.default_configuration())
+        q0 = state_from(pm, args.group, start, pm.start_state())
         frames = tuple({v.parent_frame for v in pm.srdf.virtual_joints} | {pm.model.root_link, "world"})
         world = resolve_frames(load_scene(args.scene), pm.model, q0, frames)
     validity = StateValidity(pm, world, ValidityOptions(geometry=args.geometry, padding=args.padding))

@@ -28,11 +28,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from setup_assist.errors import ConfigPackageError, Diagnostic, SetupAssistError, UsageError
+from setup_assist.runtime.launchfiles import BuilderCall, read_launch_dir
 from setup_assist.runtime.yamlsrc import YamlDoc, read_yaml
 
 log = logging.getLogger(__name__)
 
-_BUILDER_RE = re.compile(r"MoveItConfigsBuilder\(\s*(?:robot_name\s*=\s*)?[\"']([^\"']+)[\"']")
 _PKG_NAME_RE = re.compile(r"<name>\s*([^<\s]+)\s*</name>")
 _CONTROLLERS_RE = re.compile(r"^(.*)_controllers\.yaml$")
 _PLANNING_RE = re.compile(r"^(.*)_planning\.yaml$")
@@ -47,11 +47,16 @@ class PackageOptions:
         xacro_args: Extra/overriding xacro arguments (``--xacro-arg``), applied over the
             ``.setup_assistant`` ones.
         environ: Environment for ``ROS_PACKAGE_PATH``/``AMENT_PREFIX_PATH`` (None: ``os.environ``).
+        urdf, srdf, controllers: Files to use instead of what discovery finds (``--urdf``,
+            ``--srdf``, ``--controllers``), for packages whose files come from elsewhere.
     """
 
     package_paths: tuple[str, ...] = ()
     xacro_args: Mapping[str, str] = field(default_factory=dict)
     environ: Mapping[str, str] | None = None
+    urdf: str | Path | None = None
+    srdf: str | Path | None = None
+    controllers: str | Path | None = None
 
 
 @dataclass(frozen=True)
@@ -73,6 +78,10 @@ class PackageLayout:
         controllers_candidates: Every ``config/*_controllers.yaml`` name prefix found.
         planning_pipelines: Every ``config/*_planning.yaml`` name prefix found.
         diagnostics: Problems found while discovering (missing/unparsable files, ...).
+        srdf_xacro_args: xacro mappings for the SRDF (a launch file's ``mappings=``).
+        sources: ``{role: what decided the file}``, e.g. ``launch/demo.launch.py:14`` or
+            ``.setup_assistant``; shown by ``validate`` next to each file.
+        launch_calls: The ``MoveItConfigsBuilder`` chains read from ``launch/*.py``.
     """
 
     root: Path
@@ -91,6 +100,9 @@ class PackageLayout:
     planning_pipelines: tuple[str, ...]
     package_paths: tuple[str, ...]
     diagnostics: tuple[Diagnostic, ...] = ()
+    srdf_xacro_args: dict[str, str] = field(default_factory=dict)
+    sources: dict[str, str] = field(default_factory=dict)
+    launch_calls: tuple[BuilderCall, ...] = ()
 
     def has_error(self, *codes: str) -> bool:
         """Whether an error diagnostic with one of ``codes`` (any error if none given) exists."""
@@ -147,13 +159,9 @@ def sibling_package_paths(root: Path) -> tuple[str, ...]:
     return tuple(out)
 
 
-def _robot_name(root: Path, sa_srdf: dict, package_name: str) -> tuple[str, str]:
-    launch = root / "launch"
-    if launch.is_dir():
-        for f in sorted(launch.glob("*.launch.py")):
-            m = _BUILDER_RE.search(f.read_text(encoding="utf-8", errors="replace"))
-            if m:
-                return m.group(1), f"MoveItConfigsBuilder in {f.relative_to(root)}"
+def _robot_name(root: Path, sa_srdf: dict, package_name: str, chain: BuilderCall | None) -> tuple[str, str]:
+    if chain is not None and chain.robot_name:
+        return chain.robot_name, f"MoveItConfigsBuilder in {_rel(root, chain.file)}:{chain.line}"
     rel = sa_srdf.get("relative_path")
     if isinstance(rel, str) and (root / rel).is_file():
         m = re.search(r"<robot\b[^>]*\bname\s*=\s*[\"']([^\"']+)", (root / rel).read_text(encoding="utf-8", errors="replace"))
@@ -166,6 +174,13 @@ def _robot_name(root: Path, sa_srdf: dict, package_name: str) -> tuple[str, str]
     return name, "package name"
 
 
+def _rel(root: Path, p: Path) -> str:
+    try:
+        return str(Path(p).resolve().relative_to(root))
+    except (ValueError, OSError):
+        return str(p)
+
+
 def _find_package(name: str, options: PackageOptions, siblings: tuple[str, ...]) -> Path | None:
     from setup_assist.model import PackageMap
 
@@ -176,12 +191,78 @@ def _find_package(name: str, options: PackageOptions, siblings: tuple[str, ...])
     return pm.find(name)
 
 
+def _override(value: str | Path | None, flag: str) -> Path | None:
+    if value is None:
+        return None
+    p = Path(value)
+    if not p.is_file():
+        raise UsageError(f"{flag} {value}: no such file")
+    return p.resolve()
+
+
+def _inside(root: Path, rel: str) -> Path | None:
+    """``root/rel`` if it stays inside ``root`` (launch files are untrusted: no ``../`` escapes)."""
+    p = (root / rel).resolve()
+    try:
+        p.relative_to(root)
+    except ValueError:
+        return None
+    return p
+
+
+def _pick_chains(root: Path, package_name: str, diags: list[Diagnostic]) -> list[BuilderCall]:
+    """The builder chains of ``launch/*.py`` that configure this package (preferred files first)."""
+    calls, bad = read_launch_dir(root)
+    for f, why in bad:
+        diags.append(Diagnostic("info", "launch-unreadable", f"{_rel(root, f)} was not read for MoveItConfigsBuilder calls: {why}", str(f)))
+    mine = []
+    for c in calls:
+        pkg = c.effective_package
+        if pkg is not None and pkg != package_name and c.package_name is not None:
+            diags.append(
+                Diagnostic(
+                    "info",
+                    "launch-other-package",
+                    f"MoveItConfigsBuilder(package_name='{pkg}') configures another package; its paths are not used for this one",
+                    str(c.file),
+                    c.line,
+                )
+            )
+            continue
+        mine.append(c)
+        for u in c.unresolved:
+            diags.append(
+                Diagnostic(
+                    "info",
+                    "launch-unresolved",
+                    f"{u} is not a literal (known only when the launch runs); read as if absent "
+                    "(a xacro mapping falls back to its xacro:arg default)",
+                    str(c.file),
+                    c.line,
+                )
+            )
+    return mine
+
+
+def _from_launch(chains: list[BuilderCall], role: str) -> tuple[BuilderCall, str, int] | None:
+    for c in chains:
+        if role in c.files:
+            rel, line = c.files[role]
+            return c, rel, line
+    return None
+
+
 def discover_package(pkg_dir: str | Path, options: PackageOptions | None = None) -> PackageLayout:
     """Find every file MoveIt would load from ``pkg_dir``; record problems as diagnostics.
 
+    Precedence for each file: the ``--urdf``/``--srdf``/``--controllers`` override, then a
+    ``MoveItConfigsBuilder(...)`` chain's ``file_path`` in ``launch/*.py`` (read with ``ast``,
+    never run), then moveit_configs_utils' own defaults. :attr:`PackageLayout.sources` says
+    which decided.
+
     Raises:
         ConfigPackageError: ``pkg_dir`` is not a directory.
-        UsageError: a bad ``--package-path``.
+        UsageError: a bad ``--package-path``, or an override file that does not exist.
     """
     options = options or PackageOptions()
     root = Path(pkg_dir)
@@ -192,12 +273,16 @@ def discover_package(pkg_dir: str | Path, options: PackageOptions | None = None)
     diags: list[Diagnostic] = []
     yaml_docs: dict[str, YamlDoc] = {}
     paths: dict[str, Path] = {}
+    sources: dict[str, str] = {}
+    over_urdf = _override(options.urdf, "--urdf")
+    over_srdf = _override(options.srdf, "--srdf")
+    over_ctrl = _override(options.controllers, "--controllers")
 
     def load(role: str, path: Path, *, required: bool, code_missing: str, why: str) -> None:
         paths[role] = path
         if not path.is_file():
             if required:
-                diags.append(Diagnostic("error", code_missing, f"{path.relative_to(root)} is missing: {why}", str(path)))
+                diags.append(Diagnostic("error", code_missing, f"{_rel(root, path)} is missing: {why}", str(path)))
             return
         try:
             yaml_docs[role] = read_yaml(path)
@@ -207,18 +292,31 @@ def discover_package(pkg_dir: str | Path, options: PackageOptions | None = None)
     sa_path = root / ".setup_assistant"
     sa: YamlDoc | None = None
     paths["setup_assistant"] = sa_path
+    package_name = _package_name(root)
+    chains = _pick_chains(root, package_name, diags)
+    chain = chains[0] if chains else None
     if sa_path.is_file():
         try:
             sa = read_yaml(sa_path)
         except SetupAssistError as e:
             diags.append(Diagnostic("error", "yaml-parse", e.message, e.path, e.line))
-    else:
+    elif _from_launch(chains, "urdf") is None or _from_launch(chains, "srdf") is None:
         diags.append(
             Diagnostic(
                 "warning",
                 "setup-assistant-missing",
                 ".setup_assistant is missing: MoveIt falls back to config/<robot>.urdf and config/<robot>.srdf "
                 "(with a warning), and the Setup Assistant cannot re-open the package",
+                str(sa_path),
+            )
+        )
+    else:
+        diags.append(
+            Diagnostic(
+                "info",
+                "setup-assistant-missing",
+                f".setup_assistant is missing: MoveIt reads the URDF and SRDF the launch files name, but the Setup "
+                "Assistant cannot re-open the package",
                 str(sa_path),
             )
         )
@@ -234,17 +332,56 @@ def discover_package(pkg_dir: str | Path, options: PackageOptions | None = None)
         )
     sa_urdf, urdf_keys = _sa_section(sa, "urdf")
     sa_srdf, srdf_keys = _sa_section(sa, "srdf")
-    package_name = _package_name(root)
-    robot, robot_src = _robot_name(root, sa_srdf, package_name)
+    robot, robot_src = _robot_name(root, sa_srdf, package_name, chain)
+    sources["robot_name"] = robot_src
     siblings = sibling_package_paths(root)
 
-    # URDF, in moveit_configs_utils' order
+    def launch_path(role: str, code_missing: str) -> Path | None:
+        """The file a launch chain names for ``role`` (None: not named, or missing/outside: diagnosed)."""
+        hit = _from_launch(chains, role)
+        if hit is None:
+            return None
+        c, rel, line = hit
+        p = _inside(root, rel)
+        if p is None:
+            diags.append(
+                Diagnostic("error", code_missing, f"{rel} (from {_rel(root, c.file)}) is outside the package; not read", str(c.file), line)
+            )
+            return None
+        if not p.is_file():
+            diags.append(
+                Diagnostic(
+                    "error",
+                    code_missing,
+                    f"{rel}, which {_rel(root, c.file)} passes as file_path, does not exist; MoveIt raises when it launches",
+                    str(c.file),
+                    line,
+                )
+            )
+            return None
+        sources[role] = f"{_rel(root, c.file)}:{line}"
+        return p
+
+    # URDF, in moveit_configs_utils' order (override > launch file_path > defaults)
     xacro_args = split_xacro_args(sa_urdf.get("xacro_args", "") or "")
+    launch_maps = next((c.mappings["urdf"] for c in chains if "urdf" in c.mappings), None)
+    if launch_maps is not None:  # `mappings or setup_assistant xacro_args`: given mappings replace them
+        xacro_args = dict(launch_maps) if launch_maps or any(u.startswith("robot_description.mappings") for c in chains for u in c.unresolved) else xacro_args
     xacro_args.update(options.xacro_args)
+    srdf_xacro_args = dict(next((c.mappings["srdf"] for c in chains if "srdf" in c.mappings), {}))
+    srdf_xacro_args.update(options.xacro_args)
     urdf_path: Path | None = None
     urdf_rule = ""
     modified = cfg / f"{robot}.urdf.xacro"
-    if modified.is_file():
+    launch_urdf = None if over_urdf else launch_path("urdf", "urdf-missing")
+    if over_urdf is not None:
+        urdf_path, urdf_rule = over_urdf, "--urdf"
+        sources["urdf"] = "--urdf"
+    elif launch_urdf is not None:
+        urdf_path, urdf_rule = launch_urdf, f"file_path in {sources['urdf']}"
+    elif _from_launch(chains, "urdf") is not None:
+        pass  # named by the launch file but missing: diagnosed
+    elif modified.is_file():
         urdf_path, urdf_rule = modified, f"config/{robot}.urdf.xacro"
     elif sa_urdf:
         pkg, rel = sa_urdf.get("package"), sa_urdf.get("relative_path")
@@ -263,7 +400,7 @@ def discover_package(pkg_dir: str | Path, options: PackageOptions | None = None)
                         "error",
                         "urdf-package-not-found",
                         f"the URDF's package '{pkg}' (from .setup_assistant) is not found; pass --package-path {pkg}=DIR "
-                        "or --package-path ROOT_DIR, or set ROS_PACKAGE_PATH / AMENT_PREFIX_PATH",
+                        "or --package-path ROOT_DIR, or set ROS_PACKAGE_PATH / AMENT_PREFIX_PATH (or give the file with --urdf)",
                         str(sa_path),
                         sa.line(*urdf_keys, "package") if sa else None,
                     )
@@ -280,7 +417,7 @@ def discover_package(pkg_dir: str | Path, options: PackageOptions | None = None)
                 )
             else:
                 urdf_path, urdf_rule = d / rel, f".setup_assistant urdf ({pkg}/{rel})"
-    if urdf_path is None and (cfg / f"{robot}.urdf").is_file():
+    if urdf_path is None and _from_launch(chains, "urdf") is None and (cfg / f"{robot}.urdf").is_file():
         urdf_path, urdf_rule = cfg / f"{robot}.urdf", f"fallback config/{robot}.urdf"
     if urdf_path is None and not any(d.code in ("urdf-package-not-found", "urdf-missing") for d in diags):
         diags.append(
@@ -288,16 +425,25 @@ def discover_package(pkg_dir: str | Path, options: PackageOptions | None = None)
                 "error",
                 "urdf-missing",
                 f"no robot description: none of config/{robot}.urdf.xacro, the .setup_assistant urdf entry, "
-                f"config/{robot}.urdf exists (MoveIt would wait for the /robot_description topic)",
+                f"config/{robot}.urdf exists (MoveIt would wait for the /robot_description topic); give it with --urdf",
                 str(root),
             )
         )
+    if urdf_path is not None:
+        sources.setdefault("urdf", urdf_rule)
 
-    # SRDF
+    # SRDF (override > launch file_path > .setup_assistant > config/<robot>.srdf); always through xacro
     srdf_path: Path | None = None
     srdf_rule = ""
     rel = sa_srdf.get("relative_path")
-    if isinstance(rel, str):
+    launch_srdf = None if over_srdf else launch_path("srdf", "srdf-missing")
+    if over_srdf is not None:
+        srdf_path, srdf_rule = over_srdf, "--srdf"
+    elif launch_srdf is not None:
+        srdf_path, srdf_rule = launch_srdf, f"file_path in {sources['srdf']}"
+    elif _from_launch(chains, "srdf") is not None:
+        pass
+    elif isinstance(rel, str):
         if (root / rel).is_file():
             srdf_path, srdf_rule = root / rel, f".setup_assistant srdf ({rel})"
         else:
@@ -317,23 +463,47 @@ def discover_package(pkg_dir: str | Path, options: PackageOptions | None = None)
             Diagnostic(
                 "error",
                 "srdf-missing",
-                f"no SRDF: .setup_assistant names none and config/{robot}.srdf does not exist; MoveIt raises",
+                f"no SRDF: .setup_assistant names none and config/{robot}.srdf does not exist; MoveIt raises (give it with --srdf)",
                 str(root),
             )
         )
     paths["srdf"] = srdf_path if srdf_path else cfg / f"{robot}.srdf"
+    if srdf_path is not None:
+        sources.setdefault("srdf", srdf_rule)
 
-    load("kinematics", cfg / "kinematics.yaml", required=True, code_missing="kinematics-missing",
-         why="moveit_configs_utils raises (robot_description_kinematics)")
-    load("joint_limits", cfg / "joint_limits.yaml", required=True, code_missing="joint-limits-missing",
-         why="moveit_configs_utils raises (robot_description_planning)")
-    load("pilz_cartesian_limits", cfg / "pilz_cartesian_limits.yaml", required=True, code_missing="pilz-limits-missing",
-         why="the default pipelines include Pilz, so moveit_configs_utils raises")
+    for role, name, code, why in (
+        ("kinematics", "kinematics.yaml", "kinematics-missing", "moveit_configs_utils raises (robot_description_kinematics)"),
+        ("joint_limits", "joint_limits.yaml", "joint-limits-missing", "moveit_configs_utils raises (robot_description_planning)"),
+        (
+            "pilz_cartesian_limits",
+            "pilz_cartesian_limits.yaml",
+            "pilz-limits-missing",
+            "the default pipelines include Pilz, so moveit_configs_utils raises",
+        ),
+    ):
+        lp = launch_path(role, code)
+        if lp is not None:
+            load(role, lp, required=True, code_missing=code, why=why)
+        elif _from_launch(chains, role) is None:
+            load(role, cfg / name, required=True, code_missing=code, why=why)
+            sources[role] = f"default config/{name}"
 
-    # controllers (*_controllers.yaml precedence)
+    # controllers (override > launch trajectory_execution file_path > *_controllers.yaml precedence)
     cands = tuple(sorted(m.group(1) for p in (cfg.glob("*_controllers.yaml") if cfg.is_dir() else []) if (m := _CONTROLLERS_RE.match(p.name))))
     chosen = None
-    if len(cands) == 1:
+    launch_ctrl = None if over_ctrl else launch_path("controllers", "controllers-missing")
+    if over_ctrl is not None or launch_ctrl is not None:
+        cp = over_ctrl or launch_ctrl
+        load("controllers", cp, required=True, code_missing="controllers-missing", why="")
+        if over_ctrl is not None:
+            sources["controllers"] = "--controllers"
+        m = _CONTROLLERS_RE.match(cp.name)
+        chosen = m.group(1) if m and cp.parent == cfg else None
+        if chosen is None:
+            chosen = ""  # a file outside the precedence rule
+    elif _from_launch(chains, "controllers") is not None:
+        pass
+    elif len(cands) == 1:
         chosen = cands[0]
     elif cands:
         for name in ("moveit", "moveit2", robot):
@@ -347,11 +517,12 @@ def discover_package(pkg_dir: str | Path, options: PackageOptions | None = None)
                     "controllers-ambiguous",
                     "several *_controllers.yaml and none is moveit_, moveit2_ or "
                     f"{robot}_controllers.yaml; moveit_configs_utils raises RuntimeError. Found: "
-                    + ", ".join(f"{c}_controllers.yaml" for c in cands),
+                    + ", ".join(f"{c}_controllers.yaml" for c in cands)
+                    + " (pick one with --controllers, or pass file_path to trajectory_execution in the launch file)",
                     str(cfg),
                 )
             )
-    if not cands:
+    if not cands and "controllers" not in paths and _from_launch(chains, "controllers") is None:
         diags.append(
             Diagnostic(
                 "warning",
@@ -360,28 +531,31 @@ def discover_package(pkg_dir: str | Path, options: PackageOptions | None = None)
                 str(cfg),
             )
         )
-    if chosen is not None:
+    if chosen and "controllers" not in paths:
         load("controllers", cfg / f"{chosen}_controllers.yaml", required=True, code_missing="controllers-missing", why="")
-        if chosen == "ros2":
-            diags.append(
-                Diagnostic(
-                    "error",
-                    "controllers-wrong-file",
-                    "the only *_controllers.yaml is ros2_controllers.yaml, so MoveIt loads the ros2_control file as its "
-                    "controller configuration; add config/moveit_controllers.yaml",
-                    str(cfg / "ros2_controllers.yaml"),
-                )
+        sources["controllers"] = f"*_controllers.yaml precedence (config/{chosen}_controllers.yaml)"
+    if chosen == "ros2":
+        diags.append(
+            Diagnostic(
+                "error",
+                "controllers-wrong-file",
+                "MoveIt loads ros2_controllers.yaml (the ros2_control file) as its controller configuration; "
+                "add config/moveit_controllers.yaml",
+                str(cfg / "ros2_controllers.yaml"),
             )
+        )
     if (cfg / "ros2_controllers.yaml").is_file():
         if chosen == "ros2":
             yaml_docs["ros2_controllers"] = yaml_docs.get("controllers")  # type: ignore[assignment]
             paths["ros2_controllers"] = cfg / "ros2_controllers.yaml"
         else:
             load("ros2_controllers", cfg / "ros2_controllers.yaml", required=False, code_missing="", why="")
+        sources["ros2_controllers"] = "config/ros2_controllers.yaml (the ros2_control demo launch reads it)"
 
     pipelines = tuple(sorted(m.group(1) for p in (cfg.glob("*_planning.yaml") if cfg.is_dir() else []) if (m := _PLANNING_RE.match(p.name))))
     for pl in pipelines:
         load(f"{pl}_planning", cfg / f"{pl}_planning.yaml", required=False, code_missing="", why="")
+        sources[f"{pl}_planning"] = f"config/{pl}_planning.yaml"
     if "ompl" not in pipelines:
         diags.append(
             Diagnostic(
@@ -392,6 +566,17 @@ def discover_package(pkg_dir: str | Path, options: PackageOptions | None = None)
                 str(cfg / "ompl_planning.yaml"),
             )
         )
+    if sa is not None:
+        for keys, line in sa.duplicates:
+            diags.append(
+                Diagnostic(
+                    "warning",
+                    "yaml-duplicate-key",
+                    f"key '{'.'.join(str(k) for k in keys)}' appears twice; YAML loaders silently keep the last value",
+                    sa.path,
+                    line,
+                )
+            )
     log.debug("package %s: robot %s (%s), urdf %s (%s), srdf %s", root, robot, robot_src, urdf_path, urdf_rule, srdf_path)
     return PackageLayout(
         root=root,
@@ -410,6 +595,9 @@ def discover_package(pkg_dir: str | Path, options: PackageOptions | None = None)
         planning_pipelines=pipelines,
         package_paths=(*siblings, *options.package_paths),
         diagnostics=tuple(diags),
+        srdf_xacro_args=srdf_xacro_args,
+        sources=sources,
+        launch_calls=tuple(chains),
     )
 
 
@@ -438,3 +626,160 @@ def _role_of(layout: PackageLayout, path: str | None) -> str | None:
         if path is not None and str(p) == str(path):
             return role
     return None
+
+
+# ---------------------------------------------------------------------------------------------
+# the SRDF as MoveIt gets it, and the state of joints a request does not set
+
+
+def srdf_text(
+    path: str | Path,
+    *,
+    xacro_args: Mapping[str, str] | None = None,
+    package_paths: tuple[str, ...] = (),
+    environ: Mapping[str, str] | None = None,
+) -> tuple[str, bool]:
+    """The SRDF text MoveIt loads from ``path``, and whether xacro expanded it.
+
+    moveit_configs_utils loads every SRDF with ``load_xacro(path, mappings)``; a file without
+    xacro content comes out unchanged, so it is read as it is (its line numbers stay right).
+    ``.srdf.xacro`` files (and files using the xacro namespace or ``$(...)``/``${...}``) are
+    expanded with ``$(find pkg)`` resolved through the package map (the file's own workspace,
+    ``package_paths`` and the environment).
+
+    Raises:
+        SrdfError: unreadable, not UTF-8, malformed XML, or a xacro error (with the file).
+    """
+    from setup_assist.errors import ModelLoadError, SrdfError
+    from setup_assist.model.load import LoadOptions, build_package_map
+    from setup_assist.model.xacro_expand import expand_xacro, needs_xacro
+    from setup_assist.model.xmlsafe import parse_xml
+
+    p = Path(path)
+    try:
+        data = p.read_bytes()
+    except OSError as e:
+        raise SrdfError(f"cannot read the SRDF: {e.strerror or e}", path=p) from e
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise SrdfError(f"the SRDF is not UTF-8 text ({e.reason} at byte {e.start})", path=p) from e
+    try:
+        tree = parse_xml(data, str(p), what="SRDF")
+    except ModelLoadError as e:
+        raise SrdfError(e.message, path=e.path, line=e.line) from e
+    if not needs_xacro(p, tree) and not xacro_args:
+        return text, False
+    opts = LoadOptions(xacro_args=dict(xacro_args or {}), package_paths=package_paths, environ=environ)
+    try:
+        return expand_xacro(p, opts.xacro_args, build_package_map(p, opts)), True
+    except ModelLoadError as e:  # XacroError, PackageNotFoundError
+        raise SrdfError(f"the SRDF's xacro does not expand: {e.message}", path=e.path or p, line=e.line) from e
+
+
+def load_srdf(
+    path: str | Path,
+    *,
+    xacro_args: Mapping[str, str] | None = None,
+    package_paths: tuple[str, ...] = (),
+    environ: Mapping[str, str] | None = None,
+):
+    """Parse the SRDF at ``path`` as MoveIt loads it: xacro-expanded, and lenient as srdfdom.
+
+    Elements srdfdom skips are in ``Srdf.skipped``; expanded text has no line numbers (its lines
+    are not the file's).
+
+    Raises:
+        SrdfError: what srdfdom refuses too (see :func:`srdf_text`, :func:`setup_assist.srdf.parse_srdf`).
+    """
+    from setup_assist.srdf import parse_srdf
+
+    text, expanded = srdf_text(path, xacro_args=xacro_args, package_paths=package_paths, environ=environ)
+    return parse_srdf(path, text=text, lenient=True, keep_lines=not expanded)
+
+
+def load_layout_srdf(layout: PackageLayout):
+    """:func:`load_srdf` for the SRDF discovery found (with its launch mappings and package paths).
+
+    Raises:
+        ConfigPackageError: the package has no SRDF.
+        SrdfError: it cannot be read as srdfdom would.
+    """
+    if layout.srdf_path is None:
+        raise ConfigPackageError("the package has no SRDF", path=layout.root)
+    return load_srdf(layout.srdf_path, xacro_args=layout.srdf_xacro_args, package_paths=layout.package_paths)
+
+
+@dataclass(frozen=True)
+class InitialState:
+    """Where joints start when a request does not set them.
+
+    Attributes:
+        values: ``{joint: value}`` found (may cover only some joints).
+        source: What they came from, for reports: ``ros2_control initial_value in <urdf>``,
+            ``config/initial_positions.yaml`` or ``MoveIt's default state``.
+        path: The file, if any.
+    """
+
+    values: dict[str, float]
+    source: str
+    path: str | None = None
+
+
+def initial_state(layout: PackageLayout, model) -> InitialState:
+    """The start state MoveIt's demo (ros2_control's fake hardware) has.
+
+    ``mock_components`` starts each joint at the ``initial_value`` of its position state
+    interface in the URDF's ``<ros2_control>`` block (which MSA's xacro fills from
+    ``config/initial_positions.yaml``, with prefixes for multi-arm robots). Without one,
+    ``config/initial_positions.yaml`` is read directly; without that, MoveIt's default state
+    (0, or the middle of bounds that exclude 0).
+    """
+    values = ros2_control_initial_values(getattr(model, "urdf_xml", "") or "")
+    names = set(model.active_joint_names)
+    values = {j: v for j, v in values.items() if j in names}
+    if values:
+        return InitialState(values, f"ros2_control initial_value in {_rel(layout.root, Path(model.source_path))}", model.source_path)
+    ip = layout.root / "config" / "initial_positions.yaml"
+    if ip.is_file():
+        try:
+            doc = read_yaml(ip)
+        except SetupAssistError:
+            doc = None
+        vals = doc.get("initial_positions") if doc is not None else None
+        if isinstance(vals, dict):
+            got = {
+                j: float(v)
+                for j, v in vals.items()
+                if j in names and isinstance(v, (int, float)) and not isinstance(v, bool)
+            }
+            if got:
+                return InitialState(got, "config/initial_positions.yaml", str(ip))
+    return InitialState({}, "MoveIt's default state (0, or mid-bounds where 0 is outside)")
+
+
+def ros2_control_initial_values(urdf_xml: str) -> dict[str, float]:
+    """``{joint: initial_value}`` of the position state interfaces in ``<ros2_control>`` blocks."""
+    if "ros2_control" not in urdf_xml:
+        return {}
+    from setup_assist.errors import ModelLoadError
+    from setup_assist.model.xmlsafe import parse_xml
+
+    try:
+        root = parse_xml(urdf_xml.encode("utf-8"), "<urdf>").getroot()
+    except ModelLoadError:
+        return {}
+    out: dict[str, float] = {}
+    for rc in root.iter("ros2_control"):
+        for j in rc.iter("joint"):
+            name = j.get("name")
+            for si in j.findall("state_interface"):
+                if si.get("name") != "position":
+                    continue
+                for prm in si.findall("param"):
+                    if prm.get("name") == "initial_value" and name:
+                        try:
+                            out[name] = float((prm.text or "").strip())
+                        except ValueError:
+                            continue
+    return out

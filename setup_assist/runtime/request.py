@@ -102,7 +102,7 @@ def run_request(pm, req: PlanRequest, validity, options: PlanOptions | None = No
     """
     options = options or PlanOptions()
     g = pm.group(req.group)
-    base = pm.model.default_configuration()
+    base = pm.start_state()  # initial positions (ros2_control), else MoveIt's default state
     start = state_from(pm, req.group, req.start, base)
     if (req.goal is None) == (req.goal_pose is None):
         raise PlanningError("give exactly one goal: a named pose / joint values, or a tip pose")

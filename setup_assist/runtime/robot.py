@@ -112,6 +112,7 @@ class PlanningModel:
         planner_configs: ``{config name: {type: ..., params...}}``.
         group_planners: ``{group: GroupPlannerSettings}``.
         diagnostics: Every finding made while reading.
+        initial: Start values of joints a request does not set, and where they came from.
     """
 
     layout: PackageLayout
@@ -125,7 +126,19 @@ class PlanningModel:
     planner_configs: dict[str, dict]
     group_planners: dict[str, GroupPlannerSettings]
     diagnostics: tuple[Diagnostic, ...] = ()
+    initial: object = None
     _kin: object = field(default=None, repr=False, compare=False)
+
+    def start_state(self) -> np.ndarray:
+        """Where joints a request does not set are: :attr:`initial` (an
+        :class:`~setup_assist.runtime.package.InitialState`) over MoveIt's default state."""
+        q = self.model.default_configuration()
+        values = getattr(self.initial, "values", None) or {}
+        names = self.model.active_joint_names
+        for j, v in values.items():
+            if j in names:
+                q[names.index(j)] = v
+        return self.wrap_continuous(q)
 
     @property
     def kin(self):
@@ -148,8 +161,8 @@ class PlanningModel:
 
         A state of ``group`` itself is preferred; a state of another group whose values cover
         every variable of ``group`` (e.g. a state of ``arm_and_hand`` used for ``arm``) is also
-        accepted. Joints the state does not name keep their ``base`` values (default: MoveIt's
-        default state).
+        accepted. Joints the state does not name keep their ``base`` values (default:
+        :meth:`start_state`, the package's initial positions).
         """
         g = self.group(group)
         cands = [s for s in self.srdf.group_states if s.name == name]
@@ -162,7 +175,7 @@ class PlanningModel:
                 f"no named pose '{name}' for group '{group}'; poses of the group: {', '.join(names) or '(none)'}",
                 path=self.layout.srdf_path,
             )
-        q = self.model.default_configuration() if base is None else np.array(base, dtype=float)
+        q = self.start_state() if base is None else np.array(base, dtype=float)
         names = self.model.active_joint_names
         for j, v in chosen.as_dict().items():
             if j in names:
@@ -1009,14 +1022,12 @@ def load_robot_for_layout(layout: PackageLayout, *, load_meshes: bool = True):
 
 def build_planning_model(layout: PackageLayout, *, model=None, srdf=None, load_meshes: bool = True) -> PlanningModel:
     """Build the :class:`PlanningModel` from a discovered layout (model/srdf may be given)."""
-    from setup_assist.srdf import parse_srdf
+    from setup_assist.runtime.package import initial_state, load_layout_srdf
 
     if model is None:
         model = load_robot_for_layout(layout, load_meshes=load_meshes)
     if srdf is None:
-        if layout.srdf_path is None:
-            raise ConfigPackageError("the package has no SRDF", path=layout.root)
-        srdf = parse_srdf(layout.srdf_path)
+        srdf = load_layout_srdf(layout)  # xacro-expanded, lenient as srdfdom
     diags: list[Diagnostic] = list(layout.diagnostics)
     groups: dict[str, GroupInfo] = {}
     for g in srdf.groups:
@@ -1047,6 +1058,7 @@ def build_planning_model(layout: PackageLayout, *, model=None, srdf=None, load_m
         planner_configs=configs,
         group_planners=gp,
         diagnostics=tuple(diags),
+        initial=initial_state(layout, model),
     )
 
 

@@ -82,10 +82,10 @@ def validate_config(pkg_dir: str | Path, options: ValidateOptions | None = None,
             ctx.add("urdf-load", f"the robot description does not load: {e.message}{hint}", e.path or layout.urdf_path, e.line)
     # SRDF
     if layout.srdf_path is not None:
-        from setup_assist.srdf import parse_srdf
+        from setup_assist.runtime.package import load_layout_srdf
 
         try:
-            ctx.srdf = parse_srdf(layout.srdf_path)
+            ctx.srdf = load_layout_srdf(layout)  # xacro-expanded and lenient, as MoveIt loads it
             ctx.stages.add("srdf")
         except SetupAssistError as e:
             ctx.add("srdf-parse", e.message, e.path or layout.srdf_path, e.line)
@@ -123,6 +123,9 @@ def validate_config(pkg_dir: str | Path, options: ValidateOptions | None = None,
     files = {k: str(v) for k, v in layout.paths.items() if v is not None and Path(v).is_file()}
     if layout.urdf_path is not None:
         files["urdf"] = str(layout.urdf_path)
+    sources = {k: v for k, v in layout.sources.items() if k in files or k == "robot_name"}
+    if ctx.pm is not None and ctx.pm.initial is not None:
+        sources["start_state"] = ctx.pm.initial.source
     return ValidationReport(
         package=str(layout.root),
         robot_name=layout.robot_name,
@@ -130,6 +133,7 @@ def validate_config(pkg_dir: str | Path, options: ValidateOptions | None = None,
         stages=frozenset(ctx.stages),
         dynamic=dyn,
         files=files,
+        sources=sources,
     )
 
 

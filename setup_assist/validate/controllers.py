@@ -148,6 +148,7 @@ def check_controllers_file(ctx: Context) -> None:
                 f"controller '{k}' has a configuration block but is not in controller_names (MoveIt ignores it)",
                 doc.path,
                 doc.line(*prefix, k),
+                severity="warning",
             )
     ctx.moveit_controllers = ctrls
     ros2, rdoc = _ros2_controllers(ctx)
@@ -155,7 +156,8 @@ def check_controllers_file(ctx: Context) -> None:
         if ctrls:
             ctx.add(
                 "ros2-controllers-missing",
-                "config/ros2_controllers.yaml is missing: the demo launch cannot spawn these controllers",
+                "config/ros2_controllers.yaml is missing: MoveIt does not read it, but the Setup Assistant's demo launch "
+                "spawns the controllers from it (fine if your ros2_control bringup lives in another package)",
                 ctx.layout.root / "config",
             )
         return

@@ -114,7 +114,7 @@ def random_valid_configs(pm, group: str, validity, n: int, rng: np.random.Genera
     g = pm.group(group)
     lo = pm.limits.position[g.indices, 0]
     hi = pm.limits.position[g.indices, 1]
-    base = pm.model.default_configuration()
+    base = pm.start_state()
     out: list[np.ndarray] = []
     tried = 0
     batch = max(16, 2 * n)

@@ -191,11 +191,15 @@ def check_model(ctx: Context) -> None:
             js = [x.strip() for x in pe.strip()[len("joints(") : -1].split(",") if x.strip()]
             bad = [j for j in js if j not in pm.groups[gname].variables]
             if bad:
+                cfg = pm.planner_configs.get(gp.default_planner_config or "", {})
+                needs = str(cfg.get("type", "")).split("::")[-1] in _PROJECTION_PLANNERS
                 ctx.add(
                     "projection-evaluator-joint",
-                    f"{gname}.projection_evaluator {pe} names {', '.join(bad)}, not joints of the group",
+                    f"{gname}.projection_evaluator {pe} names {', '.join(bad)}, not joints of the group"
+                    + ("; the group's default planner needs the projection" if needs else "; only planners that use a projection (KPIECE, SBL, EST, ...) fail"),
                     odoc.path if odoc else None,
                     odoc.line(gname, "projection_evaluator") if odoc else None,
+                    severity="error" if needs else "warning",
                 )
     # controllers cover groups
     ctrls = ctx.moveit_controllers
@@ -223,6 +227,10 @@ def check_model(ctx: Context) -> None:
                 )
 
 
+#: OMPL planners that need a projection evaluator.
+_PROJECTION_PLANNERS = frozenset({"KPIECE", "BKPIECE", "LBKPIECE", "SBL", "EST", "ProjEST", "PDST", "STRIDE"})
+
+
 def _is_serial(model, g) -> bool:
     """Whether a group's variables all lie on one root-to-tip path."""
     if not g.variables:
@@ -247,7 +255,13 @@ def check_pose_collisions(ctx: Context) -> None:
         if not bool(val.valid(q[None])[0]):
             ctx.add(
                 "pose-in-collision",
-                f"group_state '{gs.name}' of '{gs.group}' is in collision: {val.explain(q)}",
+                f"group_state '{gs.name}' of '{gs.group}' is in collision: {val.explain(q)} "
+                f"(joints outside the state at {start_source(pm)})",
                 ctx.srdf.path,
                 gs.line,
             )
+
+
+def start_source(pm) -> str:
+    """Where joints a named pose does not set come from (for messages)."""
+    return getattr(pm.initial, "source", None) or "MoveIt's default state"

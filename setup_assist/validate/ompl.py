@@ -31,12 +31,19 @@ def check_ompl_file(ctx: Context) -> None:
         line = doc.line("planner_configs", name, "type") or doc.line("planner_configs", name)
         t = type_name(ent["type"])
         if not ent["type"].startswith("geometric::") or t not in MOVEIT_PLANNER_TYPES:
+            default = name in used or name.removesuffix("kConfigDefault") in used
+            consequence = (
+                "it is a group's default_planner_config, so every default request of that group fails"
+                if default
+                else "no group uses it by default, so only a request that selects it fails (a leftover, e.g. TrajOpt?)"
+            )
             ctx.add(
                 "ompl-planner-unknown",
                 f"planner config '{name}': type '{ent['type']}' is not a planner MoveIt registers; MoveIt reports "
-                f"'Unknown planner'. Known: {', '.join('geometric::' + x for x in MOVEIT_PLANNER_TYPES)}",
+                f"'Unknown planner' and {consequence}. Known: {', '.join('geometric::' + x for x in MOVEIT_PLANNER_TYPES)}",
                 doc.path,
                 line,
+                severity="error" if default else "warning",
             )
             continue
         if t in PLANNERS:
@@ -97,9 +104,11 @@ def check_ompl_file(ctx: Context) -> None:
                 if isinstance(n, str) and n not in merged:
                     ctx.add(
                         "ompl-config-missing",
-                        f"{key}.planner_configs lists '{n}', which planner_configs does not define",
+                        f"{key}.planner_configs lists '{n}', which planner_configs does not define "
+                        "(only a request that selects it fails)",
                         doc.path,
                         doc.line(key, "planner_configs", i),
+                        severity="warning",
                     )
         for k in ent:
             if k not in GROUP_KEYS and groups is not None and key in groups:

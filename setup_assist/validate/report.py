@@ -24,6 +24,8 @@ class ValidationReport:
             ``dynamic``); checks of other stages were skipped.
         dynamic: Per-group planning results (empty without ``--dynamic``).
         files: ``{role: path}`` of the files MoveIt would load.
+        sources: ``{role: what decided it}`` (a launch file and line, ``.setup_assistant``,
+            a default, an override); ``start_state`` says where unset joints start.
     """
 
     package: str
@@ -32,6 +34,7 @@ class ValidationReport:
     stages: frozenset[str]
     dynamic: dict[str, GroupDynamics] = field(default_factory=dict)
     files: dict[str, str] = field(default_factory=dict)
+    sources: dict[str, str] = field(default_factory=dict)
 
     def count(self, severity: str) -> int:
         """Number of findings of ``severity``."""
@@ -68,6 +71,7 @@ class ValidationReport:
             "counts": {s: self.count(s) for s in ("error", "warning", "info")},
             "stages": sorted(self.stages),
             "files": dict(sorted(self.files.items())),
+            "sources": dict(sorted(self.sources.items())),
             "findings": [f.to_dict() for f in self.findings],
             "checks": [
                 {"id": c.id, "severity": c.severity, "stage": c.stage, "title": c.title, "ran": c.stage in self.stages, "findings": sum(1 for f in self.findings if f.code == c.id)}
@@ -87,7 +91,10 @@ def format_text(r: ValidationReport, *, show_info: bool = True) -> str:
     out = [f"validate {r.package} (robot '{r.robot_name}')"]
     for role in ("urdf", "srdf", "kinematics", "joint_limits", "ompl_planning", "controllers", "ros2_controllers", "pilz_cartesian_limits"):
         if role in r.files:
-            out.append(f"  {role:22s} {r.files[role]}")
+            src = r.sources.get(role)
+            out.append(f"  {role:22s} {r.files[role]}" + (f"  [{src}]" if src else ""))
+    if "start_state" in r.sources:
+        out.append(f"  {'start state':22s} {r.sources['start_state']}")
     skipped = sorted({c.stage for c in CHECKS.values()} - set(r.stages))
     if skipped:
         out.append(f"  skipped stages: {', '.join(skipped)} (an earlier failure, or --no-dynamic)")

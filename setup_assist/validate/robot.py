@@ -20,9 +20,11 @@ def check_urdf(ctx: Context) -> None:
             ctx.add(
                 "mesh-uri-relative",
                 f"link '{m.link}' ({m.kind}) uses the relative mesh path '{m.uri}': MoveIt and RViz load meshes through "
-                "resource_retriever, which needs package:// or file:// URIs (write package://<package>/...)",
+                "resource_retriever, which needs package:// or file:// URIs (write package://<package>/...)"
+                + ("; MoveIt loads the link without this collision shape, so its collisions go unchecked" if m.kind == "collision" else ""),
                 model.source_path,
                 None,
+                severity="error" if m.kind == "collision" else "warning",
             )
     for ln in model.links:
         if ln.has_visual and not ln.has_collision:

@@ -25,10 +25,16 @@ def check_srdf_alone(ctx: Context) -> None:
                 f"<{tag}> is not an SRDF element; did you mean <{close}>? srdfdom ignores it, so its content is lost",
                 p,
                 line,
-                severity="error",
             )
         else:
             ctx.add("srdf-unknown-element", f"<{tag}> is not an SRDF element MoveIt reads; it is ignored", p, line)
+    for what, line, why in s.skipped:
+        ctx.add(
+            "srdf-element-skipped",
+            f"{what} is skipped: {why}; srdfdom logs an error and loads the rest (every other check still runs)",
+            p,
+            line,
+        )
     seen: dict[str, int | None] = {}
     for g in s.groups:
         if g.name in seen:
@@ -41,16 +47,20 @@ def check_srdf_alone(ctx: Context) -> None:
         for sub in g.subgroups:
             if sub not in names:
                 ctx.add(
-                    "srdf-unknown-group", f"group '{g.name}' includes subgroup '{sub}', which is not defined", p, g.line
+                    "srdf-unknown-group",
+                    f"group '{g.name}' includes subgroup '{sub}', which is not defined; srdfdom drops group '{g.name}'",
+                    p,
+                    g.line,
                 )
     st: dict[tuple[str, str], int | None] = {}
     for gs in s.group_states:
         if gs.group not in names:
             ctx.add(
                 "srdf-unknown-group",
-                f"group_state '{gs.name}' is for group '{gs.group}', which is not defined",
+                f"group_state '{gs.name}' is for group '{gs.group}', which is not defined; srdfdom skips the state",
                 p,
                 gs.line,
+                severity="warning",
             )
         key = (gs.group, gs.name)
         if key in st:
@@ -66,9 +76,10 @@ def check_srdf_alone(ctx: Context) -> None:
             if gname and gname not in names:
                 ctx.add(
                     "srdf-unknown-group",
-                    f"end_effector '{e.name}' names group '{gname}', which is not defined",
+                    f"end_effector '{e.name}' names group '{gname}', which is not defined; srdfdom skips the end effector",
                     p,
                     e.line,
+                    severity="warning",
                 )
     for v in s.virtual_joints:
         if v.type not in ("fixed", "floating", "planar"):

@@ -23,7 +23,7 @@ CASES = {
     ".setup_assistant without its mapping": (".setup_assistant", "moveit_setup_assistant_config: 5\n", "setup-assistant-schema"),
     ".setup_assistant urdf with bad types": (".setup_assistant", "moveit_setup_assistant_config:\n  urdf: {package: [1], relative_path: 3}\n", "setup-assistant-schema"),
     "SRDF is not XML": ("config/tiny.srdf", "not xml", "srdf-parse"),
-    "SRDF value not a number": ("config/tiny.srdf", '<robot name="tiny"><group_state name="h" group="arm"><joint name="j1" value="a"/></group_state></robot>', "srdf-parse"),
+    "SRDF value not a number": ("config/tiny.srdf", '<robot name="tiny"><group_state name="h" group="arm"><joint name="j1" value="a"/></group_state></robot>', "srdf-element-skipped"),  # srdfdom skips the joint value
     "SRDF chain of unknown links": ("config/tiny.srdf", '<robot name="tiny"><group name="arm"><chain base_link="x" tip_link="y"/></group></robot>', "srdf-unknown-link"),
     "SRDF subgroup cycle": ("config/tiny.srdf", '<robot name="tiny"><group name="a"><group name="b"/></group><group name="b"><group name="a"/></group></robot>', "srdf-group-cycle"),
     "pilz file is a list": ("config/pilz_cartesian_limits.yaml", "[1]\n", "pilz-schema"),
@@ -77,4 +77,5 @@ def test_relative_mesh_uri_warned(tiny, tmp_path):
     x.write_text(x.read_text().replace('<link name="tool"/>', '<link name="tool"><collision><geometry><mesh filename="../meshes/tool.stl"/></geometry></collision></link>'))
     r = validate_config(c2, ValidateOptions(package=PackageOptions(environ={}), dynamic=False))
     f = [x for x in r.findings if x.code == "mesh-uri-relative"]
-    assert f and f[0].severity == "warning" and "../meshes/tool.stl" in f[0].message
+    # a collision mesh MoveIt cannot load leaves the link's collisions unchecked: unsafe, so an error
+    assert f and f[0].severity == "error" and "../meshes/tool.stl" in f[0].message
