@@ -19,73 +19,58 @@ class AuditInputError(SrdfError):
     exit_code = 2
 
 
-def _setup_assistant_srdf(pkg: Path) -> str | None:
-    """``srdf.relative_path`` (or legacy ``SRDF``) from ``pkg/.setup_assistant``, if present."""
-    sa = pkg / ".setup_assistant"
-    if not sa.is_file():
-        return None
-    import yaml
-
-    try:
-        data = yaml.safe_load(sa.read_text(encoding="utf-8"))
-    except (yaml.YAMLError, UnicodeDecodeError) as e:
-        raise AuditInputError(f"cannot parse .setup_assistant: {e}", path=sa) from e
-    top = data.get("moveit_setup_assistant_config") if isinstance(data, dict) else None
-    if not isinstance(top, dict):
-        return None
-    for key in ("srdf", "SRDF"):
-        sec = top.get(key)
-        if isinstance(sec, dict) and isinstance(sec.get("relative_path"), str):
-            return sec["relative_path"]
-    return None
-
-
-def find_srdf(srdf_or_package: str | Path, robot_name: str) -> Path:
+def find_srdf(srdf_or_package: str | Path, robot_name: str, *, package_paths: tuple[str, ...] = ()) -> Path:
     """The SRDF file named by ``srdf_or_package``.
 
-    A file is returned as is. For a directory (a MoveIt config package) the rule of
-    ``moveit_configs_utils`` applies: ``.setup_assistant`` ``srdf.relative_path``, else
-    ``config/<robot_name>.srdf``.
+    A file is returned as is. For a directory (a MoveIt config package) the SRDF is found as
+    MoveIt finds it (:func:`setup_assist.runtime.package.discover_package`: a launch file's
+    ``robot_description_semantic(file_path=...)``, then ``.setup_assistant``
+    ``srdf.relative_path``, then ``config/<robot>.srdf``), with ``config/<robot_name>.srdf``
+    (the URDF's robot name) as a last resort.
 
     Raises:
         AuditInputError: nothing there, or the package names no existing SRDF.
     """
+    from setup_assist.errors import SetupAssistError
+    from setup_assist.runtime.package import PackageOptions, discover_package
+
     p = Path(srdf_or_package)
     if p.is_file():
         return p
     if not p.exists():
         raise AuditInputError("no such SRDF file or config package directory", path=p)
-    rel = _setup_assistant_srdf(p)
-    if rel is not None:
-        cand = p / rel
-        if not cand.is_file():
-            raise AuditInputError(
-                f"the SRDF {rel} named in .setup_assistant does not exist", path=p / ".setup_assistant"
-            )
-        return cand
+    try:
+        layout = discover_package(p, PackageOptions(package_paths=package_paths))
+    except SetupAssistError as e:
+        raise AuditInputError(e.message, path=e.path or p, line=e.line) from e
+    if layout.srdf_path is not None:
+        log.info("SRDF of %s: %s (%s)", p, layout.srdf_path, layout.srdf_rule)
+        return layout.srdf_path
     cand = p / "config" / f"{robot_name}.srdf"
     if cand.is_file():
-        log.info("no .setup_assistant srdf entry: using %s", cand)
+        log.info("no SRDF found by MoveIt's rules: using %s", cand)
         return cand
+    why = next((d for d in layout.diagnostics if d.code == "srdf-missing"), None)
+    if why is not None:
+        raise AuditInputError(why.message, path=why.path, line=why.line)
     raise AuditInputError(
         f"not an SRDF and not a MoveIt config package: no .setup_assistant srdf entry and no config/{robot_name}.srdf",
         path=p,
     )
 
 
-def read_srdf_text(path: Path) -> str:
-    """The SRDF's text (UTF-8). ``.xacro`` SRDFs are refused: expand them first.
+def read_srdf_text(path: Path, *, package_paths: tuple[str, ...] = (), xacro_args=None) -> str:
+    """The SRDF's text as MoveIt loads it (a ``.srdf.xacro`` is expanded, as moveit_configs_utils does).
 
     Raises:
-        AuditInputError: unreadable, not UTF-8, or a xacro file.
+        AuditInputError: unreadable, not UTF-8, malformed, or a xacro that does not expand.
     """
-    if path.name.endswith(".xacro"):
-        raise AuditInputError(
-            "this SRDF is a xacro file: expand it first (xacro FILE > robot.srdf) and audit the result", path=path
-        )
+    from setup_assist.runtime.package import srdf_text
+
     try:
-        return path.read_bytes().decode("utf-8")
-    except OSError as e:
-        raise AuditInputError(f"cannot read the SRDF: {e.strerror or e}", path=path) from e
-    except UnicodeDecodeError as e:
-        raise AuditInputError(f"the SRDF is not UTF-8 text ({e.reason} at byte {e.start})", path=path) from e
+        text, expanded = srdf_text(path, xacro_args=xacro_args, package_paths=package_paths)
+    except SrdfError as e:
+        raise AuditInputError(e.message, path=e.path or path, line=e.line) from e
+    if expanded:
+        log.info("expanded the xacro SRDF %s", path)
+    return text

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 from setup_assist.commands._common import (
     add_geometry_arguments,
@@ -24,6 +25,7 @@ EXAMPLES = """\
   setup-assist audit robot.urdf my_robot_moveit_config --json audit.json --junit audit.xml
   setup-assist audit robot.urdf robot.srdf --samples 100000 --budget-s 300 --fix robot.fixed.srdf
   setup-assist audit robot.urdf robot.srdf --report audit.html
+  setup-assist audit panda.urdf panda_moveit_config            # the SRDF MoveIt loads (launch file, .srdf.xacro)
 exit codes: 0 no unsafe entry, 1 some entry is unsafe, 2 usage error or unreadable input
 """
 
@@ -83,6 +85,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     o = parser.add_argument_group("results")
     o.add_argument("--json", metavar="OUT", help="write the JSON report to OUT ('-' for stdout)")
     o.add_argument("--junit", metavar="OUT.xml", help="write a JUnit XML report (one testcase per entry)")
+    parser.add_argument(
+        "--srdf",
+        dest="srdf_file",
+        metavar="FILE",
+        help="with a package as SRDF_OR_PACKAGE: audit this SRDF instead of the one MoveIt's rules find",
+    )
     o.add_argument(
         "--fix", metavar="OUT.srdf", help="write the SRDF with the unsafe entries removed, everything else unchanged"
     )
@@ -116,12 +124,20 @@ def run(args: argparse.Namespace) -> int:
     except SetupAssistError as e:
         e.exit_code = 2  # unreadable input; 1 is reserved for "unsafe"
         raise
-    path = find_srdf(args.srdf, model.name)
-    text = read_srdf_text(path)
+    pkg_paths = tuple(args.package_path)
+    if args.srdf_file and Path(args.srdf).is_file():
+        raise UsageError("--srdf overrides the SRDF of a package: give SRDF_OR_PACKAGE as a package directory")
+    path = Path(args.srdf_file) if args.srdf_file else find_srdf(args.srdf, model.name, package_paths=pkg_paths)
+    if args.srdf_file and not path.is_file():
+        raise UsageError(f"--srdf {args.srdf_file}: no such file")
+    text = read_srdf_text(path, package_paths=pkg_paths)
     try:
-        srdf = parse_srdf(path, text=text)
+        srdf = parse_srdf(path, text=text, lenient=True)  # as srdfdom: skip what it skips, audit the rest
     except SrdfError as e:
         raise AuditInputError(e.message, path=e.path, line=e.line) from e
+    for what, line, why in srdf.skipped:
+        loc = f"{path}:{line}" if line else str(path)
+        print(f"{loc}: warning: {what} is skipped: {why} (srdfdom skips it too)", file=sys.stderr)
     try:
         decomposition = decomposition_from_args(args, model)
     except SetupAssistError as e:

@@ -15,6 +15,7 @@ EXAMPLES = """\
   setup-assist plan panda_moveit_config --group arm --start ready --goal-pose 0.4,0.2,0.5,1,0,0,0 --scene table.scene
   setup-assist plan panda_moveit_config --group arm --start ready --goal-pose 0.3,0,0.5,1,0,0,0 --cartesian --eef-step 0.005
   setup-assist plan PKG --group arm --start ready --goal extended --package-path example-robot-data=/path/to/share/example-robot-data
+  setup-assist plan dual_arm_panda_moveit_config --group left_panda_arm --goal ready --urdf config/panda.urdf.xacro --srdf config/panda.srdf
 """
 
 
@@ -24,9 +25,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--group", "-g", required=True, help="planning group (SRDF)")
     s = parser.add_mutually_exclusive_group()
     s.add_argument(
-        "--start", metavar="POSE", help="start at this named pose (SRDF group_state); default: MoveIt's default state"
+        "--start",
+        metavar="POSE",
+        help="start at this named pose (SRDF group_state); default: the package's initial positions "
+        "(ros2_control initial_value / initial_positions.yaml), else MoveIt's default state",
     )
-    s.add_argument("--start-joints", metavar="J=V,...", help="start joint values (others: default state)")
+    s.add_argument("--start-joints", metavar="J=V,...", help="start joint values (others: the default start state)")
     gl = parser.add_mutually_exclusive_group(required=True)
     gl.add_argument("--goal", metavar="POSE", help="goal named pose")
     gl.add_argument("--goal-joints", metavar="J=V,...", help="goal joint values (others: as in the start)")
@@ -85,14 +89,32 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="NAME=DIR|DIR",
         help="where a ROS package lives, or a directory to scan (repeatable); the config package's siblings are found automatically",
     )
+    add_file_override_arguments(m)
+
+
+def add_file_override_arguments(group) -> None:
+    """``--urdf``, ``--srdf``, ``--controllers``: files to use instead of what discovery finds (validate, plan)."""
+    group.add_argument(
+        "--urdf", metavar="FILE", help="robot description to use instead of the one MoveIt's rules find (URDF or xacro)"
+    )
+    group.add_argument("--srdf", metavar="FILE", help="SRDF (or .srdf.xacro) to use instead of the package's")
+    group.add_argument(
+        "--controllers", metavar="FILE", help="moveit_controllers.yaml to use instead of the package's"
+    )
 
 
 def package_options_from_args(args: argparse.Namespace):
-    """:class:`~setup_assist.runtime.package.PackageOptions` from ``--package-path``/``--xacro-arg``."""
+    """:class:`~setup_assist.runtime.package.PackageOptions` from ``--package-path``/``--xacro-arg``/overrides."""
     from setup_assist.model import parse_xacro_args
     from setup_assist.runtime.package import PackageOptions
 
-    return PackageOptions(package_paths=tuple(args.package_path), xacro_args=parse_xacro_args(args.xacro_arg))
+    return PackageOptions(
+        package_paths=tuple(args.package_path),
+        xacro_args=parse_xacro_args(args.xacro_arg),
+        urdf=getattr(args, "urdf", None),
+        srdf=getattr(args, "srdf", None),
+        controllers=getattr(args, "controllers", None),
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -147,6 +169,9 @@ def run(args: argparse.Namespace) -> int:
     )
     res = run_request(pm, req, validity, options)
     out = res.to_dict()
+    start_src = "--start" if args.start else ("--start-joints over " if args.start_joints else "") + pm.initial.source
+    if isinstance(out, dict):
+        out["start_state_source"] = start_src
     if args.json:
         emit_json(out, args.json)
     if hasattr(res, "fraction"):
@@ -165,6 +190,7 @@ def run(args: argparse.Namespace) -> int:
             sys.stdout.write(
                 f"planned {res.group} with {res.planner} (geometric::{res.planner_type}) in {res.planning_time_s * 1000:.1f} ms: "
                 f"{len(res.path)} waypoints{dur}; dense re-check of {res.dense_states} states passed\n"
+                f"  start state: {start_src}\n"
             )
             if t is not None:
                 v = np.max(np.abs(t.velocities), axis=0)

@@ -14,6 +14,7 @@ EXAMPLES = """\
   setup-assist validate panda_moveit_config --package-path /path/to/share --junit validate.xml --json validate.json
   setup-assist validate PKG --strict --queries 20 --seed 1
   setup-assist validate PKG --no-dynamic            # static checks only (seconds)
+  setup-assist validate dual_arm_panda_moveit_config --urdf config/panda.urdf.xacro --srdf config/panda.srdf
 exit codes: 0 no errors (and no warnings with --strict), 1 findings, 2 usage error or unreadable package
 """
 
@@ -63,6 +64,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="NAME=DIR|DIR",
         help="where a ROS package lives, or a directory to scan (repeatable); the config package's siblings are found automatically",
     )
+    from setup_assist.commands.plan import add_file_override_arguments
+
+    add_file_override_arguments(m)
 
 
 def run(args: argparse.Namespace) -> int:

@@ -315,7 +315,7 @@ def discover_package(pkg_dir: str | Path, options: PackageOptions | None = None)
             Diagnostic(
                 "info",
                 "setup-assistant-missing",
-                f".setup_assistant is missing: MoveIt reads the URDF and SRDF the launch files name, but the Setup "
+                ".setup_assistant is missing: MoveIt reads the URDF and SRDF the launch files name, but the Setup "
                 "Assistant cannot re-open the package",
                 str(sa_path),
             )

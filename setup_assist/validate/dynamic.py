@@ -1,9 +1,16 @@
 """Dynamic checks: plan with the package through the bundled runtime.
 
-Per planning group: plan between every pair of the group's named poses, and between ``K``
-random collision-free configurations (seeded); each plan is simplified, time-parameterized
-under joint_limits.yaml and densely re-checked (:func:`setup_assist.runtime.planner.plan`).
-Reports the success rate and planning-time percentiles per group.
+Per planning group: plan between every pair of the group's named poses, and ``K`` random
+queries (seeded); each plan is simplified, time-parameterized under joint_limits.yaml and densely
+re-checked (:func:`setup_assist.runtime.planner.plan`). Reports the success rate and
+planning-time percentiles per group.
+
+Random queries are chosen so that a failure means a defect, not bad luck: the start is a random
+collision-free configuration (other joints at the package's start state), and the goal is where a
+collision-free random walk from that start ends, in steps no longer than the planner's own
+collision-checking resolution (``longest_valid_segment_fraction`` of the space's extent). So a
+path is known to exist. Each query uses the group's own ``default_planner_config``; a query that
+fails is retried once with another seed and MoveIt's default planning time (5 s) before it counts.
 """
 
 from __future__ import annotations
@@ -32,10 +39,12 @@ class QueryOutcome:
     message: str
     planning_time_s: float
     duration_s: float | None = None
+    attempts: int = 1
 
     def to_dict(self) -> dict:
         """JSON-ready dict."""
         return {
+            "attempts": self.attempts,
             "kind": self.kind,
             "start": self.start,
             "goal": self.goal,
@@ -127,13 +136,69 @@ def random_valid_configs(pm, group: str, validity, n: int, rng: np.random.Genera
     return np.array(out[:n]).reshape(-1, len(base))
 
 
-def _run_one(pm, group, a, b, validity, opts: PlanOptions, kind, na, nb) -> QueryOutcome:
-    try:
-        r = plan(pm, group, a, b, validity, opts)
-    except SetupAssistError as e:
-        return QueryOutcome(kind, na, nb, False, "refused", e.message, 0.0)
-    dur = r.trajectory.duration if r.trajectory is not None else None
-    return QueryOutcome(kind, na, nb, r.success, r.status, r.message, r.planning_time_s, dur)
+#: MoveIt's default allowed planning time [s] (MotionPlanRequest / RViz / MoveGroupInterface).
+MOVEIT_PLANNING_TIME = 5.0
+#: Steps of the random walk that picks a random query's goal.
+WALK_STEPS = 240
+
+
+def random_walk_goals(pm, group: str, validity, starts: np.ndarray, rng: np.random.Generator, steps: int = WALK_STEPS) -> np.ndarray:
+    """Goals reached from each start by a collision-free random walk of ``group``'s joints.
+
+    All walks advance together (one batched validity check per step). A step moves the group's
+    joints by at most the planner's collision-checking resolution (``longest_valid_segment_fraction``
+    × the extent of the group's joint space, OMPL's rule), in a direction that keeps some momentum
+    so the walk travels; a step into collision or out of bounds is refused and the direction drawn
+    again. Each goal is thus connected to its start through free space at the planner's resolution.
+    """
+    g = pm.group(group)
+    idx = np.asarray(g.indices)
+    lo = pm.limits.position[idx, 0]
+    hi = pm.limits.position[idx, 1]
+    gs = pm.group_planners.get(group)
+    lvsf = gs.longest_valid_segment_fraction if gs else 0.005
+    extent = float(np.sqrt(np.sum((hi - lo) ** 2)))
+    step = max(1e-6, lvsf * extent)
+    Q = np.array(starts, dtype=float)
+    if Q.size == 0:
+        return Q
+    k, n = len(Q), len(idx)
+
+    def unit(v):
+        return v / np.maximum(np.linalg.norm(v, axis=1, keepdims=True), 1e-12)
+
+    d = unit(rng.normal(size=(k, n)))
+    for _ in range(steps):
+        d = unit(0.85 * d + 0.15 * unit(rng.normal(size=(k, n))))
+        P = Q.copy()
+        P[:, idx] = Q[:, idx] + step * d
+        inside = np.all((P[:, idx] >= lo) & (P[:, idx] <= hi), axis=1)
+        ok = np.zeros(k, dtype=bool)
+        if inside.any():
+            ok[inside] = validity.valid(P[inside])
+        Q[ok] = P[ok]
+        bad = ~ok
+        if bad.any():
+            d[bad] = unit(rng.normal(size=(int(bad.sum()), n)))
+    return Q
+
+
+def _run_one(pm, group, a, b, validity, opts: PlanOptions, kind, na, nb, *, retry: bool = True) -> QueryOutcome:
+    """Plan one query; a failure is retried once with another seed and MoveIt's default planning time."""
+    from dataclasses import replace
+
+    attempts = 0
+    for o in (opts, replace(opts, seed=opts.seed + 7919, time=max(opts.time, MOVEIT_PLANNING_TIME))):
+        attempts += 1
+        try:
+            r = plan(pm, group, a, b, validity, o)
+        except SetupAssistError as e:
+            return QueryOutcome(kind, na, nb, False, "refused", e.message, 0.0, attempts=attempts)
+        dur = r.trajectory.duration if r.trajectory is not None else None
+        out = QueryOutcome(kind, na, nb, r.success, r.status, r.message, r.planning_time_s, dur, attempts)
+        if r.success or not retry or r.status == "time-parameterization":
+            return out
+    return out
 
 
 def run_dynamic(ctx, options: DynamicOptions, on_progress=None) -> dict[str, GroupDynamics]:
@@ -170,17 +235,18 @@ def run_dynamic(ctx, options: DynamicOptions, on_progress=None) -> dict[str, Gro
                 continue
             results.append(_run_one(pm, gname, qa, qb, validity, popts, "named", a, b))
         sub = np.random.default_rng(rng.integers(2**63))
-        Q = random_valid_configs(pm, gname, validity, 2 * options.queries, sub, options.max_sample_attempts) if options.queries else np.zeros((0, 0))
-        if options.queries and len(Q) < 2:
+        S = random_valid_configs(pm, gname, validity, options.queries, sub, options.max_sample_attempts) if options.queries else np.zeros((0, 0))
+        if options.queries and len(S) < 1:
             ctx.add(
                 "dynamic-no-valid-samples",
-                f"group '{gname}': no collision-free random configuration in {2 * options.queries * options.max_sample_attempts} samples "
+                f"group '{gname}': no collision-free random configuration in {options.queries * options.max_sample_attempts} samples "
                 "(is the robot in self-collision everywhere? check the ACM)",
                 pm.layout.srdf_path,
                 g.line,
             )
-        for k in range(len(Q) // 2):
-            results.append(_run_one(pm, gname, Q[2 * k], Q[2 * k + 1], validity, popts, "random", f"random#{2 * k}", f"random#{2 * k + 1}"))
+        G = random_walk_goals(pm, gname, validity, S, sub) if len(S) else S
+        for k in range(len(S)):
+            results.append(_run_one(pm, gname, S[k], G[k], validity, popts, "random", f"random#{k}", f"walk#{k}"))
         gd = GroupDynamics(gname, pname, tuple(results))
         out[gname] = gd
         tp = [r for r in results if r.status == "time-parameterization"]
