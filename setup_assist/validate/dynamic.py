@@ -227,12 +227,16 @@ def run_dynamic(ctx, options: DynamicOptions, on_progress=None) -> dict[str, Gro
         popts = PlanOptions(planner=options.planner, time=options.time, seed=options.seed)
         results: list[QueryOutcome] = []
         poses = pm.poses_of(gname)
-        for a, b in combinations(poses, 2):
+        # a pose in collision or out of bounds is reported by the pose checks; planning to it is left out
+        usable = []
+        for a in poses:
             try:
-                qa, qb = pm.named_state(gname, a), pm.named_state(gname, b)
-            except SetupAssistError as e:
-                results.append(QueryOutcome("named", a, b, False, "refused", e.message, 0.0))
+                qa = pm.named_state(gname, a)
+            except SetupAssistError:
                 continue
+            if bool(validity.in_bounds(qa[None])[0]) and bool(validity.valid(qa[None])[0]):
+                usable.append((a, qa))
+        for (a, qa), (b, qb) in combinations(usable, 2):
             results.append(_run_one(pm, gname, qa, qb, validity, popts, "named", a, b))
         sub = np.random.default_rng(rng.integers(2**63))
         S = random_valid_configs(pm, gname, validity, options.queries, sub, options.max_sample_attempts) if options.queries else np.zeros((0, 0))
