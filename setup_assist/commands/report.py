@@ -60,7 +60,7 @@ def run(args: argparse.Namespace) -> int:
         parse_audit,
         parse_decomposition,
     )
-    from setup_assist.srdf import parse_srdf
+    from setup_assist.runtime.package import load_srdf
 
     if args.examples < 0:
         raise UsageError(f"--examples must be >= 0, got {args.examples}")
@@ -69,7 +69,7 @@ def run(args: argparse.Namespace) -> int:
     srdf_path = args.srdf or (find_package_srdf(args.package, model.name) if args.package else None)
     srdf = None
     if srdf_path is not None:
-        srdf = parse_srdf(srdf_path)
+        srdf = load_srdf(srdf_path, package_paths=tuple(args.package_path))  # xacro-expanded, lenient as srdfdom
         inputs.append(("SRDF", Path(srdf_path).name, sha256_file(srdf_path)))
     acm = audit = decomposition = None
     if args.acm_json:

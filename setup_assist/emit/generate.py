@@ -36,7 +36,7 @@ from setup_assist.emit.write import WriteReport, check_output_dir, read_manifest
 from setup_assist.errors import Diagnostic, SrdfError, UsageError
 from setup_assist.fileio import dumps_json, sha256_bytes
 from setup_assist.model import RobotModel
-from setup_assist.srdf import Srdf, parse_srdf
+from setup_assist.srdf import Srdf
 
 log = logging.getLogger(__name__)
 
@@ -230,8 +230,10 @@ def _pieces_digest(decomposition: Any) -> str:
 def _read_existing_srdf(path: Path, force: bool, diags: list[Diagnostic]) -> Srdf | None:
     if not path.is_file():
         return None
+    from setup_assist.runtime.package import load_srdf
+
     try:
-        return parse_srdf(path)
+        return load_srdf(path, lenient=False)  # xacro-expanded as MoveIt loads it; strict: merge loses nothing
     except SrdfError as e:
         if force:
             diags.append(Diagnostic("warning", "srdf-unreadable", f"old SRDF ignored (--force): {e}", path=str(path)))
@@ -271,7 +273,9 @@ def generate_package(
     diags += d
 
     srdf_rel = f"config/{model.name}.srdf"
-    existing = _read_existing_srdf(root / srdf_rel, options.force, diags)
+    from setup_assist.runtime.package import regeneration_srdf
+
+    existing = _read_existing_srdf(regeneration_srdf(root, srdf_rel), options.force, diags)
     if existing is not None and existing.robot_name != model.name:
         diags.append(
             Diagnostic(

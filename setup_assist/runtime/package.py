@@ -683,11 +683,13 @@ def load_srdf(
     xacro_args: Mapping[str, str] | None = None,
     package_paths: tuple[str, ...] = (),
     environ: Mapping[str, str] | None = None,
+    lenient: bool = True,
 ):
     """Parse the SRDF at ``path`` as MoveIt loads it: xacro-expanded, and lenient as srdfdom.
 
     Elements srdfdom skips are in ``Srdf.skipped``; expanded text has no line numbers (its lines
-    are not the file's).
+    are not the file's). ``lenient=False`` raises on them instead (``generate`` merging an old
+    SRDF must not drop what the user wrote).
 
     Raises:
         SrdfError: what srdfdom refuses too (see :func:`srdf_text`, :func:`setup_assist.srdf.parse_srdf`).
@@ -695,7 +697,25 @@ def load_srdf(
     from setup_assist.srdf import parse_srdf
 
     text, expanded = srdf_text(path, xacro_args=xacro_args, package_paths=package_paths, environ=environ)
-    return parse_srdf(path, text=text, lenient=True, keep_lines=not expanded)
+    return parse_srdf(path, text=text, lenient=lenient, keep_lines=not expanded)
+
+
+def regeneration_srdf(root: str | Path, default_rel: str) -> Path:
+    """The old SRDF ``generate`` merges when it regenerates over an existing package.
+
+    ``root/default_rel`` (the file generate writes) when it exists; otherwise the SRDF MoveIt
+    loads from the package (a launch file's, or ``.setup_assistant``'s, e.g. a ``.srdf.xacro``),
+    so its groups, poses and User entries are kept; otherwise ``root/default_rel``.
+    """
+    root = Path(root)
+    first = root / default_rel
+    if first.is_file() or not root.is_dir():
+        return first
+    try:
+        layout = discover_package(root)
+    except SetupAssistError:
+        return first
+    return layout.srdf_path if layout.srdf_path is not None and layout.srdf_path.is_file() else first
 
 
 def load_layout_srdf(layout: PackageLayout):
