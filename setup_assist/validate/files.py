@@ -54,9 +54,12 @@ def check_files(ctx: Context) -> None:
         for c in lay.controllers_candidates:
             p = root / "config" / f"{c}_controllers.yaml"
             if chosen is not None and p != chosen and c != "ros2":
+                why = lay.sources.get("controllers") or "precedence moveit > moveit2 > <robot>"
+                if why.startswith("*_controllers.yaml precedence"):
+                    why = "precedence moveit > moveit2 > <robot>"
                 ctx.add(
                     "controllers-ignored-file",
-                    f"{p.name} is ignored: MoveIt loads {chosen.name} (precedence moveit > moveit2 > <robot>)",
+                    f"{p.name} is ignored: MoveIt loads {chosen.name} ({why})",
                     p,
                 )
     cfg = root / "config"

@@ -38,3 +38,30 @@ def copy_pkg(tmp_path):
         return dst
 
     return _copy
+
+
+def _realpkgs_dir() -> Path | None:
+    """``../shared/realpkgs`` beside the repository (the main clone's, for a git worktree)."""
+    repo = Path(__file__).resolve().parents[2]
+    roots = [repo.parent]
+    git = repo / ".git"
+    if git.is_file():  # a worktree: .git holds "gitdir: <main>/.git/worktrees/<name>"
+        text = git.read_text(encoding="utf-8", errors="replace").strip()
+        if text.startswith("gitdir:"):
+            gitdir = Path(text.split(":", 1)[1].strip())
+            if gitdir.parent.name == "worktrees":
+                roots.append(gitdir.parent.parent.parent.parent)
+    for r in roots:
+        d = r / "shared" / "realpkgs" / "moveit_resources"
+        if d.is_dir():
+            return d
+    return None
+
+
+@pytest.fixture(scope="session")
+def realpkgs() -> Path:
+    """``shared/realpkgs/moveit_resources`` (real MoveIt packages), or skip with a message."""
+    d = _realpkgs_dir()
+    if d is None:
+        pytest.skip("../shared/realpkgs/moveit_resources is absent (CI lays shared/ beside the clone); real-package tests skipped")
+    return d
