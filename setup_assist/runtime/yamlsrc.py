@@ -78,6 +78,29 @@ def _walk(node: yaml.Node, path: KeyPath, lines: dict, dups: list) -> None:
             _walk(v, p, lines, dups)
 
 
+def index_node(root: yaml.Node | None) -> tuple[dict[KeyPath, int], list[tuple[KeyPath, int]]]:
+    """``(lines, duplicates)`` of a composed YAML node tree, whatever loader composed it.
+
+    ``lines``: ``{key path: 1-based line}`` of every mapping key and sequence item;
+    ``duplicates``: ``(key path, line of the repeated key)`` for keys that appear twice in one
+    mapping (YAML loaders silently keep the last value).
+    """
+    lines: dict[KeyPath, int] = {}
+    dups: list = []
+    if root is not None:
+        _walk(root, (), lines, dups)
+    return lines, dups
+
+
+def duplicate_keys(text: str, loader=yaml.SafeLoader) -> list[tuple[KeyPath, int]]:
+    """``(key path, line)`` of every duplicate mapping key in YAML ``text``.
+
+    Works from the composed node tree (no construction), so it sits on top of any loader class
+    (pass it as ``loader``). Raises ``yaml.YAMLError`` for invalid YAML.
+    """
+    return index_node(yaml.compose(text, Loader=loader))[1]
+
+
 def parse_yaml_text(text: str, path: str) -> YamlDoc:
     """Parse YAML ``text`` (``path`` is used in messages).
 
@@ -92,10 +115,7 @@ def parse_yaml_text(text: str, path: str) -> YamlDoc:
         line = mark.line + 1 if mark is not None else None
         problem = getattr(e, "problem", None) or str(e).splitlines()[0]
         raise ConfigPackageError(f"invalid YAML: {problem}", path=path, line=line) from e
-    lines: dict[KeyPath, int] = {}
-    dups: list = []
-    if root is not None:
-        _walk(root, (), lines, dups)
+    lines, dups = index_node(root)
     return YamlDoc(path=path, data=data, lines=lines, duplicates=tuple(dups))
 
 

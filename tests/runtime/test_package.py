@@ -147,3 +147,50 @@ def test_yaml_lines_and_duplicates():
 
 def test_split_xacro_args():
     assert split_xacro_args("a:=1  b:=x:=y bad") == {"a": "1", "b": "x:=y"}
+
+
+def test_launch_chains_read_statically(tmp_path):
+    from setup_assist.runtime.launchfiles import read_launch_dir, read_launch_file
+
+    src = '''
+import os
+from moveit_configs_utils import MoveItConfigsBuilder as B  # noqa
+cfg = (
+    MoveItConfigsBuilder("r", package_name="r_moveit_config")
+    .robot_description(file_path=os.path.join("config", "r.urdf.xacro"), mappings={"a": "1", "b": LaunchConfiguration("b")})
+    .robot_description_semantic("config/r.srdf.xacro", {"prefix": "x_"})
+    .planning_pipelines(pipelines=["ompl", "pilz_industrial_motion_planner"])
+    .to_moveit_configs()
+)
+other = MoveItConfigsBuilder("q").joint_limits(file_path=some_variable).to_moveit_configs()
+'''
+    calls, err = read_launch_file(tmp_path / "x.launch.py", text=src)
+    assert err is None and len(calls) == 2
+    a, b = calls
+    assert (a.robot_name, a.package_name, a.effective_package) == ("r", "r_moveit_config", "r_moveit_config")
+    assert a.files == {"urdf": ("config/r.urdf.xacro", 6), "srdf": ("config/r.srdf.xacro", 7)}
+    assert a.mappings == {"urdf": {"a": "1"}, "srdf": {"prefix": "x_"}}
+    assert a.pipelines == ("ompl", "pilz_industrial_motion_planner")
+    assert a.unresolved == ("robot_description.mappings['b']",)
+    assert b.effective_package == "q_moveit_config" and b.files == {} and b.unresolved == ("joint_limits.file_path",)
+    # demo.launch.py is read first; a file that is not Python is reported, not run
+    (tmp_path / "launch").mkdir()
+    (tmp_path / "launch" / "a.launch.py").write_text('MoveItConfigsBuilder("a")\n')
+    (tmp_path / "launch" / "demo.launch.py").write_text('MoveItConfigsBuilder("demo")\n')
+    (tmp_path / "launch" / "bad.launch.py").write_text("import (\n")
+    calls, bad = read_launch_dir(tmp_path)
+    assert [c.robot_name for c in calls] == ["demo", "a"]
+    assert [p.name for p, _ in bad] == ["bad.launch.py"] and "SyntaxError" in bad[0][1]
+
+
+def test_launch_for_another_package_is_not_used(tmp_path):
+    root = tmp_path / "mine_moveit_config"
+    (root / "launch").mkdir(parents=True)
+    (root / "config").mkdir()
+    (root / "package.xml").write_text("<package><name>mine_moveit_config</name></package>")
+    (root / "launch" / "demo.launch.py").write_text(
+        'MoveItConfigsBuilder("x", package_name="theirs_moveit_config").robot_description_semantic(file_path="config/x.srdf")\n'
+    )
+    lay = discover_package(root, PackageOptions(environ={}))
+    assert any(d.code == "launch-other-package" for d in lay.diagnostics)
+    assert lay.launch_calls == () and "srdf" not in lay.sources
