@@ -192,7 +192,7 @@ NEVER
 
 def test_nameless_virtual_joint_and_other_tolerated_elements(tiny, capsys):
     desc, cfg = tiny
-    never = "".join(f'  <disable_collisions link1="base_link" link2="link2" reason="Never"/>\n' for _ in range(1))
+    never = "".join('  <disable_collisions link1="base_link" link2="link2" reason="Never"/>\n' for _ in range(1))
     (cfg / "config" / "tiny.srdf").write_text(LENIENT_SRDF.replace("NEVER\n", never))
     r = _validate(cfg, dynamic=True, queries=2)
     skipped = [f for f in r.findings if f.code == "srdf-element-skipped"]
@@ -308,9 +308,9 @@ def test_duplicate_keys_with_file_and_line(tiny):
 
 
 def test_duplicate_key_detection_sits_on_any_loader():
-    from setup_assist.runtime.yamlsrc import duplicate_keys
-
     import yaml
+
+    from setup_assist.runtime.yamlsrc import duplicate_keys
 
     text = "a: 1\nb:\n  c: 2\n  c: 3\na: 4\n"
     assert duplicate_keys(text) == [(("b", "c"), 4), (("a",), 5)]
