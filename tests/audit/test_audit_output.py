@@ -117,7 +117,10 @@ def test_find_srdf_errors(tmp_path):
     )
     with pytest.raises(AuditInputError, match="gone.srdf"):
         find_srdf(tmp_path, "r")
+    # a .srdf.xacro is expanded as moveit_configs_utils does; one that does not expand is an input error
     x = tmp_path / "r.srdf.xacro"
-    x.write_text("<robot/>")
+    x.write_text('<robot name="r" xmlns:xacro="http://www.ros.org/wiki/xacro"><xacro:property name="l" value="a"/><disable_collisions link1="${l}" link2="b" reason="Never"/></robot>')
+    assert 'link1="a"' in read_srdf_text(x)
+    x.write_text('<robot name="r" xmlns:xacro="http://www.ros.org/wiki/xacro"><group name="${undefined}"/></robot>')
     with pytest.raises(AuditInputError, match="xacro"):
         read_srdf_text(x)
