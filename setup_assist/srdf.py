@@ -174,13 +174,14 @@ def parse_srdf(source: str | Path, *, text: str | None = None, lenient: bool = F
         lenient: Read as srdfdom does: an element it skips with an error message (a
             ``virtual_joint`` without a name, a ``disable_collisions`` without ``link2``, a
             ``group_state`` joint whose value is not a number, ...) is left out and recorded in
-            :attr:`Srdf.skipped` instead of raising. A document srdfdom refuses (malformed XML,
-            another root element, no robot name) still raises.
+            :attr:`Srdf.skipped` instead of raising (also a ``<robot>`` without a name: srdfdom
+            logs an error and goes on). A document srdfdom refuses (malformed XML, another root
+            element) still raises.
         keep_lines: Record line numbers (False for expanded xacro text, whose lines are not the file's).
 
     Raises:
-        SrdfError: unreadable file, malformed XML, wrong root element, missing robot name, and
-            (unless ``lenient``) missing attributes or unparsable values.
+        SrdfError: unreadable file, malformed XML, wrong root element, and (unless ``lenient``)
+            a missing robot name, missing attributes or unparsable values.
     """
     path = str(source)
     if text is None:
@@ -288,7 +289,10 @@ def parse_srdf(source: str | Path, *, text: str | None = None, lenient: bool = F
             unknown.append((el.tag, ln))
     robot_name = root.get("name")
     if not robot_name:
-        raise SrdfError("<robot> has no name attribute; srdfdom refuses the SRDF", path=path, line=root.sourceline)
+        if not lenient:
+            raise SrdfError("<robot> has no name attribute", path=path, line=root.sourceline)
+        skipped.append(("<robot> name", line_of(root), "the robot has no name attribute (srdfdom: 'No name given for the robot')"))
+        robot_name = ""
     return Srdf(
         robot_name=robot_name,
         groups=tuple(groups),

@@ -141,6 +141,9 @@ def run(args: argparse.Namespace) -> int:
     goal = parse_joint_values(args.goal_joints, "--goal-joints") if args.goal_joints else args.goal
     goal_pose = parse_pose(args.goal_pose) if args.goal_pose else None
     pm = load_planning_model(args.package, package_options_from_args(args))
+    for what, line, why in getattr(pm.srdf, "skipped", ()):  # srdfdom skips these too; plan with the rest
+        loc = f"{pm.srdf.path}:{line}" if line else str(pm.srdf.path)
+        sys.stderr.write(f"{loc}: warning: {what} is skipped: {why}\n")
     world = []
     if args.scene:
         from setup_assist.runtime.request import state_from

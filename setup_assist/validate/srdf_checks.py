@@ -82,10 +82,10 @@ def check_srdf_alone(ctx: Context) -> None:
                     severity="warning",
                 )
     for v in s.virtual_joints:
-        if v.type not in ("fixed", "floating", "planar"):
+        if v.type.strip().lower() not in ("fixed", "floating", "planar"):
             ctx.add(
                 "virtual-joint-type",
-                f"virtual_joint '{v.name}' has type '{v.type}'; MoveIt knows fixed, floating, planar",
+                f"virtual_joint '{v.name}' has type '{v.type}'; MoveIt knows fixed, floating, planar (srdfdom assumes fixed)",
                 p,
                 v.line,
             )

@@ -105,9 +105,9 @@ def test_config_package_directory(panda, audit_data, tmp_path):
     "srdf_text,message",
     [
         (None, "no such SRDF file"),
-        # an entry without link2 is skipped as srdfdom skips it (see test_moveit_reading); a robot
-        # without a name is refused by srdfdom too
-        ("<robot><disable_collisions link1='a' link2='b'/></robot>", "has no name attribute"),
+        # an entry without link2 is skipped as srdfdom skips it (see test_moveit_reading); another
+        # root element is what srdfdom refuses
+        ("<robt name='panda'><disable_collisions link1='a' link2='b'/></robt>", "expected <robot>"),
         ("<robot name='panda'", "malformed XML"),
     ],
 )
