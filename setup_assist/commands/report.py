@@ -66,7 +66,7 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"--examples must be >= 0, got {args.examples}")
     model = load_robot_from_args(args)
     inputs = [("robot", Path(args.robot).name, sha256_file(args.robot))]
-    srdf_path = args.srdf or (find_package_srdf(args.package, model.name) if args.package else None)
+    srdf_path = args.srdf or (_package_srdf(args, model.name, find_package_srdf) if args.package else None)
     srdf = None
     if srdf_path is not None:
         srdf = load_srdf(srdf_path, package_paths=tuple(args.package_path))  # xacro-expanded, lenient as srdfdom
@@ -102,3 +102,17 @@ def run(args: argparse.Namespace) -> int:
     if not args.quiet:
         sys.stdout.write(f"wrote {args.output} ({size} bytes)\n")
     return 0
+
+
+def _package_srdf(args: argparse.Namespace, robot_name: str, fallback):
+    """The SRDF MoveIt loads from ``args.package`` (launch file, ``.setup_assistant``), else ``fallback``'s pick."""
+    from setup_assist.errors import SetupAssistError
+    from setup_assist.runtime.package import PackageOptions, discover_package
+
+    try:
+        layout = discover_package(args.package, PackageOptions(package_paths=tuple(args.package_path)))
+    except SetupAssistError:
+        layout = None
+    if layout is not None and layout.srdf_path is not None:
+        return layout.srdf_path
+    return fallback(args.package, robot_name)

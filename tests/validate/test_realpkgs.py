@@ -245,3 +245,13 @@ def test_audit_reads_each_srdf(realpkgs, capsys, urdf, pkg, entries):
     cap = capsys.readouterr()
     assert rc in (0, 1), cap.err
     assert f"{n} entries:" in cap.out
+
+
+def test_report_reads_the_srdf_moveit_loads(realpkgs, tmp_path):
+    """report --package: the .setup_assistant's panda_arm_hand.srdf.xacro, expanded (34 entries)."""
+    out = tmp_path / "r.html"
+    rc = main(["report", str(realpkgs / "panda_description/urdf/panda.urdf"), "--package", str(realpkgs / "panda_moveit_config"),
+               "--package-path", str(realpkgs), "-o", str(out), "--no-pictures", "--no-timestamp", "-q"])
+    assert rc == 0
+    html = out.read_text()
+    assert "panda_arm_hand.srdf.xacro" in html
