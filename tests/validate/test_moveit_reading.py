@@ -346,3 +346,26 @@ def test_two_pi_joints_plan_like_moveit(tiny):
     r = _validate(cfg, dynamic=True, queries=10)
     assert r.dynamic["arm"].success_rate == 1.0, r.dynamic["arm"].to_dict()
     assert "dynamic-random-plan" not in r.codes()
+
+
+def test_generate_over_a_package_with_an_srdf_xacro_keeps_its_content(tiny, tmp_path):
+    """Regeneration reads the SRDF MoveIt loads (here a .srdf.xacro), so User entries and poses survive."""
+    desc, cfg = tiny
+    (cfg / "config" / "tiny.srdf").unlink()
+    xacro = SRDF_XACRO.replace(
+        "</robot>", '  <disable_collisions link1="base_link" link2="link2" reason="User"/>\n</robot>'
+    )
+    (cfg / "config" / "tiny.srdf.xacro").write_text(xacro)
+    (cfg / "config" / "arm.xacro").write_text(ARM_XACRO)
+    sa = cfg / ".setup_assistant"
+    sa.write_text(sa.read_text().replace("config/tiny.srdf", "config/tiny.srdf.xacro"))
+    from setup_assist.runtime.package import regeneration_srdf
+
+    assert regeneration_srdf(cfg, "config/tiny.srdf") == cfg / "config" / "tiny.srdf.xacro"
+    rc = main(["generate", str(desc / "urdf" / "tiny.urdf.xacro"), "-o", str(cfg), "--samples", "300", "--jobs", "1", "-q", "--xacro-arg", "length:=0.4"])
+    assert rc == 0
+    from setup_assist.srdf import parse_srdf
+
+    s = parse_srdf(cfg / "config" / "tiny.srdf")
+    assert ("base_link", "link2", "User") in {(d.link1, d.link2, d.reason) for d in s.disabled}
+    assert {g.name for g in s.groups} >= {"arm"} and "bent" in {x.name for x in s.group_states}
