@@ -46,8 +46,14 @@ def check_files(ctx: Context) -> None:
         if missing:
             ctx.add(
                 "cmake-install-incomplete",
-                f"CMakeLists.txt does not install {', '.join(missing)} into share/${{PROJECT_NAME}}",
+                f"CMakeLists.txt does not install {', '.join(missing)} into share/${{PROJECT_NAME}}"
+                + (
+                    ": MoveIt reads config/ from the installed share directory and fails at launch"
+                    if "config" in missing
+                    else ": moveit_configs_utils falls back to config/<robot>.urdf/.srdf"
+                ),
                 cm,
+                severity="error" if "config" in missing else "warning",
             )
     if len(lay.controllers_candidates) > 1:
         chosen = lay.paths.get("controllers")

@@ -70,7 +70,8 @@ def check_model(ctx: Context) -> None:
         if model.has_link(v.child_link) and v.child_link != model.root_link:
             ctx.add(
                 "virtual-joint-child",
-                f"virtual_joint '{v.name}' attaches '{v.child_link}', but the URDF's root link is '{model.root_link}'",
+                f"virtual_joint '{v.name}' attaches '{v.child_link}', but the URDF's root link is '{model.root_link}'; "
+                "MoveIt skips the virtual joint (the robot is fixed at its root link)",
                 p,
                 v.line,
             )

@@ -369,3 +369,14 @@ def test_generate_over_a_package_with_an_srdf_xacro_keeps_its_content(tiny, tmp_
     s = parse_srdf(cfg / "config" / "tiny.srdf")
     assert ("base_link", "link2", "User") in {(d.link1, d.link2, d.reason) for d in s.disabled}
     assert {g.name for g in s.groups} >= {"arm"} and "bent" in {x.name for x in s.group_states}
+
+
+def test_every_check_has_its_consequence_documented():
+    """The severity rule is applied check by check: each id says what happens in MoveIt, in the docs too."""
+    from setup_assist.validate import CHECKS
+    from setup_assist.validate.severity import CONSEQUENCE
+
+    assert set(CONSEQUENCE) == set(CHECKS)
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "validate-ci.md").read_text()
+    for cid, why in CONSEQUENCE.items():
+        assert f"| `{cid}` | {CHECKS[cid].severity} |" in doc and why in doc, cid
