@@ -5,18 +5,25 @@ found, which rule picked each file, and a :class:`~setup_assist.errors.Diagnosti
 each problem (``validate`` reports them). :func:`require_files` turns the fatal ones into a
 :class:`~setup_assist.errors.ConfigPackageError` for the planner runtime.
 
-Discovery rules (``moveit_configs_builder.py``, reference §3):
+Discovery rules (``moveit_configs_builder.py``, reference §3). Before each default: the
+``--urdf``/``--srdf``/``--controllers`` override, then the ``file_path`` a
+``MoveItConfigsBuilder(...)`` chain in ``launch/*.py`` passes (:mod:`.launchfiles`, read with
+``ast``, never run); :attr:`PackageLayout.sources` records which decided.
 
 * robot name: ``MoveItConfigsBuilder("<name>")`` in ``launch/*.launch.py``, else the SRDF's
   robot name, else the package name without ``_moveit_config``;
 * URDF: ``config/<robot>.urdf.xacro``, else ``.setup_assistant`` ``urdf`` (``package`` +
   ``relative_path``, resolved through the package map), else ``config/<robot>.urdf``;
-  ``xacro_args`` from ``.setup_assistant`` (split on spaces, then ``:=``) always apply;
-* SRDF: ``.setup_assistant`` ``srdf.relative_path``, else ``config/<robot>.srdf``;
+  a launch file's ``mappings=`` replace, else ``xacro_args`` from ``.setup_assistant`` (split on
+  spaces, then ``:=``) apply;
+* SRDF: ``.setup_assistant`` ``srdf.relative_path``, else ``config/<robot>.srdf``; read through
+  xacro (:mod:`.srdf_source`);
 * ``config/kinematics.yaml``, ``config/joint_limits.yaml``, ``config/pilz_cartesian_limits.yaml``;
 * controllers: the only ``config/*_controllers.yaml``, or with several ``moveit``, then
   ``moveit2``, then ``<robot>``; otherwise MoveIt raises;
 * planning pipelines: ``config/*_planning.yaml`` (``ompl_planning.yaml`` for OMPL).
+
+The start state of joints a request does not set is in :mod:`.start_state`.
 """
 
 from __future__ import annotations
@@ -628,178 +635,23 @@ def _role_of(layout: PackageLayout, path: str | None) -> str | None:
     return None
 
 
-# ---------------------------------------------------------------------------------------------
-# the SRDF as MoveIt gets it, and the state of joints a request does not set
+# The SRDF loading and the start state live in their own modules; re-exported here, where the
+# rest of the package reading is (generate's regeneration calls regeneration_srdf/load_srdf).
+from setup_assist.runtime.srdf_source import load_layout_srdf, load_srdf, regeneration_srdf, srdf_text  # noqa: E402
+from setup_assist.runtime.start_state import InitialState, initial_state, ros2_control_initial_values  # noqa: E402
 
-
-def srdf_text(
-    path: str | Path,
-    *,
-    xacro_args: Mapping[str, str] | None = None,
-    package_paths: tuple[str, ...] = (),
-    environ: Mapping[str, str] | None = None,
-) -> tuple[str, bool]:
-    """The SRDF text MoveIt loads from ``path``, and whether xacro expanded it.
-
-    moveit_configs_utils loads every SRDF with ``load_xacro(path, mappings)``; a file without
-    xacro content comes out unchanged, so it is read as it is (its line numbers stay right).
-    ``.srdf.xacro`` files (and files using the xacro namespace or ``$(...)``/``${...}``) are
-    expanded with ``$(find pkg)`` resolved through the package map (the file's own workspace,
-    ``package_paths`` and the environment).
-
-    Raises:
-        SrdfError: unreadable, not UTF-8, malformed XML, or a xacro error (with the file).
-    """
-    from setup_assist.errors import ModelLoadError, SrdfError
-    from setup_assist.model.load import LoadOptions, build_package_map
-    from setup_assist.model.xacro_expand import expand_xacro, needs_xacro
-    from setup_assist.model.xmlsafe import parse_xml
-
-    p = Path(path)
-    try:
-        data = p.read_bytes()
-    except OSError as e:
-        raise SrdfError(f"cannot read the SRDF: {e.strerror or e}", path=p) from e
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as e:
-        raise SrdfError(f"the SRDF is not UTF-8 text ({e.reason} at byte {e.start})", path=p) from e
-    try:
-        tree = parse_xml(data, str(p), what="SRDF")
-    except ModelLoadError as e:
-        raise SrdfError(e.message, path=e.path, line=e.line) from e
-    if not needs_xacro(p, tree) and not xacro_args:
-        return text, False
-    opts = LoadOptions(xacro_args=dict(xacro_args or {}), package_paths=package_paths, environ=environ)
-    try:
-        return expand_xacro(p, opts.xacro_args, build_package_map(p, opts)), True
-    except ModelLoadError as e:  # XacroError, PackageNotFoundError
-        raise SrdfError(f"the SRDF's xacro does not expand: {e.message}", path=e.path or p, line=e.line) from e
-
-
-def load_srdf(
-    path: str | Path,
-    *,
-    xacro_args: Mapping[str, str] | None = None,
-    package_paths: tuple[str, ...] = (),
-    environ: Mapping[str, str] | None = None,
-    lenient: bool = True,
-):
-    """Parse the SRDF at ``path`` as MoveIt loads it: xacro-expanded, and lenient as srdfdom.
-
-    Elements srdfdom skips are in ``Srdf.skipped``; expanded text has no line numbers (its lines
-    are not the file's). ``lenient=False`` raises on them instead (``generate`` merging an old
-    SRDF must not drop what the user wrote).
-
-    Raises:
-        SrdfError: what srdfdom refuses too (see :func:`srdf_text`, :func:`setup_assist.srdf.parse_srdf`).
-    """
-    from setup_assist.srdf import parse_srdf
-
-    text, expanded = srdf_text(path, xacro_args=xacro_args, package_paths=package_paths, environ=environ)
-    return parse_srdf(path, text=text, lenient=lenient, keep_lines=not expanded)
-
-
-def regeneration_srdf(root: str | Path, default_rel: str) -> Path:
-    """The old SRDF ``generate`` merges when it regenerates over an existing package.
-
-    ``root/default_rel`` (the file generate writes) when it exists; otherwise the SRDF MoveIt
-    loads from the package (a launch file's, or ``.setup_assistant``'s, e.g. a ``.srdf.xacro``),
-    so its groups, poses and User entries are kept; otherwise ``root/default_rel``.
-    """
-    root = Path(root)
-    first = root / default_rel
-    if first.is_file() or not root.is_dir():
-        return first
-    try:
-        layout = discover_package(root)
-    except SetupAssistError:
-        return first
-    return layout.srdf_path if layout.srdf_path is not None and layout.srdf_path.is_file() else first
-
-
-def load_layout_srdf(layout: PackageLayout):
-    """:func:`load_srdf` for the SRDF discovery found (with its launch mappings and package paths).
-
-    Raises:
-        ConfigPackageError: the package has no SRDF.
-        SrdfError: it cannot be read as srdfdom would.
-    """
-    if layout.srdf_path is None:
-        raise ConfigPackageError("the package has no SRDF", path=layout.root)
-    return load_srdf(layout.srdf_path, xacro_args=layout.srdf_xacro_args, package_paths=layout.package_paths)
-
-
-@dataclass(frozen=True)
-class InitialState:
-    """Where joints start when a request does not set them.
-
-    Attributes:
-        values: ``{joint: value}`` found (may cover only some joints).
-        source: What they came from, for reports: ``ros2_control initial_value in <urdf>``,
-            ``config/initial_positions.yaml`` or ``MoveIt's default state``.
-        path: The file, if any.
-    """
-
-    values: dict[str, float]
-    source: str
-    path: str | None = None
-
-
-def initial_state(layout: PackageLayout, model) -> InitialState:
-    """The start state MoveIt's demo (ros2_control's fake hardware) has.
-
-    ``mock_components`` starts each joint at the ``initial_value`` of its position state
-    interface in the URDF's ``<ros2_control>`` block (which MSA's xacro fills from
-    ``config/initial_positions.yaml``, with prefixes for multi-arm robots). Without one,
-    ``config/initial_positions.yaml`` is read directly; without that, MoveIt's default state
-    (0, or the middle of bounds that exclude 0).
-    """
-    values = ros2_control_initial_values(getattr(model, "urdf_xml", "") or "")
-    names = set(model.active_joint_names)
-    values = {j: v for j, v in values.items() if j in names}
-    if values:
-        return InitialState(values, f"ros2_control initial_value in {_rel(layout.root, Path(model.source_path))}", model.source_path)
-    ip = layout.root / "config" / "initial_positions.yaml"
-    if ip.is_file():
-        try:
-            doc = read_yaml(ip)
-        except SetupAssistError:
-            doc = None
-        vals = doc.get("initial_positions") if doc is not None else None
-        if isinstance(vals, dict):
-            got = {
-                j: float(v)
-                for j, v in vals.items()
-                if j in names and isinstance(v, (int, float)) and not isinstance(v, bool)
-            }
-            if got:
-                return InitialState(got, "config/initial_positions.yaml", str(ip))
-    return InitialState({}, "MoveIt's default state (0, or mid-bounds where 0 is outside)")
-
-
-def ros2_control_initial_values(urdf_xml: str) -> dict[str, float]:
-    """``{joint: initial_value}`` of the position state interfaces in ``<ros2_control>`` blocks."""
-    if "ros2_control" not in urdf_xml:
-        return {}
-    from setup_assist.errors import ModelLoadError
-    from setup_assist.model.xmlsafe import parse_xml
-
-    try:
-        root = parse_xml(urdf_xml.encode("utf-8"), "<urdf>").getroot()
-    except ModelLoadError:
-        return {}
-    out: dict[str, float] = {}
-    for rc in root.iter("ros2_control"):
-        for j in rc.iter("joint"):
-            name = j.get("name")
-            for si in j.findall("state_interface"):
-                if si.get("name") != "position":
-                    continue
-                for prm in si.findall("param"):
-                    if prm.get("name") == "initial_value" and name:
-                        try:
-                            out[name] = float((prm.text or "").strip())
-                        except ValueError:
-                            continue
-    return out
+__all__ = [
+    "InitialState",
+    "PackageLayout",
+    "PackageOptions",
+    "discover_package",
+    "initial_state",
+    "load_layout_srdf",
+    "load_srdf",
+    "regeneration_srdf",
+    "require_files",
+    "ros2_control_initial_values",
+    "sibling_package_paths",
+    "split_xacro_args",
+    "srdf_text",
+]
