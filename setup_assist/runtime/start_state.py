@@ -6,7 +6,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from setup_assist.errors import SetupAssistError
-from setup_assist.runtime.package import PackageLayout, _rel
+from setup_assist.runtime.discovery import rel as _rel
+from setup_assist.runtime.package import PackageLayout
 from setup_assist.runtime.yamlsrc import read_yaml
 
 
