@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from setup_assist.errors import Diagnostic, SetupAssistError, UsageError
-from setup_assist.runtime.launchfiles import BuilderCall, read_launch_dir
+from setup_assist.runtime.launchfiles import PACKAGE_PREFIX, BuilderCall, read_launch_dir
 from setup_assist.runtime.yamlsrc import YamlDoc, read_yaml
 
 _PKG_NAME_RE = re.compile(r"<name>\s*([^<\s]+)\s*</name>")
@@ -195,7 +195,24 @@ class Scan:
         if hit is None:
             return None
         c, relpath, line = hit
-        p = inside(self.root, relpath)
+        if relpath.startswith(PACKAGE_PREFIX):  # get_package_share_directory("pkg") + ...
+            name, _, sub = relpath[len(PACKAGE_PREFIX) :].partition("/")
+            base = self.root if name == self.package_name else _find_package(name, self)
+            base = base.resolve() if base is not None else None
+            if base is None:
+                self.add(
+                    "error",
+                    "urdf-package-not-found" if role == "urdf" else code_missing,
+                    f"package '{name}' (get_package_share_directory in {rel(self.root, c.file)}) is not found; "
+                    f"pass --package-path {name}=DIR or --package-path ROOT_DIR",
+                    c.file,
+                    line,
+                )
+                return None
+            p = inside(base, sub) if sub else None
+            relpath = f"{name}/{sub}"
+        else:
+            p = inside(self.root, relpath)
         if p is None:
             self.add("error", code_missing, f"{relpath} (from {rel(self.root, c.file)}) is outside the package; not read", c.file, line)
             return None

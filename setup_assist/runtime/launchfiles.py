@@ -9,8 +9,10 @@ imported or executed. What a chain such as::
         .trajectory_execution(file_path="config/gripper_moveit_controllers.yaml")
         .planning_pipelines(pipelines=["ompl"])
 
-passes is recorded when it is a literal (strings, ``os.path.join`` / ``+`` of strings, dicts of
-strings, lists of strings). Anything else (``LaunchConfiguration(...)``, variables) cannot be
+passes is recorded when it is a literal (strings, ``os.path.join`` / ``+`` / ``Path(...) /`` of
+strings, dicts of strings, lists of strings); ``get_package_share_directory("pkg")`` reads as
+``package://pkg``, which the caller resolves through its package map (``--package-path``, the
+config package's siblings), never through ament. Anything else (``LaunchConfiguration(...)``, variables) cannot be
 known without running the launch; it is listed in :attr:`BuilderCall.unresolved` and the
 caller falls back to what MoveIt does when the value is absent (for a xacro mapping: the
 ``xacro:arg`` default).
@@ -41,6 +43,8 @@ FILE_METHODS = {
     "moveit_cpp": "moveit_cpp",
 }
 _UNKNOWN = object()
+#: ``get_package_share_directory("pkg")`` reads as ``package://pkg`` (resolved by the caller's package map).
+PACKAGE_PREFIX = "package://"
 
 
 @dataclass(frozen=True)
@@ -90,6 +94,16 @@ def _literal(node: ast.AST):
         a, b = _literal(node.left), _literal(node.right)
         if isinstance(a, str) and isinstance(b, str):
             return a + b
+        return _UNKNOWN
+    if isinstance(node, ast.Call) and _dotted(node.func).split(".")[-1] == "get_package_share_directory" and len(node.args) == 1:
+        name = _literal(node.args[0])  # resolved later through the package map, never by ament
+        return f"{PACKAGE_PREFIX}{name}" if isinstance(name, str) and name and "/" not in name else _UNKNOWN
+    if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Div):  # Path(...) / "config" / "x.yaml"
+        a, b = _literal(node.left), _literal(node.right)
+        if isinstance(a, str) and isinstance(b, str):
+            import posixpath
+
+            return posixpath.join(a, b)
         return _UNKNOWN
     if isinstance(node, ast.Call) and _dotted(node.func) in ("os.path.join", "join", "str") and not node.keywords:
         parts = [_literal(a) for a in node.args]

@@ -380,3 +380,27 @@ def test_every_check_has_its_consequence_documented():
     doc = (Path(__file__).resolve().parents[2] / "docs" / "validate-ci.md").read_text()
     for cid, why in CONSEQUENCE.items():
         assert f"| `{cid}` | {CHECKS[cid].severity} |" in doc and why in doc, cid
+
+
+def test_launch_path_in_another_package(tiny, tmp_path):
+    """file_path=os.path.join(get_package_share_directory("pkg"), ...) resolves through the package map."""
+    desc, cfg = tiny
+    (cfg / "launch").mkdir()
+    (cfg / "launch" / "demo.launch.py").write_text(
+        "import os\nfrom ament_index_python.packages import get_package_share_directory\n"
+        'MoveItConfigsBuilder("tiny", package_name="tiny_moveit_config").robot_description(\n'
+        '    file_path=os.path.join(get_package_share_directory("tiny_description"), "urdf", "tiny.urdf.xacro"),\n'
+        '    mappings={"length": "0.3"},\n'
+        ').robot_description_semantic(file_path=Path(get_package_share_directory("tiny_moveit_config")) / "config" / "tiny.srdf")\n'
+    )
+    (cfg / ".setup_assistant").unlink()
+    lay = discover_package(cfg, NO_ENV)
+    assert lay.urdf_path == desc.resolve() / "urdf" / "tiny.urdf.xacro", lay.diagnostics
+    assert lay.srdf_path == cfg / "config" / "tiny.srdf"
+    assert lay.sources["urdf"] == "launch/demo.launch.py:3" and lay.xacro_args == {"length": "0.3"}
+    (cfg / "launch" / "demo.launch.py").write_text(
+        'MoveItConfigsBuilder("tiny").robot_description(file_path=get_package_share_directory("nowhere_description") + "/urdf/x.urdf")\n'
+    )
+    lay = discover_package(cfg, NO_ENV)
+    bad = [d for d in lay.diagnostics if d.code == "urdf-package-not-found"]
+    assert bad and "nowhere_description" in bad[0].message and bad[0].line == 1
