@@ -78,6 +78,13 @@ def check_files(ctx: Context) -> None:
                 doc = read_yaml(p)
             except SetupAssistError:
                 continue
+            for keys, line in doc.duplicates:  # files MoveIt or the demo launch may read (initial positions, sensors, ...)
+                ctx.add(
+                    "yaml-duplicate-key",
+                    f"key '{'.'.join(str(k) for k in keys)}' appears twice; the last value wins",
+                    doc.path,
+                    line,
+                )
         for keys, line in doc.lines.items():
             if keys and isinstance(keys[-1], str) and "jump_threshold" in keys[-1]:
                 v = doc.get(*keys)

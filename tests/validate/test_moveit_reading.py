@@ -404,3 +404,11 @@ def test_launch_path_in_another_package(tiny, tmp_path):
     lay = discover_package(cfg, NO_ENV)
     bad = [d for d in lay.diagnostics if d.code == "urdf-package-not-found"]
     assert bad and "nowhere_description" in bad[0].message and bad[0].line == 1
+
+
+def test_duplicate_keys_in_other_config_yaml(tiny):
+    desc, cfg = tiny
+    (cfg / "config" / "initial_positions.yaml").write_text("initial_positions:\n  j1: 0.1\n  j1: 0.2\n")
+    r = _validate(cfg)
+    dups = [(Path(f.path).name, f.line) for f in r.findings if f.code == "yaml-duplicate-key"]
+    assert dups == [("initial_positions.yaml", 3)]
