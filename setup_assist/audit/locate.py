@@ -60,6 +60,20 @@ def find_srdf(srdf_or_package: str | Path, robot_name: str, *, package_paths: tu
     )
 
 
+def srdf_mappings(package_dir: str | Path, *, package_paths: tuple[str, ...] = ()) -> dict[str, str]:
+    """The xacro mappings a package's launch file passes to ``robot_description_semantic`` ({} if none)."""
+    from setup_assist.errors import SetupAssistError
+    from setup_assist.runtime.package import PackageOptions, discover_package
+
+    p = Path(package_dir)
+    if not p.is_dir():
+        return {}
+    try:
+        return dict(discover_package(p, PackageOptions(package_paths=package_paths)).srdf_xacro_args)
+    except SetupAssistError:
+        return {}
+
+
 def read_srdf_text(path: Path, *, package_paths: tuple[str, ...] = (), xacro_args=None) -> str:
     """The SRDF's text as MoveIt loads it (a ``.srdf.xacro`` is expanded, as moveit_configs_utils does).
 

@@ -108,7 +108,7 @@ def run(args: argparse.Namespace) -> int:
         format_table,
         report_to_dict,
     )
-    from setup_assist.audit.locate import AuditInputError, read_srdf_text
+    from setup_assist.audit.locate import AuditInputError, read_srdf_text, srdf_mappings
     from setup_assist.errors import SetupAssistError, SrdfError, UsageError
     from setup_assist.fileio import write_text_atomic
     from setup_assist.progress import progress_bar
@@ -130,7 +130,8 @@ def run(args: argparse.Namespace) -> int:
     path = Path(args.srdf_file) if args.srdf_file else find_srdf(args.srdf, model.name, package_paths=pkg_paths)
     if args.srdf_file and not path.is_file():
         raise UsageError(f"--srdf {args.srdf_file}: no such file")
-    text = read_srdf_text(path, package_paths=pkg_paths)
+    maps = srdf_mappings(args.srdf, package_paths=pkg_paths) if Path(args.srdf).is_dir() else {}
+    text = read_srdf_text(path, package_paths=pkg_paths, xacro_args=maps or None)
     try:
         srdf = parse_srdf(path, text=text, lenient=True)  # as srdfdom: skip what it skips, audit the rest
     except SrdfError as e:
