@@ -125,6 +125,20 @@ CONSEQUENCE: dict[str, str] = {
     "ros2-controllers-schema": "the controller manager cannot load the controllers: executions fail",
     "ros2-joint-state-broadcaster": "no /joint_states from ros2_control: MoveIt has no current state (likely)",
     "initial-positions": "ros2_control starts out of bounds or ignores the value (likely)",
+    # planning pipelines' adapters
+    "adapter-unknown": "pluginlib cannot load the adapter: the pipeline does not load, its requests fail",
+    "adapter-unsupported": "MoveIt runs it; the bundled runtime does not, so its plans may differ from MoveIt's",
+    "adapter-schema": "ROS parameters of the wrong type: the pipeline fails at launch",
+    # execution through the controllers
+    "execution-joint-unowned": "executing the group's trajectories fails",
+    "execution-joint-owned-twice": "ros2_control cannot activate both controllers: executions fail",
+    "execution-action-ns": "MoveIt waits for an action server that does not exist: executions fail",
+    "execution-controller-type": "the goal type does not match the controller's action: executions fail",
+    "execution-interface-missing": "the controller does not activate: executions fail",
+    "execution-partial-goal": "the controller rejects goals for part of its joints unless allow_partial_joints_goal (only that group's)",
+    "execution-duration-scaling": "MoveIt's duration monitoring aborts executions",
+    "execution-simulation": "executing a default plan fails against the simulated controllers",
+    "pilz-lin-refused": "only requests that pick Pilz LIN fail",
     # dynamic
     "dynamic-named-pose-plan": "planning between those two poses fails; only requests for them",
     "dynamic-random-plan": "queries with a known free path fail (error when all do)",

@@ -90,6 +90,8 @@ def test_panda_as_copied(panda_report, realpkgs):
         # upstream launch file (gripper_moveit_controllers.yaml) this goes: see the next test.
         ("error", "group-not-controlled", "hand"),
         ("error", "group-not-controlled", "panda_arm_hand"),
+        ("error", "execution-joint-unowned", "hand"),  # the same gap, seen by the execution checks
+        ("error", "execution-joint-unowned", "panda_arm_hand"),
         # TrajOpt is not an OMPL planner; no group uses it by default: fails only if a user picks it
         ("warning", "ompl-planner-unknown", "TrajOptDefault"),
         # true: at joint6 = 0 link5 and link7 overlap (confirmed with yourdfpy + python-fcl below)
