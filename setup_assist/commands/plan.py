@@ -202,7 +202,7 @@ def run(args: argparse.Namespace) -> int:
     )
     res = run_request(pm, req, validity, options)
     out = res.to_dict()
-    start_src = "--start" if args.start else ("--start-joints over " if args.start_joints else "") + pm.initial.source
+    start_src = "--start" if args.start else ("--start-joints over " if args.start_joints else "") + getattr(pm.initial, "source", "MoveIt's default state")
     if isinstance(out, dict):
         out["start_state_source"] = start_src
     exe_ok = True
