@@ -66,7 +66,7 @@ def check_execution_dynamic(ctx) -> None:
             continue
         try:
             a = pm.named_state(gname, poses[0])
-            b = pm.named_state(gname, poses[1]) if len(poses) > 1 else pm.model.default_configuration()
+            b = pm.named_state(gname, poses[1]) if len(poses) > 1 else pm.start_state()
             to = poses[1] if len(poses) > 1 else "default"
             if np.max(np.abs(b[g.indices] - a[g.indices])) < 1e-3:
                 # one pose only: a motion of a quarter of each joint's range (collisions do not
