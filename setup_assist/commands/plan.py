@@ -15,6 +15,11 @@ EXAMPLES = """\
   setup-assist plan panda_moveit_config --group arm --start ready --goal-pose 0.4,0.2,0.5,1,0,0,0 --scene table.scene
   setup-assist plan panda_moveit_config --group arm --start ready --goal-pose 0.3,0,0.5,1,0,0,0 --cartesian --eef-step 0.005
   setup-assist plan PKG --group arm --start ready --goal extended --package-path example-robot-data=/path/to/share/example-robot-data
+  setup-assist plan panda_moveit_config --group arm --start ready --goal extended --pipeline pilz --planner PTP --execute
+  setup-assist plan panda_moveit_config --group arm --start ready --goal-pose 0.3,0.2,0.5,1,0,0,0 --pipeline pilz --planner LIN
+  setup-assist plan panda_moveit_config --group arm --start ready --goal-pose 0.3,0.2,0.5,1,0,0,0 --pipeline pilz --planner CIRC --via-pose 0.35,0.1,0.55
+  setup-assist plan panda_moveit_config --group arm --start ready --goal extended --time-parameterization toppra
+  setup-assist plan dual_arm_panda_moveit_config --group left_panda_arm --goal ready --urdf config/panda.urdf.xacro --srdf config/panda.srdf
 """
 
 
@@ -24,9 +29,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--group", "-g", required=True, help="planning group (SRDF)")
     s = parser.add_mutually_exclusive_group()
     s.add_argument(
-        "--start", metavar="POSE", help="start at this named pose (SRDF group_state); default: MoveIt's default state"
+        "--start",
+        metavar="POSE",
+        help="start at this named pose (SRDF group_state); default: the package's initial positions "
+        "(ros2_control initial_value / initial_positions.yaml), else MoveIt's default state",
     )
-    s.add_argument("--start-joints", metavar="J=V,...", help="start joint values (others: default state)")
+    s.add_argument("--start-joints", metavar="J=V,...", help="start joint values (others: the default start state)")
     gl = parser.add_mutually_exclusive_group(required=True)
     gl.add_argument("--goal", metavar="POSE", help="goal named pose")
     gl.add_argument("--goal-joints", metavar="J=V,...", help="goal joint values (others: as in the start)")
@@ -47,6 +55,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--acceleration-scaling", type=float, metavar="F", help="override default_acceleration_scaling_factor"
     )
     p.add_argument("--no-time-parameterization", action="store_true", help="return the geometric path only")
+    p.add_argument(
+        "--pipeline",
+        choices=("ompl", "pilz"),
+        default="ompl",
+        help="planning pipeline: ompl (sampling-based) or pilz (PTP/LIN/CIRC via --planner); default ompl",
+    )
+    p.add_argument(
+        "--time-parameterization",
+        choices=("totg", "toppra"),
+        help="time-optimal step of the adapter chain: totg (MoveIt's, default) or toppra",
+    )
+    cv = p.add_mutually_exclusive_group()
+    cv.add_argument("--via-pose", metavar="x,y,z[,qx,qy,qz,qw]", help="Pilz CIRC: a point the arc passes through")
+    cv.add_argument("--center-pose", metavar="x,y,z[,qx,qy,qz,qw]", help="Pilz CIRC: the center of the arc")
+    p.add_argument(
+        "--execute",
+        action="store_true",
+        help="send the trajectory to simulated controllers built from moveit_controllers.yaml and ros2_controllers.yaml",
+    )
     c = parser.add_argument_group("cartesian")
     c.add_argument("--cartesian", action="store_true", help="move the tip in a straight line to --goal-pose")
     c.add_argument("--eef-step", type=float, default=0.01, metavar="M", help="Cartesian step [m] (default 0.01)")
@@ -85,14 +112,32 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="NAME=DIR|DIR",
         help="where a ROS package lives, or a directory to scan (repeatable); the config package's siblings are found automatically",
     )
+    add_file_override_arguments(m)
+
+
+def add_file_override_arguments(group) -> None:
+    """``--urdf``, ``--srdf``, ``--controllers``: files to use instead of what discovery finds (validate, plan)."""
+    group.add_argument(
+        "--urdf", metavar="FILE", help="robot description to use instead of the one MoveIt's rules find (URDF or xacro)"
+    )
+    group.add_argument("--srdf", metavar="FILE", help="SRDF (or .srdf.xacro) to use instead of the package's")
+    group.add_argument(
+        "--controllers", metavar="FILE", help="moveit_controllers.yaml to use instead of the package's"
+    )
 
 
 def package_options_from_args(args: argparse.Namespace):
-    """:class:`~setup_assist.runtime.package.PackageOptions` from ``--package-path``/``--xacro-arg``."""
+    """:class:`~setup_assist.runtime.package.PackageOptions` from ``--package-path``/``--xacro-arg``/overrides."""
     from setup_assist.model import parse_xacro_args
     from setup_assist.runtime.package import PackageOptions
 
-    return PackageOptions(package_paths=tuple(args.package_path), xacro_args=parse_xacro_args(args.xacro_arg))
+    return PackageOptions(
+        package_paths=tuple(args.package_path),
+        xacro_args=parse_xacro_args(args.xacro_arg),
+        urdf=getattr(args, "urdf", None),
+        srdf=getattr(args, "srdf", None),
+        controllers=getattr(args, "controllers", None),
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -108,6 +153,7 @@ def run(args: argparse.Namespace) -> int:
         load_planning_model,
         run_request,
     )
+    from setup_assist.runtime.adapters import read_adapter_chain
     from setup_assist.runtime.request import parse_joint_values, parse_pose
     from setup_assist.runtime.scene import load_scene, resolve_frames
 
@@ -115,15 +161,19 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"--padding must be >= 0, got {args.padding}")
     if args.cartesian and not args.goal_pose:
         raise UsageError("--cartesian needs --goal-pose")
+    aux, aux_kind = _aux_point(args, UsageError)
     start = parse_joint_values(args.start_joints, "--start-joints") if args.start_joints else args.start
     goal = parse_joint_values(args.goal_joints, "--goal-joints") if args.goal_joints else args.goal
     goal_pose = parse_pose(args.goal_pose) if args.goal_pose else None
     pm = load_planning_model(args.package, package_options_from_args(args))
+    for what, line, why in getattr(pm.srdf, "skipped", ()):  # srdfdom skips these too; plan with the rest
+        loc = f"{pm.srdf.path}:{line}" if line else str(pm.srdf.path)
+        sys.stderr.write(f"{loc}: warning: {what} is skipped: {why}\n")
     world = []
     if args.scene:
         from setup_assist.runtime.request import state_from
 
-        q0 = state_from(pm, args.group, start, pm.model.default_configuration())
+        q0 = state_from(pm, args.group, start, pm.start_state())
         frames = tuple({v.parent_frame for v in pm.srdf.virtual_joints} | {pm.model.root_link, "world"})
         world = resolve_frames(load_scene(args.scene), pm.model, q0, frames)
     validity = StateValidity(pm, world, ValidityOptions(geometry=args.geometry, padding=args.padding))
@@ -134,6 +184,9 @@ def run(args: argparse.Namespace) -> int:
         velocity_scaling=args.velocity_scaling,
         acceleration_scaling=args.acceleration_scaling,
         parameterize=not args.no_time_parameterization,
+        time_parameterization=args.time_parameterization,
+        adapters=read_adapter_chain(pm.layout, "ompl" if args.pipeline == "ompl" else "pilz_industrial_motion_planner"),
+        pipeline=args.pipeline,
     )
     req = PlanRequest(
         group=args.group,
@@ -144,28 +197,48 @@ def run(args: argparse.Namespace) -> int:
         cartesian=args.cartesian,
         eef_step=args.eef_step,
         jump_threshold=args.jump_threshold,
+        aux_point=aux,
+        aux_kind=aux_kind,
     )
     res = run_request(pm, req, validity, options)
     out = res.to_dict()
+    start_src = "--start" if args.start else ("--start-joints over " if args.start_joints else "") + getattr(pm.initial, "source", "MoveIt's default state")
+    if isinstance(out, dict):
+        out["start_state_source"] = start_src
+    exe_ok = True
+    if args.execute:
+        exe_ok, exe = _execute(pm, args.group, res)
+        out["execution"] = exe
     if args.json:
         emit_json(out, args.json)
     if hasattr(res, "fraction"):
-        ok = res.fraction > 0
         if not args.quiet and args.json != "-":
             n = len(res.path)
             dur = f", {res.trajectory.duration:.3f} s" if res.trajectory is not None else ""
             sys.stdout.write(f"cartesian path: {res.fraction * 100:.1f}% achieved, {n} waypoints{dur}")
             sys.stdout.write(f" ({res.message})\n" if res.message else "\n")
-        return 0 if res.fraction >= 1.0 - 1e-9 else 1
-    ok = res.success
+            if args.execute and "execution" in out:
+                _print_execution(out["execution"])
+        return 0 if res.fraction >= 1.0 - 1e-9 and exe_ok else 1
+    ok = res.success and exe_ok
     if not args.quiet and args.json != "-":
-        if ok:
+        if res.success:
             t = res.trajectory
             dur = f", duration {t.duration:.3f} s, {len(t.time_from_start)} points" if t is not None else ""
+            kind = f"geometric::{res.planner_type}" if res.pipeline == "ompl" else res.planner_type
+            check = f"; dense re-check of {res.dense_states} states passed" if res.pipeline == "ompl" else ""
             sys.stdout.write(
-                f"planned {res.group} with {res.planner} (geometric::{res.planner_type}) in {res.planning_time_s * 1000:.1f} ms: "
-                f"{len(res.path)} waypoints{dur}; dense re-check of {res.dense_states} states passed\n"
+                f"planned {res.group} with {res.planner} ({kind}) in {res.planning_time_s * 1000:.1f} ms: "
+                f"{len(res.path)} waypoints{dur}{check}\n"
+                f"  start state: {start_src}\n"
             )
+            steps = res.facts.get("time_parameterization")
+            if steps is not None or res.adapters:
+                sys.stdout.write(
+                    f"  adapters: {', '.join(res.adapters) or '(none)'}; timing: {', '.join(steps) if steps else 'untimed' if res.pipeline == 'ompl' else 'pilz'}\n"
+                )
+            for n in res.facts.get("notes", []):
+                sys.stdout.write(f"  note: {n}\n")
             if t is not None:
                 v = np.max(np.abs(t.velocities), axis=0)
                 sys.stdout.write(
@@ -173,4 +246,62 @@ def run(args: argparse.Namespace) -> int:
                 )
         else:
             sys.stdout.write(f"planning failed ({res.status}): {res.message}\n")
+        if args.execute and "execution" in out:
+            _print_execution(out["execution"])
     return 0 if ok else 1
+
+
+def _aux_point(args: argparse.Namespace, UsageError):  # noqa: N803 - the error class
+    """CIRC's interim/center point from ``--via-pose`` / ``--center-pose`` (position only)."""
+    import numpy as np
+
+    text, kind = (args.via_pose, "interim") if args.via_pose else (args.center_pose, "center")
+    if text is None:
+        if args.pipeline == "pilz" and (args.planner or "").upper() == "CIRC":
+            raise UsageError("--planner CIRC needs --via-pose or --center-pose")
+        return None, "interim"
+    if args.pipeline != "pilz":
+        raise UsageError("--via-pose / --center-pose are for --pipeline pilz --planner CIRC")
+    try:
+        vals = [float(x) for x in text.replace(" ", ",").split(",") if x]
+    except ValueError:
+        vals = []
+    if len(vals) not in (3, 7):
+        flag = "--via-pose" if kind == "interim" else "--center-pose"
+        raise UsageError(f"{flag} {text!r}: expected x,y,z or x,y,z,qx,qy,qz,qw")
+    return np.array(vals[:3]), kind
+
+
+def _execute(pm, group: str, res) -> tuple[bool, dict]:
+    """Controller checks for the group, then the simulated execution of the trajectory."""
+    from setup_assist.runtime.execution import check_execution, read_execution_config, simulate_execution
+
+    if pm.layout.yaml.get("controllers") is None:
+        return False, {"success": False, "status": "CONTROL_FAILED", "message": "the package has no moveit_controllers.yaml"}
+    cfg = read_execution_config(pm.layout)
+    pm.group(group)
+    errs = [d for d in check_execution(cfg, pm, (group,)) if d.severity == "error"]
+    if errs:
+        return False, {
+            "success": False,
+            "status": "CONTROL_FAILED",
+            "message": "; ".join(str(d) for d in errs),
+            "findings": [{"code": d.code, "message": d.message, "path": d.path, "line": d.line} for d in errs],
+        }
+    traj = getattr(res, "trajectory", None)
+    if traj is None:
+        return False, {"success": False, "status": "CONTROL_FAILED", "message": "no timed trajectory to execute"}
+    r = simulate_execution(cfg, traj)
+    return r.success, r.to_dict()
+
+
+def _print_execution(exe: dict) -> None:
+    if exe.get("success"):
+        err = exe.get("max_tracking_error", {})
+        worst = max(err.items(), key=lambda kv: kv[1], default=("-", 0.0))
+        sys.stdout.write(
+            f"executed on {', '.join(exe['controllers'])}: {exe['status']} at {exe['finished_at_s']:.3f} s "
+            f"(MoveIt allows {exe['allowed_s']:.3f} s); max tracking error {worst[1]:.4g} on {worst[0]}\n"
+        )
+    else:
+        sys.stdout.write(f"execution failed ({exe.get('status')}): {exe.get('message')}\n")
