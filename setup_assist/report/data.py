@@ -21,10 +21,10 @@ from setup_assist.srdf import REASONS, Srdf
 #: Reason categories of the matrix, in legend order; None means the pair stays enabled.
 CATEGORIES = ("Adjacent", "Default", "Always", "Never", "User")
 
-Severity = Literal["unsafe", "near_miss", "collided", "stale", "differs", "ok"]
+Severity = Literal["unsafe", "near_miss", "collided", "hides", "stale", "differs", "ok"]
 
 #: Severity order for "what needs attention first".
-SEVERITY_ORDER: tuple[Severity, ...] = ("unsafe", "near_miss", "collided", "stale", "differs", "ok")
+SEVERITY_ORDER: tuple[Severity, ...] = ("unsafe", "near_miss", "collided", "hides", "stale", "differs", "ok")
 
 #: Audit verdicts (``setup-assist audit``), most severe first; unknown verdicts rank after them.
 AUDIT_VERDICTS = VERDICTS
@@ -107,6 +107,8 @@ class PairRow:
                 return "unsafe"
             if v == "near_miss":
                 return "near_miss"
+            if v == "hides_collisions":  # justified, but disabling it hides collisions elsewhere
+                return "hides"
         if self.reason == "Never" and (self.collisions or 0) > 0:
             return "collided"
         if self.audit is not None and self.audit.verdict not in _OK_VERDICTS:

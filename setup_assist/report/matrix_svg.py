@@ -29,6 +29,7 @@ MARKS = {
     "unsafe": ("#d00000", "!", "unsafe (audit found a collision)"),
     "near_miss": ("#e07000", "~", "near miss (closer than the margin)"),
     "collided": ("#d00000", "\u00d7", "Never, but collided in sampling"),
+    "hides": ("#b05000", "%", "disabling it hides collisions elsewhere (see audit)"),
     "stale": ("#7a4b00", "?", "stale entry (see audit verdict)"),
     "differs": ("#333333", "\u2022", "SRDF reason differs from computed"),
 }

@@ -246,6 +246,9 @@ def _attention_text(r: PairRow) -> str:
         return f"disabled as Never, but collided in {r.collisions} of {r.samples} samples"
     if r.severity == "stale":
         return f"audit: {_verdict_text(a.verdict if a else None)}{msg}"
+    if r.severity == "hides":
+        sev = f" ({a.severity})" if a is not None and getattr(a, "severity", None) else ""
+        return f"audit: hides collisions{sev}{msg}"
     return ""
 
 
@@ -366,7 +369,7 @@ def build_context(
             "picture": pic_of.get((r.i, r.j)),
         }
         for r in sorted(data.pairs, key=lambda r: (SEVERITY_ORDER.index(r.severity), r.i, r.j))
-        if r.severity in ("unsafe", "near_miss", "collided", "stale")
+        if r.severity in ("unsafe", "near_miss", "collided", "hides", "stale")
     ]
     figs = []
     w, h = options.picture_size

@@ -70,9 +70,12 @@ def test_unsafe_entries_stand_out(panda_html, panda_case):
     assert sorted(_key(r.get("data-link1"), r.get("data-link2")) for r in unsafe_cells) == sorted(panda_case["planted"])
     for r in unsafe_cells:
         assert r.get("stroke") == "#d00000" and "audit: unsafe" in r.xpath("title")[0].text
-    assert len(doc.xpath("//svg//text[@class='mark']")) == len(unsafe_cells)
+    # entries the audit says hide collisions elsewhere (Default pairs of panda) are marked too
+    hides = doc.xpath("//svg//rect[contains(@class, 's-hides')]")
+    assert hides  # the reference Default pairs collide elsewhere
+    assert len(doc.xpath("//svg//text[@class='mark']")) == len(unsafe_cells) + len(hides)
     assert len(doc.xpath("//table[@id='pairs-table']/tbody/tr[contains(@class, 's-unsafe')]")) == 2
-    assert len(doc.xpath("//section[@id='attention']//li")) == 2
+    assert len(doc.xpath("//section[@id='attention']//li")) == 2 + len(hides)
     assert doc.xpath("//div[@id='card-unsafe']/div[@class='v']")[0].text == "2"
     assert doc.xpath("//div[@id='card-pairs']/div[@class='v']")[0].text == "55"
 
