@@ -188,6 +188,15 @@ class PlanningError(SetupAssistError):
     """A planning request failed or was refused (invalid start/goal, unknown planner)."""
 
 
+class OutputError(SetupAssistError):
+    """An output cannot be written (disk full: exit 1; a bad or unwritable path: exit 2), or
+    writing it is refused (outside the output, not a regular file: exit 1)."""
+
+    def __init__(self, message: str, *, path: str | Path | None = None, exit_code: int = 1):
+        self.exit_code = exit_code
+        super().__init__(message, path=path)
+
+
 class OverwriteRefusedError(SetupAssistError):
     """Writing would overwrite a file the user edited; pass ``--force`` to allow it."""
 

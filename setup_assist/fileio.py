@@ -1,40 +1,265 @@
-"""Atomic file writing (temp file in the same directory + ``os.replace``) and hashing."""
+"""Every file we write goes through here: atomic writes, user-named outputs, locks, hashing.
+
+* :func:`write_bytes_atomic` (temp file beside the target + ``os.replace``) for files we own,
+  confined to a directory with ``within``; only regular files are replaced.
+* :func:`write_output` for paths the user named (``-``, ``/dev/stdout``, ``/dev/null``, FIFOs
+  and symlinks behave as a shell redirection would).
+* :func:`output_lock` and :func:`clean_stale_temps` for a package directory.
+
+OS errors become :class:`~setup_assist.errors.OutputError` (exit 1 or 2, never 3). The rules
+are documented in ``docs/untrusted-input.md``.
+"""
 
 from __future__ import annotations
 
+import contextlib
+import errno
+import fcntl
 import functools
 import hashlib
 import json
 import os
+import re
+import stat
+import sys
 import tempfile
+import time
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import Any
 
+from setup_assist.errors import OutputError
+from setup_assist.names import is_within
 
-def write_bytes_atomic(path: str | Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` so readers see either the old or the new file, never half."""
+#: Our temp files: ``.NAME.XXXXXXXX.tmp`` beside ``NAME`` (8 characters from mkstemp).
+_TMP_RE = re.compile(r"^\.(?P<stem>.+)\.[a-z0-9_]{8}\.tmp$")
+#: Bytes of ``NAME`` kept in a temp file's name (so a 245-byte name still gets a temp file).
+_TMP_STEM_MAX = 200
+
+#: Where the user means a stream, not a file.
+_STREAMS = {"-": 1, "/dev/stdout": 1, "/dev/stderr": 2, "/dev/fd/1": 1, "/dev/fd/2": 2}
+
+_HINTS = {
+    errno.ENOSPC: "no space left on the device: free some space and re-run",
+    errno.EDQUOT: "disk quota exceeded: free some space and re-run",
+    errno.EROFS: "the file system is read-only: choose an output on a writable file system",
+    errno.EACCES: "permission denied: choose an output you may write",
+    errno.EPERM: "operation not permitted: choose an output you may write",
+    errno.EISDIR: "it is a directory: name a file",
+    errno.ENOTDIR: "a part of the path is a file, not a directory",
+    errno.ENAMETOOLONG: "a name in the path is too long (file names are limited to 255 bytes)",
+    errno.ENOENT: "a directory on the way does not exist",
+    errno.ELOOP: "too many levels of symbolic links",
+    errno.EEXIST: "something that is not a directory is in the way",
+}
+#: errno values that are the machine's state (exit 1), not a bad path (exit 2).
+_ENVIRONMENT = {errno.ENOSPC, errno.EDQUOT, errno.EIO, errno.EFBIG}
+
+
+def output_error(path: str | Path, e: OSError) -> OutputError:
+    """An :class:`OutputError` for an ``OSError`` raised while writing ``path``."""
+    hint = _HINTS.get(e.errno or 0, e.strerror or str(e))
+    return OutputError(f"cannot write: {hint}", path=str(path), exit_code=1 if e.errno in _ENVIRONMENT else 2)
+
+
+def write_bytes_atomic(path: str | Path, data: bytes, *, within: str | Path | None = None) -> None:
+    """Write ``data`` to ``path`` so readers see either the old or the new file, never half.
+
+    Only a regular file is ever replaced: a symlink gets its referent written (the link is
+    kept); a directory, device, FIFO or socket at ``path`` is refused. With ``within``, the
+    file (after following symlinks, also of its directories) must lie inside that directory.
+
+    Raises:
+        OutputError: the write failed (message with the reason; exit 1 for a full disk, else 2),
+            or ``path`` is not a regular file or lies outside ``within``.
+    """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        _write_atomic(path, data, within)
+    except OSError as e:
+        raise output_error(path, e) from None
+
+
+def _write_atomic(path: Path, data: bytes, within: str | Path | None) -> None:
+    if within is not None and not is_within(path, within):
+        raise OutputError(
+            f"refused: resolves to {os.path.realpath(path)}, outside {os.path.realpath(within)} (a symlink in the "
+            "output points out of it); replace the link with a directory, or write to the other place directly",
+            path=str(path),
+        )
+    target = Path(os.path.realpath(path)) if path.is_symlink() else path
+    try:
+        st = os.stat(target)
+    except FileNotFoundError:
+        st = None
+    if st is not None and not stat.S_ISREG(st.st_mode):
+        raise OutputError(
+            f"refused: {_kind(st.st_mode)} is in the way, and only regular files are written", path=str(path)
+        )
+    target.parent.mkdir(parents=True, exist_ok=True)
+    stem = target.name.encode("utf-8", "surrogateescape")[:_TMP_STEM_MAX].decode("utf-8", "ignore")
+    fd, tmp = tempfile.mkstemp(prefix=f".{stem}.", suffix=".tmp", dir=target.parent)
     try:
         # mkstemp creates 0600 files: give the new file the mode an ordinary open() would
         # (or keep the mode of the file it replaces)
-        try:
-            mode = os.stat(path).st_mode & 0o7777
-        except FileNotFoundError:
-            mode = 0o666 & ~_umask()
+        mode = st.st_mode & 0o7777 if st is not None else 0o666 & ~_umask()
         os.fchmod(fd, mode)
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
+        _write_all(fd, data)
+        os.fsync(fd)
+        os.close(fd)
+        fd = -1
+        os.replace(tmp, target)
     except BaseException:
+        if fd >= 0:
+            os.close(fd)
         try:
             os.unlink(tmp)
         except FileNotFoundError:
             pass
         raise
+
+
+def _write_all(fd: int, data: bytes) -> None:
+    view = memoryview(data)
+    while view:
+        n = os.write(fd, view)
+        view = view[n:]
+
+
+def _kind(mode: int) -> str:
+    if stat.S_ISDIR(mode):
+        return "a directory"
+    if stat.S_ISFIFO(mode):
+        return "a FIFO"
+    if stat.S_ISCHR(mode):
+        return "a character device"
+    if stat.S_ISBLK(mode):
+        return "a block device"
+    if stat.S_ISSOCK(mode):
+        return "a socket"
+    return "a special file"
+
+
+def write_output(dest: str | Path, data: str | bytes) -> None:
+    """Write a user-named output (``--json``, ``--junit``, ``--fix``, ``--report``, ``-o FILE``).
+
+    * ``-``, ``/dev/stdout``, ``/dev/stderr``: written to that stream;
+    * an existing FIFO or character device (``/dev/null``, a pipe from ``>(...)``): written into,
+      never replaced;
+    * a symlink: its referent is written (atomically when it is a regular file or absent);
+    * otherwise the file is replaced atomically. Directories and block devices are refused.
+
+    Raises:
+        OutputError: as :func:`write_bytes_atomic`.
+    """
+    raw = data.encode("utf-8") if isinstance(data, str) else data
+    name = str(dest)
+    try:
+        if name in _STREAMS:
+            stream = sys.stdout if _STREAMS[name] == 1 else sys.stderr
+            stream.flush()
+            _write_all(stream.fileno(), raw)
+            return
+        try:
+            st = os.stat(name)
+        except FileNotFoundError:
+            st = None
+        if st is not None and (stat.S_ISFIFO(st.st_mode) or stat.S_ISCHR(st.st_mode)):
+            with open(name, "wb", buffering=0) as f:  # a stream: write into it, never replace it
+                _write_all(f.fileno(), raw)
+            return
+        if st is not None and not stat.S_ISREG(st.st_mode):
+            raise OutputError(
+                f"refused: {_kind(st.st_mode)} is in the way, and only regular files are written", path=name
+            )
+        _write_atomic(Path(name), raw, None)
+    except OSError as e:
+        raise output_error(name, e) from None
+
+
+def clean_stale_temps(directory: str | Path, names: Iterable[str]) -> list[str]:
+    """Delete our temp files for ``names`` in ``directory`` (left by a killed run); return them.
+
+    Only ``.NAME.XXXXXXXX.tmp`` regular files whose ``NAME`` is one of ``names`` (or its
+    truncation) are deleted. Call it only while holding :func:`output_lock` on the directory.
+    """
+    d = Path(directory)
+    stems = {n.encode("utf-8", "surrogateescape")[:_TMP_STEM_MAX].decode("utf-8", "ignore") for n in names}
+    removed = []
+    try:
+        entries = list(os.scandir(d))
+    except OSError:
+        return removed
+    for e in entries:
+        m = _TMP_RE.match(e.name)
+        if m and m.group("stem") in stems and e.is_file(follow_symlinks=False):
+            try:
+                os.unlink(e.path)
+                removed.append(e.name)
+            except OSError:
+                pass
+    return removed
+
+
+@contextlib.contextmanager
+def output_lock(directory: str | Path, *, timeout_s: float | None = None) -> Iterator[None]:
+    """Hold an exclusive ``flock`` on ``directory`` (created if needed) while writing into it.
+
+    A second run writing into the same directory waits (one message on stderr) until the first
+    is done, at most ``timeout_s`` seconds (default ``$SETUP_ASSIST_LOCK_TIMEOUT`` or 600),
+    then gives up. The lock is on the directory itself: no lock file is left behind, and the
+    kernel releases it when the holder dies (even by SIGKILL).
+
+    Raises:
+        OutputError: the directory cannot be created/opened, or the wait timed out (exit 1).
+    """
+    d = Path(directory)
+    key = os.path.realpath(d)
+    if key in _HELD:  # re-entrant within one process (generate holds it around write_config)
+        _HELD[key] += 1
+        try:
+            yield
+        finally:
+            _HELD[key] -= 1
+        return
+    if timeout_s is None:
+        try:
+            timeout_s = float(os.environ.get("SETUP_ASSIST_LOCK_TIMEOUT", "600"))
+        except ValueError:
+            timeout_s = 600.0
+    try:
+        d.mkdir(parents=True, exist_ok=True)
+        fd = os.open(d, os.O_RDONLY | os.O_DIRECTORY)
+    except OSError as e:
+        raise output_error(d, e) from None
+    try:
+        deadline = time.monotonic() + timeout_s
+        told = False
+        while True:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                break
+            except BlockingIOError:
+                if time.monotonic() >= deadline:
+                    raise OutputError(
+                        f"another setup-assist run is still writing into this directory after {timeout_s:g} s; "
+                        "wait for it to finish (or stop it) and re-run",
+                        path=str(d),
+                    ) from None
+                if not told:
+                    sys.stderr.write(f"waiting for another setup-assist run writing into {d} ...\n")
+                    told = True
+                time.sleep(0.1)
+        _HELD[key] = 1
+        try:
+            yield
+        finally:
+            del _HELD[key]
+    finally:
+        os.close(fd)  # closing releases the lock
+
+
+_HELD: dict[str, int] = {}
 
 
 @functools.lru_cache(maxsize=1)
@@ -45,9 +270,9 @@ def _umask() -> int:
     return mask
 
 
-def write_text_atomic(path: str | Path, text: str) -> None:
-    """Write UTF-8 ``text`` atomically (newlines as given)."""
-    write_bytes_atomic(path, text.encode("utf-8"))
+def write_text_atomic(path: str | Path, text: str, *, within: str | Path | None = None) -> None:
+    """Write UTF-8 ``text`` atomically (newlines as given); see :func:`write_bytes_atomic`."""
+    write_bytes_atomic(path, text.encode("utf-8"), within=within)
 
 
 def dumps_json(obj: Any) -> str:

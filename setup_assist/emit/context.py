@@ -25,6 +25,7 @@ from setup_assist.emit.spec import OMPL_PLANNERS, ControllerSpec, Spec
 from setup_assist.emit.yamlfmt import yaml_float, yaml_scalar
 from setup_assist.errors import SpecError
 from setup_assist.model import RobotModel
+from setup_assist.names import file_component
 from setup_assist.srdf import Srdf
 
 DEFAULT_SEARCH_RESOLUTION = 0.005
@@ -131,7 +132,7 @@ class PackageInputs:
     @property
     def srdf_relpath(self) -> str:
         """``config/<robot>.srdf``."""
-        return f"config/{self.robot_name}.srdf"
+        return "config/" + file_component(self.robot_name, what="robot name", suffix=".srdf")
 
     @cached_property
     def urdf_interfaces(self) -> dict[str, tuple[tuple[str, ...], tuple[str, ...]]]:

@@ -34,8 +34,9 @@ from setup_assist.emit.semantics import Semantics, build_semantics
 from setup_assist.emit.spec import DEFAULT_ROS_DISTRO, ROS_DISTROS, Spec, empty_spec
 from setup_assist.emit.write import WriteReport, check_output_dir, read_manifest, write_config
 from setup_assist.errors import Diagnostic, SrdfError, UsageError
-from setup_assist.fileio import dumps_json, sha256_bytes
+from setup_assist.fileio import dumps_json, output_lock, sha256_bytes
 from setup_assist.model import RobotModel
+from setup_assist.names import file_component
 from setup_assist.srdf import Srdf, parse_srdf
 
 log = logging.getLogger(__name__)
@@ -258,11 +259,26 @@ def generate_package(
         PoseCollisionError: a named pose in collision.
         SrdfError: the old SRDF in the package is unreadable (without ``force``).
         UsageError: the output path is a file, or a bad option.
+        UnsafeNameError: the robot name cannot be a file name (``../x``, ``a/b``, a newline).
+        OutputError: a write failed or would leave the output directory.
     """
     t0 = time.perf_counter()
-    spec = options.spec
     root = Path(options.output_dir)
     check_output_dir(root)
+    # the robot name becomes config/<name>.srdf etc.: refused here when it is no safe file name
+    file_component(model.name, what="robot name", suffix=".ros2_control.xacro", path=model.source_path)
+    with output_lock(root):  # a concurrent run into the same directory waits for this one
+        return _generate_locked(model, options, root, t0, on_progress)
+
+
+def _generate_locked(
+    model: RobotModel,
+    options: GenerateOptions,
+    root: Path,
+    t0: float,
+    on_progress: Callable[[int, int], None] | None,
+) -> GenerateResult:
+    spec = options.spec
     diags: list[Diagnostic] = list(model.diagnostics)
     previous = read_manifest(root)
     distro = options.ros_distro or spec.ros_distro or DEFAULT_ROS_DISTRO

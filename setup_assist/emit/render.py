@@ -16,6 +16,7 @@ import jinja2
 from setup_assist.emit import context as ctx
 from setup_assist.emit.context import LAUNCH_FILES, PackageInputs
 from setup_assist.emit.yamlfmt import yaml_float, yaml_scalar
+from setup_assist.names import file_component
 from setup_assist.resources import templates_dir
 from setup_assist.srdf import write_srdf
 
@@ -52,7 +53,7 @@ def render_template(name: str, context: dict, *, directory: str | Path | None = 
 
 def package_files(inp: PackageInputs) -> list[tuple[str, str, dict]]:
     """``(relative path, template, context)`` of every templated file, in writing order."""
-    r = inp.robot_name
+    r = file_component(inp.robot_name, what="robot name", suffix=".ros2_control.xacro")
     files: list[tuple[str, str, dict]] = [
         ("config/kinematics.yaml", "config/kinematics.yaml.j2", ctx.kinematics_context(inp)),
         ("config/joint_limits.yaml", "config/joint_limits.yaml.j2", ctx.joint_limits_context(inp)),

@@ -12,20 +12,38 @@ Per file (``files`` from :func:`setup_assist.emit.render.render_config`):
 Files we wrote last time and no longer generate are removed when unedited (``removed``), kept
 otherwise (``stale``). Every write is atomic (temp file + rename); the manifest, which records
 the hash of every file, is written after all of them, so an interrupted run never looks complete.
+
+Writing holds :func:`~setup_assist.fileio.output_lock` on the package directory (a concurrent
+run waits), first deletes the temp files a killed run left beside our files, and never writes
+or deletes outside the package: every path must resolve inside it (a ``config -> /elsewhere``
+symlink is refused), manifest entries that do not are ignored, and only regular files are
+replaced or removed.
 """
 
 from __future__ import annotations
 
 import json
 import logging
+import os
+import re
+import stat
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from setup_assist.emit.render import MANIFEST_NAME
-from setup_assist.errors import UsageError
-from setup_assist.fileio import dumps_json, sha256_bytes, sha256_file, write_bytes_atomic
+from setup_assist.errors import OutputError, UsageError
+from setup_assist.fileio import (
+    clean_stale_temps,
+    dumps_json,
+    output_error,
+    output_lock,
+    sha256_bytes,
+    sha256_file,
+    write_bytes_atomic,
+)
+from setup_assist.names import inside, is_within, relative_path_problem
 
 log = logging.getLogger(__name__)
 
@@ -62,22 +80,79 @@ class WriteReport:
 
 
 def read_manifest(root: str | Path) -> dict[str, Any] | None:
-    """The manifest of a package we generated, or None (absent or unreadable)."""
+    """The manifest of a package we generated, or None (absent, unreadable or not ours).
+
+    The manifest is untrusted input: ``files`` and ``pending_new`` keep only entries that are
+    plain relative paths inside ``root`` with a SHA-256 (others are dropped with a warning), and
+    a manifest that is not a regular file inside ``root`` is ignored.
+    """
     p = Path(root) / MANIFEST_NAME
-    if not p.is_file():
-        return None
     try:
+        if not p.is_file() or not is_within(p, root):
+            return None
         data = json.loads(p.read_text(encoding="utf-8"))
-    except (OSError, ValueError) as e:
+    except (OSError, ValueError, RecursionError) as e:
         log.warning("ignoring unreadable manifest %s: %s", p, e)
         return None
-    return data if isinstance(data, dict) else None
+    if not isinstance(data, dict):
+        log.warning("ignoring manifest %s: not a JSON object", p)
+        return None
+    for key in ("files", "pending_new"):
+        data[key] = _entries(root, data.get(key), key, p)
+    for key in ("fingerprints", "srdf_generated"):
+        if key in data and not isinstance(data[key], dict):
+            log.warning("ignoring %s.%s: not a JSON object", p, key)
+            del data[key]
+    return data
+
+
+_SHA_RE = re.compile(r"^[0-9a-f]{64}$")
+
+
+def _entries(root: str | Path, raw: object, key: str, mpath: Path) -> dict[str, str]:
+    """``{relative path: sha256}`` of a manifest section, without the entries we never wrote."""
+    if raw is None:
+        return {}
+    if not isinstance(raw, dict):
+        log.warning("ignoring %s.%s: not a JSON object", mpath, key)
+        return {}
+    out: dict[str, str] = {}
+    for rel, h in raw.items():
+        why = relative_path_problem(rel)
+        if why is None and (not isinstance(h, str) or not _SHA_RE.match(h)):
+            why = "no SHA-256"
+        if why is None and not is_within(Path(root) / rel, root):
+            why = "resolves outside the package"
+        if why is None and rel == MANIFEST_NAME:
+            why = "the manifest itself"
+        if why:
+            log.warning("%s: ignoring %s entry %r (%s): it is never written or deleted", mpath, key, rel, why)
+            continue
+        out[rel] = h
+    return out
 
 
 def check_output_dir(root: Path) -> None:
-    """Refuse an output path that is a file."""
-    if root.exists() and not root.is_dir():
-        raise UsageError(f"output path {root} exists and is not a directory")
+    """Refuse an output path that is a file (or under one)."""
+    for p in (root, *root.parents):
+        if p.exists():
+            if not p.is_dir():
+                what = "exists and is not a directory" if p == root else f"lies under {p}, which is not a directory"
+                raise UsageError(f"output path {root} {what}")
+            return
+
+
+def _regular(path: Path) -> bool:
+    """Whether ``path`` is a regular file (symlinks followed); special files are refused."""
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        return False
+    except OSError as e:
+        raise output_error(path, e) from None
+    if not stat.S_ISREG(st.st_mode):
+        raise OutputError("refused: not a regular file (only regular files are read back and replaced)", path=str(path))
+    return True
 
 
 def write_config(
@@ -95,15 +170,34 @@ def write_config(
         root: Package directory (created if needed).
         files: ``{relative path: text}``.
         manifest: Manifest content; ``files`` and ``pending_new`` are filled in here.
-        previous: The manifest of the last run (None: nothing here is ours).
+        previous: The manifest of the last run, as :func:`read_manifest` returns it (None:
+            nothing here is ours).
         force: Overwrite files the user edited.
         merge_paths: Paths always replaced because their old content was merged in.
+
+    Raises:
+        OutputError: a path resolves outside ``root`` (a directory symlink pointing out), a
+            special file is in the way, or the OS refused a write.
     """
     root = Path(root)
     check_output_dir(root)
-    prev_files: Mapping[str, str] = (previous or {}).get("files", {}) or {}
-    prev_new: Mapping[str, str] = (previous or {}).get("pending_new", {}) or {}
-    merge = set(merge_paths)
+    with output_lock(root):
+        return _write_locked(root, files, manifest, previous, force, set(merge_paths))
+
+
+def _write_locked(
+    root: Path,
+    files: Mapping[str, str],
+    manifest: dict[str, Any],
+    previous: Mapping[str, Any] | None,
+    force: bool,
+    merge: set[str],
+) -> WriteReport:
+    prev_files = _entries(root, (previous or {}).get("files"), "files", root / MANIFEST_NAME)
+    prev_new = _entries(root, (previous or {}).get("pending_new"), "pending_new", root / MANIFEST_NAME)
+    for rel in files:  # before anything is written: every path is ours to write
+        inside(root, rel, what="generated file")
+    _clean_temps(root, [*files, *(r + ".new" for r in files), MANIFEST_NAME])
     actions: list[FileAction] = []
     hashes: dict[str, str] = {}
     pending: dict[str, str] = {}
@@ -112,49 +206,70 @@ def write_config(
         h = sha256_bytes(data)
         hashes[rel] = h
         path = root / rel
-        if not path.exists():
-            write_bytes_atomic(path, data)
+        if not _regular(path):
+            write_bytes_atomic(path, data, within=root)
             actions.append(FileAction(rel, "created"))
             continue
         cur = sha256_file(path)
         if cur == h:
             actions.append(FileAction(rel, "unchanged"))
         elif rel in merge:
-            write_bytes_atomic(path, data)
+            write_bytes_atomic(path, data, within=root)
             actions.append(FileAction(rel, "merged"))
         elif prev_files.get(rel) == cur:
-            write_bytes_atomic(path, data)
+            write_bytes_atomic(path, data, within=root)
             actions.append(FileAction(rel, "updated"))
         elif force:
-            write_bytes_atomic(path, data)
+            write_bytes_atomic(path, data, within=root)
             actions.append(FileAction(rel, "overwritten"))
         else:
             new_rel = rel + ".new"
             new_path = root / new_rel
-            if not new_path.exists() or sha256_file(new_path) != h:
-                write_bytes_atomic(new_path, data)
+            if not _regular(new_path) or sha256_file(new_path) != h:
+                write_bytes_atomic(new_path, data, within=root)
             pending[new_rel] = h
             actions.append(FileAction(rel, "kept", new_rel))
     for rel, h in prev_files.items():
         if rel in files:
             continue
         path = root / rel
-        if not path.exists():
+        if not path.is_file() or path.is_symlink():  # a link is never ours: we write regular files
             continue
         if sha256_file(path) == h:
-            path.unlink()
+            _unlink(path)
             actions.append(FileAction(rel, "removed"))
         else:
             actions.append(FileAction(rel, "stale"))
     for rel, h in prev_new.items():
         path = root / rel
-        if rel not in pending and path.is_file() and sha256_file(path) == h:
-            path.unlink()  # a FILE.new we wrote that is no longer needed
+        if rel not in pending and path.is_file() and not path.is_symlink() and sha256_file(path) == h:
+            _unlink(path)  # a FILE.new we wrote that is no longer needed
     manifest = dict(manifest)
     manifest["files"] = dict(sorted(hashes.items()))
     manifest["pending_new"] = dict(sorted(pending.items()))
     mpath = root / MANIFEST_NAME
     text = dumps_json(manifest).encode("utf-8")
-    if not mpath.is_file() or mpath.read_bytes() != text:
-        write_bytes_atomic(mpath, text)
+    if not _regular(mpath) or mpath.read_bytes() != text:
+        write_bytes_atomic(mpath, text, within=root)
     return WriteReport(root, tuple(actions), manifest)
+
+
+def _unlink(path: Path) -> None:
+    try:
+        path.unlink()
+    except FileNotFoundError:
+        pass
+    except OSError as e:
+        raise output_error(path, e) from None
+
+
+def _clean_temps(root: Path, rels: Iterable[str]) -> None:
+    """Delete temp files a killed run left beside the files we are about to write."""
+    by_dir: dict[Path, set[str]] = {}
+    for rel in rels:
+        p = root / rel
+        by_dir.setdefault(p.parent, set()).add(p.name)
+    for d, names in sorted(by_dir.items()):
+        if d.is_dir() and is_within(d, root):
+            for name in clean_stale_temps(d, names):
+                log.info("removed %s, left by an interrupted run", d / name)

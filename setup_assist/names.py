@@ -1,0 +1,123 @@
+"""Names from untrusted input (robot, group, package, link names) on their way to file names.
+
+Every name that becomes part of a path goes through :func:`file_component` (one path
+component, refused when unsafe) and every relative path read from a manifest through
+:func:`inside` (resolved, and refused when it leaves its directory). Nothing else in the
+project builds a path from a name.
+
+A name is refused rather than encoded because MoveIt looks files up by the name itself
+(``moveit_configs_utils`` loads ``config/<robot_name>.srdf``): an encoded file name would be a
+package MoveIt cannot load.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from pathlib import Path
+
+from setup_assist.errors import SetupAssistError
+
+#: Bytes of one path component on Linux/macOS file systems (NAME_MAX).
+NAME_MAX = 255
+#: Room kept for our temp-file decoration (``.NAME.XXXXXXXX.tmp``) and ``.new`` siblings.
+_DECORATION = 20
+
+_CONTROL_RE = re.compile(r"[\x00-\x1f\x7f\x85\u2028\u2029]")
+
+
+class UnsafeNameError(SetupAssistError):
+    """A name cannot be used as a file name (or a manifest path leaves its directory)."""
+
+
+class OutsideError(SetupAssistError):
+    """A path we were about to write or delete resolves outside the directory it belongs to."""
+
+
+def name_problem(name: str, *, suffix: str = "") -> str | None:
+    """Why ``name`` (+ ``suffix``) cannot be one path component, or None when it can."""
+    if not isinstance(name, str) or not name:
+        return "it is empty"
+    if name != name.strip():
+        return "it has leading or trailing whitespace"
+    if name in (".", ".."):
+        return f"'{name}' means a directory"
+    if "/" in name or "\\" in name:
+        return "it contains a path separator ('/' or '\\')"
+    m = _CONTROL_RE.search(name)
+    if m:
+        return f"it contains the control character U+{ord(m.group()):04X}"
+    try:
+        size = len((name + suffix).encode("utf-8"))
+    except UnicodeEncodeError:
+        return "it is not valid Unicode (lone surrogate)"
+    if size > NAME_MAX - _DECORATION:
+        return f"'{name[:40]}...' is {size} bytes as a file name; the limit is {NAME_MAX - _DECORATION}"
+    return None
+
+
+def file_component(
+    name: str,
+    *,
+    what: str,
+    suffix: str = "",
+    path: str | Path | None = None,
+    line: int | None = None,
+) -> str:
+    """``name + suffix`` as one path component, or :class:`UnsafeNameError` naming it.
+
+    Args:
+        name: The untrusted name (robot, group, package, link).
+        what: What the name is, for the message (``robot name``, ``group name``).
+        suffix: What is appended to make the file name (``.srdf``).
+        path, line: Where the name was read, when known.
+    """
+    why = name_problem(name, suffix=suffix)
+    if why:
+        raise UnsafeNameError(
+            f"{what} {name!r} cannot be used as a file name ({why}); MoveIt finds the file by this name, "
+            f"so rename it in the robot description or spec",
+            path=path,
+            line=line,
+        )
+    return name + suffix
+
+
+def relative_path_problem(rel: object) -> str | None:
+    """Why a manifest entry ``rel`` is not a plain relative path, or None."""
+    if not isinstance(rel, str) or not rel:
+        return "not a non-empty string"
+    if "\x00" in rel:
+        return "contains a NUL byte"
+    if rel.startswith("/") or (len(rel) > 1 and rel[1] == ":"):
+        return "absolute"
+    parts = rel.split("/")
+    if any(p in ("", ".", "..") for p in parts):
+        return "contains an empty, '.' or '..' component"
+    return None
+
+
+def is_within(path: str | Path, root: str | Path) -> bool:
+    """Whether ``path`` resolves (symlinks followed) to ``root`` or inside it."""
+    r = os.path.realpath(root)
+    p = os.path.realpath(path)
+    return p == r or p.startswith(r.rstrip(os.sep) + os.sep)
+
+
+def inside(root: str | Path, rel: str, *, what: str = "path") -> Path:
+    """``root / rel`` when ``rel`` is a plain relative path that resolves inside ``root``.
+
+    Raises:
+        OutsideError: ``rel`` is absolute, has ``..``, or goes through a symlink out of ``root``.
+    """
+    why = relative_path_problem(rel)
+    if why:
+        raise OutsideError(f"{what} {rel!r} is refused: {why}", path=root)
+    p = Path(root) / rel
+    if not is_within(p, root):
+        raise OutsideError(
+            f"{what} {rel!r} resolves to {os.path.realpath(p)}, outside {os.path.realpath(root)} "
+            "(a symlink inside the directory points out of it); nothing is written or deleted through it",
+            path=root,
+        )
+    return p
