@@ -5,12 +5,16 @@ Each subcommand lives in :mod:`setup_assist.commands` as a module with ``NAME``,
 sets up logging and maps exceptions to exit codes:
 
 * 0 success, 1 findings / known error, 2 usage error or unreadable input, 3 internal error,
-  130 interrupted.
+  130 interrupted (Ctrl-C, SIGTERM or SIGHUP: one line, worker pools stopped).
+
+OS errors that escape a stage (disk full, read-only file system, a path under a file) are
+mapped to 1 or 2 with the file named; only our own bugs give 3.
 """
 
 from __future__ import annotations
 
 import argparse
+import errno
 import importlib
 import logging
 import sys
@@ -20,6 +24,7 @@ from types import ModuleType
 
 from setup_assist import __version__
 from setup_assist.errors import SetupAssistError
+from setup_assist.signals import Terminated, install_handlers, quiet_shutdown
 
 #: Subcommands in pipeline order; modules that are not present are skipped.
 COMMANDS = ("inspect", "decompose", "collisions", "generate", "plan", "validate", "audit", "report")
@@ -76,8 +81,12 @@ def _setup_logging(verbose: int, quiet: bool) -> None:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI with ``argv`` (default ``sys.argv[1:]``) and return the exit code."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    install_handlers()
+    try:
+        parser = build_parser()
+        args = parser.parse_args(argv)
+    except KeyboardInterrupt as e:
+        return _interrupted(e)
     if not getattr(args, "command", None):
         parser.print_help(sys.stderr)
         return EXIT_USAGE
@@ -87,18 +96,52 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SetupAssistError as e:
         print(f"error: {e}", file=sys.stderr)
         return e.exit_code
-    except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
+    except KeyboardInterrupt as e:
+        return _interrupted(e)
     except BrokenPipeError:
         return EXIT_OK
+    except OSError as e:
+        if e.errno in _OS_EXIT:  # the machine or a path, not our bug: say which file and why
+            where = f"{e.filename}: " if e.filename else ""
+            print(f"error: {where}{e.strerror or e}", file=sys.stderr)
+            return _OS_EXIT[e.errno]
+        return _internal(e, args.verbose)
     except Exception as e:  # noqa: BLE001 - last resort: never a bare traceback for users
-        print(f"internal error: {type(e).__name__}: {e}", file=sys.stderr)
-        if args.verbose:
-            traceback.print_exc()
-        else:
-            print("(run with -v for a traceback; please report this as a bug)", file=sys.stderr)
-        return EXIT_INTERNAL
+        return _internal(e, args.verbose)
+
+
+#: errno values of OS errors that are the environment's (exit 1) or a path's (exit 2) fault.
+_OS_EXIT = {
+    errno.ENOSPC: EXIT_FINDINGS,
+    errno.EDQUOT: EXIT_FINDINGS,
+    errno.EIO: EXIT_FINDINGS,
+    errno.ENOMEM: EXIT_FINDINGS,
+    errno.EROFS: EXIT_USAGE,
+    errno.EACCES: EXIT_USAGE,
+    errno.EPERM: EXIT_USAGE,
+    errno.ENOENT: EXIT_USAGE,
+    errno.ENOTDIR: EXIT_USAGE,
+    errno.EISDIR: EXIT_USAGE,
+    errno.ENAMETOOLONG: EXIT_USAGE,
+    errno.ELOOP: EXIT_USAGE,
+    errno.EEXIST: EXIT_USAGE,
+}
+
+
+def _interrupted(e: KeyboardInterrupt) -> int:
+    """One line, no traceback; later signals are ignored while Python shuts down."""
+    quiet_shutdown()
+    print(f"terminated ({e.args[0]})" if isinstance(e, Terminated) else "interrupted", file=sys.stderr)
+    return EXIT_INTERRUPTED
+
+
+def _internal(e: BaseException, verbose: int) -> int:
+    print(f"internal error: {type(e).__name__}: {e}", file=sys.stderr)
+    if verbose:
+        traceback.print_exc()
+    else:
+        print("(run with -v for a traceback; please report this as a bug)", file=sys.stderr)
+    return EXIT_INTERNAL
 
 
 def entrypoint() -> None:

@@ -140,6 +140,11 @@ def _kind(mode: int) -> str:
     return "a special file"
 
 
+def writes_stdout(dest: str | Path) -> bool:
+    """Whether :func:`write_output` sends ``dest`` to standard output."""
+    return _STREAMS.get(str(dest)) == 1
+
+
 def write_output(dest: str | Path, data: str | bytes) -> None:
     """Write a user-named output (``--json``, ``--junit``, ``--fix``, ``--report``, ``-o FILE``).
 

@@ -358,10 +358,14 @@ def _run_inline(tasks: list[_Task], on_progress: ProgressCallback | None) -> lis
 
 def _run_pool(tasks: list[_Task], jobs: int, on_progress: ProgressCallback | None) -> list[_Outcome]:
     import multiprocessing as mp
+    import os
 
     if on_progress:
         on_progress(0, len(tasks))
-    pool = mp.get_context("fork").Pool(jobs, initializer=_worker_init)
+    from setup_assist.signals import pool_initializer
+
+    # workers ignore Ctrl-C, die on terminate() and with this process
+    pool = mp.get_context("fork").Pool(jobs, initializer=pool_initializer, initargs=(os.getpid(), _worker_init))
     try:
         out = []
         for i, r in enumerate(pool.imap(_worker_run, tasks, chunksize=1)):

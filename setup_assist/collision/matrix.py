@@ -270,7 +270,10 @@ class _Runner:
 
             gc.freeze()  # keep the collector from touching (and so copying) every inherited object
             try:
-                self.pool = ctx.Pool(jobs)
+                from setup_assist.signals import pool_initializer
+
+                # workers ignore Ctrl-C, die on terminate() and with this process
+                self.pool = ctx.Pool(jobs, initializer=pool_initializer, initargs=(os.getpid(),))
             finally:
                 gc.unfreeze()
 

@@ -7,7 +7,7 @@ import sys
 from typing import Any
 
 from setup_assist.choices import BACKENDS, GEOMETRY_MODES
-from setup_assist.fileio import dumps_json, write_text_atomic
+from setup_assist.fileio import dumps_json, write_output, writes_stdout
 
 
 def add_model_arguments(parser: argparse.ArgumentParser, *, robot: bool = True) -> None:
@@ -62,13 +62,14 @@ def load_robot_from_args(args: argparse.Namespace, *, load_meshes: bool = True):
 
 
 def emit_json(obj: Any, dest: str) -> None:
-    """Write ``obj`` as JSON to ``dest`` (``-`` for stdout), atomically for files."""
-    text = dumps_json(obj)
-    if dest == "-":
-        sys.stdout.write(text)
-        sys.stdout.flush()
-    else:
-        write_text_atomic(dest, text)
+    """Write ``obj`` as JSON to ``dest`` (``-`` or ``/dev/stdout`` for stdout; see
+    :func:`setup_assist.fileio.write_output` for FIFOs, devices and symlinks)."""
+    write_output(dest, dumps_json(obj))
+
+
+def to_stdout(dest: str | None) -> bool:
+    """Whether an output option names standard output (then no text table is printed)."""
+    return dest is not None and writes_stdout(dest)
 
 
 def show_progress(args: argparse.Namespace) -> bool:

@@ -14,6 +14,7 @@ from setup_assist.commands._common import (
     emit_json,
     load_robot_from_args,
     show_progress,
+    to_stdout,
     write_report_from_args,
 )
 
@@ -102,7 +103,7 @@ def run(args: argparse.Namespace) -> int:
     )
     from setup_assist.audit.locate import AuditInputError, read_srdf_text
     from setup_assist.errors import SetupAssistError, SrdfError, UsageError
-    from setup_assist.fileio import write_text_atomic
+    from setup_assist.fileio import write_output
     from setup_assist.progress import progress_bar
     from setup_assist.srdf import parse_srdf
 
@@ -146,14 +147,14 @@ def run(args: argparse.Namespace) -> int:
         print(f"{d.severity}: {d.message}", file=sys.stderr)
     if args.json:
         emit_json(report_to_dict(report), args.json)
-    if not args.quiet and args.json != "-":
+    if not args.quiet and not to_stdout(args.json):
         sys.stdout.write(format_table(report))
     if args.junit:
-        write_text_atomic(args.junit, format_junit(report))
+        write_output(args.junit, format_junit(report))
     write_report_from_args(args, model, srdf=srdf, audit=report, decomposition=decomposition)
     if args.fix:
         new, removed = fixed_srdf_text(text, report)
-        write_text_atomic(args.fix, new)
+        write_output(args.fix, new)
         if not args.quiet:
             print(
                 f"wrote {args.fix}: removed {len(removed)} unsafe entr{'y' if len(removed) == 1 else 'ies'}",

@@ -14,6 +14,7 @@ from setup_assist.commands._common import (
     emit_json,
     load_robot_from_args,
     show_progress,
+    to_stdout,
     write_report_from_args,
 )
 
@@ -120,7 +121,7 @@ def run(args: argparse.Namespace) -> int:
     for d in diags:
         print(str(d), file=sys.stderr)
     if args.output:
-        from setup_assist.fileio import write_text_atomic
+        from setup_assist.fileio import write_output
         from setup_assist.srdf import render_minimal_srdf, update_disabled_collisions
 
         pairs = srdf_pairs(cm)
@@ -128,12 +129,12 @@ def run(args: argparse.Namespace) -> int:
             text = update_disabled_collisions(srdf_text, pairs, keep_user=True)
         else:
             text = render_minimal_srdf(model.name, pairs)
-        write_text_atomic(args.output, text)
+        write_output(args.output, text)
     if args.json:
         report = cm.to_json()
         report["diagnostics"] = [d.to_dict() for d in diags]
         emit_json(report, args.json)
-    if not args.quiet and args.json != "-":
+    if not args.quiet and not to_stdout(args.json):
         sys.stdout.write(format_summary(cm, output=args.output))
     if args.report:
         from setup_assist.srdf import parse_srdf

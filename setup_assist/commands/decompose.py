@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from setup_assist.commands._common import add_model_arguments, emit_json, load_robot_from_args, show_progress
+from setup_assist.commands._common import add_model_arguments, emit_json, load_robot_from_args, show_progress, to_stdout
 
 NAME = "decompose"
 HELP = "decompose concave collision meshes into convex pieces (CoACD, cached) and write a collision URDF"
@@ -184,7 +184,7 @@ def run(args: argparse.Namespace) -> int:
                 print(d, file=sys.stderr)
     if args.json:
         emit_json(result.to_dict(), args.json)
-    if not args.quiet and args.json != "-":
+    if not args.quiet and not to_stdout(args.json):
         sys.stdout.write(format_table(result, urdf))
     if args.strict and any(r.method == "hull" for r in result.reports):
         return 1

@@ -13,6 +13,7 @@ from setup_assist.commands._common import (
     emit_json,
     load_robot_from_args,
     show_progress,
+    to_stdout,
     write_report_from_args,
 )
 
@@ -161,7 +162,7 @@ def run(args: argparse.Namespace) -> int:
         res = generate_package(model, opts, on_progress=cb)
     if args.json:
         emit_json(res.to_dict(), args.json)
-    if not args.quiet and args.json != "-":
+    if not args.quiet and not to_stdout(args.json):
         _summary(res, sys.stdout)
     if args.report:
         from setup_assist.srdf import parse_srdf

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from setup_assist.commands._common import emit_json
+from setup_assist.commands._common import emit_json, to_stdout
 
 NAME = "plan"
 HELP = "plan a collision-free, time-parameterized motion with a MoveIt config package (OMPL, no ROS)"
@@ -151,14 +151,14 @@ def run(args: argparse.Namespace) -> int:
         emit_json(out, args.json)
     if hasattr(res, "fraction"):
         ok = res.fraction > 0
-        if not args.quiet and args.json != "-":
+        if not args.quiet and not to_stdout(args.json):
             n = len(res.path)
             dur = f", {res.trajectory.duration:.3f} s" if res.trajectory is not None else ""
             sys.stdout.write(f"cartesian path: {res.fraction * 100:.1f}% achieved, {n} waypoints{dur}")
             sys.stdout.write(f" ({res.message})\n" if res.message else "\n")
         return 0 if res.fraction >= 1.0 - 1e-9 else 1
     ok = res.success
-    if not args.quiet and args.json != "-":
+    if not args.quiet and not to_stdout(args.json):
         if ok:
             t = res.trajectory
             dur = f", duration {t.duration:.3f} s, {len(t.time_from_start)} points" if t is not None else ""

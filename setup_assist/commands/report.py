@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from setup_assist.commands._common import add_model_arguments, load_robot_from_args, show_progress
+from setup_assist.commands._common import add_model_arguments, load_robot_from_args, show_progress, to_stdout
 
 NAME = "report"
 HELP = "write a self-contained HTML report: collision matrix, audit verdicts, pictures of colliding pairs"
@@ -99,6 +99,6 @@ def run(args: argparse.Namespace) -> int:
             options=options,
             on_progress=cb,
         )
-    if not args.quiet:
+    if not args.quiet and not to_stdout(args.output):
         sys.stdout.write(f"wrote {args.output} ({size} bytes)\n")
     return 0

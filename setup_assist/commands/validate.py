@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from setup_assist.commands._common import emit_json
+from setup_assist.commands._common import emit_json, to_stdout
 
 NAME = "validate"
 HELP = "check a MoveIt config package (files, names, limits, controllers, poses) and plan with it; JSON/JUnit for CI"
@@ -70,7 +70,7 @@ def run(args: argparse.Namespace) -> int:
     from setup_assist.commands._common import show_progress
     from setup_assist.commands.plan import package_options_from_args
     from setup_assist.errors import UsageError
-    from setup_assist.fileio import write_text_atomic
+    from setup_assist.fileio import write_output
     from setup_assist.progress import progress_bar
     from setup_assist.validate import DynamicOptions, ValidateOptions, format_text, to_junit, validate_config
 
@@ -91,7 +91,7 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         emit_json(report.to_dict(), args.json)
     if args.junit:
-        write_text_atomic(args.junit, to_junit(report, strict=args.strict))
-    if not args.quiet and args.json != "-":
+        write_output(args.junit, to_junit(report, strict=args.strict))
+    if not args.quiet and not to_stdout(args.json):
         sys.stdout.write(format_text(report, show_info=not args.no_info))
     return report.exit_code(strict=args.strict)

@@ -12,7 +12,6 @@ from __future__ import annotations
 import logging
 import os
 import pickle
-import signal
 import struct
 import sys
 
@@ -32,7 +31,9 @@ def _read_exact(stream, n: int) -> bytes | None:
 
 def main() -> int:
     """Serve jobs until stdin closes."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's business: it kills us
+    from setup_assist.signals import worker_init
+
+    worker_init()  # Ctrl-C is the parent's business (it kills us); die with the parent
     proto = os.fdopen(os.dup(1), "wb", buffering=0)
     os.dup2(2, 1)
     sys.stdout = sys.stderr

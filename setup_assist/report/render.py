@@ -19,7 +19,7 @@ import numpy as np
 
 from setup_assist import __version__
 from setup_assist.errors import Diagnostic, format_location
-from setup_assist.fileio import write_text_atomic
+from setup_assist.fileio import write_output
 from setup_assist.report.data import CATEGORIES, SEVERITY_ORDER, PairRow, ReportData, build_report_data
 from setup_assist.report.inputs import (
     AcmRun,
@@ -599,5 +599,5 @@ def write_report(path: str | Path, model, **kwargs: Any) -> int:
         The size of the written file [bytes].
     """
     text = render_report(model, **kwargs)
-    write_text_atomic(path, text)
+    write_output(path, text)
     return len(text.encode("utf-8"))

@@ -1,0 +1,95 @@
+"""Signals: Ctrl-C and SIGTERM end a run with one line, and no worker outlives its parent.
+
+* The CLI process calls :func:`install_handlers`: SIGTERM (and SIGHUP) raise
+  :class:`Terminated`, a ``KeyboardInterrupt``, so the ``finally`` blocks that stop worker
+  pools run exactly as for Ctrl-C; the CLI prints one line and exits 130.
+* Every worker process calls :func:`worker_init` first (a ``multiprocessing`` pool's
+  ``initializer``, or the start of a worker program): it ignores SIGINT (Ctrl-C reaches the
+  whole process group; the parent decides and stops the pool), takes SIGTERM's default action
+  (``Pool.terminate`` sends it), and asks the kernel to SIGKILL it when its parent dies, so a
+  parent killed with SIGKILL leaves no orphan behind (Linux; elsewhere the pools' own
+  shutdown is all there is).
+* :func:`quiet_shutdown` ignores further signals while the CLI cleans up after the first.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import signal
+import sys
+
+_PR_SET_PDEATHSIG = 1
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM or SIGHUP arrived (handled like Ctrl-C).
+
+    Attributes:
+        signum: The signal number.
+    """
+
+    def __init__(self, signum: int):
+        self.signum = signum
+        super().__init__(signal.Signals(signum).name)
+
+
+def _raise_terminated(signum: int, frame) -> None:  # noqa: ARG001 - signal handler signature
+    raise Terminated(signum)
+
+
+def install_handlers() -> None:
+    """In the CLI process: SIGTERM and SIGHUP raise :class:`Terminated` (SIGINT: KeyboardInterrupt)."""
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    for s in (signal.SIGTERM, signal.SIGHUP):
+        try:
+            signal.signal(s, _raise_terminated)
+        except (OSError, ValueError):  # pragma: no cover - not the main thread / no such signal
+            pass
+
+
+def quiet_shutdown() -> None:
+    """Ignore SIGINT/SIGTERM/SIGHUP from now on (a second Ctrl-C must not interrupt the cleanup)."""
+    for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        try:
+            signal.signal(s, signal.SIG_IGN)
+        except (OSError, ValueError):  # pragma: no cover
+            pass
+
+
+def die_with_parent(parent_pid: int | None = None) -> None:
+    """Ask the kernel to SIGKILL this process when its parent exits (Linux ``PR_SET_PDEATHSIG``).
+
+    ``parent_pid``: the parent's pid as the caller knew it; if the parent is already gone
+    (we were re-parented before the call), exit now.
+    """
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+    except (OSError, AttributeError):  # pragma: no cover - no prctl
+        return
+    if parent_pid is not None and os.getppid() != parent_pid:
+        os._exit(1)
+
+
+def worker_init(parent_pid: int | None = None) -> None:
+    """First thing in every worker process: see the module docstring."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    try:
+        signal.signal(signal.SIGHUP, signal.SIG_DFL)
+    except (OSError, ValueError):  # pragma: no cover
+        pass
+    die_with_parent(parent_pid)
+
+
+def pool_initializer(parent_pid: int, then=None, *args) -> None:
+    """A ``multiprocessing.Pool`` ``initializer``: :func:`worker_init`, then ``then(*args)``.
+
+    Use as ``Pool(n, initializer=pool_initializer, initargs=(os.getpid(), other_init))``.
+    """
+    worker_init(parent_pid)
+    if then is not None:
+        then(*args)
