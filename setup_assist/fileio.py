@@ -162,8 +162,8 @@ def write_output(dest: str | Path, data: str | bytes) -> None:
     try:
         if name in _STREAMS:
             stream = sys.stdout if _STREAMS[name] == 1 else sys.stderr
+            stream.write(raw.decode("utf-8", "replace") if isinstance(data, bytes) else data)
             stream.flush()
-            _write_all(stream.fileno(), raw)
             return
         try:
             st = os.stat(name)

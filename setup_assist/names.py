@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import os
 import re
+from collections.abc import Iterable
 from pathlib import Path
 
 from setup_assist.errors import SetupAssistError
@@ -42,8 +43,8 @@ def name_problem(name: str, *, suffix: str = "") -> str | None:
         return "it has leading or trailing whitespace"
     if name in (".", ".."):
         return f"'{name}' means a directory"
-    if "/" in name or "\\" in name:
-        return "it contains a path separator ('/' or '\\')"
+    if "/" in name:
+        return "it contains the path separator '/'"
     m = _CONTROL_RE.search(name)
     if m:
         return f"it contains the control character U+{ord(m.group()):04X}"
@@ -81,6 +82,39 @@ def file_component(
             line=line,
         )
     return name + suffix
+
+
+def text_problem(name: str) -> str | None:
+    """Why ``name`` cannot travel through the package's formats unchanged, or None.
+
+    MoveIt reads the description through xacro, which writes attribute values back raw (a
+    newline or tab then reads as a space), and several MoveIt parsers trim or split names, so
+    names with control characters or leading/trailing whitespace cannot be represented.
+    """
+    if not isinstance(name, str) or not name:
+        return "it is empty"
+    if name != name.strip():
+        return "it has leading or trailing whitespace"
+    m = _CONTROL_RE.search(name) or re.search("[\ud800-\udfff\ufffe\uffff]", name)
+    if m:
+        return f"it contains the control character U+{ord(m.group()):04X}"
+    return None
+
+
+def check_names(items: Iterable[tuple[str, str]], *, path: str | Path | None = None) -> None:
+    """Refuse the first ``(what, name)`` whose name cannot be written (see :func:`text_problem`).
+
+    Raises:
+        UnsafeNameError: naming the element (``joint 'a\\nb'``), why, and what to do.
+    """
+    for what, name in items:
+        why = text_problem(name)
+        if why:
+            raise UnsafeNameError(
+                f"{what} {name!r} cannot be written into a MoveIt package ({why}): MoveIt would read it "
+                "back as a different name; rename it in the robot description or spec",
+                path=path,
+            )
 
 
 def relative_path_problem(rel: object) -> str | None:

@@ -278,7 +278,16 @@ _C_DC = "    <!--DISABLE COLLISIONS: By default it is assumed that any link of t
 
 
 def _esc(s: str) -> str:
-    return s.replace("&", "&amp;").replace('"', "&quot;").replace("<", "&lt;").replace(">", "&gt;")
+    # tab/newline/CR as character references: raw, an XML parser reads them back as spaces
+    return (
+        s.replace("&", "&amp;")
+        .replace('"', "&quot;")
+        .replace("<", "&lt;")
+        .replace(">", "&gt;")
+        .replace("\t", "&#9;")
+        .replace("\n", "&#10;")
+        .replace("\r", "&#13;")
+    )
 
 
 def format_value(v: float) -> str:

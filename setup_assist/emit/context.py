@@ -617,11 +617,10 @@ def control_joints(inp: PackageInputs) -> list[dict[str, Any]]:
 
 def ros2_control_macro_name(robot_name: str) -> str:
     """The xacro macro of ``<robot>.ros2_control.xacro``: ``<robot>_ros2_control`` as MSA names it,
-    made a valid XML name (a robot called ``2dof_planar`` gets ``robot_2dof_planar_ros2_control``)."""
-    name = re.sub(r"[^A-Za-z0-9_.-]", "_", robot_name)
-    if not re.match(r"[A-Za-z_]", name):
-        name = f"robot_{name}"
-    return f"{name}_ros2_control"
+    made a valid xacro macro name (see :func:`setup_assist.emit.encode.macro_name`)."""
+    from setup_assist.emit.encode import macro_name
+
+    return macro_name(robot_name)
 
 
 def ros2_control_context(inp: PackageInputs) -> dict[str, Any]:

@@ -36,7 +36,7 @@ from setup_assist.emit.write import WriteReport, check_output_dir, read_manifest
 from setup_assist.errors import Diagnostic, SrdfError, UsageError
 from setup_assist.fileio import dumps_json, output_lock, sha256_bytes
 from setup_assist.model import RobotModel
-from setup_assist.names import file_component
+from setup_assist.names import check_names, file_component
 from setup_assist.srdf import Srdf, parse_srdf
 
 log = logging.getLogger(__name__)
@@ -338,6 +338,7 @@ def _generate_locked(
     )
     diags += sem.diagnostics
     srdf = replace(sem.srdf, disabled=acm.pairs)
+    check_names(_package_names(srdf), path=spec.path or model.source_path)
 
     states = {(s.group, s.name): s for s in srdf.group_states}
     poses = [(g, n, states[(g, n)].as_dict()) for g, n in sem.checked_poses if (g, n) in states]
@@ -388,6 +389,27 @@ def _generate_locked(
     return GenerateResult(
         root, package_name, distro, files, report, acm, sem, urdf, time.perf_counter() - t0, tuple(diags)
     )
+
+
+def _package_names(srdf: Srdf):
+    """``(what, name)`` of every name the package writes (the SRDF names every link and joint used)."""
+    for g in srdf.groups:
+        yield "group", g.name
+        yield from (("link", x) for x in g.links)
+        yield from (("joint", x) for x in g.joints)
+    for s in srdf.group_states:
+        yield "named pose", s.name
+        yield from (("joint", j) for j in s.as_dict())
+    for e in srdf.end_effectors:
+        yield "end effector", e.name
+    for v in srdf.virtual_joints:
+        yield "virtual joint", v.name
+        yield "frame", v.parent_frame
+    for p in srdf.passive_joints:
+        yield "passive joint", p.name
+    for d in (*srdf.disabled, *srdf.enabled):
+        yield "link", d.link1
+        yield "link", d.link2
 
 
 def _package_diagnostics(model: RobotModel, inputs: PackageInputs) -> list[Diagnostic]:

@@ -6,14 +6,13 @@ One jinja2 template per emitted file lives in ``templates/`` (shipped inside the
 
 from __future__ import annotations
 
-import json
 from functools import lru_cache
 from pathlib import Path
-from xml.sax.saxutils import escape
 
 import jinja2
 
 from setup_assist.emit import context as ctx
+from setup_assist.emit import encode
 from setup_assist.emit.context import LAUNCH_FILES, PackageInputs
 from setup_assist.emit.yamlfmt import yaml_float, yaml_scalar
 from setup_assist.names import file_component
@@ -22,10 +21,6 @@ from setup_assist.srdf import write_srdf
 
 #: File written last and not part of the package proper.
 MANIFEST_NAME = ".setup_assist_manifest.json"
-
-
-def _xml(s: object) -> str:
-    return escape(str(s), {'"': "&quot;"})
 
 
 @lru_cache(maxsize=4)
@@ -39,10 +34,18 @@ def environment(directory: str | None = None) -> jinja2.Environment:
         lstrip_blocks=True,
         autoescape=False,
     )
+    # every name or user string is printed through the filter of the format it lands in
+    # (setup_assist.emit.encode): a name that format cannot hold is refused, never mangled
     env.filters["ys"] = yaml_scalar
+    env.filters["yk"] = encode.yaml_key
+    env.filters["yc"] = encode.yaml_comment
     env.filters["yf"] = yaml_float
-    env.filters["xml"] = _xml
-    env.filters["pystr"] = json.dumps
+    env.filters["xml"] = encode.xml
+    env.filters["xc"] = encode.xml_comment
+    env.filters["xacro"] = encode.xacro
+    env.filters["xacro_str"] = encode.xacro_string
+    env.filters["xacro_include"] = encode.xacro_include
+    env.filters["pystr"] = encode.python_string
     return env
 
 
@@ -53,7 +56,8 @@ def render_template(name: str, context: dict, *, directory: str | Path | None = 
 
 def package_files(inp: PackageInputs) -> list[tuple[str, str, dict]]:
     """``(relative path, template, context)`` of every templated file, in writing order."""
-    r = file_component(inp.robot_name, what="robot name", suffix=".ros2_control.xacro")
+    r = inp.robot_name
+    file_component(r, what="robot name", suffix=".ros2_control.xacro")  # refuses a name unsafe as a file name
     files: list[tuple[str, str, dict]] = [
         ("config/kinematics.yaml", "config/kinematics.yaml.j2", ctx.kinematics_context(inp)),
         ("config/joint_limits.yaml", "config/joint_limits.yaml.j2", ctx.joint_limits_context(inp)),

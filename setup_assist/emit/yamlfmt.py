@@ -57,7 +57,21 @@ def yaml_scalar(v: object) -> str:
         and _reads_back(s)
     ):
         return s
-    return '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    return '"' + _DQ_ESC_RE.sub(_dq_escape, s) + '"'
+
+
+#: What a double-quoted YAML scalar cannot hold raw: ``\``, ``"``, line breaks (they would be
+#: folded to spaces), and what YAML readers refuse as non-printable (they reject the file).
+_DQ_ESC_RE = re.compile('[\\\\"\x00-\x1f\x7f-\x9f\u2028\u2029\ufeff\ufffe\uffff\ud800-\udfff]')
+_DQ_NAMED = {"\\": "\\\\", '"': '\\"', "\n": "\\n", "\t": "\\t", "\r": "\\r", "\x00": "\\0"}
+
+
+def _dq_escape(m: re.Match) -> str:
+    ch = m.group()
+    if ch in _DQ_NAMED:
+        return _DQ_NAMED[ch]
+    c = ord(ch)
+    return f"\\x{c:02x}" if c < 0x100 else f"\\u{c:04x}"
 
 
 def _reads_back(s: str) -> bool:

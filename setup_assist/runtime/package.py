@@ -151,9 +151,9 @@ def _robot_name(root: Path, sa_srdf: dict, package_name: str) -> tuple[str, str]
     launch = root / "launch"
     if launch.is_dir():
         for f in sorted(launch.glob("*.launch.py")):
-            m = _BUILDER_RE.search(f.read_text(encoding="utf-8", errors="replace"))
-            if m:
-                return m.group(1), f"MoveItConfigsBuilder in {f.relative_to(root)}"
+            name = builder_robot_name(f.read_text(encoding="utf-8", errors="replace"))
+            if name:
+                return name, f"MoveItConfigsBuilder in {f.relative_to(root)}"
     rel = sa_srdf.get("relative_path")
     if isinstance(rel, str) and (root / rel).is_file():
         m = re.search(r"<robot\b[^>]*\bname\s*=\s*[\"']([^\"']+)", (root / rel).read_text(encoding="utf-8", errors="replace"))
@@ -164,6 +164,33 @@ def _robot_name(root: Path, sa_srdf: dict, package_name: str) -> tuple[str, str]
         return srdfs[0].stem, f"the only SRDF, config/{srdfs[0].name}"
     name = package_name[: -len("_moveit_config")] if package_name.endswith("_moveit_config") else package_name
     return name, "package name"
+
+
+def builder_robot_name(source: str) -> str | None:
+    """The robot name of the first ``MoveItConfigsBuilder("<name>", ...)`` call in ``source``.
+
+    Read as Python reads it (escapes, quotes, non-ASCII), through ``ast``; a file that does
+    not parse falls back to the plain-literal regex.
+    """
+    import ast
+
+    try:
+        tree = ast.parse(source)
+    except (SyntaxError, ValueError, RecursionError, MemoryError):
+        m = _BUILDER_RE.search(source)
+        return m.group(1) if m else None
+    for node in ast.walk(tree):
+        if not isinstance(node, ast.Call):
+            continue
+        fn = node.func
+        if (fn.id if isinstance(fn, ast.Name) else fn.attr if isinstance(fn, ast.Attribute) else None) != (
+            "MoveItConfigsBuilder"
+        ):
+            continue
+        arg = node.args[0] if node.args else next((k.value for k in node.keywords if k.arg == "robot_name"), None)
+        if isinstance(arg, ast.Constant) and isinstance(arg.value, str) and arg.value:
+            return arg.value
+    return None
 
 
 def _find_package(name: str, options: PackageOptions, siblings: tuple[str, ...]) -> Path | None:
