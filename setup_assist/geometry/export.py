@@ -24,7 +24,15 @@ from urllib.parse import unquote
 import numpy as np
 from lxml import etree
 
-from setup_assist.fileio import dumps_json, sha256_bytes, sha256_file, write_bytes_atomic, write_text_atomic
+from setup_assist.fileio import (
+    clean_stale_temps,
+    dumps_json,
+    output_lock,
+    sha256_bytes,
+    sha256_file,
+    write_bytes_atomic,
+    write_text_atomic,
+)
 from setup_assist.geometry.decompose import (
     DecomposeOptions,
     DecompositionResult,
@@ -35,6 +43,7 @@ from setup_assist.geometry.errors import DecompositionError
 from setup_assist.geometry.hull import ConvexPiece
 from setup_assist.geometry.meshops import index_triangles
 from setup_assist.model.types import CollisionElement, RobotModel, frozen_array
+from setup_assist.names import is_within, relative_path_problem
 
 log = logging.getLogger(__name__)
 
@@ -183,10 +192,15 @@ def write_decomposition(result: DecompositionResult, model: RobotModel, director
     """Write pieces, collision URDF and manifest into ``directory``; return the URDF's path.
 
     Piece files listed in an earlier manifest in ``directory`` that this run does not write
-    are deleted (nothing else is).
+    are deleted when they still hold what we wrote (same SHA-256) and lie inside
+    ``directory/meshes``; nothing else is. Holds :func:`~setup_assist.fileio.output_lock`.
     """
     out = Path(directory)
-    out.mkdir(parents=True, exist_ok=True)
+    with output_lock(out):  # a concurrent decompose into the same directory waits
+        return _write_locked(result, model, out)
+
+
+def _write_locked(result: DecompositionResult, model: RobotModel, out: Path) -> Path:
     old = _old_piece_files(out)
     files: dict[tuple[str, int], list[str]] = {}
     entries = []
@@ -201,7 +215,8 @@ def write_decomposition(result: DecompositionResult, model: RobotModel, director
         for k, p in enumerate(pieces):
             rel = f"meshes/{d}/{stem}_c{c.index}_p{k}.stl"
             data = stl_bytes(p)
-            write_bytes_atomic(out / rel, data)
+            clean_stale_temps((out / rel).parent, [Path(rel).name])
+            write_bytes_atomic(out / rel, data, within=out)
             rels.append(rel)
             recs.append({"file": rel, "sha256": sha256_bytes(data), "vertices": len(p.vertices)})
         files[(c.link, c.index)] = rels
@@ -219,13 +234,17 @@ def write_decomposition(result: DecompositionResult, model: RobotModel, director
             }
         )
     urdf_name = f"{safe_name(model.name)}_collision.urdf"
-    write_text_atomic(out / urdf_name, collision_urdf(model, files, out))
+    clean_stale_temps(out, [urdf_name, MANIFEST])
+    write_text_atomic(out / urdf_name, collision_urdf(model, files, out), within=out)
     written = {rel for rels in files.values() for rel in rels}
-    for rel in sorted(old - written):
-        try:
-            (out / rel).unlink()
-        except FileNotFoundError:
-            pass
+    for rel in sorted(set(old) - written):
+        f = out / rel
+        # only a piece we wrote: a regular file inside DIR/meshes with the hash the manifest recorded
+        if f.is_file() and not f.is_symlink() and sha256_file(f) == old[rel]:
+            try:
+                f.unlink()
+            except FileNotFoundError:
+                pass
     manifest = {
         "format": MANIFEST_FORMAT,
         "version": MANIFEST_VERSION,
@@ -237,18 +256,37 @@ def write_decomposition(result: DecompositionResult, model: RobotModel, director
         "options": {**result.options.result_fields(), "time_budget_s": result.options.time_budget_s},
         "elements": entries,
     }
-    write_text_atomic(out / MANIFEST, dumps_json(manifest))
+    write_text_atomic(out / MANIFEST, dumps_json(manifest), within=out)
     return out / urdf_name
 
 
-def _old_piece_files(out: Path) -> set[str]:
+def _old_piece_files(out: Path) -> dict[str, str]:
+    """``{piece file: sha256}`` the old manifest lists, for files inside ``out/meshes`` only.
+
+    The manifest is untrusted: entries that are not plain relative paths under ``meshes/``
+    resolving inside ``out`` (``meshes/../../x``, absolute paths, symlinks out) are ignored.
+    """
     try:
         m = json.loads((out / MANIFEST).read_text(encoding="utf-8"))
-        return {
-            p["file"] for e in m.get("elements", []) for p in e.get("pieces", []) if p["file"].startswith("meshes/")
-        }
-    except (OSError, ValueError, KeyError, TypeError, AttributeError):
-        return set()
+    except (OSError, ValueError, RecursionError):
+        return {}
+    found: dict[str, str] = {}
+    elements = m.get("elements") if isinstance(m, dict) else None
+    for e in elements if isinstance(elements, list) else []:
+        pieces = e.get("pieces") if isinstance(e, dict) else None
+        for p in pieces if isinstance(pieces, list) else []:
+            rel = p.get("file") if isinstance(p, dict) else None
+            sha = p.get("sha256") if isinstance(p, dict) else None
+            if (
+                isinstance(sha, str)
+                and relative_path_problem(rel) is None
+                and str(rel).startswith("meshes/")
+                and is_within(out / str(rel), out / "meshes")
+            ):
+                found[str(rel)] = sha
+            else:
+                log.warning("%s: ignoring piece entry %r (not a file inside meshes/)", out / MANIFEST, rel)
+    return found
 
 
 def read_manifest(directory: str | Path) -> dict:
@@ -290,6 +328,15 @@ def load_decomposition(directory: str | Path, model: RobotModel) -> Decompositio
     mpath = d / MANIFEST
     if m.get("robot") != model.name:
         raise DecompositionError(f"the decomposition is of robot '{m.get('robot')}', not '{model.name}'", path=mpath)
+    try:
+        return _load(d, m, mpath, model)
+    except (KeyError, TypeError, ValueError, AttributeError, OverflowError) as e:
+        raise DecompositionError(
+            f"malformed decomposition manifest ({type(e).__name__}: {e}); re-run 'setup-assist decompose'", path=mpath
+        ) from None
+
+
+def _load(d: Path, m: dict, mpath: Path, model: RobotModel) -> DecompositionResult:
     entries = {(e["link"], int(e["index"])): e for e in m["elements"]}
     fields = DecomposeOptions().result_fields()
     opts = DecomposeOptions(
@@ -319,7 +366,14 @@ def load_decomposition(directory: str | Path, model: RobotModel) -> Decompositio
             )
         got = []
         for rec in e["pieces"]:
-            f = d / rec["file"]
+            rel = rec["file"]
+            if relative_path_problem(rel) is not None or not is_within(d / rel, d):
+                raise DecompositionError(
+                    f"{c.label}: piece file {rel!r} is not a path inside the decomposition directory",
+                    path=mpath,
+                    element=c.label,
+                )
+            f = d / rel
             if not f.is_file():
                 raise DecompositionError(f"{c.label}: piece file {rec['file']} is missing", path=mpath, element=c.label)
             if sha256_file(f) != rec["sha256"]:
