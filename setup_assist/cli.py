@@ -91,6 +91,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help(sys.stderr)
         return EXIT_USAGE
     _setup_logging(args.verbose, args.quiet)
+    missing = _missing_input(args)
+    if missing:
+        print(f"error: {missing}", file=sys.stderr)
+        return EXIT_USAGE
     try:
         return int(args._run(args))
     except SetupAssistError as e:
@@ -126,6 +130,36 @@ _OS_EXIT = {
     errno.ELOOP: EXIT_USAGE,
     errno.EEXIST: EXIT_USAGE,
 }
+
+
+#: Input options naming a file (or, for the directory ones, a directory) that must exist.
+_INPUT_FILES = {
+    "spec": "--spec",
+    "srdf": "--srdf",
+    "scene": "--scene",
+    "acm_json": "--acm-json",
+    "audit_json": "--audit-json",
+    "decomposition_json": "--decomposition-json",
+}
+_INPUT_DIRS = {"decomposition_dir": "--decomposition-dir"}
+
+
+def _missing_input(args: argparse.Namespace) -> str | None:
+    """The message for an input option that names nothing (a usage error: exit 2), or None."""
+    import os
+
+    if args.command == "audit":  # its SRDF is the positional SRDF_OR_PACKAGE, checked by the command
+        return None
+    for attr, flag in {**_INPUT_FILES, **_INPUT_DIRS}.items():
+        value = getattr(args, attr, None)
+        if not isinstance(value, str) or not value:
+            continue
+        want_dir = attr in _INPUT_DIRS
+        if not os.path.exists(value):
+            return f"{value}: {flag}: no such {'directory' if want_dir else 'file'}"
+        if want_dir != os.path.isdir(value):
+            return f"{value}: {flag}: {'not a directory' if want_dir else 'is a directory, not a file'}"
+    return None
 
 
 def _interrupted(e: KeyboardInterrupt) -> int:

@@ -94,7 +94,9 @@ def _write_atomic(path: Path, data: bytes, within: str | Path | None) -> None:
         st = None
     if st is not None and not stat.S_ISREG(st.st_mode):
         raise OutputError(
-            f"refused: {_kind(st.st_mode)} is in the way, and only regular files are written", path=str(path)
+            f"refused: {_kind(st.st_mode)} is in the way, and only regular files are written",
+            path=str(path),
+            exit_code=1 if within is not None else 2,  # in a package: its content; else the path named
         )
     target.parent.mkdir(parents=True, exist_ok=True)
     stem = target.name.encode("utf-8", "surrogateescape")[:_TMP_STEM_MAX].decode("utf-8", "ignore")
@@ -175,7 +177,9 @@ def write_output(dest: str | Path, data: str | bytes) -> None:
             return
         if st is not None and not stat.S_ISREG(st.st_mode):
             raise OutputError(
-                f"refused: {_kind(st.st_mode)} is in the way, and only regular files are written", path=name
+                f"refused: {_kind(st.st_mode)} is in the way, and only regular files are written",
+                path=name,
+                exit_code=2,
             )
         _write_atomic(Path(name), raw, None)
     except OSError as e:

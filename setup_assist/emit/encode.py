@@ -18,7 +18,7 @@ from setup_assist.names import UnsafeNameError
 #: Characters XML 1.0 cannot hold at all (not even as ``&#...;``).
 _XML_ILLEGAL_RE = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ufffe\uffff\ud800-\udfff]")
 _XML_ESC = {"&": "&amp;", "<": "&lt;", ">": "&gt;", '"': "&quot;", "\t": "&#9;", "\n": "&#10;", "\r": "&#13;"}
-_XML_ESC_RE = re.compile("[&<>\"\t\n\r]")
+_XML_ESC_RE = re.compile('[&<>"\t\n\r]')
 #: A run of ``$`` that xacro would read as the start of ``${...}`` / ``$(...)``.
 _XACRO_DOLLAR_RE = re.compile(r"(\$+)(?=[{(])")
 #: PyYAML refuses an implicit mapping key longer than this (in characters, quotes included).
@@ -62,7 +62,9 @@ def xacro_include(location: str) -> str:
         return xacro(location)
     pkg = m.group(1)
     if not re.fullmatch(r"[A-Za-z0-9_-]+", pkg):
-        raise UnsafeNameError(f"package name {_short(pkg)} cannot be written in a xacro $(find ...); rename the package")
+        raise UnsafeNameError(
+            f"package name {_short(pkg)} cannot be written in a xacro $(find ...); rename the package"
+        )
     return f"$(find {pkg})/" + xacro(location[m.end() :])
 
 
