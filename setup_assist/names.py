@@ -24,6 +24,7 @@ NAME_MAX = 255
 #: Room kept for our temp-file decoration (``.NAME.XXXXXXXX.tmp``) and ``.new`` siblings.
 _DECORATION = 20
 
+_XACRO_RE = re.compile(r"\$+[{(]")
 _CONTROL_RE = re.compile(r"[\x00-\x1f\x7f\x85\u2028\u2029]")
 
 
@@ -88,8 +89,9 @@ def text_problem(name: str) -> str | None:
     """Why ``name`` cannot travel through the package's formats unchanged, or None.
 
     MoveIt reads the description through xacro, which writes attribute values back raw (a
-    newline or tab then reads as a space), and several MoveIt parsers trim or split names, so
-    names with control characters or leading/trailing whitespace cannot be represented.
+    newline or tab then reads as a space) and evaluates ``${...}``/``$(...)`` in the description
+    it includes, and several MoveIt parsers trim or split names, so names with control
+    characters, xacro syntax or leading/trailing whitespace cannot be represented.
     """
     if not isinstance(name, str) or not name:
         return "it is empty"
@@ -98,6 +100,11 @@ def text_problem(name: str) -> str | None:
     m = _CONTROL_RE.search(name) or re.search("[\ud800-\udfff\ufffe\uffff]", name)
     if m:
         return f"it contains the control character U+{ord(m.group()):04X}"
+    if _XACRO_RE.search(name):
+        return (
+            "it contains '${' or '$(', which xacro evaluates when config/<robot>.urdf.xacro includes the "
+            "description, so MoveIt would see another name"
+        )
     return None
 
 
