@@ -21,8 +21,8 @@ from setup_assist.errors import SetupAssistError
 
 #: Bytes of one path component on Linux/macOS file systems (NAME_MAX).
 NAME_MAX = 255
-#: Room kept for our temp-file decoration (``.NAME.XXXXXXXX.tmp``) and ``.new`` siblings.
-_DECORATION = 20
+#: Room kept for the ``FILE.new`` written beside an edited file (temp files shorten long names).
+_DECORATION = len(".new")
 
 _XACRO_RE = re.compile(r"\$+[{(]")
 _CONTROL_RE = re.compile(r"[\x00-\x1f\x7f\x85\u2028\u2029]")

@@ -139,7 +139,7 @@ def test_spec_group_name_with_a_newline_is_refused(tmp_path, capsys):
 # ---- the functions themselves ----------------------------------------------------------------
 
 
-@pytest.mark.parametrize("bad", ["", ".", "..", "a/b", " a", "a\n", "a\x00b", "x" * 240])
+@pytest.mark.parametrize("bad", ["", ".", "..", "a/b", " a", "a\n", "a\x00b", "x" * 250])
 def test_file_component_refuses(bad):
     with pytest.raises(UnsafeNameError, match="cannot be used as a file name"):
         file_component(bad, what="robot name", suffix=".srdf")
