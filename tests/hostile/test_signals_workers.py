@@ -1,0 +1,133 @@
+"""Ctrl-C, SIGTERM and SIGKILL with worker pools (``--jobs 2``): exit 130 with one line, no
+worker traceback, and no worker outlives its parent. Subprocesses, one session each."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+from hostile_write_helpers import REPO, assert_no_traceback, env
+
+DEMO = REPO / "robots" / "demo_arm" / "urdf" / "demo_arm.urdf.xacro"
+
+
+def _session_pids(sid: int) -> list[int]:
+    out = subprocess.run(["pgrep", "-s", str(sid)], capture_output=True, text=True).stdout.split()
+    return [int(p) for p in out]
+
+
+def _children(pid: int) -> list[int]:
+    return [int(p) for p in subprocess.run(["pgrep", "-P", str(pid)], capture_output=True, text=True).stdout.split()]
+
+
+def _start(*args: str, workers: int = 2, extra_env: dict | None = None) -> subprocess.Popen:
+    """Start the CLI in its own session; return once ``workers`` worker processes run."""
+    p = subprocess.Popen(
+        [sys.executable, "-m", "setup_assist", *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+        env=env(**(extra_env or {})),
+    )
+    deadline = time.monotonic() + 120
+    while len(_children(p.pid)) < workers:
+        if p.poll() is not None or time.monotonic() > deadline:
+            out, err = p.communicate()
+            pytest.fail(f"workers never started (rc {p.returncode}): {err[-2000:]}")
+        time.sleep(0.05)
+    time.sleep(0.3)  # let them pick up work
+    return p
+
+
+def _wait_gone(sid: int, timeout: float = 20.0) -> list[int]:
+    deadline = time.monotonic() + timeout
+    left = _session_pids(sid)
+    while left and time.monotonic() < deadline:
+        time.sleep(0.1)
+        left = _session_pids(sid)
+    for pid in left:  # do not leave anything behind, even when the test fails
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+    return left
+
+
+COLLISIONS = ("collisions", str(DEMO), "--samples", "50000000", "--jobs", "2")
+
+
+@pytest.mark.parametrize(
+    ("sig", "group", "line"), [(signal.SIGINT, True, "interrupted"), (signal.SIGTERM, False, "terminated (SIGTERM)")]
+)
+def test_collisions_pool_stops_on_ctrl_c_and_sigterm(sig, group, line):
+    p = _start(*COLLISIONS)
+    if group:
+        os.killpg(p.pid, sig)  # a terminal's Ctrl-C reaches every process of the group
+    else:
+        os.kill(p.pid, sig)  # `kill PID` / a CI runner's cancel: the parent only
+    try:
+        out, err = p.communicate(timeout=60)
+    finally:
+        left = _wait_gone(p.pid)
+    assert p.returncode == 130, err[-3000:]
+    assert_no_traceback(err)
+    assert "KeyboardInterrupt" not in err and "BrokenPipeError" not in err, err[-3000:]
+    assert err.strip().splitlines()[-1] == line, err[-3000:]
+    assert not left, f"workers outlived the parent: {left}"
+
+
+def test_collision_workers_die_with_a_sigkilled_parent():
+    p = _start(*COLLISIONS)
+    workers = _children(p.pid)
+    os.kill(p.pid, signal.SIGKILL)
+    p.communicate(timeout=30)
+    left = _wait_gone(p.pid, timeout=10)
+    assert not left, f"workers {workers} outlived the SIGKILLed parent: {left}"
+
+
+def test_audit_pool_stops_on_sigterm(tmp_path):
+    srdf = tmp_path / "demo.srdf"
+    r = subprocess.run(
+        [sys.executable, "-m", "setup_assist", "collisions", str(DEMO), "--samples", "2000", "-o", str(srdf), "-q"],
+        capture_output=True,
+        text=True,
+        env=env(),
+        timeout=300,
+    )
+    assert r.returncode in (0, 1), r.stderr
+    p = _start("audit", str(DEMO), str(srdf), "--jobs", "2", "--samples", "20000", "--budget-s", "600")
+    os.kill(p.pid, signal.SIGTERM)
+    try:
+        out, err = p.communicate(timeout=60)
+    finally:
+        left = _wait_gone(p.pid)
+    assert p.returncode == 130, err[-3000:]
+    assert_no_traceback(err)
+    assert not left
+
+
+def test_decompose_workers_stop_on_sigterm(tmp_path):
+    p = _start(
+        "decompose",
+        str(DEMO),
+        "-o",
+        str(tmp_path / "dec"),
+        "--jobs",
+        "2",
+        "--no-cache",
+        extra_env={"OMP_NUM_THREADS": "1"},
+    )
+    os.kill(p.pid, signal.SIGTERM)
+    try:
+        out, err = p.communicate(timeout=60)
+    finally:
+        left = _wait_gone(p.pid)
+    assert p.returncode == 130, err[-3000:]
+    assert_no_traceback(err)
+    assert "BrokenPipeError" not in err
+    assert not left, f"decompose workers outlived the parent: {left}"
