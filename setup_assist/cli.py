@@ -133,14 +133,8 @@ _OS_EXIT = {
 
 
 #: Input options naming a file (or, for the directory ones, a directory) that must exist.
-_INPUT_FILES = {
-    "spec": "--spec",
-    "srdf": "--srdf",
-    "scene": "--scene",
-    "acm_json": "--acm-json",
-    "audit_json": "--audit-json",
-    "decomposition_json": "--decomposition-json",
-}
+#: (Inputs whose own reader already says "file not found" with exit 2 are not listed.)
+_INPUT_FILES = {"spec": "--spec", "srdf": "--srdf", "scene": "--scene"}
 _INPUT_DIRS = {"decomposition_dir": "--decomposition-dir"}
 
 
@@ -156,7 +150,7 @@ def _missing_input(args: argparse.Namespace) -> str | None:
             continue
         want_dir = attr in _INPUT_DIRS
         if not os.path.exists(value):
-            return f"{value}: {flag}: no such {'directory' if want_dir else 'file'}"
+            return f"{value}: {flag}: {'directory' if want_dir else 'file'} not found"
         if want_dir != os.path.isdir(value):
             return f"{value}: {flag}: {'not a directory' if want_dir else 'is a directory, not a file'}"
     return None

@@ -237,3 +237,23 @@ def test_write_bytes_atomic_within_refuses_outside(tmp_path):
     with pytest.raises(OutputError, match="outside"):
         write_bytes_atomic(tmp_path / "pkg" / "out" / "x", b"x", within=tmp_path / "pkg")
     assert not (tmp_path / "x").exists()
+
+
+def test_missing_inputs_named_by_options_are_usage_errors(robot, tmp_path, capsys):
+    pkg = tmp_path / "pkg"
+    assert main(["generate", str(robot), "-o", str(pkg), "--samples", "200", "-q"]) == 0
+    capsys.readouterr()
+    cases = [
+        ["generate", str(robot), "-o", str(tmp_path / "p2"), "--spec", str(tmp_path / "missing.yaml")],
+        ["collisions", str(robot), "--srdf", str(tmp_path / "missing.srdf")],
+        ["collisions", str(robot), "--geometry", "decomposed", "--decomposition-dir", str(tmp_path / "nodir")],
+        ["plan", str(pkg), "--group", "arm", "--goal", "home", "--scene", str(tmp_path / "missing.scene")],
+        ["generate", str(robot), "-o", str(tmp_path / "p2"), "--spec", str(tmp_path)],  # a directory
+    ]
+    for argv in cases:
+        rc = main([*argv, "-q"])
+        err = capsys.readouterr().err
+        assert_no_traceback(err)
+        assert rc == 2, (argv, err)
+        assert "not found" in err or "is a directory" in err, err
+    assert not (tmp_path / "p2").exists()
