@@ -148,6 +148,8 @@ def _missing_input(args: argparse.Namespace) -> str | None:
         value = getattr(args, attr, None)
         if not isinstance(value, str) or not value:
             continue
+        if attr == "decomposition_dir" and getattr(args, "geometry", None) != "decomposed":
+            continue  # the command says it is only used with --geometry decomposed
         want_dir = attr in _INPUT_DIRS
         if not os.path.exists(value):
             return f"{value}: {flag}: {'directory' if want_dir else 'file'} not found"
