@@ -238,7 +238,7 @@ def output_lock(directory: str | Path, *, timeout_s: float | None = None) -> Ite
             timeout_s = 600.0
     try:
         d.mkdir(parents=True, exist_ok=True)
-        fd = os.open(d, os.O_RDONLY | os.O_DIRECTORY)
+        fd = os.open(d, os.O_RDONLY | os.O_DIRECTORY | os.O_CLOEXEC)
     except OSError as e:
         raise output_error(d, e) from None
     try:
@@ -265,7 +265,11 @@ def output_lock(directory: str | Path, *, timeout_s: float | None = None) -> Ite
         finally:
             del _HELD[key]
     finally:
-        os.close(fd)  # closing releases the lock
+        # unlock explicitly: forked pool workers share the open file description, and a close here
+        # alone would leave the directory locked until the last of them exits
+        with contextlib.suppress(OSError):
+            fcntl.flock(fd, fcntl.LOCK_UN)
+        os.close(fd)
 
 
 _HELD: dict[str, int] = {}

@@ -32,3 +32,54 @@ def test_failed_write_leaves_old_file(tmp_path):
         write_json_atomic(p, {"x": float("nan")})
     assert p.read_text() == dumps_json({"a": 2, "b": 1})
     assert [x.name for x in tmp_path.iterdir()] == ["a.json"]
+
+
+def test_output_lock_is_reentrant_and_released_even_with_a_forked_child_alive(tmp_path):
+    import fcntl
+    import signal
+
+    from setup_assist.fileio import output_lock
+
+    d = tmp_path / "pkg"
+    with output_lock(d):
+        with output_lock(d):  # generate holds it around write_config, which takes it again
+            pass
+        pid = os.fork()
+        if pid == 0:  # a pool worker forked while the lock is held: it inherits the descriptor
+            signal.pause()
+            os._exit(0)
+    try:
+        fd = os.open(d, os.O_RDONLY | os.O_DIRECTORY)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)  # free although the child still runs
+        finally:
+            os.close(fd)
+    finally:
+        os.kill(pid, signal.SIGKILL)
+        os.waitpid(pid, 0)
+
+
+def test_write_bytes_atomic_refuses_special_files_and_keeps_them(tmp_path):
+    from setup_assist.errors import OutputError
+    from setup_assist.fileio import write_bytes_atomic
+
+    fifo = tmp_path / "f"
+    os.mkfifo(fifo)
+    with pytest.raises(OutputError, match="a FIFO is in the way") as e:
+        write_bytes_atomic(fifo, b"x")
+    assert e.value.exit_code == 2 and stat.S_ISFIFO(os.lstat(fifo).st_mode)
+    with pytest.raises(OutputError, match="a FIFO") as e:
+        write_bytes_atomic(fifo, b"x", within=tmp_path)
+    assert e.value.exit_code == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["f"]  # no temp file left
+
+
+def test_write_output_streams(capsys, tmp_path):
+    from setup_assist.fileio import write_output, writes_stdout
+
+    write_output("-", "a\n")
+    write_output("/dev/stdout", "b\n")
+    write_output("/dev/stderr", "c\n")
+    out = capsys.readouterr()
+    assert out.out == "a\nb\n" and out.err == "c\n"
+    assert writes_stdout("-") and writes_stdout("/dev/stdout") and not writes_stdout(tmp_path / "x")
