@@ -1,9 +1,10 @@
 """Names from untrusted input (robot, group, package, link names) on their way to file names.
 
 Every name that becomes part of a path goes through :func:`file_component` (one path
-component, refused when unsafe) and every relative path read from a manifest through
-:func:`inside` (resolved, and refused when it leaves its directory). Nothing else in the
-project builds a path from a name.
+component, refused when unsafe: for files MoveIt finds by name) or :func:`encoded_component`
+(encoded: for files only our manifest points to), and every relative path read from a
+manifest through :func:`inside` or :func:`is_within` (resolved, and refused when it leaves its
+directory). Nothing else in the project builds a path from a name.
 
 A name is refused rather than encoded because MoveIt looks files up by the name itself
 (``moveit_configs_utils`` loads ``config/<robot_name>.srdf``): an encoded file name would be a
@@ -122,6 +123,20 @@ def check_names(items: Iterable[tuple[str, str]], *, path: str | Path | None = N
                 "back as a different name; rename it in the robot description or spec",
                 path=path,
             )
+
+
+def encoded_component(name: str, *, max_bytes: int = 120) -> str:
+    """``name`` encoded as one safe path component, for files nothing looks up by name
+    (decomposition pieces): runs of characters other than ``[A-Za-z0-9_.-]`` become ``_``,
+    leading/trailing dots go (never ``.``/``..``/hidden), and a long name is cut, with a hash of
+    the whole name appended so that different long names stay different."""
+    import hashlib
+
+    s = re.sub(r"[^A-Za-z0-9_.-]+", "_", str(name)).strip("._") or "unnamed"
+    if len(s) > max_bytes:
+        digest = hashlib.sha256(str(name).encode("utf-8", "surrogateescape")).hexdigest()[:12]
+        s = f"{s[: max_bytes - 13]}_{digest}"
+    return s
 
 
 def relative_path_problem(rel: object) -> str | None:

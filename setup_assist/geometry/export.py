@@ -17,7 +17,6 @@ import copy
 import json
 import logging
 import os
-import re
 from pathlib import Path
 from urllib.parse import unquote
 
@@ -43,7 +42,7 @@ from setup_assist.geometry.errors import DecompositionError
 from setup_assist.geometry.hull import ConvexPiece
 from setup_assist.geometry.meshops import index_triangles
 from setup_assist.model.types import CollisionElement, RobotModel, frozen_array
-from setup_assist.names import is_within, relative_path_problem
+from setup_assist.names import encoded_component, is_within, relative_path_problem
 
 log = logging.getLogger(__name__)
 
@@ -57,9 +56,8 @@ _STL_HEADER = b"setup_assist convex piece".ljust(80, b" ")
 
 
 def safe_name(name: str) -> str:
-    """A file-system-safe version of a link or robot name."""
-    s = re.sub(r"[^A-Za-z0-9_.-]+", "_", name).strip("._")
-    return s or "unnamed"
+    """A file-system-safe version of a link, mesh or robot name (:func:`setup_assist.names.encoded_component`)."""
+    return encoded_component(name)
 
 
 # ---- STL -----------------------------------------------------------------------------------

@@ -183,3 +183,12 @@ def test_inside_refuses_a_symlinked_directory_pointing_out(tmp_path):
     (tmp_path / "pkg" / "real").mkdir()
     (tmp_path / "pkg" / "alias").symlink_to("real")
     assert inside(tmp_path / "pkg", "alias/x.yaml") == tmp_path / "pkg" / "alias" / "x.yaml"
+
+
+@pytest.mark.parametrize("name", ["../../x", "a/b", "..", ".", "", "é" * 200, "x" * 300, "a\nb", "-rf"])
+def test_encoded_component_is_always_one_safe_component(name):
+    from setup_assist.names import encoded_component, name_problem
+
+    enc = encoded_component(name)
+    assert name_problem(enc, suffix="_c0_p0.stl") is None and "/" not in enc and not enc.startswith(".")
+    assert encoded_component("x" * 300) != encoded_component("x" * 299 + "y")  # long names stay distinct
