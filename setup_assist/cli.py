@@ -24,7 +24,7 @@ from types import ModuleType
 
 from setup_assist import __version__
 from setup_assist.errors import SetupAssistError
-from setup_assist.signals import Terminated, install_handlers, quiet_shutdown
+from setup_assist.signals import Terminated, install_handlers, quiet_shutdown, restore_handlers
 
 #: Subcommands in pipeline order; modules that are not present are skipped.
 COMMANDS = ("inspect", "decompose", "collisions", "generate", "plan", "validate", "audit", "report")
@@ -80,8 +80,19 @@ def _setup_logging(verbose: int, quiet: bool) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the CLI with ``argv`` (default ``sys.argv[1:]``) and return the exit code."""
-    install_handlers()
+    """Run the CLI with ``argv`` (default ``sys.argv[1:]``) and return the exit code.
+
+    SIGTERM and SIGHUP are handled like Ctrl-C while it runs; the caller's handlers are put
+    back afterwards (``main`` is also called in-process, by tests and scripts).
+    """
+    previous = install_handlers()
+    try:
+        return _main(argv)
+    finally:
+        restore_handlers(previous)
+
+
+def _main(argv: Sequence[str] | None) -> int:
     try:
         parser = build_parser()
         args = parser.parse_args(argv)
@@ -176,7 +187,9 @@ def _internal(e: BaseException, verbose: int) -> int:
 
 def entrypoint() -> None:
     """Console-script entry point."""
-    sys.exit(main())
+    code = main()
+    quiet_shutdown()  # a late Ctrl-C during interpreter shutdown must not turn into a traceback
+    sys.exit(code)
 
 
 if __name__ == "__main__":

@@ -38,13 +38,31 @@ def _raise_terminated(signum: int, frame) -> None:  # noqa: ARG001 - signal hand
     raise Terminated(signum)
 
 
-def install_handlers() -> None:
-    """In the CLI process: SIGTERM and SIGHUP raise :class:`Terminated` (SIGINT: KeyboardInterrupt)."""
-    signal.signal(signal.SIGINT, signal.default_int_handler)
-    for s in (signal.SIGTERM, signal.SIGHUP):
+def install_handlers() -> dict[int, object]:
+    """In the CLI process: SIGTERM and SIGHUP raise :class:`Terminated` (SIGINT: KeyboardInterrupt).
+
+    Returns:
+        The previous handlers, for :func:`restore_handlers` (empty when not on the main thread).
+    """
+    previous: dict[int, object] = {}
+    for s, h in (
+        (signal.SIGINT, signal.default_int_handler),
+        (signal.SIGTERM, _raise_terminated),
+        (signal.SIGHUP, _raise_terminated),
+    ):
         try:
-            signal.signal(s, _raise_terminated)
-        except (OSError, ValueError):  # pragma: no cover - not the main thread / no such signal
+            previous[s] = signal.signal(s, h)
+        except (OSError, ValueError):  # not the main thread (an in-process caller): leave them alone
+            pass
+    return previous
+
+
+def restore_handlers(previous: dict[int, object]) -> None:
+    """Put back the handlers :func:`install_handlers` replaced."""
+    for s, h in previous.items():
+        try:
+            signal.signal(s, h if h is not None else signal.SIG_DFL)
+        except (OSError, ValueError, TypeError):  # pragma: no cover
             pass
 
 
