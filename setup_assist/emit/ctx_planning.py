@@ -265,7 +265,9 @@ def ompl_context(inp: PackageInputs) -> dict[str, Any]:
         listed = (p.planners if p and p.planners else None) or planners
         if default not in listed:
             listed = (default, *listed)
-        proj = p.projection_evaluator if p and p.projection_evaluator else f"joints({','.join(info.variables[:2])})"
+        # joints(a,b) is split on ',' and ')': only joints whose names survive that
+        usable = [v for v in info.variables if not any(c in v for c in ",() ")] or list(info.variables)
+        proj = p.projection_evaluator if p and p.projection_evaluator else f"joints({','.join(usable[:2])})"
         lvsf = (
             p.longest_valid_segment_fraction
             if p and p.longest_valid_segment_fraction

@@ -192,3 +192,11 @@ def test_encoded_component_is_always_one_safe_component(name):
     enc = encoded_component(name)
     assert name_problem(enc, suffix="_c0_p0.stl") is None and "/" not in enc and not enc.startswith(".")
     assert encoded_component("x" * 300) != encoded_component("x" * 299 + "y")  # long names stay distinct
+
+
+def test_projection_evaluator_skips_joint_names_its_parser_would_split(tmp_path, capsys):
+    rc, err = _generate(tmp_path, capsys, "r", ("a,b", "c)d", "j3"))
+    assert rc == 0, err
+    ompl = yaml.safe_load((tmp_path / "out" / "pkg" / "config" / "ompl_planning.yaml").read_text())
+    assert ompl["arm"]["projection_evaluator"] == "joints(j3)"
+    _validate(tmp_path, capsys)
