@@ -172,18 +172,18 @@ def test_an_os_error_escaping_a_stage_is_mapped_not_internal(robot, capsys, monk
     def boom(args):
         raise OSError(errno.EROFS, "Read-only file system", "/somewhere/file")
 
-    monkeypatch.setattr(cmd, "run", boom)
-    from setup_assist import cli
-
-    parser = cli.build_parser()  # run() is bound at parse time: patch through the parser defaults
-    monkeypatch.setattr(cli, "build_parser", lambda: parser)
-    for action in parser._subparsers._group_actions[0].choices.values():  # noqa: SLF001
-        if action.prog.endswith(" collisions"):
-            action.set_defaults(_run=boom)
-    rc = cli.main(["collisions", str(robot), "-q"])
+    monkeypatch.setattr(cmd, "run", boom)  # main() builds its parser, and so binds run(), per call
+    rc = main(["collisions", str(robot), "-q"])
     err = capsys.readouterr().err
     assert rc == 2 and "/somewhere/file" in err and "Read-only" in err
     assert_no_traceback(err)
+
+    def bug(args):
+        raise OSError(errno.EBADF, "Bad file descriptor")  # not the environment's: still our bug
+
+    monkeypatch.setattr(cmd, "run", bug)
+    assert main(["collisions", str(robot), "-q"]) == 3
+    capsys.readouterr()
 
 
 # ---- inside a package: directory symlinks, special files --------------------------------------
