@@ -10,14 +10,19 @@
   parent killed with SIGKILL leaves no orphan behind (Linux; elsewhere the pools' own
   shutdown is all there is).
 * :func:`quiet_shutdown` ignores further signals while the CLI cleans up after the first.
+* :func:`deferred` holds Ctrl-C/SIGTERM back while a package is written (a fraction of a
+  second), so an interrupted run leaves the old package or the new one with its manifest,
+  not a mix; the signal is delivered, and the run stops, right after.
 """
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import os
 import signal
 import sys
+from collections.abc import Iterator
 
 _PR_SET_PDEATHSIG = 1
 
@@ -111,3 +116,38 @@ def pool_initializer(parent_pid: int, then=None, *args) -> None:
     worker_init(parent_pid)
     if then is not None:
         then(*args)
+
+
+_DEFERRED = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+
+
+@contextlib.contextmanager
+def deferred() -> Iterator[None]:
+    """Hold SIGINT, SIGTERM and SIGHUP back for the ``with`` body: they are recorded, and the
+    first one is handled as usual when the body ends (SIGKILL cannot be held: temp files
+    cover that case). Outside the main thread, where handlers cannot be set, nothing is held."""
+    pending: list[int] = []
+    old: dict[int, object] = {}
+    try:
+        for s in _DEFERRED:
+            old[s] = signal.signal(s, lambda signum, frame: pending.append(signum))
+    except ValueError:  # not the main thread
+        for s, h in old.items():
+            signal.signal(s, h)
+        yield
+        return
+    try:
+        yield
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+        if pending:
+            _deliver(pending[0], old.get(pending[0]))
+
+
+def _deliver(signum: int, handler: object) -> None:
+    """Handle ``signum`` now as ``handler`` would have."""
+    if callable(handler):
+        handler(signum, None)
+    elif handler == signal.SIG_DFL:
+        os.kill(os.getpid(), signum)

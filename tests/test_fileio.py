@@ -83,3 +83,32 @@ def test_write_output_streams(capsys, tmp_path):
     out = capsys.readouterr()
     assert out.out == "a\nb\n" and out.err == "c\n"
     assert writes_stdout("-") and writes_stdout("/dev/stdout") and not writes_stdout(tmp_path / "x")
+
+
+def test_signals_are_deferred_while_a_package_is_written(tmp_path):
+    import signal
+
+    from setup_assist.emit.write import write_config
+
+    got = []
+    old = signal.signal(signal.SIGUSR1, lambda *a: None)
+    prev = signal.signal(signal.SIGTERM, lambda s, f: got.append(len(list((tmp_path / "pkg").rglob("*")))))
+    try:
+        import setup_assist.emit.write as w
+
+        real = w._write_locked
+
+        def slow(*a, **k):
+            os.kill(os.getpid(), signal.SIGTERM)  # arrives in the middle of the write
+            assert got == []  # ... and is held back
+            return real(*a, **k)
+
+        w._write_locked = slow
+        try:
+            write_config(tmp_path / "pkg", {"a.txt": "a", "b/c.txt": "c"}, {})
+        finally:
+            w._write_locked = real
+        assert got == [4]  # delivered after both files, their directory and the manifest were written
+    finally:
+        signal.signal(signal.SIGTERM, prev)
+        signal.signal(signal.SIGUSR1, old)

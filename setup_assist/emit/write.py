@@ -44,6 +44,7 @@ from setup_assist.fileio import (
     write_bytes_atomic,
 )
 from setup_assist.names import inside, is_within, relative_path_problem
+from setup_assist.signals import deferred
 
 log = logging.getLogger(__name__)
 
@@ -181,7 +182,7 @@ def write_config(
     """
     root = Path(root)
     check_output_dir(root)
-    with output_lock(root):
+    with output_lock(root), deferred():  # Ctrl-C waits until the package and its manifest are written
         return _write_locked(root, files, manifest, previous, force, set(merge_paths))
 
 

@@ -43,6 +43,7 @@ from setup_assist.geometry.hull import ConvexPiece
 from setup_assist.geometry.meshops import index_triangles
 from setup_assist.model.types import CollisionElement, RobotModel, frozen_array
 from setup_assist.names import encoded_component, is_within, relative_path_problem
+from setup_assist.signals import deferred
 
 log = logging.getLogger(__name__)
 
@@ -194,7 +195,7 @@ def write_decomposition(result: DecompositionResult, model: RobotModel, director
     ``directory/meshes``; nothing else is. Holds :func:`~setup_assist.fileio.output_lock`.
     """
     out = Path(directory)
-    with output_lock(out):  # a concurrent decompose into the same directory waits
+    with output_lock(out), deferred():  # a concurrent decompose waits; Ctrl-C waits for the manifest
         return _write_locked(result, model, out)
 
 
