@@ -111,7 +111,8 @@ def test_audit_pool_stops_on_sigterm(tmp_path):
     assert not left
 
 
-def test_decompose_workers_stop_on_sigterm(tmp_path):
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_decompose_workers_stop_on_ctrl_c_and_sigterm(tmp_path, sig):
     p = _start(
         "decompose",
         str(DEMO),
@@ -122,12 +123,15 @@ def test_decompose_workers_stop_on_sigterm(tmp_path):
         "--no-cache",
         extra_env={"OMP_NUM_THREADS": "1"},
     )
-    os.kill(p.pid, signal.SIGTERM)
+    if sig == signal.SIGINT:
+        os.killpg(p.pid, sig)
+    else:
+        os.kill(p.pid, sig)
     try:
         out, err = p.communicate(timeout=60)
     finally:
         left = _wait_gone(p.pid)
     assert p.returncode == 130, err[-3000:]
     assert_no_traceback(err)
-    assert "BrokenPipeError" not in err
+    assert "BrokenPipeError" not in err and "KeyboardInterrupt" not in err
     assert not left, f"decompose workers outlived the parent: {left}"
