@@ -98,7 +98,13 @@ def die_with_parent(parent_pid: int | None = None) -> None:
 
 
 def worker_init(parent_pid: int | None = None) -> None:
-    """First thing in every worker process: see the module docstring."""
+    """First thing in every worker process: see the module docstring.
+
+    ``parent_pid`` defaults to ``$SETUP_ASSIST_PARENT_PID`` (set by the pools that start
+    worker programs); the signals :func:`forking` blocked are unblocked here.
+    """
+    if parent_pid is None and os.environ.get(PARENT_ENV, "").isdigit():
+        parent_pid = int(os.environ[PARENT_ENV])
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     try:
@@ -106,6 +112,30 @@ def worker_init(parent_pid: int | None = None) -> None:
     except (OSError, ValueError):  # pragma: no cover
         pass
     die_with_parent(parent_pid)
+    try:
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, _DEFERRED)
+    except (OSError, ValueError, AttributeError):  # pragma: no cover
+        pass
+
+
+#: Environment variable through which a pool tells a worker program its parent's pid.
+PARENT_ENV = "SETUP_ASSIST_PARENT_PID"
+
+
+@contextlib.contextmanager
+def forking() -> Iterator[None]:
+    """Around creating a fork-based pool: SIGINT/SIGTERM/SIGHUP are blocked, so a child forked
+    now cannot die of the parent's Python handler (a traceback) before :func:`worker_init`
+    runs; the parent gets any such signal right after the ``with`` body."""
+    try:
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, _DEFERRED)
+    except (OSError, ValueError, AttributeError):  # pragma: no cover - no pthread_sigmask
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
 def pool_initializer(parent_pid: int, then=None, *args) -> None:

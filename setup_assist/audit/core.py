@@ -362,10 +362,10 @@ def _run_pool(tasks: list[_Task], jobs: int, on_progress: ProgressCallback | Non
 
     if on_progress:
         on_progress(0, len(tasks))
-    from setup_assist.signals import pool_initializer
+    from setup_assist.signals import forking, pool_initializer
 
-    # workers ignore Ctrl-C, die on terminate() and with this process
-    pool = mp.get_context("fork").Pool(jobs, initializer=pool_initializer, initargs=(os.getpid(), _worker_init))
+    with forking():  # workers ignore Ctrl-C, die on terminate() and with this process
+        pool = mp.get_context("fork").Pool(jobs, initializer=pool_initializer, initargs=(os.getpid(), _worker_init))
     try:
         out = []
         for i, r in enumerate(pool.imap(_worker_run, tasks, chunksize=1)):

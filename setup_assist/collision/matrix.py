@@ -270,10 +270,10 @@ class _Runner:
 
             gc.freeze()  # keep the collector from touching (and so copying) every inherited object
             try:
-                from setup_assist.signals import pool_initializer
+                from setup_assist.signals import forking, pool_initializer
 
-                # workers ignore Ctrl-C, die on terminate() and with this process
-                self.pool = ctx.Pool(jobs, initializer=pool_initializer, initargs=(os.getpid(),))
+                with forking():  # workers ignore Ctrl-C, die on terminate() and with this process
+                    self.pool = ctx.Pool(jobs, initializer=pool_initializer, initargs=(os.getpid(),))
             finally:
                 gc.unfreeze()
 

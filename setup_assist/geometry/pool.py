@@ -27,6 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from setup_assist.geometry.job import MeshJob, MeshOutcome
+from setup_assist.signals import PARENT_ENV
 
 log = logging.getLogger(__name__)
 
@@ -101,12 +102,16 @@ class _Worker:
         env = dict(os.environ)
         src = str(Path(setup_assist.__file__).resolve().parents[1])
         env["PYTHONPATH"] = src + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
+        env[PARENT_ENV] = str(os.getpid())
         self.proc = subprocess.Popen(
             [sys.executable, *WORKER_ARGS],
             stdin=subprocess.PIPE,
             stdout=subprocess.PIPE,
             env=env,
             bufsize=0,
+            # its own session: a terminal's Ctrl-C reaches only us (we stop the workers), never a
+            # worker still importing; the worker dies with us (signals.worker_init)
+            start_new_session=True,
         )
         self.fd = self.proc.stdout.fileno()  # type: ignore[union-attr]
         self.started = time.monotonic()

@@ -41,15 +41,30 @@ def _start(*args: str, workers: int = 2, extra_env: dict | None = None) -> subpr
             pytest.fail(f"workers never started (rc {p.returncode}): {err[-2000:]}")
         time.sleep(0.05)
     time.sleep(0.3)  # let them pick up work
+    p.workers = tuple(_children(p.pid))  # type: ignore[attr-defined]
     return p
 
 
-def _wait_gone(sid: int, timeout: float = 20.0) -> list[int]:
+def _alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().split(") ")[-1][:1] != "Z"  # a zombie is gone, only not reaped yet
+    except FileNotFoundError:
+        return False
+
+
+def _wait_gone(sid: int, timeout: float = 20.0, workers: tuple[int, ...] = ()) -> list[int]:
+    """Wait until nothing of session ``sid`` and none of ``workers`` (which may run in sessions
+    of their own) is alive; kill and return what is left."""
+
+    def left_now() -> list[int]:
+        return sorted(set(_session_pids(sid)) | {w for w in workers if _alive(w)})
+
     deadline = time.monotonic() + timeout
-    left = _session_pids(sid)
+    left = left_now()
     while left and time.monotonic() < deadline:
         time.sleep(0.1)
-        left = _session_pids(sid)
+        left = left_now()
     for pid in left:  # do not leave anything behind, even when the test fails
         try:
             os.kill(pid, signal.SIGKILL)
@@ -73,7 +88,7 @@ def test_collisions_pool_stops_on_ctrl_c_and_sigterm(sig, group, line):
     try:
         out, err = p.communicate(timeout=60)
     finally:
-        left = _wait_gone(p.pid)
+        left = _wait_gone(p.pid, workers=p.workers)
     assert p.returncode == 130, err[-3000:]
     assert_no_traceback(err)
     assert "KeyboardInterrupt" not in err and "BrokenPipeError" not in err, err[-3000:]
@@ -86,7 +101,7 @@ def test_collision_workers_die_with_a_sigkilled_parent():
     workers = _children(p.pid)
     os.kill(p.pid, signal.SIGKILL)
     p.communicate(timeout=30)
-    left = _wait_gone(p.pid, timeout=10)
+    left = _wait_gone(p.pid, timeout=10, workers=p.workers)
     assert not left, f"workers {workers} outlived the SIGKILLed parent: {left}"
 
 
@@ -105,7 +120,7 @@ def test_audit_pool_stops_on_sigterm(tmp_path):
     try:
         out, err = p.communicate(timeout=60)
     finally:
-        left = _wait_gone(p.pid)
+        left = _wait_gone(p.pid, workers=p.workers)
     assert p.returncode == 130, err[-3000:]
     assert_no_traceback(err)
     assert not left
@@ -130,8 +145,25 @@ def test_decompose_workers_stop_on_ctrl_c_and_sigterm(tmp_path, sig):
     try:
         out, err = p.communicate(timeout=60)
     finally:
-        left = _wait_gone(p.pid)
+        left = _wait_gone(p.pid, workers=p.workers)
     assert p.returncode == 130, err[-3000:]
     assert_no_traceback(err)
     assert "BrokenPipeError" not in err and "KeyboardInterrupt" not in err
     assert not left, f"decompose workers outlived the parent: {left}"
+
+
+def test_decompose_workers_die_with_a_sigkilled_parent(tmp_path):
+    p = _start(
+        "decompose",
+        str(DEMO),
+        "-o",
+        str(tmp_path / "dec"),
+        "--jobs",
+        "2",
+        "--no-cache",
+        extra_env={"OMP_NUM_THREADS": "1"},
+    )
+    os.kill(p.pid, signal.SIGKILL)
+    p.communicate(timeout=30)
+    left = _wait_gone(p.pid, timeout=10, workers=p.workers)
+    assert not left, f"decompose workers {p.workers} outlived the SIGKILLed parent: {left}"
