@@ -109,18 +109,19 @@ def text_problem(name: str) -> str | None:
     return None
 
 
-def check_names(items: Iterable[tuple[str, str]], *, path: str | Path | None = None) -> None:
-    """Refuse the first ``(what, name)`` whose name cannot be written (see :func:`text_problem`).
+def check_names(items: Iterable[tuple[str, str, str | Path | None]]) -> None:
+    """Refuse the first ``(what, name, file it comes from)`` whose name cannot be written (see
+    :func:`text_problem`).
 
     Raises:
-        UnsafeNameError: naming the element (``joint 'a\\nb'``), why, and what to do.
+        UnsafeNameError: naming the element (``joint 'a\\nb'``) and its file, why, and what to do.
     """
-    for what, name in items:
+    for what, name, path in items:
         why = text_problem(name)
         if why:
             raise UnsafeNameError(
                 f"{what} {name!r} cannot be written into a MoveIt package ({why}): MoveIt would read it "
-                "back as a different name; rename it in the robot description or spec",
+                "back as a different name; rename it where it is defined",
                 path=path,
             )
 

@@ -338,7 +338,7 @@ def _generate_locked(
     )
     diags += sem.diagnostics
     srdf = replace(sem.srdf, disabled=acm.pairs)
-    check_names(_package_names(srdf), path=spec.path or model.source_path)
+    check_names(_package_names(srdf, urdf=model.source_path, spec=spec.path or model.source_path))
 
     states = {(s.group, s.name): s for s in srdf.group_states}
     poses = [(g, n, states[(g, n)].as_dict()) for g, n in sem.checked_poses if (g, n) in states]
@@ -391,25 +391,26 @@ def _generate_locked(
     )
 
 
-def _package_names(srdf: Srdf):
-    """``(what, name)`` of every name the package writes (the SRDF names every link and joint used)."""
+def _package_names(srdf: Srdf, *, urdf, spec):
+    """``(what, name, file)`` of every name the package writes (the SRDF names every link and
+    joint used); link and joint names come from the URDF, the others from the spec (or inferred)."""
     for g in srdf.groups:
-        yield "group", g.name
-        yield from (("link", x) for x in g.links)
-        yield from (("joint", x) for x in g.joints)
+        yield "group", g.name, spec
+        yield from (("link", x, urdf) for x in g.links)
+        yield from (("joint", x, urdf) for x in g.joints)
     for s in srdf.group_states:
-        yield "named pose", s.name
-        yield from (("joint", j) for j in s.as_dict())
+        yield "named pose", s.name, spec
+        yield from (("joint", j, urdf) for j in s.as_dict())
     for e in srdf.end_effectors:
-        yield "end effector", e.name
+        yield "end effector", e.name, spec
     for v in srdf.virtual_joints:
-        yield "virtual joint", v.name
-        yield "frame", v.parent_frame
+        yield "virtual joint", v.name, spec
+        yield "frame", v.parent_frame, spec
     for p in srdf.passive_joints:
-        yield "passive joint", p.name
+        yield "passive joint", p.name, urdf
     for d in (*srdf.disabled, *srdf.enabled):
-        yield "link", d.link1
-        yield "link", d.link2
+        yield "link", d.link1, urdf
+        yield "link", d.link2, urdf
 
 
 def _package_diagnostics(model: RobotModel, inputs: PackageInputs) -> list[Diagnostic]:

@@ -114,7 +114,7 @@ def test_joint_names_with_quotes_braces_and_xacro_syntax_read_back_unchanged(tmp
 def test_joint_names_moveit_would_read_differently_are_refused(tmp_path, capsys, joint, why):
     rc, err = _generate(tmp_path, capsys, "r", (joint, "j2"), raw=True)
     assert rc == 1, err
-    assert "joint" in err and why in err and "rename it" in err
+    assert "joint" in err and why in err and "rename it where it is defined" in err and "r.urdf" in err
     assert not (tmp_path / "out" / "pkg" / "config").exists()
 
 
@@ -133,7 +133,7 @@ def test_spec_group_name_with_a_newline_is_refused(tmp_path, capsys):
     spec.write_text('groups:\n  - name: "arm\\nx"\n    chain: [base, l1]\n')
     rc, err = _generate(tmp_path, capsys, extra=("--spec", str(spec)))
     assert rc == 1, err
-    assert "group" in err and "U+000A" in err
+    assert "group" in err and "U+000A" in err and str(spec) in err  # names the spec, not the URDF
 
 
 # ---- the functions themselves ----------------------------------------------------------------
