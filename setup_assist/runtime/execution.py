@@ -108,6 +108,28 @@ _IFACE_RE = re.compile(r"<(command|state)_interface\s+[^>]*?name\s*=\s*[\"']([^\
 _BLOCK_RE = re.compile(r"<ros2_control\b.*?</ros2_control>", re.S)
 
 
+def _parse_blocks(text: str, path) -> list[tuple[str, set, set, int]] | None:
+    """``(joint, command, state, line)`` of every ``<ros2_control>`` joint, parsed as XML (entities
+    decoded, any quoting), or None when the file is not well-formed XML."""
+    from setup_assist.errors import ModelLoadError
+    from setup_assist.model.xmlsafe import parse_xml
+
+    try:
+        root = parse_xml(text.encode("utf-8"), path, "ros2_control xacro").getroot()
+    except ModelLoadError:
+        return None
+    out = []
+    for block in root.iter("{*}ros2_control", "ros2_control"):
+        for j in block.iter("joint"):
+            name = j.get("name")
+            if not name:
+                continue
+            cmd = {x.get("name") for x in j.iter("command_interface") if x.get("name")}
+            st = {x.get("name") for x in j.iter("state_interface") if x.get("name")}
+            out.append((name, cmd, st, j.sourceline or 1))
+    return out
+
+
 def read_ros2_control_interfaces(files) -> dict[str, tuple[set, set, str, int]]:
     """``{joint: (command interfaces, state interfaces, file, line)}`` of every ``<ros2_control>`` block."""
     out: dict[str, tuple[set, set, str, int]] = {}
@@ -116,7 +138,15 @@ def read_ros2_control_interfaces(files) -> dict[str, tuple[set, set, str, int]]:
             text = Path(f).read_text(encoding="utf-8", errors="replace")
         except OSError:
             continue
-        for b in _BLOCK_RE.finditer(text):
+        parsed = _parse_blocks(text, f)
+        if parsed is not None:  # read as an XML parser (and so xacro, then MoveIt) reads it
+            for name, cmd, st, line in parsed:
+                if name in out:
+                    cmd |= out[name][0]
+                    st |= out[name][1]
+                out[name] = (cmd, st, str(f), line)
+            continue
+        for b in _BLOCK_RE.finditer(text):  # not well-formed: the best guess of the regexes
             for m in _JOINT_RE.finditer(b.group(0)):
                 name = m.group(1)
                 body = m.group(3) or ""
