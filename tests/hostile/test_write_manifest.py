@@ -204,3 +204,18 @@ def test_load_decomposition_refuses_piece_paths_outside(tmp_path):
     (out / MANIFEST).write_text(json.dumps(m))
     with pytest.raises(DecompositionError, match="malformed"):
         load_decomposition(out, model)
+
+
+def test_a_manifest_symlinked_out_of_the_package_is_neither_trusted_nor_written(generated, tmp_path):
+    pkg, victim, regenerate, _ = generated
+    m = pkg / ".setup_assist_manifest.json"
+    outside_manifest = tmp_path / "outside" / "manifest.json"
+    data = json.loads(m.read_text())
+    data["files"] = {"../outside/victim.txt": sha256_file(victim)}
+    outside_manifest.write_text(json.dumps(data))
+    m.unlink()
+    m.symlink_to(outside_manifest)
+    before = snapshot(tmp_path / "outside")
+    rc, err = regenerate()
+    assert rc == 1 and "outside" in err, err
+    assert snapshot(tmp_path / "outside") == before
