@@ -196,7 +196,7 @@ def _write_locked(
 ) -> WriteReport:
     prev_files = _entries(root, (previous or {}).get("files"), "files", root / MANIFEST_NAME)
     prev_new = _entries(root, (previous or {}).get("pending_new"), "pending_new", root / MANIFEST_NAME)
-    for rel in files:  # before anything is written: every path is ours to write
+    for rel in [*files, MANIFEST_NAME]:  # before anything is written: every path is ours to write
         inside(root, rel, what="generated file")
     _clean_temps(root, [*files, *(r + ".new" for r in files), MANIFEST_NAME])
     actions: list[FileAction] = []

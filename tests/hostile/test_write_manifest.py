@@ -216,6 +216,8 @@ def test_a_manifest_symlinked_out_of_the_package_is_neither_trusted_nor_written(
     m.unlink()
     m.symlink_to(outside_manifest)
     before = snapshot(tmp_path / "outside")
-    rc, err = regenerate()
+    config = snapshot(pkg / "config")
+    rc, err = regenerate("--seed", "5")
     assert rc == 1 and "outside" in err, err
     assert snapshot(tmp_path / "outside") == before
+    assert snapshot(pkg / "config") == config  # refused before writing anything
