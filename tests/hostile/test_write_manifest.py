@@ -221,3 +221,24 @@ def test_a_manifest_symlinked_out_of_the_package_is_neither_trusted_nor_written(
     assert rc == 1 and "outside" in err, err
     assert snapshot(tmp_path / "outside") == before
     assert snapshot(pkg / "config") == config  # refused before writing anything
+
+
+def test_decompose_of_a_file_named_with_double_dashes(tmp_path):
+    """The collision URDF's comment names the source file: '--' must not break it (lxml refuses)."""
+    import trimesh
+    from lxml import etree
+
+    from setup_assist.geometry.decompose import DecomposeOptions, decompose_robot
+    from setup_assist.geometry.export import write_decomposition
+    from setup_assist.model import load_robot
+
+    src = tmp_path / "src"
+    src.mkdir()
+    trimesh.creation.box((0.05, 0.04, 0.03)).export(src / "box.stl")
+    urdf = src / "arm--v2-.urdf"
+    urdf.write_text(
+        '<robot name="r"><link name="a"><collision><geometry><mesh filename="box.stl"/></geometry></collision></link></robot>'
+    )
+    model = load_robot(urdf)
+    out = write_decomposition(decompose_robot(model, DecomposeOptions(use_cache=False)), model, tmp_path / "dec")
+    assert etree.parse(str(out)).getroot().tag == "robot"
