@@ -37,7 +37,7 @@ def xml(s: object) -> str:
     if m:
         raise UnsafeNameError(
             f"{_short(s)} contains U+{ord(m.group()):04X}, which XML (URDF, SRDF, package.xml) cannot hold; "
-            "remove it from the name"
+            "remove it from the robot description or spec"
         )
     return _XML_ESC_RE.sub(lambda x: _XML_ESC[x.group()], s)
 
