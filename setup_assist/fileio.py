@@ -182,6 +182,8 @@ def write_output(dest: str | Path, data: str | bytes) -> None:
                 exit_code=2,
             )
         _write_atomic(Path(name), raw, None)
+    except BrokenPipeError:
+        raise  # the reader of a pipe went away (`| head`): the CLI ends quietly, as for stdout
     except OSError as e:
         raise output_error(name, e) from None
 

@@ -112,3 +112,17 @@ def test_signals_are_deferred_while_a_package_is_written(tmp_path):
     finally:
         signal.signal(signal.SIGTERM, prev)
         signal.signal(signal.SIGUSR1, old)
+
+
+def test_write_output_lets_a_broken_pipe_through(monkeypatch):
+    """`--json - | head`: the CLI ends quietly (exit 0) on BrokenPipeError, so it is not wrapped."""
+    import sys
+
+    from setup_assist.fileio import write_output
+
+    def broken(_):
+        raise BrokenPipeError(32, "Broken pipe")
+
+    monkeypatch.setattr(sys.stdout, "write", broken)
+    with pytest.raises(BrokenPipeError):
+        write_output("-", "x")
