@@ -104,6 +104,16 @@ def read_manifest(root: str | Path) -> dict[str, Any] | None:
         if key in data and not isinstance(data[key], dict):
             log.warning("ignoring %s.%s: not a JSON object", p, key)
             del data[key]
+    gen = data.get("srdf_generated")
+    if gen is not None:  # {kind: {element name: hash}}: anything else would crash the SRDF merge
+        clean = {
+            k: {n: h for n, h in v.items() if isinstance(n, str) and isinstance(h, str)}
+            for k, v in gen.items()
+            if isinstance(k, str) and isinstance(v, dict)
+        }
+        if clean != gen:
+            log.warning("ignoring malformed entries of %s.srdf_generated", p)
+        data["srdf_generated"] = clean
     return data
 
 

@@ -85,6 +85,7 @@ def test_manifest_does_not_delete_a_file_whose_hash_it_does_not_know(generated):
         {"fingerprints": "abc"},
         {"fingerprints": {"acm": ["x"]}},
         {"srdf_generated": [1, 2]},
+        {"srdf_generated": {"groups": 5, "group_states": ["x"], "end_effectors": {"a": 1}}},
         {"generated_timestamp": "yesterday"},
     ],
 )
