@@ -23,6 +23,9 @@ EXAMPLES = """\
   setup-assist generate robots/demo_arm/urdf/demo_arm.urdf.xacro -o out/demo_arm_moveit_config
   setup-assist generate robot.urdf.xacro -o ws/src/robot_moveit_config --spec robot_spec.yaml --ros-distro humble
   setup-assist generate panda.urdf --package-path SHARE -o panda_moveit_config --samples 20000 --seed 1 --json report.json
+  setup-assist generate panda.urdf --package-path example-robot-data=DIR -o panda_moveit_config
+  setup-assist generate ~/Downloads/robot.urdf -o ws/src/robot_moveit_config          # copies it in: --vendor-description
+  setup-assist generate robot.urdf.xacro --description-package my_robot_description=ws/src/my_robot_description -o pkg
   setup-assist generate robot.urdf.xacro -o robot_moveit_config --report robot_moveit_config/collision_report.html
   setup-assist generate robot.urdf -o pkg --force      # regenerate, replacing files you edited
 """
@@ -66,6 +69,26 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--json", metavar="REPORT", help="write a JSON report of what was done ('-' for stdout)")
     add_report_argument(parser)
+    d = parser.add_argument_group(
+        "robot description in the package (no absolute path is ever written; see docs/generate.md)"
+    ).add_mutually_exclusive_group()
+    d.add_argument(
+        "--description-package",
+        metavar="NAME[=DIR]",
+        help="refer to the robot file through ROS package NAME (at DIR; default: the package holding the file). "
+        "Default without this: the package holding the file, by the name ROS resolves it by",
+    )
+    d.add_argument(
+        "--vendor-description",
+        action="store_true",
+        help="copy the expanded URDF and its meshes into the package (description/) and refer to them there; "
+        "the default for a file that is not inside a ROS package",
+    )
+    parser.add_argument(
+        "--no-self-check",
+        action="store_true",
+        help="do not load the written package back as MoveIt will (default: load it, and exit 1 when it does not load)",
+    )
     g = parser.add_argument_group("collision matrix (ACM)")
     g.add_argument(
         "--samples",
@@ -94,7 +117,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def _summary(res, out) -> None:
+def _summary(res, out, args) -> None:
     w = res.write
     acm = res.acm
     out.write(f"package {res.package_name} ({res.ros_distro}) in {res.root}\n")
@@ -120,7 +143,14 @@ def _summary(res, out) -> None:
         "stale": "kept (edited, no longer generated)",
     }
     hand_added = bool(res.semantics.kept) or bool(getattr(acm, "kept_user", 0))
+    meshes = "description/meshes/"
+    for action in ("created", "updated", "removed"):
+        n = sum(1 for a in w.actions if a.action == action and a.path.startswith(meshes))
+        if n:
+            out.write(f"  {labels[action]} {n} mesh file(s) in {meshes} (the vendored description)\n")
     for a in w.actions:
+        if a.path.startswith(meshes) and a.action in ("created", "updated", "removed"):
+            continue
         if a.action == "merged" and not hand_added:
             out.write(f"  updated {a.path}\n")
         elif a.action == "kept":
@@ -133,6 +163,9 @@ def _summary(res, out) -> None:
     for d in res.diagnostics:
         if d.severity != "info":
             out.write(f"{d}\n")
+    flags = "".join(f" --package-path {p}" for p in res.check_package_paths)
+    loads = "loads as MoveIt will load it; " if not args.no_self_check else ""
+    out.write(f"{loads}check it with: setup-assist validate {res.root}{flags}\n")
     out.write(f"done in {res.elapsed_s:.1f} s\n")
 
 
@@ -140,9 +173,12 @@ def run(args: argparse.Namespace) -> int:
     """Generate; exit 0 on success."""
     from pathlib import Path
 
-    from setup_assist.emit import GenerateOptions, empty_spec, generate_package, load_spec
+    from setup_assist.emit import DescriptionOptions, GenerateOptions, empty_spec, generate_package, load_spec
     from setup_assist.progress import progress_bar
 
+    description = DescriptionOptions.parse(args.description_package, vendor=args.vendor_description)
+    if description.package_dir is not None:  # the robot's package:// URIs may name it too
+        args.package_path = [*args.package_path, f"{description.package}={description.package_dir}"]
     spec = load_spec(args.spec) if args.spec else empty_spec()
     model = load_robot_from_args(args)
     opts = GenerateOptions(
@@ -157,13 +193,16 @@ def run(args: argparse.Namespace) -> int:
         min_collision_fraction=args.min_collision_fraction,
         force=args.force,
         decomposition_dir=Path(args.decomposition_dir) if args.decomposition_dir else None,
+        package_paths=tuple(args.package_path),
+        description=description,
+        verify=not args.no_self_check,
     )
     with progress_bar("collision samples", enabled=show_progress(args), unit="sample") as cb:
         res = generate_package(model, opts, on_progress=cb)
     if args.json:
         emit_json(res.to_dict(), args.json)
     if not args.quiet and not to_stdout(args.json):
-        _summary(res, sys.stdout)
+        _summary(res, sys.stdout, args)
     if args.report:
         from setup_assist.srdf import parse_srdf
 

@@ -19,6 +19,7 @@ EXAMPLES = """\
   setup-assist plan panda_moveit_config --group arm --start ready --goal-pose 0.3,0.2,0.5,1,0,0,0 --pipeline pilz --planner LIN
   setup-assist plan panda_moveit_config --group arm --start ready --goal-pose 0.3,0.2,0.5,1,0,0,0 --pipeline pilz --planner CIRC --via-pose 0.35,0.1,0.55
   setup-assist plan panda_moveit_config --group arm --start ready --goal extended --time-parameterization toppra
+  setup-assist plan dual_arm_panda_moveit_config --group left_panda_arm --goal ready --urdf config/panda.urdf.xacro --srdf config/panda.srdf
 """
 
 
@@ -28,9 +29,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--group", "-g", required=True, help="planning group (SRDF)")
     s = parser.add_mutually_exclusive_group()
     s.add_argument(
-        "--start", metavar="POSE", help="start at this named pose (SRDF group_state); default: MoveIt's default state"
+        "--start",
+        metavar="POSE",
+        help="start at this named pose (SRDF group_state); default: the package's initial positions "
+        "(ros2_control initial_value / initial_positions.yaml), else MoveIt's default state",
     )
-    s.add_argument("--start-joints", metavar="J=V,...", help="start joint values (others: default state)")
+    s.add_argument("--start-joints", metavar="J=V,...", help="start joint values (others: the default start state)")
     gl = parser.add_mutually_exclusive_group(required=True)
     gl.add_argument("--goal", metavar="POSE", help="goal named pose")
     gl.add_argument("--goal-joints", metavar="J=V,...", help="goal joint values (others: as in the start)")
@@ -108,14 +112,32 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="NAME=DIR|DIR",
         help="where a ROS package lives, or a directory to scan (repeatable); the config package's siblings are found automatically",
     )
+    add_file_override_arguments(m)
+
+
+def add_file_override_arguments(group) -> None:
+    """``--urdf``, ``--srdf``, ``--controllers``: files to use instead of what discovery finds (validate, plan)."""
+    group.add_argument(
+        "--urdf", metavar="FILE", help="robot description to use instead of the one MoveIt's rules find (URDF or xacro)"
+    )
+    group.add_argument("--srdf", metavar="FILE", help="SRDF (or .srdf.xacro) to use instead of the package's")
+    group.add_argument(
+        "--controllers", metavar="FILE", help="moveit_controllers.yaml to use instead of the package's"
+    )
 
 
 def package_options_from_args(args: argparse.Namespace):
-    """:class:`~setup_assist.runtime.package.PackageOptions` from ``--package-path``/``--xacro-arg``."""
+    """:class:`~setup_assist.runtime.package.PackageOptions` from ``--package-path``/``--xacro-arg``/overrides."""
     from setup_assist.model import parse_xacro_args
     from setup_assist.runtime.package import PackageOptions
 
-    return PackageOptions(package_paths=tuple(args.package_path), xacro_args=parse_xacro_args(args.xacro_arg))
+    return PackageOptions(
+        package_paths=tuple(args.package_path),
+        xacro_args=parse_xacro_args(args.xacro_arg),
+        urdf=getattr(args, "urdf", None),
+        srdf=getattr(args, "srdf", None),
+        controllers=getattr(args, "controllers", None),
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -144,11 +166,14 @@ def run(args: argparse.Namespace) -> int:
     goal = parse_joint_values(args.goal_joints, "--goal-joints") if args.goal_joints else args.goal
     goal_pose = parse_pose(args.goal_pose) if args.goal_pose else None
     pm = load_planning_model(args.package, package_options_from_args(args))
+    for what, line, why in getattr(pm.srdf, "skipped", ()):  # srdfdom skips these too; plan with the rest
+        loc = f"{pm.srdf.path}:{line}" if line else str(pm.srdf.path)
+        sys.stderr.write(f"{loc}: warning: {what} is skipped: {why}\n")
     world = []
     if args.scene:
         from setup_assist.runtime.request import state_from
 
-        q0 = state_from(pm, args.group, start, pm.model.default_configuration())
+        q0 = state_from(pm, args.group, start, pm.start_state())
         frames = tuple({v.parent_frame for v in pm.srdf.virtual_joints} | {pm.model.root_link, "world"})
         world = resolve_frames(load_scene(args.scene), pm.model, q0, frames)
     validity = StateValidity(pm, world, ValidityOptions(geometry=args.geometry, padding=args.padding))
@@ -177,6 +202,9 @@ def run(args: argparse.Namespace) -> int:
     )
     res = run_request(pm, req, validity, options)
     out = res.to_dict()
+    start_src = "--start" if args.start else ("--start-joints over " if args.start_joints else "") + getattr(pm.initial, "source", "MoveIt's default state")
+    if isinstance(out, dict):
+        out["start_state_source"] = start_src
     exe_ok = True
     if args.execute:
         exe_ok, exe = _execute(pm, args.group, res)
@@ -202,6 +230,7 @@ def run(args: argparse.Namespace) -> int:
             sys.stdout.write(
                 f"planned {res.group} with {res.planner} ({kind}) in {res.planning_time_s * 1000:.1f} ms: "
                 f"{len(res.path)} waypoints{dur}{check}\n"
+                f"  start state: {start_src}\n"
             )
             steps = res.facts.get("time_parameterization")
             if steps is not None or res.adapters:

@@ -168,7 +168,7 @@ def _regular(path: Path) -> bool:
 
 def write_config(
     root: str | Path,
-    files: Mapping[str, str],
+    files: Mapping[str, str | bytes],
     manifest: dict[str, Any],
     *,
     previous: Mapping[str, Any] | None = None,
@@ -179,7 +179,7 @@ def write_config(
 
     Args:
         root: Package directory (created if needed).
-        files: ``{relative path: text}``.
+        files: ``{relative path: text}`` (bytes for binary files, e.g. vendored meshes).
         manifest: Manifest content; ``files`` and ``pending_new`` are filled in here.
         previous: The manifest of the last run, as :func:`read_manifest` returns it (None:
             nothing here is ours).
@@ -213,7 +213,8 @@ def _write_locked(
     hashes: dict[str, str] = {}
     pending: dict[str, str] = {}
     for rel in files:
-        data = files[rel].encode("utf-8")
+        text = files[rel]
+        data = text if isinstance(text, bytes) else text.encode("utf-8")
         h = sha256_bytes(data)
         hashes[rel] = h
         path = root / rel
