@@ -18,6 +18,7 @@ from setup_assist.emit.description import VENDOR_DIR, DescriptionRef, find_enclo
 from setup_assist.emit.inputs import UrdfRef
 from setup_assist.errors import Diagnostic, UsageError
 from setup_assist.model import PackageMap, RobotModel
+from setup_assist.names import encoded_component
 
 
 def _mesh_dest(uri: str, path: Path, used: dict[str, Path], packages: PackageMap) -> str:
@@ -96,9 +97,7 @@ def vendor_description(model: RobotModel, package_name: str, packages: PackageMa
         files[dest] = path.read_bytes()
     text = etree.tostring(root, encoding="unicode")
     text = _unabsolute(text, packages, Path(model.source_path).resolve())
-    stem = (
-        re.sub(r"[^A-Za-z0-9_.-]", "_", model.name).lstrip(".") or "robot"
-    )  # a file name, whatever the robot is called
+    stem = encoded_component(model.name)  # a file name, whatever the robot is called
     rel = f"{VENDOR_DIR}/urdf/{stem}.urdf"
     out = {rel: '<?xml version="1.0" encoding="utf-8"?>\n' + text + ("" if text.endswith("\n") else "\n")}
     out.update(sorted(files.items()))
