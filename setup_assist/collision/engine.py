@@ -90,6 +90,9 @@ class Engine:
         learn: bool = False,
         fk: SoaKinematics | None = None,
     ) -> None:
+        # constructor inputs: what pickling sends (a Dask worker rebuilds the library geometry)
+        self._init_args = (kin, list(shapes), shape_body, pairs, margins, backend.name, n_world, learn, fk)
+        self._round_token = None
         self.kin = kin
         self.fk = fk
         self.shapes = list(shapes)
@@ -145,6 +148,11 @@ class Engine:
         self._axes: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self._axis_ok = np.array([s.kind not in ("sphere",) for s in shapes], dtype=bool)
         self._mesh_ids = frozenset(i for i, s in enumerate(shapes) if s.kind == "mesh")
+
+    def __reduce__(self):
+        """Pickle as the constructor inputs (shapes, kinematics, pairs): backend geometry is rebuilt."""
+        kin, shapes, shape_body, pairs, margins, backend, n_world, learn, fk = self._init_args
+        return (_rebuild_engine, (kin, shapes, shape_body, pairs, margins, backend, n_world, learn, fk))
 
     # ------------------------------------------------------------------------------------
     def axes(self) -> dict[int, tuple[np.ndarray, np.ndarray]]:
@@ -450,6 +458,12 @@ class Engine:
         assert bounds is not None
         mb = np.where(count > 0, 0.0, bounds)
         return ChunkStats(count, first, mb, self.last_new_axes)
+
+
+def _rebuild_engine(kin, shapes, shape_body, pairs, margins, backend, n_world, learn, fk) -> Engine:
+    from setup_assist.collision.backends import make_backend
+
+    return Engine(kin, shapes, shape_body, pairs, margins, make_backend(backend), n_world, learn=learn, fk=fk)
 
 
 # 3x3 algebra on structure-of-arrays stacks: a matrix is (3, 3, ...), a vector (3, ...)

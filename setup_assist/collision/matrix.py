@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import logging
 import math
-import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -38,11 +37,21 @@ import numpy as np
 
 from setup_assist.collision.adjacency import adjacent_pairs
 from setup_assist.collision.backends import BACKENDS, CONTACT_TOLERANCE, make_backend
-from setup_assist.collision.engine import ChunkStats, Engine, merge_axis_tables
+from setup_assist.collision.engine import Engine, merge_axis_tables
 from setup_assist.collision.fk import SoaKinematics
-from setup_assist.collision.sampling import PHASE_ALWAYS, PHASE_MAIN, sample_batch
+from setup_assist.collision.sampling import (
+    PHASE_ALWAYS,
+    PHASE_MAIN,
+    RoundData,
+    SamplingContext,
+    Tally,
+    forget,
+    run_chunks,
+)
 from setup_assist.collision.shapes import GEOMETRY_MODES, CollisionSetupError, robot_shapes
 from setup_assist.errors import Diagnostic
+from setup_assist.executors import chunk_groups, resolve
+from setup_assist.executors import default_jobs as _default_jobs
 from setup_assist.model.kinematics import Kinematics
 from setup_assist.model.types import RobotModel
 
@@ -52,6 +61,10 @@ log = logging.getLogger(__name__)
 ALWAYS_BATCH = 200
 #: Samples per main-phase chunk (fixed: results must not depend on the number of processes).
 CHUNK = 1000
+#: Slices of one Always batch (fixed, whatever the number of workers).
+ALWAYS_SLICES = 2
+#: Tasks per worker per round (load balance; chunks are grouped into tasks, results do not change).
+TASKS_PER_WORKER = 4
 REASONS = ("Adjacent", "Default", "Always", "Never")
 
 
@@ -68,6 +81,8 @@ class CollisionOptions:
         backend: ``coal`` (default) or ``fcl``.
         jobs: Worker processes; None = every available core.
         decomposition: For ``decomposed``: the decomposition result (``.pieces``).
+        executor: Where the sampling runs (:mod:`setup_assist.executors`); None: local
+            processes (``jobs``). The result is the same whatever runs it.
     """
 
     samples: int = 100_000
@@ -77,6 +92,7 @@ class CollisionOptions:
     backend: str = "coal"
     jobs: int | None = None
     decomposition: Any = field(default=None, compare=False)
+    executor: Any = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
         if int(self.samples) < 0:
@@ -226,73 +242,9 @@ def p_upper_95(n: int) -> float:
     return 1.0 if n <= 0 else float(1.0 - 0.05 ** (1.0 / n))
 
 
-# ---------------------------------------------------------------------------------------------
-# worker side (module globals: set in the parent before forking)
-
-_W: dict[str, Any] = {}
-
-
-def _run_task(task: tuple) -> tuple[ChunkStats, np.ndarray]:
-    """Evaluate one batch slice ``(phase, index, lo, hi, active, axes)`` → stats and witness rows."""
-    phase, index, lo, hi, active, (token, axes) = task
-    eng: Engine = _W["engine"]
-    if _W.get("axes_token") != token:  # the cache is fixed per round: set it once per worker and round
-        eng.set_axes(axes)
-        _W["axes_token"] = token
-    eng.collect_axes = phase == PHASE_MAIN
-    n = ALWAYS_BATCH if phase == PHASE_ALWAYS else hi - lo
-    q = sample_batch(_W["bounds"], n, _W["seed"], phase, index)
-    if phase == PHASE_ALWAYS:
-        q = q[lo:hi]
-    st = eng.chunk_stats(q, active)
-    rows = q[np.clip(st.first, 0, None)] if len(q) else np.zeros((len(active), len(_W["bounds"])))
-    if phase == PHASE_ALWAYS and lo:
-        st = ChunkStats(st.collisions, np.where(st.first >= 0, st.first + lo, -1), st.min_bound)
-    return st, rows
-
-
-class _Runner:
-    """Runs batch slices inline (jobs = 1) or in forked worker processes."""
-
-    def __init__(self, jobs: int) -> None:
-        self.jobs = jobs
-        self.pool = None
-        if jobs > 1:
-            import multiprocessing as mp
-
-            try:
-                ctx = mp.get_context("fork")
-            except ValueError:  # pragma: no cover - no fork (Windows): run inline
-                log.warning("no 'fork' start method on this platform: computing in one process")
-                self.jobs = 1
-                return
-            import gc
-
-            gc.freeze()  # keep the collector from touching (and so copying) every inherited object
-            try:
-                self.pool = ctx.Pool(jobs)
-            finally:
-                gc.unfreeze()
-
-    def map(self, tasks: list) -> list:
-        if self.pool is None or len(tasks) == 1:
-            return [_run_task(t) for t in tasks]
-        # a few tasks per message: less IPC for cheap chunks, still balanced for costly ones
-        return self.pool.map(_run_task, tasks, chunksize=max(1, len(tasks) // (4 * self.jobs)))
-
-    def close(self) -> None:
-        if self.pool is not None:
-            self.pool.terminate()
-            self.pool.join()
-            self.pool = None
-
-
 def default_jobs() -> int:
-    """Every core this process may use."""
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # pragma: no cover - not Linux
-        return max(1, os.cpu_count() or 1)
+    """Every core this process may use (kept here for callers; see :mod:`setup_assist.executors`)."""
+    return _default_jobs()
 
 
 def _rounds(n_chunks: int) -> list[range]:
@@ -404,60 +356,72 @@ def _compute(
             reason[i] = "Default"
             witness[i] = q0.copy()
 
-    jobs = int(opts.jobs) if opts.jobs else default_jobs()
     n_chunks = (opts.samples + CHUNK - 1) // CHUNK
-    jobs = max(1, min(jobs, max(n_chunks, 1)))
-    _W.update(engine=engine, bounds=bounds, seed=int(opts.seed))
+    ctx = SamplingContext(engine, np.asarray(bounds, dtype=np.float64), int(opts.seed))
+    executor = resolve(opts.executor, opts.jobs)
     total = opts.samples + ALWAYS_BATCH
     done = 0
-    runner = _Runner(jobs)
     always_samples = 0
+    cap = Engine.AXES_PER_PAIR
+
+    def run_round(session, rnd: RoundData, chunks: list[tuple[int, int, int, int]]) -> Tally:
+        """Every chunk of the round, grouped into tasks, folded in chunk order as results stream in."""
+        nonlocal done
+        groups = chunk_groups(range(len(chunks)), TASKS_PER_WORKER * session.workers)
+        tasks = [tuple(chunks[i] for i in g) for g in groups]
+        acc = None
+        for t in session.map(run_chunks, tasks, rnd):
+            acc = t if acc is None else acc.fold(t, cap)
+            if rnd.phase == PHASE_MAIN:
+                done += t.samples
+                if on_progress:
+                    on_progress(done, total)
+        assert acc is not None
+        return acc
+
     try:
-        # Always: batches of 200 until one adds no new Always pair
-        limit = opts.always_limit
-        batch = 0
-        while True:
-            active = np.array([i for i in range(P) if reason[i] is None], dtype=np.int64)
-            if len(active) == 0:
-                break
-            parts = min(runner.jobs, ALWAYS_BATCH)
-            edges = np.linspace(0, ALWAYS_BATCH, parts + 1).astype(int)
-            tasks = [(PHASE_ALWAYS, batch, int(edges[k]), int(edges[k + 1]), active, (-1, {})) for k in range(parts)]
-            st, rows = _merge(runner.map(tasks), len(active))
-            always_samples += ALWAYS_BATCH
-            _accumulate(active, st, rows, ALWAYS_BATCH, collisions, checked, min_bound, witness, seen)
-            new = active[st.collisions > limit]
-            for i in new:
-                reason[i] = "Always"
-            batch += 1
-            done += ALWAYS_BATCH
-            if on_progress:
-                on_progress(min(done, total), max(total, done))
-            if len(new) == 0:
-                break
-        total = opts.samples + always_samples
-        # Never: main samples, chunked; active set and axis cache fixed per round
-        axes: dict = {}
-        for rnd in _rounds(n_chunks):
-            active = np.array([i for i in range(P) if reason[i] is None and not seen[i]], dtype=np.int64)
-            if len(active) == 0:
-                break
-            live = set(engine.shape_pairs_of(active).tolist())
-            axes = {g: v for g, v in axes.items() if g in live}
-            tasks = []
-            for c in rnd:
-                lo = c * CHUNK
-                hi = min(lo + CHUNK, opts.samples)
-                tasks.append((PHASE_MAIN, c, lo, hi, active, (rnd.start, axes)))
-            for (_, _c, lo, hi, _, _), (st, rows) in zip(tasks, runner.map(tasks)):
-                _accumulate(active, st, rows, hi - lo, collisions, checked, min_bound, witness, seen)
-                axes = merge_axis_tables(axes, st.axes, Engine.AXES_PER_PAIR)
-                done += hi - lo
-            if on_progress:
-                on_progress(done, total)
+        with executor.session(ctx, max_tasks=max(n_chunks, 1)) as session:
+            # Always: batches of 200 until one adds no new Always pair
+            limit = opts.always_limit
+            batch = 0
+            edges = np.linspace(0, ALWAYS_BATCH, ALWAYS_SLICES + 1).astype(int).tolist()
+            while True:
+                active = np.array([i for i in range(P) if reason[i] is None], dtype=np.int64)
+                if len(active) == 0:
+                    break
+                chunks = [(batch, ALWAYS_BATCH, edges[k], edges[k + 1]) for k in range(ALWAYS_SLICES)]
+                rnd = RoundData(PHASE_ALWAYS, active, {}, -1, False)
+                st = run_round(session, rnd, chunks)
+                always_samples += ALWAYS_BATCH
+                _accumulate(active, st, collisions, checked, min_bound, witness, seen)
+                new = active[st.collisions > limit]
+                for i in new:
+                    reason[i] = "Always"
+                batch += 1
+                done += ALWAYS_BATCH
+                if on_progress:
+                    on_progress(min(done, total), max(total, done))
+                if len(new) == 0:
+                    break
+            total = opts.samples + always_samples
+            # Never: main samples, chunked; active set and axis cache fixed per round
+            axes: dict = {}
+            for rnd_range in _rounds(n_chunks):
+                active = np.array([i for i in range(P) if reason[i] is None and not seen[i]], dtype=np.int64)
+                if len(active) == 0:
+                    break
+                live = set(engine.shape_pairs_of(active).tolist())
+                axes = {g: v for g, v in axes.items() if g in live}
+                chunks = []
+                for c in rnd_range:
+                    lo = c * CHUNK
+                    n = min(lo + CHUNK, opts.samples) - lo
+                    chunks.append((c, n, 0, n))
+                st = run_round(session, RoundData(PHASE_MAIN, active, axes, rnd_range.start, True), chunks)
+                _accumulate(active, st, collisions, checked, min_bound, witness, seen)
+                axes = merge_axis_tables(axes, st.axes, cap)
     finally:
-        runner.close()
-        _W.clear()
+        forget(ctx)
     if on_progress:
         on_progress(total, total)
 
@@ -506,40 +470,21 @@ def _compute(
     )
 
 
-def _merge(results: list[tuple[ChunkStats, np.ndarray]], k: int) -> tuple[ChunkStats, np.ndarray]:
-    """Combine slices of one Always batch (sums, earliest hit, minimum bound)."""
-    if len(results) == 1:
-        return results[0]
-    count = np.zeros(k, np.int64)
-    first = np.full(k, -1, np.int64)
-    mb = np.full(k, np.inf)
-    rows = results[0][1].copy()
-    for st, r in results:
-        count += st.collisions
-        mb = np.minimum(mb, st.min_bound)
-        take = (st.first >= 0) & (first < 0)
-        first[take] = st.first[take]
-        rows[take] = r[take]
-    return ChunkStats(count, first, mb), rows
-
-
 def _accumulate(
     active: np.ndarray,
-    st: ChunkStats,
-    rows: np.ndarray,
-    n: int,
+    st: Tally,
     collisions: np.ndarray,
     checked: np.ndarray,
     min_bound: np.ndarray,
     witness: list,
     seen: np.ndarray,
 ) -> None:
-    """Fold one batch's stats into the per-pair totals (batches arrive in sample order)."""
+    """Fold one round's tally into the per-pair totals (rounds arrive in sample order)."""
     collisions[active] += st.collisions
-    checked[active] += n
+    checked[active] += st.samples
     np.minimum.at(min_bound, active, st.min_bound)
-    for k in np.flatnonzero(st.first >= 0):
+    for k, row in zip(st.hit.tolist(), st.rows):
         i = active[k]
         if witness[i] is None:
-            witness[i] = np.array(rows[k])
+            witness[i] = np.array(row)
     seen[active[st.collisions > 0]] = True

@@ -1,0 +1,310 @@
+"""Where sampling work runs: this machine's processes, or a Dask cluster.
+
+Every parallel sampling stage (collisions, the ACM of ``generate``, the audit's stage 1,
+``batch``) hands its work to an :class:`Executor`:
+
+* :class:`LocalExecutor` (``--executor local``, the default): forked worker processes on this
+  machine (``--jobs``), or inline for one job. The only place a sampling process pool is made.
+* :class:`DaskExecutor` (``--executor dask --scheduler ADDRESS``): tasks on a Dask distributed
+  cluster. Workers on other machines cannot see our files, so the *context* (the collision
+  engine: kinematics, shape arrays and hulls) is scattered once to every worker, and each task
+  carries only its chunk indices and the round's small shared data. A worker that dies costs a
+  retry: Dask re-runs its tasks elsewhere, and since a task is a pure function of its inputs
+  the result is the same.
+
+Usage (one session per computation)::
+
+    with executor.session(context) as s:
+        for result in s.map(fn, tasks, shared):   # in task order, streamed
+            ...
+
+``fn(context, shared, task)`` must be a module-level function. Results come back in task
+order whatever finished first, so callers fold them deterministically. ``dask`` is imported
+only by :class:`DaskExecutor` (``pip install 'setup-assist[dask]'``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import os
+from collections.abc import Callable, Iterable, Iterator
+from contextlib import contextmanager
+from typing import Any, Protocol
+
+from setup_assist.errors import UsageError
+
+log = logging.getLogger(__name__)
+
+EXECUTORS = ("local", "dask")
+DASK_HINT = "the dask executor needs dask and distributed: pip install 'setup-assist[dask]' (or 'dask[distributed]')"
+
+
+def default_jobs() -> int:
+    """Every core this process may use."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+class Session(Protocol):
+    """A running computation with its context in place on every worker."""
+
+    workers: int
+
+    def map(self, fn: Callable, tasks: list, shared: Any = None) -> Iterator[Any]:
+        """``fn(context, shared, task)`` for every task; results in task order, as they come."""
+
+
+class Executor(Protocol):
+    """Something that runs sessions (see the module docstring)."""
+
+    name: str
+
+    def session(self, context: Any, *, max_tasks: int | None = None):
+        """Context manager: a :class:`Session` with ``context`` on every worker."""
+
+
+# ---------------------------------------------------------------------------------------------
+# local: forked processes (the context is inherited, never pickled)
+
+_CTX: dict[str, Any] = {}
+
+
+def _local_call(item: tuple[Callable, Any, Any]) -> Any:
+    fn, shared, task = item
+    return fn(_CTX["context"], shared, task)
+
+
+class _InlineSession:
+    workers = 1
+
+    def __init__(self, context: Any) -> None:
+        self.context = context
+
+    def map(self, fn: Callable, tasks: list, shared: Any = None) -> Iterator[Any]:
+        for t in tasks:
+            yield fn(self.context, shared, t)
+
+
+class _PoolSession:
+    def __init__(self, pool, workers: int) -> None:
+        self.pool = pool
+        self.workers = workers
+
+    def map(self, fn: Callable, tasks: list, shared: Any = None) -> Iterator[Any]:
+        if len(tasks) <= 1:
+            for t in tasks:
+                yield _local_call((fn, shared, t))
+            return
+        # imap streams results in order: nothing waits in memory beyond the pool's queue
+        yield from self.pool.imap(_local_call, [(fn, shared, t) for t in tasks], chunksize=1)
+
+
+def make_process_pool(jobs: int, initializer: Callable | None = None):
+    """A forked ``multiprocessing`` pool of ``jobs`` workers, or None where there is no fork.
+
+    The one place sampling pools are created (so signal handling can wrap it). The garbage
+    collector is frozen while forking so the children do not touch (and copy) inherited pages.
+    """
+    import gc
+    import multiprocessing as mp
+
+    try:
+        ctx = mp.get_context("fork")
+    except ValueError:  # pragma: no cover - no fork (Windows): run inline
+        log.warning("no 'fork' start method on this platform: computing in one process")
+        return None
+    gc.freeze()
+    try:
+        return ctx.Pool(jobs, initializer=initializer)
+    finally:
+        gc.unfreeze()
+
+
+class LocalExecutor:
+    """Worker processes on this machine (``jobs``; None = every core, 1 = inline)."""
+
+    name = "local"
+
+    def __init__(self, jobs: int | None = None) -> None:
+        if jobs is not None and int(jobs) < 1:
+            raise UsageError(f"--jobs must be >= 1, got {jobs}")
+        self.jobs = int(jobs) if jobs else default_jobs()
+
+    @contextmanager
+    def session(self, context: Any, *, max_tasks: int | None = None) -> Iterator[Session]:
+        jobs = self.jobs if max_tasks is None else max(1, min(self.jobs, int(max_tasks)))
+        if jobs <= 1:
+            yield _InlineSession(context)
+            return
+        _CTX["context"] = context  # inherited by the forked workers
+        pool = make_process_pool(jobs)
+        try:
+            if pool is None:  # pragma: no cover - no fork
+                yield _InlineSession(context)
+            else:
+                yield _PoolSession(pool, jobs)
+        finally:
+            if pool is not None:
+                pool.terminate()
+                pool.join()
+            _CTX.clear()
+
+    def __repr__(self) -> str:
+        return f"LocalExecutor(jobs={self.jobs})"
+
+
+# ---------------------------------------------------------------------------------------------
+# dask
+
+
+def _dask_call(context: Any, shared: Any, fn: Callable, task: Any) -> Any:
+    return fn(context, shared, task)
+
+
+class _DaskSession:
+    def __init__(self, client, context_future, workers: int) -> None:
+        self.client = client
+        self.context = context_future
+        self.workers = workers
+
+    def map(self, fn: Callable, tasks: list, shared: Any = None) -> Iterator[Any]:
+        if not tasks:
+            return
+        client = self.client
+        # the round's shared data goes to the cluster once, not once per task
+        sh = client.scatter(shared, broadcast=True, hash=False) if shared is not None else None
+        futures = [client.submit(_dask_call, self.context, sh, fn, t, pure=False, retries=2) for t in tasks]
+        try:
+            for f in futures:
+                yield f.result()
+                f.release()
+        finally:
+            for f in futures:
+                f.cancel()
+            if sh is not None:
+                sh.release()
+
+
+class DaskExecutor:
+    """Tasks on a Dask distributed cluster.
+
+    Args:
+        scheduler: Scheduler address (``tcp://host:8786``), or a ``distributed.Client`` to reuse.
+        timeout: Seconds to wait for the scheduler.
+    """
+
+    name = "dask"
+
+    def __init__(self, scheduler: Any, timeout: float = 30.0) -> None:
+        self.scheduler = scheduler
+        self.timeout = timeout
+        self._client = None
+        self._own = False
+
+    def client(self):
+        """The ``distributed.Client`` (connected on first use)."""
+        if self._client is not None:
+            return self._client
+        distributed = import_distributed()
+        if isinstance(self.scheduler, distributed.Client):
+            self._client = self.scheduler
+            return self._client
+        try:
+            self._client = distributed.Client(self.scheduler, timeout=self.timeout, set_as_default=False)
+        except (OSError, TimeoutError) as e:
+            raise UsageError(
+                f"cannot reach the Dask scheduler at {self.scheduler}: {e}; start one with 'dask scheduler' "
+                "and workers with 'dask worker ADDRESS' (docs/scale.md)"
+            ) from e
+        self._own = True
+        return self._client
+
+    def n_workers(self) -> int:
+        """Threads over all workers right now (at least 1)."""
+        info = self.client().scheduler_info()
+        ws = info.get("workers", {})
+        return max(1, sum(int(w.get("nthreads", 1)) for w in ws.values()))
+
+    @contextmanager
+    def session(self, context: Any, *, max_tasks: int | None = None) -> Iterator[Session]:
+        client = self.client()
+        if not client.scheduler_info().get("workers"):
+            client.wait_for_workers(1, timeout=self.timeout)
+        fut = client.scatter(context, broadcast=True, hash=False)
+        try:
+            yield _DaskSession(client, fut, self.n_workers())
+        finally:
+            fut.release()
+
+    def close(self) -> None:
+        """Disconnect (only a client this executor opened)."""
+        if self._own and self._client is not None:
+            self._client.close()
+        self._client = None
+
+    def __repr__(self) -> str:
+        return f"DaskExecutor({self.scheduler!r})"
+
+
+def import_distributed():
+    """``distributed``, or a :class:`UsageError` with the install hint."""
+    try:
+        import distributed
+    except ImportError as e:
+        raise UsageError(DASK_HINT) from e
+    return distributed
+
+
+# ---------------------------------------------------------------------------------------------
+# CLI
+
+
+def add_executor_arguments(group: argparse._ActionGroup | argparse.ArgumentParser) -> None:
+    """``--executor`` and ``--scheduler`` (``--jobs`` stays with each command)."""
+    group.add_argument(
+        "--executor",
+        choices=EXECUTORS,
+        default="local",
+        help="where sampling runs: local worker processes (default, --jobs) or a Dask cluster (--scheduler)",
+    )
+    group.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="with --executor dask: the scheduler, e.g. tcp://10.0.0.5:8786 (docs/scale.md)",
+    )
+
+
+def executor_from_args(args: argparse.Namespace) -> LocalExecutor | DaskExecutor:
+    """The executor the parsed options ask for (usage error for a bad combination)."""
+    kind = getattr(args, "executor", "local") or "local"
+    scheduler = getattr(args, "scheduler", None)
+    if kind == "local":
+        if scheduler:
+            raise UsageError("--scheduler is only used with --executor dask")
+        return LocalExecutor(getattr(args, "jobs", None))
+    if not scheduler:
+        raise UsageError("--executor dask needs --scheduler ADDRESS (e.g. tcp://127.0.0.1:8786)")
+    if getattr(args, "jobs", None):
+        log.warning("--jobs is ignored with --executor dask (the cluster's workers do the work)")
+    import_distributed()
+    return DaskExecutor(scheduler)
+
+
+def resolve(executor: Any, jobs: int | None) -> Any:
+    """``executor`` if given, else a :class:`LocalExecutor` of ``jobs``."""
+    return executor if executor is not None else LocalExecutor(jobs)
+
+
+def chunk_groups(items: Iterable[int], n_groups: int) -> list[list[int]]:
+    """Split ``items`` into at most ``n_groups`` contiguous, nearly equal runs (order kept)."""
+    items = list(items)
+    n = max(1, min(int(n_groups), len(items)))
+    out, start = [], 0
+    for k in range(n):
+        size = len(items) // n + (1 if k < len(items) % n else 0)
+        out.append(items[start : start + size])
+        start += size
+    return [g for g in out if g]
