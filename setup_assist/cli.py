@@ -22,7 +22,7 @@ from setup_assist import __version__
 from setup_assist.errors import SetupAssistError
 
 #: Subcommands in pipeline order; modules that are not present are skipped.
-COMMANDS = ("inspect", "decompose", "collisions", "generate", "plan", "validate", "audit", "report")
+COMMANDS = ("inspect", "decompose", "collisions", "generate", "plan", "validate", "audit", "report", "batch")
 
 EXIT_OK, EXIT_FINDINGS, EXIT_USAGE, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 

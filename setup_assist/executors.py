@@ -152,6 +152,15 @@ class LocalExecutor:
                 pool.join()
             _CTX.clear()
 
+    def close(self) -> None:
+        """Nothing to release (pools live only as long as a session)."""
+
+    def __enter__(self) -> LocalExecutor:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
     def __repr__(self) -> str:
         return f"LocalExecutor(jobs={self.jobs})"
 
@@ -244,6 +253,12 @@ class DaskExecutor:
         if self._own and self._client is not None:
             self._client.close()
         self._client = None
+
+    def __enter__(self) -> DaskExecutor:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
 
     def __repr__(self) -> str:
         return f"DaskExecutor({self.scheduler!r})"

@@ -509,6 +509,7 @@ def audit_srdf(
             backend=opts.backend,
             jobs=opts.jobs,
             decomposition=opts.decomposition,
+            executor=opts.executor,
         ),
         on_progress=on_progress,
     )

@@ -73,6 +73,7 @@ class AuditOptions:
         check_user: Also search ``User`` entries (and reasons MoveIt does not know).
         min_collision_fraction: Always threshold of the ACM stage.
         decomposition: For ``geometry="decomposed"``: the convex decomposition (``.pieces``).
+        executor: Where stage 1's sampling runs (:mod:`setup_assist.executors`; None = local, ``jobs``).
     """
 
     samples: int = 10_000
@@ -88,6 +89,7 @@ class AuditOptions:
     check_user: bool = False
     min_collision_fraction: float = 0.95
     decomposition: Any = field(default=None, compare=False, repr=False)
+    executor: Any = field(default=None, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         if self.samples < 0:

@@ -16,6 +16,7 @@ from setup_assist.commands._common import (
     show_progress,
     write_report_from_args,
 )
+from setup_assist.executors import add_executor_arguments, executor_from_args
 
 NAME = "audit"
 HELP = "find the disable_collisions entries of an SRDF that let the robot hit itself (with witnesses)"
@@ -76,6 +77,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "farther apart than 5 cm stop after 4 restarts without progress)",
     )
     g.add_argument("--jobs", type=int, default=None, metavar="J", help="worker processes (default: all cores)")
+    add_executor_arguments(g)
     g.add_argument("--check-user", action="store_true", help="also search entries with reason User")
     g.add_argument(
         "--min-collision-fraction", type=float, default=0.95, metavar="F", help="Always threshold (default 0.95)"
@@ -109,6 +111,7 @@ def run(args: argparse.Namespace) -> int:
     if args.jobs is not None and args.jobs < 1:
         raise UsageError(f"--jobs must be >= 1, got {args.jobs}")
     check_geometry_arguments(args)
+    executor = executor_from_args(args)
     if not 0.0 < args.min_collision_fraction <= 1.0:
         raise UsageError(f"--min-collision-fraction must be in (0, 1], got {args.min_collision_fraction}")
     try:
@@ -139,8 +142,9 @@ def run(args: argparse.Namespace) -> int:
         check_user=args.check_user,
         min_collision_fraction=args.min_collision_fraction,
         decomposition=decomposition,
+        executor=executor,
     )
-    with progress_bar("audit", enabled=show_progress(args)) as cb:
+    with executor, progress_bar("audit", enabled=show_progress(args)) as cb:
         report = audit_srdf(model, srdf, options, on_progress=cb)
     for d in report.diagnostics:
         print(f"{d.severity}: {d.message}", file=sys.stderr)

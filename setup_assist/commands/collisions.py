@@ -16,6 +16,7 @@ from setup_assist.commands._common import (
     show_progress,
     write_report_from_args,
 )
+from setup_assist.executors import add_executor_arguments, executor_from_args
 
 NAME = "collisions"
 HELP = "sample configurations and classify link pairs Adjacent/Default/Always/Never (MoveIt's ACM), write the SRDF"
@@ -84,6 +85,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     s.add_argument(
         "--jobs", "-j", type=_pos_int, default=None, metavar="J", help="worker processes (default: all cores)"
     )
+    add_executor_arguments(s)
     g = parser.add_argument_group("geometry")
     add_geometry_arguments(
         g,
@@ -98,6 +100,7 @@ def run(args: argparse.Namespace) -> int:
     from setup_assist.progress import progress_bar
 
     check_geometry_arguments(args)
+    executor = executor_from_args(args)
     model = load_robot_from_args(args)
     srdf_text, srdf_diags = None, []
     if args.srdf:
@@ -111,8 +114,9 @@ def run(args: argparse.Namespace) -> int:
         backend=args.backend,
         jobs=args.jobs,
         decomposition=decomposition,
+        executor=executor,
     )
-    with progress_bar("collision samples", enabled=show_progress(args), unit="sample") as cb:
+    with executor, progress_bar("collision samples", enabled=show_progress(args), unit="sample") as cb:
         cm = compute_collision_matrix(model, opts, on_progress=cb)
     diags = list(srdf_diags) + list(cm.diagnostics)
     if srdf_text is not None:

@@ -15,6 +15,7 @@ from setup_assist.commands._common import (
     show_progress,
     write_report_from_args,
 )
+from setup_assist.executors import add_executor_arguments, executor_from_args
 
 NAME = "generate"
 HELP = "generate a MoveIt 2 config package (SRDF with ACM, kinematics, limits, OMPL, controllers, launch files)"
@@ -91,6 +92,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument(
         "--jobs", "-j", type=_positive_int, default=None, metavar="J", help="worker processes (default: all cores)"
     )
+    add_executor_arguments(g)
 
 
 def _summary(res, out) -> None:
@@ -142,6 +144,7 @@ def run(args: argparse.Namespace) -> int:
     from setup_assist.emit import GenerateOptions, empty_spec, generate_package, load_spec
     from setup_assist.progress import progress_bar
 
+    executor = executor_from_args(args)
     spec = load_spec(args.spec) if args.spec else empty_spec()
     model = load_robot_from_args(args)
     opts = GenerateOptions(
@@ -156,8 +159,9 @@ def run(args: argparse.Namespace) -> int:
         min_collision_fraction=args.min_collision_fraction,
         force=args.force,
         decomposition_dir=Path(args.decomposition_dir) if args.decomposition_dir else None,
+        executor=executor,
     )
-    with progress_bar("collision samples", enabled=show_progress(args), unit="sample") as cb:
+    with executor, progress_bar("collision samples", enabled=show_progress(args), unit="sample") as cb:
         res = generate_package(model, opts, on_progress=cb)
     if args.json:
         emit_json(res.to_dict(), args.json)

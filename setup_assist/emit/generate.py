@@ -60,6 +60,7 @@ class GenerateOptions:
         pose_geometry: Geometry of the named-pose collision check (``mesh``: as MoveIt checks).
         decomposition_dir: For ``geometry="decomposed"``: output of ``setup-assist decompose``
             (None: decompose now, through the decomposition cache).
+        executor: Where the ACM sampling runs (:mod:`setup_assist.executors`; None = local, ``jobs``).
     """
 
     output_dir: Path
@@ -75,6 +76,7 @@ class GenerateOptions:
     timestamp: int | None = None
     pose_geometry: str = "mesh"
     decomposition_dir: Path | None = None
+    executor: Any = field(default=None, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         if self.ros_distro is not None and self.ros_distro not in ROS_DISTROS:
@@ -312,6 +314,7 @@ def generate_package(
             backend=options.backend,
             jobs=options.jobs,
             decomposition=decomposition,
+            executor=options.executor,
         )
         acm = compute_acm(model, copts, existing=existing, on_progress=on_progress)
     diags += acm.diagnostics
