@@ -160,3 +160,126 @@ def test_tiers_equal_brute_force_on_random_robots(tmp_path, seed, geometry):
     q = uniform_samples(model.bounds, 150, rng)
     hits, _ = eng.evaluate(q)
     assert (hits == _brute(eng, shapes, kin, q)).all()
+
+
+# ---------------------------------------------------------------------------------------------
+# executors: the result never depends on what runs the chunks
+
+
+def _report(cm) -> str:
+    import json
+
+    d = cm.to_json()
+    d.pop("elapsed_s")
+    return json.dumps(d, sort_keys=True)
+
+
+def test_chunks_fold_the_same_whatever_the_grouping(erd_model):
+    """Seeded chunks evaluated one by one or grouped into tasks of any size fold to the same tally."""
+    from setup_assist.collision.sampling import PHASE_MAIN, RoundData, SamplingContext, run_chunks
+
+    model = erd_model("ur5")
+    eng, _, _ = _engine(model, "hull", learn=False)
+    ctx = SamplingContext(eng, model.bounds, 3)
+    rnd = RoundData(PHASE_MAIN, np.arange(eng.n_pairs), {}, 0, True)
+    chunks = [(c, 300, 0, 300) for c in range(7)]
+    whole = run_chunks(ctx, rnd, tuple(chunks))
+    for groups in ([chunks[:1], chunks[1:]], [chunks[:3], chunks[3:5], chunks[5:]], [[c] for c in chunks]):
+        acc = None
+        for g in groups:
+            t = run_chunks(ctx, rnd, tuple(g))
+            acc = t if acc is None else acc.fold(t, Engine.AXES_PER_PAIR)
+        assert acc.samples == whole.samples == 2100
+        np.testing.assert_array_equal(acc.collisions, whole.collisions)
+        np.testing.assert_array_equal(acc.hit, whole.hit)
+        np.testing.assert_array_equal(acc.rows, whole.rows)
+        np.testing.assert_array_equal(acc.min_bound, whole.min_bound)
+        assert acc.axes.keys() == whole.axes.keys()
+        for g in whole.axes:
+            np.testing.assert_array_equal(acc.axes[g][0], whole.axes[g][0])
+    assert whole.collisions.sum() > 0 and len(whole.hit) > 0  # the ur5 does hit itself: the fold is exercised
+
+
+@pytest.mark.parametrize("robot", ["panda", "ur5"])
+def test_jobs_do_not_change_the_matrix(erd_model, robot):
+    """--jobs 1, 2 and 3 give the identical report (chunking depends on the sample count only)."""
+    from setup_assist.collision import CollisionOptions, compute_collision_matrix
+
+    model = erd_model(robot)
+    reports = {j: _report(compute_collision_matrix(model, CollisionOptions(samples=5500, seed=4, jobs=j))) for j in (1, 2, 3)}
+    assert reports[1] == reports[2] == reports[3]
+
+
+def test_engine_pickles_as_its_inputs(erd_model):
+    """What Dask ships to a worker: the engine rebuilt from shapes and kinematics answers alike."""
+    import pickle
+
+    model = erd_model("panda")
+    eng, _, _ = _engine(model, "hull", learn=False)
+    q = uniform_samples(model.bounds, 300, np.random.default_rng(0))
+    copy = pickle.loads(pickle.dumps(eng))
+    a, ga = eng.evaluate(q, want_bounds=True)
+    b, gb = copy.evaluate(q, want_bounds=True)
+    np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(ga, gb)
+
+
+@pytest.fixture(scope="module")
+def dask_client():
+    """A real two-worker Dask cluster on loopback (worker processes, one thread each)."""
+    distributed = pytest.importorskip("distributed")
+    cluster = distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+    )
+    client = distributed.Client(cluster, set_as_default=False)
+    try:
+        yield client
+    finally:
+        client.close()
+        cluster.close()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("robot", ["panda", "ur5"])
+def test_dask_matrix_is_byte_identical_to_local(erd_model, dask_client, robot):
+    from setup_assist.collision import CollisionOptions, compute_collision_matrix
+    from setup_assist.executors import DaskExecutor
+
+    model = erd_model(robot)
+    local = compute_collision_matrix(model, CollisionOptions(samples=12_000, seed=2, jobs=2))
+    dask = compute_collision_matrix(model, CollisionOptions(samples=12_000, seed=2, executor=DaskExecutor(dask_client)))
+    assert _report(dask) == _report(local)
+    assert local.counts()["Never"] > 0
+
+
+@pytest.mark.slow
+def test_dask_worker_killed_mid_run_gives_the_identical_matrix(erd_model, dask_client):
+    """SIGKILL one worker process while rounds are in flight: Dask re-runs its tasks, same result."""
+    import os
+    import signal
+
+    from setup_assist.collision import CollisionOptions, compute_collision_matrix
+    from setup_assist.executors import DaskExecutor
+
+    model = erd_model("panda")
+    opts = dict(samples=60_000, seed=5)
+    local = compute_collision_matrix(model, CollisionOptions(jobs=1, **opts))
+    pids = dask_client.run(os.getpid)
+    victim = sorted(pids.values())[0]
+    seen: list[int] = []
+    killed: list[int] = []
+
+    def progress(done: int, total: int) -> None:
+        seen.append(done)
+        if not killed and done >= 20_000:  # mid-run: a round of 16 chunks (8 tasks) is in flight
+            os.kill(victim, signal.SIGKILL)
+            killed.append(done)
+
+    dask = compute_collision_matrix(
+        model, CollisionOptions(executor=DaskExecutor(dask_client), **opts), on_progress=progress
+    )
+    assert killed and killed[0] < opts["samples"]  # the kill happened before the end
+    assert max(seen) >= opts["samples"]
+    assert _report(dask) == _report(local)
+    dask_client.wait_for_workers(2, timeout=60)  # the nanny restarted it: the cluster is whole again
+    assert victim not in dask_client.run(os.getpid).values()
