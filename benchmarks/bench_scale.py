@@ -1,0 +1,132 @@
+"""Benchmark of sampling at scale: wall time and peak memory per executor, and Dask scaling.
+
+For each case (panda at 10^6 and 10^7 samples, talos_reduced at 10^5 and 10^6) it runs the
+collision matrix, each in a fresh process:
+
+* ``local``: the default executor, forked worker processes (``--jobs 2``);
+* ``dask-1`` / ``dask-2``: a ``distributed.LocalCluster`` of 1 or 2 worker processes (one thread
+  each, loopback) started before the clock starts (a user's cluster is already running);
+* ``baseline`` (with ``--baseline DIR``): the local executor of another checkout (e.g. the
+  lead's ``/work/main`` before this change), measured in the same run so figures compare.
+
+Wall time is the matrix computation alone (model loading excluded); peak memory is the
+largest process's maximum RSS (the client, a pool worker, or a Dask worker). It prints a
+markdown table and the ratios the issue asks for (memory at the larger count vs the smaller;
+Dask 1 worker vs 2; Dask 2 workers vs local).
+
+Run::
+
+    .venv/bin/python benchmarks/bench_scale.py                         # every case
+    .venv/bin/python benchmarks/bench_scale.py --quick                 # 10x fewer samples
+    .venv/bin/python benchmarks/bench_scale.py --baseline /work/main   # plus the old code, same run
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+CASES = (("panda", 1_000_000), ("panda", 10_000_000), ("talos", 100_000), ("talos", 1_000_000))
+EXECUTORS = ("local", "dask-1", "dask-2")
+
+_CHILD = r"""
+import json, os, resource, sys, time
+robot, samples, executor, seed = sys.argv[1], int(sys.argv[2]), sys.argv[3], 0
+from setup_assist import corpus
+from setup_assist.model import LoadOptions, load_robot
+from setup_assist.collision import CollisionOptions, compute_collision_matrix
+r = corpus.locate(robot)
+model = load_robot(str(r.urdf), LoadOptions(package_paths=r.package_paths))
+worker_rss = 0
+if executor.startswith("dask"):
+    from distributed import Client, LocalCluster
+    from setup_assist.executors import DaskExecutor
+    n = int(executor.split("-")[1])
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                           dashboard_address=None, silence_logs=40)
+    client = Client(cluster)
+    opts = CollisionOptions(samples=samples, seed=seed, executor=DaskExecutor(client))
+else:
+    opts = CollisionOptions(samples=samples, seed=seed, jobs=2)
+t = time.perf_counter()
+cm = compute_collision_matrix(model, opts)
+wall = time.perf_counter() - t
+if executor.startswith("dask"):
+    rss = client.run(lambda: __import__("resource").getrusage(__import__("resource").RUSAGE_SELF).ru_maxrss)
+    worker_rss = max(rss.values())
+    client.close(); cluster.close()
+me = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+kids = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+d = cm.to_json(); d.pop("elapsed_s")
+import hashlib
+print("RESULT " + json.dumps({"wall": wall, "peak_kb": max(me, kids, worker_rss), "client_kb": me,
+      "counts": cm.counts(), "digest": hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:12]}))
+"""
+
+
+def run_one(robot: str, samples: int, executor: str, checkout: Path) -> dict:
+    env = dict(os.environ, PYTHONPATH=str(checkout))
+    t = time.perf_counter()
+    out = subprocess.run(
+        [sys.executable, "-c", _CHILD, robot, str(samples), executor],
+        capture_output=True,
+        text=True,
+        env=env,
+        cwd=str(checkout),
+    )
+    total = time.perf_counter() - t
+    line = next((x for x in out.stdout.splitlines() if x.startswith("RESULT ")), None)
+    if out.returncode != 0 or line is None:
+        raise RuntimeError(f"{robot} {samples} {executor} failed:\n{out.stderr[-3000:]}")
+    res = json.loads(line[len("RESULT ") :])
+    res["process_s"] = total
+    return res
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--quick", action="store_true", help="10x fewer samples (a smoke run)")
+    ap.add_argument("--baseline", type=Path, help="another checkout to measure with the local executor too")
+    ap.add_argument("--only", choices=("panda", "talos"), help="one robot only")
+    args = ap.parse_args()
+    print(f"load: {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f} {os.getloadavg()[2]:.2f} (1, 5, 15 min); cores: {os.cpu_count()}")
+    cases = [(r, n // 10 if args.quick else n) for r, n in CASES if not args.only or r == args.only]
+    execs = list(EXECUTORS) + (["baseline"] if args.baseline else [])
+    rows: dict[tuple[str, int, str], dict] = {}
+    print("\n| robot | samples | executor | wall [s] | peak RSS [MB] | result digest |")
+    print("|---|---:|---|---:|---:|---|")
+    for robot, n in cases:
+        for ex in execs:
+            checkout = args.baseline if ex == "baseline" else REPO
+            res = run_one(robot, n, "local" if ex == "baseline" else ex, checkout)
+            rows[(robot, n, ex)] = res
+            print(f"| {robot} | {n:,} | {ex} | {res['wall']:.1f} | {res['peak_kb'] / 1024:.0f} | {res['digest']} |", flush=True)
+    print("\n| ratio | value |")
+    print("|---|---:|")
+    for robot in dict.fromkeys(r for r, _ in cases):
+        ns = sorted(n for r, n in cases if r == robot)
+        lo, hi = ns[0], ns[-1]
+        for ex in execs:
+            a, b = rows[(robot, lo, ex)], rows[(robot, hi, ex)]
+            print(f"| {robot} {ex}: peak memory at {hi:,} / at {lo:,} | {b['peak_kb'] / a['peak_kb']:.2f} |")
+        for n in ns:
+            r = {ex: rows[(robot, n, ex)] for ex in execs}
+            print(f"| {robot} {n:,}: dask-1 wall / dask-2 wall (speed-up of 2 workers) | {r['dask-1']['wall'] / r['dask-2']['wall']:.2f} |")
+            print(f"| {robot} {n:,}: dask-2 wall / local wall | {r['dask-2']['wall'] / r['local']['wall']:.2f} |")
+            if "baseline" in r:
+                print(f"| {robot} {n:,}: local wall / baseline wall | {r['local']['wall'] / r['baseline']['wall']:.2f} |")
+                print(f"| {robot} {n:,}: local peak / baseline peak | {r['local']['peak_kb'] / r['baseline']['peak_kb']:.2f} |")
+            same = len({x["digest"] for x in r.values()}) == 1
+            print(f"| {robot} {n:,}: identical results across executors | {'yes' if same else 'NO'} |")
+    print(f"\nload after: {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f} {os.getloadavg()[2]:.2f}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
