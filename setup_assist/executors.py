@@ -169,7 +169,60 @@ class LocalExecutor:
 # dask
 
 
+_PREPARED: dict[str, Any] = {}
+
+
+def _prepare_worker() -> None:
+    """Once per worker process: make its defaults fit numpy-heavy tasks (see docs/scale.md).
+
+    * Dask's nanny sets ``MALLOC_TRIM_THRESHOLD_``, which also turns off glibc's adaptive mmap
+      threshold: every temporary array above 128 KB is then mmapped and page-faulted afresh
+      (half a million faults and ~1.5x the time on the panda at 2e5 samples). We raise the mmap and
+      trim thresholds with ``mallopt`` (glibc only; elsewhere nothing happens).
+    * The worker's statistical profiler samples every thread's stack every 10 ms under the GIL,
+      which slowed these tasks by ~1.7x; it is paused while our tasks run (restored by
+      :func:`_restore_worker` at the end of the session).
+    """
+    if _PREPARED.get("done"):
+        return
+    _PREPARED["done"] = True
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL("libc.so.6")
+        libc.mallopt(-3, 256 * 1024 * 1024)  # M_MMAP_THRESHOLD
+        libc.mallopt(-1, 512 * 1024 * 1024)  # M_TRIM_THRESHOLD
+    except (OSError, AttributeError):  # pragma: no cover - not glibc
+        pass
+    try:
+        from distributed import get_worker
+
+        pcs = get_worker().periodic_callbacks
+        stopped = []
+        for name in ("profile", "profile-cycle"):
+            pc = pcs.get(name)
+            if pc is not None and pc.is_running():
+                pc.stop()
+                stopped.append(name)
+        _PREPARED["stopped"] = stopped
+    except (ImportError, ValueError, AttributeError):  # not on a worker (tests calling directly)
+        pass
+
+
+def _restore_worker(dask_worker=None) -> list[str]:
+    """Restart the profiler callbacks :func:`_prepare_worker` paused (run through ``client.run``)."""
+    names = _PREPARED.pop("stopped", [])
+    _PREPARED.pop("done", None)
+    if dask_worker is not None:
+        for name in names:
+            pc = dask_worker.periodic_callbacks.get(name)
+            if pc is not None and not pc.is_running():
+                pc.start()
+    return names
+
+
 def _dask_call(context: Any, shared: Any, fn: Callable, task: Any) -> Any:
+    _prepare_worker()
     return fn(context, shared, task)
 
 
@@ -247,6 +300,10 @@ class DaskExecutor:
             yield _DaskSession(client, fut, self.n_workers())
         finally:
             fut.release()
+            try:
+                client.run(_restore_worker)
+            except Exception as e:  # noqa: BLE001 - best effort: a worker may be gone
+                log.debug("could not restore the workers' profilers: %s", e)
 
     def close(self) -> None:
         """Disconnect (only a client this executor opened)."""
