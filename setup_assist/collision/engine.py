@@ -146,6 +146,8 @@ class Engine:
         self.tier_counts = np.zeros(4, dtype=np.int64)
         self.axis_counts = np.zeros(3, dtype=np.int64)  # [tested, cleared by the O(1) bound, by exact support]
         self._axes: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self._flat = None
+        self._sc_local = np.array([s.sphere_center for s in shapes], dtype=np.float64).reshape(-1, 3)
         self._axis_ok = np.array([s.kind not in ("sphere",) for s in shapes], dtype=bool)
         self._mesh_ids = frozenset(i for i, s in enumerate(shapes) if s.kind == "mesh")
 
@@ -179,6 +181,7 @@ class Engine:
                 H0 = support(sb, V0) - V0 @ sb.sphere_center
                 out[int(g)] = (K, U, support(self.shapes[a], U), V0, H0)
         self._axes = out
+        self._flat = None
 
     def merge_axes(self, new: dict[int, tuple[np.ndarray, np.ndarray]]) -> None:
         """Add entries to the cache while there is room (:attr:`AXES_PER_PAIR` per shape pair)."""
@@ -402,53 +405,98 @@ class Engine:
     def _axis_test(
         self, spg: np.ndarray, sb: np.ndarray, Rrel: np.ndarray, trel: np.ndarray, marg: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Tier 4 on ``m`` cells: ``(cleared (m,) bool, gap (m,) float lower bound on distance)``."""
+        """Tier 4 on ``m`` cells: ``(cleared (m,) bool, gap (m,) float lower bound on distance)``.
+
+        Per shape pair only the nearest-key search runs (one matrix product and a partition);
+        the bound of the three nearest axes and the exact support check then run over every
+        cell at once, on the cache entries gathered into flat tables.
+        """
         m = len(spg)
         clear = np.zeros(m, bool)
         gap = np.full(m, -np.inf)
         if m == 0:
             return clear, gap
+        flat = self._flat_axes()
+        if flat is None:
+            return clear, np.maximum(gap, 0.0)
+        row0, U_all, hA_all, V0_all, H0_all, KK = flat
         order = np.argsort(spg, kind="stable")
         sorted_g = spg[order]
         starts = np.flatnonzero(np.r_[True, sorted_g[1:] != sorted_g[:-1]])
         ends = np.r_[starts[1:], m]
+        reach = self._reach[self._spb[spg]]
+        keys = np.hstack([trel, Rrel.reshape(-1, 9) * reach[:, None]])  # (m, 12), as _keys
+        nn = np.full((m, 3), -1, dtype=np.int64)  # rows of the flat tables, per cell
         for st, en in zip(starts.tolist(), ends.tolist()):
             g = int(sorted_g[st])
             entry = self._axes.get(g)
             if entry is None:
                 continue
-            K, U, hA, V0, H0 = entry
+            K = entry[0]
             idx = order[st:en]
-            keys = self._keys(g, Rrel[idx], trel[idx])
-            d2 = (keys * keys).sum(1)[:, None] - 2.0 * keys @ K.T + (K * K).sum(1)[None, :]
+            kg = keys[idx]
+            d2 = (kg * kg).sum(1)[:, None] - 2.0 * kg @ K.T + KK[g][None, :]
             J = min(3, len(K))
-            nn = (
-                np.argpartition(d2, J - 1, axis=1)[:, :J]
-                if len(K) > J
-                else np.broadcast_to(np.arange(J), (len(idx), J))
-            )
-            u = U[nn]  # (mi, J, 3) in A's frame
-            v = -np.einsum("mji,mkj->mki", Rrel[idx], u)  # -R^T u: the direction in B's frame
-            shape_b = self.shapes[int(sb[idx[0]])]
-            dv = v - V0[nn]
-            hb = v @ shape_b.sphere_center + H0[nn] + shape_b.sphere_radius * np.sqrt((dv * dv).sum(-1))
-            ut = np.einsum("mkj,mj->mk", u, trel[idx]) - hA[nn]
-            gj = ut - hb
-            best = gj.max(axis=1)
-            ok = best > marg[idx]
-            self.axis_counts[0] += len(idx)
-            self.axis_counts[1] += int(ok.sum())
-            rest = np.flatnonzero(~ok)
-            if len(rest):  # exact support on the most promising axis
-                jb = gj[rest].argmax(axis=1)
-                ge = ut[rest, jb] - support(shape_b, v[rest, jb])
-                better = ge > best[rest]
-                best[rest[better]] = ge[better]
-                ok[rest] = best[rest] > marg[idx[rest]]
-                self.axis_counts[2] += int(ok[rest].sum())
-            gap[idx] = best
-            clear[idx] = ok
+            if len(K) > J:
+                part = np.argpartition(d2, J - 1, axis=1)[:, :J]
+            else:
+                part = np.broadcast_to(np.arange(J), (len(idx), J))
+            if J < 3:  # repeat the first axis: the maximum (and the first argmax) are unchanged
+                part = np.concatenate([part, np.repeat(part[:, :1], 3 - J, axis=1)], axis=1)
+            nn[idx] = part + row0[g]
+        cells = np.flatnonzero(nn[:, 0] >= 0)
+        if len(cells) == 0:
+            return clear, np.maximum(gap, 0.0)
+        nnc = nn[cells]
+        Rc, tc = Rrel[cells], trel[cells]
+        u = U_all[nnc]  # (mc, 3, 3) in A's frame
+        v = -np.einsum("mji,mkj->mki", Rc, u)  # -R^T u: the directions in B's frame
+        bsh = sb[cells]
+        cB = self._sc_local[bsh]  # (mc, 3) B's sphere centre in its shape frame
+        rB = self._sr[bsh]
+        dv = v - V0_all[nnc]
+        hb = np.einsum("mkj,mj->mk", v, cB) + H0_all[nnc] + rB[:, None] * np.sqrt((dv * dv).sum(-1))
+        ut = np.einsum("mkj,mj->mk", u, tc) - hA_all[nnc]
+        gj = ut - hb
+        best = gj.max(axis=1)
+        mc = marg[cells]
+        ok = best > mc
+        self.axis_counts[0] += len(cells)
+        self.axis_counts[1] += int(ok.sum())
+        rest = np.flatnonzero(~ok)
+        if len(rest):  # exact support on the most promising axis
+            jb = gj[rest].argmax(axis=1)
+            vr = v[rest, jb]
+            ge = ut[rest, jb].copy()
+            shape_of = bsh[rest]
+            for b in np.unique(shape_of).tolist():
+                w = np.flatnonzero(shape_of == b)
+                ge[w] -= support(self.shapes[b], vr[w])
+            better = ge > best[rest]
+            best[rest[better]] = ge[better]
+            ok[rest] = best[rest] > mc[rest]
+            self.axis_counts[2] += int(ok[rest].sum())
+        gap[cells] = best
+        clear[cells] = ok
         return clear, np.maximum(gap, 0.0)
+
+    def _flat_axes(self):
+        """The axis cache as flat tables (built once per :meth:`set_axes`), or None when empty."""
+        if self._flat is not None or not self._axes:
+            return self._flat
+        row0: dict[int, int] = {}
+        U, hA, V0, H0, KK = [], [], [], [], {}
+        r = 0
+        for g, (K, Ug, hAg, V0g, H0g) in self._axes.items():
+            row0[g] = r
+            r += len(K)
+            U.append(Ug)
+            hA.append(hAg)
+            V0.append(V0g)
+            H0.append(H0g)
+            KK[g] = (K * K).sum(1)
+        self._flat = (row0, np.vstack(U), np.concatenate(hA), np.vstack(V0), np.concatenate(H0), KK)
+        return self._flat
 
     def chunk_stats(self, q: np.ndarray, active: np.ndarray) -> ChunkStats:
         """Counts, first hit and closest-approach bound per active pair over the batch ``q``."""
