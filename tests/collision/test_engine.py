@@ -283,3 +283,35 @@ def test_dask_worker_killed_mid_run_gives_the_identical_matrix(erd_model, dask_c
     assert _report(dask) == _report(local)
     dask_client.wait_for_workers(2, timeout=60)  # the nanny restarted it: the cluster is whole again
     assert victim not in dask_client.run(os.getpid).values()
+
+
+@pytest.mark.slow
+def test_cli_collisions_on_dask_writes_the_same_files(erd, dask_client, tmp_path):
+    """``collisions --executor dask --scheduler ADDRESS``: SRDF and JSON byte-identical to local."""
+    import json
+
+    from setup_assist.cli import main
+
+    r = erd("ur5")
+    base = ["collisions", str(r.urdf), "--package-path", str(r.share), "--samples", "6000", "--seed", "3", "-q"]
+    assert main([*base, "-o", str(tmp_path / "l.srdf"), "--json", str(tmp_path / "l.json"), "--jobs", "2"]) == 0
+    addr = dask_client.scheduler.address
+    args = ["--executor", "dask", "--scheduler", addr, "-o", str(tmp_path / "d.srdf"), "--json", str(tmp_path / "d.json")]
+    assert main([*base, *args]) == 0
+    assert (tmp_path / "l.srdf").read_bytes() == (tmp_path / "d.srdf").read_bytes()
+
+    def report(p):
+        d = json.loads(p.read_text())
+        d.pop("elapsed_s")
+        return d
+
+    assert report(tmp_path / "l.json") == report(tmp_path / "d.json")
+
+
+def test_unreachable_scheduler_is_a_usage_error():
+    pytest.importorskip("distributed")
+    from setup_assist.errors import UsageError
+    from setup_assist.executors import DaskExecutor
+
+    with pytest.raises(UsageError, match="cannot reach the Dask scheduler"):
+        DaskExecutor("tcp://127.0.0.1:9", timeout=1).client()
