@@ -17,7 +17,8 @@ def summary(manifest, results: list) -> dict[str, Any]:
     """``summary.json``: counts, then every robot (manifest order)."""
     counts = {"total": len(manifest.robots), "done": len(results), "ok": 0, "failed": 0, "error": 0, "skipped": 0}
     for r in results:
-        counts[r.status] = counts.get(r.status, 0) + 1
+        if r.status != "skipped":  # never run (--only): counted as skipped only
+            counts[r.status] = counts.get(r.status, 0) + 1
         if r.skipped:
             counts["skipped"] += 1
     return {

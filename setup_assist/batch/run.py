@@ -224,27 +224,15 @@ def _run_robot(
     t0 = time.perf_counter()
     try:
         fp, _ = fingerprint(entry, stages)
-    except SetupAssistError as e:
-        return RobotResult(
-            entry.name,
-            str(entry.path),
-            FAILED,
-            False,
-            None,
-            [StageResult(s, SKIPPED, "robot not loaded") for s in stages],
-            f"cannot load the robot: {e}",
-        )
     except Exception as e:  # noqa: BLE001 - one robot's bug must not stop the fleet
-        log.debug("fingerprint of %s failed", entry.name, exc_info=True)
-        return RobotResult(
-            entry.name,
-            str(entry.path),
-            ERROR,
-            False,
-            None,
-            [StageResult(s, SKIPPED, "robot not loaded") for s in stages],
-            f"internal error: {type(e).__name__}: {e}",
-        )
+        ours = not isinstance(e, SetupAssistError)
+        if ours:
+            log.debug("fingerprint of %s failed", entry.name, exc_info=True)
+        msg = f"internal error: {type(e).__name__}: {e}" if ours else f"cannot load the robot: {e}"
+        # the first stage carries the failure (CI shows it), the others are skipped
+        first = StageResult(stages[0], ERROR if ours else FAILED, msg, time.perf_counter() - t0)
+        rest = [StageResult(s, SKIPPED, "robot not loaded") for s in stages[1:]]
+        return RobotResult(entry.name, str(entry.path), first.status, False, None, [first, *rest], msg)
     if (
         not opts.force
         and previous is not None

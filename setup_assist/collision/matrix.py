@@ -64,7 +64,7 @@ CHUNK = 1000
 #: Slices of one Always batch (fixed, whatever the number of workers).
 ALWAYS_SLICES = 2
 #: Tasks per worker per round (load balance; chunks are grouped into tasks, results do not change).
-TASKS_PER_WORKER = 4
+TASKS_PER_WORKER = 8
 REASONS = ("Adjacent", "Default", "Always", "Never")
 
 

@@ -29,4 +29,3 @@ FLEET = (
     "panda_description/urdf/panda_collision.urdf",
     "xarm_description/urdf/xarm7.urdf",
 )
-

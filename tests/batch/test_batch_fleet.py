@@ -47,14 +47,18 @@ def test_fleet_of_21_robots_then_a_rerun_skips_every_robot(write_manifest, erd_r
     root = ET.parse(out / "junit.xml").getroot()
     suites = root.findall("testsuite")
     assert [s.get("name") for s in suites] == names
-    assert all([c.get("name") for c in s.findall("testcase")] == ["generate", "validate", "audit", "report"] for s in suites)
+    assert all(
+        [c.get("name") for c in s.findall("testcase")] == ["generate", "validate", "audit", "report"] for s in suites
+    )
     assert root.get("failures") == "0" and root.get("errors") == "0"
     # the HTML index links every robot's report
     index = (out / "index.html").read_text()
     for name in names:
         assert f'href="{name}/report.html"' in index
     # the demo variants differ by their xacro args
-    acm = {v: json.loads((out / v / "acm.json").read_text()) for v in ("demo_gripper", "demo_no_gripper", "demo_prefixed")}
+    acm = {
+        v: json.loads((out / v / "acm.json").read_text()) for v in ("demo_gripper", "demo_no_gripper", "demo_prefixed")
+    }
     assert len(acm["demo_gripper"]["links"]) > len(acm["demo_no_gripper"]["links"])
     assert all(ln.startswith("left_") for ln in acm["demo_prefixed"]["links"])
 
@@ -85,13 +89,17 @@ def test_failing_robot_never_stops_the_others_and_only_changed_robots_rerun(writ
     msg = next(r["message"] for r in s["robots"] if r["name"] == "broken")
     assert "broken.urdf" in msg  # the loader's location reaches the summary
     suite = next(x for x in ET.parse(out / "junit.xml").getroot() if x.get("name") == "broken")
-    assert all(c.find("skipped") is not None for c in suite.findall("testcase"))
+    cases = suite.findall("testcase")  # the load failure shows on the first stage, the rest are skipped
+    assert cases[0].find("failure") is not None and "broken.urdf" in cases[0].find("failure").get("message")
+    assert all(c.find("skipped") is not None for c in cases[1:])
     srdf = next((out / "pend" / "pend_moveit_config" / "config").glob("*.srdf"))
     pend_srdf = srdf.read_bytes()
 
     # change one robot's options: only it re-runs (a robot that does not load has no fingerprint: it is
     # tried again every time, which costs only the failed load)
-    text = manifest.read_text().replace(f"{{name: pend, path: {pend}}}", f"{{name: pend, path: {pend}, options: {{seed: 9}}}}")
+    text = manifest.read_text().replace(
+        f"{{name: pend, path: {pend}}}", f"{{name: pend, path: {pend}, options: {{seed: 9}}}}"
+    )
     manifest.write_text(text)
     assert main(["batch", str(manifest), "-o", str(out), "-j", "1", "-q"]) == 1
     s2 = {r["name"]: r for r in json.loads((out / "summary.json").read_text())["robots"]}
@@ -139,3 +147,21 @@ def test_batch_on_dask_is_byte_identical_to_local(write_manifest, erd_robot_path
         # audit.json names the audited SRDF by its absolute path: the only difference allowed
         b["audit.json"] = b["audit.json"].replace(str(tmp_path / "dask").encode(), str(tmp_path / "local").encode())
         assert {k for k in a if a[k] != b[k]} == set()
+
+
+def test_only_runs_the_named_robots_and_json_goes_to_stdout(write_manifest, erd_robot_path, tmp_path, capsys):
+    pend = erd_robot_path("double_pendulum_description/urdf/double_pendulum.urdf")
+    simple = erd_robot_path("double_pendulum_description/urdf/double_pendulum_simple.urdf")
+    manifest = write_manifest([pend, simple], stages="generate")
+    out = tmp_path / "out"
+    assert (
+        main(["batch", str(manifest), "-o", str(out), "-j", "1", "--only", "double_pendulum_simple", "--json", "-"])
+        == 0
+    )
+    s = json.loads(capsys.readouterr().out)
+    by = {r["name"]: r for r in s["robots"]}
+    assert by["double_pendulum"]["status"] == "skipped" and by["double_pendulum"]["skipped"]
+    assert by["double_pendulum_simple"]["status"] == "ok" and not by["double_pendulum_simple"]["skipped"]
+    assert s["counts"] == {"total": 2, "done": 2, "ok": 1, "failed": 0, "error": 0, "skipped": 1}
+    assert not (out / "double_pendulum").exists() and (out / "double_pendulum_simple" / "batch.json").is_file()
+    assert main(["batch", str(manifest), "-o", str(out), "--only", "nosuch", "-q"]) == 2

@@ -271,7 +271,7 @@ def test_dask_worker_killed_mid_run_gives_the_identical_matrix(erd_model, dask_c
 
     def progress(done: int, total: int) -> None:
         seen.append(done)
-        if not killed and done >= 20_000:  # mid-run: a round of 16 chunks (8 tasks) is in flight
+        if not killed and done >= 20_000:  # mid-run: a round of 16 chunks (16 tasks) is in flight
             os.kill(victim, signal.SIGKILL)
             killed.append(done)
 
