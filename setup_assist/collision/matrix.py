@@ -13,9 +13,12 @@
 
 Determinism: the main samples are cut into fixed chunks (:data:`CHUNK`) grouped into rounds of
 2, 2, 4, 8, ... chunks; each chunk's samples come from ``(seed, chunk)`` and each chunk checks the
-pairs not yet seen colliding *before its round*. None of this depends on ``jobs``, so the result
-(counts, witnesses, bounds) is identical for any number of worker processes. Dropping pairs
-already seen colliding does not change any classification.
+pairs not yet seen colliding *before its round*. None of this depends on ``jobs`` or the
+executor: chunks are grouped into tasks (:func:`setup_assist.collision.sampling.run_chunks`)
+and a round's results are folded in chunk order as they stream in, so the result (counts,
+witnesses, bounds) is identical for any number of worker processes or Dask workers, and memory
+does not grow with the sample count. Dropping pairs already seen colliding does not change any
+classification.
 
 Statistics per pair: ``samples`` counts the random samples in which the pair was checked
 (a pair stops being checked from the round after it was first seen colliding) and
