@@ -9,8 +9,10 @@ collision matrix, each in a fresh process:
 * ``baseline`` (with ``--baseline DIR``): the local executor of another checkout (e.g. the
   lead's ``/work/main`` before this change), measured in the same run so figures compare.
 
-Wall time is the matrix computation alone (model loading excluded); peak memory is the
-largest process's maximum RSS (the client, a pool worker, or a Dask worker). It prints a
+Wall time is the matrix computation alone (model loading excluded); CPU time is that of every
+process doing it (client, pool workers or Dask workers), which the machine's load hardly
+changes; peak memory is the largest process's maximum RSS (the client, a pool worker, or a
+Dask worker). It prints a
 markdown table and the ratios the issue asks for (memory at the larger count vs the smaller;
 Dask 1 worker vs 2; Dask 2 workers vs local).
 
@@ -54,18 +56,31 @@ if executor.startswith("dask"):
     opts = CollisionOptions(samples=samples, seed=seed, executor=DaskExecutor(client))
 else:
     opts = CollisionOptions(samples=samples, seed=seed, jobs=2)
+def _usage():
+    import resource
+    ru = resource.getrusage(resource.RUSAGE_SELF)
+    return ru.ru_maxrss, ru.ru_utime + ru.ru_stime
+worker_cpu0 = 0.0
+if executor.startswith("dask"):
+    worker_cpu0 = sum(c for _, c in client.run(_usage).values())
+c0 = time.process_time()
 t = time.perf_counter()
 cm = compute_collision_matrix(model, opts)
 wall = time.perf_counter() - t
+cpu = time.process_time() - c0
 if executor.startswith("dask"):
-    rss = client.run(lambda: __import__("resource").getrusage(__import__("resource").RUSAGE_SELF).ru_maxrss)
-    worker_rss = max(rss.values())
+    use = client.run(_usage)
+    worker_rss = max(r for r, _ in use.values())
+    cpu += sum(c for _, c in use.values()) - worker_cpu0
     client.close(); cluster.close()
+else:
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu += ru.ru_utime + ru.ru_stime
 me = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
 kids = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
 d = cm.to_json(); d.pop("elapsed_s")
 import hashlib
-print("RESULT " + json.dumps({"wall": wall, "peak_kb": max(me, kids, worker_rss), "client_kb": me,
+print("RESULT " + json.dumps({"wall": wall, "cpu": cpu, "peak_kb": max(me, kids, worker_rss), "client_kb": me,
       "counts": cm.counts(), "digest": hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:12]}))
 """
 
@@ -95,18 +110,24 @@ def main() -> int:
     ap.add_argument("--baseline", type=Path, help="another checkout to measure with the local executor too")
     ap.add_argument("--only", choices=("panda", "talos"), help="one robot only")
     args = ap.parse_args()
-    print(f"load: {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f} {os.getloadavg()[2]:.2f} (1, 5, 15 min); cores: {os.cpu_count()}")
+    print(
+        f"load: {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f} {os.getloadavg()[2]:.2f} (1, 5, 15 min); cores: {os.cpu_count()}"
+    )
     cases = [(r, n // 10 if args.quick else n) for r, n in CASES if not args.only or r == args.only]
     execs = list(EXECUTORS) + (["baseline"] if args.baseline else [])
     rows: dict[tuple[str, int, str], dict] = {}
-    print("\n| robot | samples | executor | wall [s] | peak RSS [MB] | result digest |")
-    print("|---|---:|---|---:|---:|---|")
+    print("\n| robot | samples | executor | wall [s] | CPU [s] (all processes) | peak RSS [MB] | result digest |")
+    print("|---|---:|---|---:|---:|---:|---|")
     for robot, n in cases:
         for ex in execs:
             checkout = args.baseline if ex == "baseline" else REPO
             res = run_one(robot, n, "local" if ex == "baseline" else ex, checkout)
             rows[(robot, n, ex)] = res
-            print(f"| {robot} | {n:,} | {ex} | {res['wall']:.1f} | {res['peak_kb'] / 1024:.0f} | {res['digest']} |", flush=True)
+            print(
+                f"| {robot} | {n:,} | {ex} | {res['wall']:.1f} | {res['cpu']:.1f} | {res['peak_kb'] / 1024:.0f} "
+                f"| {res['digest']} |",
+                flush=True,
+            )
     print("\n| ratio | value |")
     print("|---|---:|")
     for robot in dict.fromkeys(r for r, _ in cases):
@@ -117,11 +138,21 @@ def main() -> int:
             print(f"| {robot} {ex}: peak memory at {hi:,} / at {lo:,} | {b['peak_kb'] / a['peak_kb']:.2f} |")
         for n in ns:
             r = {ex: rows[(robot, n, ex)] for ex in execs}
-            print(f"| {robot} {n:,}: dask-1 wall / dask-2 wall (speed-up of 2 workers) | {r['dask-1']['wall'] / r['dask-2']['wall']:.2f} |")
+            print(
+                f"| {robot} {n:,}: dask-1 wall / dask-2 wall (speed-up of 2 workers) | {r['dask-1']['wall'] / r['dask-2']['wall']:.2f} |"
+            )
             print(f"| {robot} {n:,}: dask-2 wall / local wall | {r['dask-2']['wall'] / r['local']['wall']:.2f} |")
+            print(
+                f"| {robot} {n:,}: dask-2 CPU / local CPU (overhead, load-independent) | {r['dask-2']['cpu'] / r['local']['cpu']:.2f} |"
+            )
             if "baseline" in r:
-                print(f"| {robot} {n:,}: local wall / baseline wall | {r['local']['wall'] / r['baseline']['wall']:.2f} |")
-                print(f"| {robot} {n:,}: local peak / baseline peak | {r['local']['peak_kb'] / r['baseline']['peak_kb']:.2f} |")
+                print(
+                    f"| {robot} {n:,}: local wall / baseline wall | {r['local']['wall'] / r['baseline']['wall']:.2f} |"
+                )
+                print(f"| {robot} {n:,}: local CPU / baseline CPU | {r['local']['cpu'] / r['baseline']['cpu']:.2f} |")
+                print(
+                    f"| {robot} {n:,}: local peak / baseline peak | {r['local']['peak_kb'] / r['baseline']['peak_kb']:.2f} |"
+                )
             same = len({x["digest"] for x in r.values()}) == 1
             print(f"| {robot} {n:,}: identical results across executors | {'yes' if same else 'NO'} |")
     print(f"\nload after: {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f} {os.getloadavg()[2]:.2f}")
