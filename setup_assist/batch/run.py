@@ -313,6 +313,7 @@ class _RobotRun:
             min_collision_fraction=float(o.get("min_collision_fraction", 0.95)),
             force=self.opts.force,
             timestamp=o.get("timestamp"),
+            package_paths=self.e.package_paths,
             executor=self.opts.executor,
         )
         res = generate_package(self.model(), gopts)
