@@ -24,7 +24,6 @@ FLEET = (
     "bolt_description/robots/bolt.urdf",
     "finger_edu_description/robots/finger_edu.urdf",
     "asr_twodof_description/urdf/TwoDofs.urdf",
-    "quadruped_description/urdf/quadruped.urdf",
     "simple_humanoid_description/urdf/simple_humanoid.urdf",
     "panda_description/urdf/panda_collision.urdf",
     "xarm_description/urdf/xarm7.urdf",

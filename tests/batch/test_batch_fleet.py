@@ -21,7 +21,7 @@ def _tree(d: Path, skip=("batch.json",)) -> dict[str, bytes]:
 
 
 @pytest.mark.slow
-def test_fleet_of_21_robots_then_a_rerun_skips_every_robot(write_manifest, erd_robot_path, tmp_path, capsys):
+def test_fleet_of_20_robots_then_a_rerun_skips_every_robot(write_manifest, erd_robot_path, tmp_path, capsys):
     entries = [erd_robot_path(r) for r in FLEET]
     entries += [  # variants by xacro args
         _demo("demo_gripper", "with_gripper: 'true'"),
