@@ -412,10 +412,14 @@ def _run_inline(tasks: list[Task], on_progress: ProgressCallback | None) -> list
 
 def _run_pool(tasks: list[Task], jobs: int, on_progress: ProgressCallback | None) -> list[_Outcome]:
     import multiprocessing as mp
+    import os
 
     if on_progress:
         on_progress(0, len(tasks))
-    pool = mp.get_context("fork").Pool(jobs, initializer=_worker_init)
+    from setup_assist.signals import forking, pool_initializer
+
+    with forking():  # workers ignore Ctrl-C, die on terminate() and with this process
+        pool = mp.get_context("fork").Pool(jobs, initializer=pool_initializer, initargs=(os.getpid(), _worker_init))
     try:
         out = []
         for i, r in enumerate(pool.imap(_worker_run, tasks, chunksize=1)):
@@ -565,6 +569,7 @@ def audit_srdf(
             decomposition=opts.decomposition,
             falsify=False,  # stage 2 below is that search
             default_hide_limit=None,  # measured below for the entries that need it
+            executor=opts.executor,
         ),
         on_progress=on_progress,
     )

@@ -89,6 +89,7 @@ class AuditOptions:
         patience: The search gives up on a pair after this many restarts in a row without
             improvement while it stays more than 5 cm apart (see
             :func:`~setup_assist.audit.search.minimize_signed_distance`).
+        executor: Where stage 1's sampling runs (:mod:`setup_assist.executors`; None = local, ``jobs``).
     """
 
     samples: int = 10_000
@@ -105,6 +106,7 @@ class AuditOptions:
     min_collision_fraction: float = 0.95
     decomposition: Any = field(default=None, compare=False, repr=False)
     patience: int = 4
+    executor: Any = field(default=None, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         if self.samples < 0:

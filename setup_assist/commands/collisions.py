@@ -15,8 +15,10 @@ from setup_assist.commands._common import (
     emit_json,
     load_robot_from_args,
     show_progress,
+    to_stdout,
     write_report_from_args,
 )
+from setup_assist.executors import add_executor_arguments, executor_from_args
 
 #: Restarts per Never candidate (kept here too so that ``--help`` does not import the stage).
 FALSIFY_RESTARTS = 32
@@ -126,6 +128,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="a Default pair colliding on the meshes in at least F (and under half) of random configurations "
         "stays enabled (default 0.01; 1 = disable every Default pair, as MoveIt's assistant)",
     )
+    add_executor_arguments(s)
     g = parser.add_argument_group("geometry")
     add_geometry_arguments(
         g,
@@ -144,6 +147,7 @@ def run(args: argparse.Namespace) -> int:
     one_geometry = args.geometry is not None
     args.geometry = args.geometry or "hull"
     check_geometry_arguments(args)
+    executor = executor_from_args(args)
     model = load_robot_from_args(args)
     srdf_text, srdf_diags = None, []
     if args.srdf:
@@ -161,8 +165,10 @@ def run(args: argparse.Namespace) -> int:
         falsify=args.falsify,
         falsify_restarts=args.falsify_restarts,
         default_hide_limit=args.default_hide_limit,
+        executor=executor,
     )
     with ExitStack() as stack:
+        stack.enter_context(executor)
         cb = stack.enter_context(progress_bar("collision samples", enabled=show_progress(args), unit="sample"))
         bars: dict = {}
 
@@ -181,7 +187,7 @@ def run(args: argparse.Namespace) -> int:
     for d in diags:
         print(str(d), file=sys.stderr)
     if args.output:
-        from setup_assist.fileio import write_text_atomic
+        from setup_assist.fileio import write_output
         from setup_assist.srdf import render_minimal_srdf, update_disabled_collisions
 
         pairs = srdf_pairs(cm)
@@ -189,12 +195,12 @@ def run(args: argparse.Namespace) -> int:
             text = update_disabled_collisions(srdf_text, pairs, keep_user=True)
         else:
             text = render_minimal_srdf(model.name, pairs)
-        write_text_atomic(args.output, text)
+        write_output(args.output, text)
     if args.json:
         report = cm.to_json()
         report["diagnostics"] = [d.to_dict() for d in diags]
         emit_json(report, args.json)
-    if not args.quiet and args.json != "-":
+    if not args.quiet and not to_stdout(args.json):
         sys.stdout.write(format_summary(cm, output=args.output))
     if args.report:
         from setup_assist.srdf import parse_srdf

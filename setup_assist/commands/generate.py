@@ -13,8 +13,10 @@ from setup_assist.commands._common import (
     emit_json,
     load_robot_from_args,
     show_progress,
+    to_stdout,
     write_report_from_args,
 )
+from setup_assist.executors import add_executor_arguments, executor_from_args
 
 NAME = "generate"
 HELP = "generate a MoveIt 2 config package (SRDF with ACM, kinematics, limits, OMPL, controllers, launch files)"
@@ -114,6 +116,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument(
         "--jobs", "-j", type=_positive_int, default=None, metavar="J", help="worker processes (default: all cores)"
     )
+    add_executor_arguments(g)
 
 
 def _summary(res, out, args) -> None:
@@ -175,6 +178,7 @@ def run(args: argparse.Namespace) -> int:
     from setup_assist.emit import DescriptionOptions, GenerateOptions, empty_spec, generate_package, load_spec
     from setup_assist.progress import progress_bar
 
+    executor = executor_from_args(args)
     description = DescriptionOptions.parse(args.description_package, vendor=args.vendor_description)
     if description.package_dir is not None:  # the robot's package:// URIs may name it too
         args.package_path = [*args.package_path, f"{description.package}={description.package_dir}"]
@@ -192,15 +196,16 @@ def run(args: argparse.Namespace) -> int:
         min_collision_fraction=args.min_collision_fraction,
         force=args.force,
         decomposition_dir=Path(args.decomposition_dir) if args.decomposition_dir else None,
+        executor=executor,
         package_paths=tuple(args.package_path),
         description=description,
         verify=not args.no_self_check,
     )
-    with progress_bar("collision samples", enabled=show_progress(args), unit="sample") as cb:
+    with executor, progress_bar("collision samples", enabled=show_progress(args), unit="sample") as cb:
         res = generate_package(model, opts, on_progress=cb)
     if args.json:
         emit_json(res.to_dict(), args.json)
-    if not args.quiet and args.json != "-":
+    if not args.quiet and not to_stdout(args.json):
         _summary(res, sys.stdout, args)
     if args.report:
         from setup_assist.srdf import parse_srdf

@@ -47,8 +47,9 @@ from setup_assist.emit.spec import DEFAULT_ROS_DISTRO, ROS_DISTROS, Spec, empty_
 from setup_assist.emit.vendor import own_description_files
 from setup_assist.emit.write import WriteReport, check_output_dir, read_manifest, write_config
 from setup_assist.errors import Diagnostic, SrdfError, UsageError
-from setup_assist.fileio import dumps_json, sha256_bytes
+from setup_assist.fileio import dumps_json, output_lock, sha256_bytes
 from setup_assist.model import RobotModel
+from setup_assist.names import check_names, file_component
 from setup_assist.srdf import Srdf
 
 log = logging.getLogger(__name__)
@@ -76,6 +77,7 @@ class GenerateOptions:
             self-check finds the installed packages (None: those the model was loaded with).
         description: ``--description-package`` / ``--vendor-description``.
         verify: Run the self-check after writing (load the package as MoveIt will).
+        executor: Where the ACM sampling runs (:mod:`setup_assist.executors`; None = local, ``jobs``).
     """
 
     output_dir: Path
@@ -94,6 +96,7 @@ class GenerateOptions:
     package_paths: tuple[str, ...] | None = None
     description: DescriptionOptions = field(default_factory=DescriptionOptions)
     verify: bool = True
+    executor: Any = field(default=None, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         if self.ros_distro is not None and self.ros_distro not in ROS_DISTROS:
@@ -263,11 +266,26 @@ def generate_package(
         PoseCollisionError: a named pose in collision.
         SrdfError: the old SRDF in the package is unreadable (without ``force``).
         UsageError: the output path is a file, or a bad option.
+        UnsafeNameError: the robot name cannot be a file name (``../x``, ``a/b``, a newline).
+        OutputError: a write failed or would leave the output directory.
     """
     t0 = time.perf_counter()
-    spec = options.spec
     root = Path(options.output_dir)
     check_output_dir(root)
+    # the robot name becomes config/<name>.srdf etc.: refused here when it is no safe file name
+    file_component(model.name, what="robot name", suffix=".ros2_control.xacro", path=model.source_path)
+    with output_lock(root):  # a concurrent run into the same directory waits for this one
+        return _generate_locked(model, options, root, t0, on_progress)
+
+
+def _generate_locked(
+    model: RobotModel,
+    options: GenerateOptions,
+    root: Path,
+    t0: float,
+    on_progress: Callable[[int, int], None] | None,
+) -> GenerateResult:
+    spec = options.spec
     diags: list[Diagnostic] = list(model.diagnostics)
     previous = read_manifest(root)
     distro = options.ros_distro or spec.ros_distro or DEFAULT_ROS_DISTRO
@@ -326,6 +344,7 @@ def generate_package(
             backend=options.backend,
             jobs=options.jobs,
             decomposition=decomposition,
+            executor=options.executor,
         )
         acm = compute_acm(model, copts, existing=existing, on_progress=on_progress)
     diags += acm.diagnostics
@@ -336,6 +355,7 @@ def generate_package(
     )
     diags += sem.diagnostics
     srdf = replace(sem.srdf, disabled=acm.pairs)
+    check_names(_package_names(srdf, urdf=model.source_path, spec=spec.path or model.source_path))
 
     states = {(s.group, s.name): s for s in srdf.group_states}
     poses = [(g, n, states[(g, n)].as_dict()) for g, n in sem.checked_poses if (g, n) in states]
@@ -402,6 +422,28 @@ def generate_package(
         tuple(diags),
         check_paths,
     )
+
+
+def _package_names(srdf: Srdf, *, urdf, spec):
+    """``(what, name, file)`` of every name the package writes (the SRDF names every link and
+    joint used); link and joint names come from the URDF, the others from the spec (or inferred)."""
+    for g in srdf.groups:
+        yield "group", g.name, spec
+        yield from (("link", x, urdf) for x in g.links)
+        yield from (("joint", x, urdf) for x in g.joints)
+    for s in srdf.group_states:
+        yield "named pose", s.name, spec
+        yield from (("joint", j, urdf) for j in s.as_dict())
+    for e in srdf.end_effectors:
+        yield "end effector", e.name, spec
+    for v in srdf.virtual_joints:
+        yield "virtual joint", v.name, spec
+        yield "frame", v.parent_frame, spec
+    for p in srdf.passive_joints:
+        yield "passive joint", p.name, urdf
+    for d in (*srdf.disabled, *srdf.enabled):
+        yield "link", d.link1, urdf
+        yield "link", d.link2, urdf
 
 
 def _package_diagnostics(model: RobotModel, inputs: PackageInputs, *, vendored: bool = False) -> list[Diagnostic]:

@@ -12,6 +12,7 @@ from functools import cached_property
 from setup_assist.emit.semantics import Semantics
 from setup_assist.emit.spec import Spec
 from setup_assist.model import RobotModel
+from setup_assist.names import file_component
 from setup_assist.srdf import Srdf
 
 COMMAND_INTERFACES = ("position",)
@@ -122,7 +123,7 @@ class PackageInputs:
     @property
     def srdf_relpath(self) -> str:
         """``config/<robot>.srdf``."""
-        return f"config/{self.robot_name}.srdf"
+        return "config/" + file_component(self.robot_name, what="robot name", suffix=".srdf")
 
     @cached_property
     def urdf_interfaces(self) -> dict[str, tuple[tuple[str, ...], tuple[str, ...]]]:
