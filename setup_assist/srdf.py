@@ -170,10 +170,9 @@ def parse_srdf(source: str | Path, *, text: str | None = None) -> Srdf:
     """
     path = str(source)
     if text is None:
-        p = Path(source)
-        if not p.is_file():
-            raise SrdfError("SRDF file does not exist", path=path)
-        data = p.read_bytes()
+        from setup_assist.readers import read_capped
+
+        data = read_capped(Path(source), what="SRDF file", kind="xml", error=SrdfError)
     else:
         data = text.encode("utf-8")
     try:

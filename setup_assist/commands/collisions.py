@@ -114,7 +114,8 @@ def run(args: argparse.Namespace) -> int:
     )
     with progress_bar("collision samples", enabled=show_progress(args), unit="sample") as cb:
         cm = compute_collision_matrix(model, opts, on_progress=cb)
-    diags = list(srdf_diags) + list(cm.diagnostics)
+    degenerate = [d for d in model.diagnostics if d.code == "degenerate-collision-mesh"]
+    diags = degenerate + list(srdf_diags) + list(cm.diagnostics)
     if srdf_text is not None:
         diags += _reasonless_notice(args.srdf, srdf_text)
     for d in diags:
@@ -178,15 +179,13 @@ def check_srdf(path: str, model) -> tuple[str, list]:
     Raises:
         SrdfError: unreadable or malformed SRDF, or an SRDF of another robot.
     """
-    from pathlib import Path
-
-    from setup_assist.errors import Diagnostic, SrdfError
+    from setup_assist.errors import Diagnostic, InputNotFoundError, SrdfError
+    from setup_assist.readers import read_text_capped
     from setup_assist.srdf import parse_srdf, remove_disabled_pairs
 
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except OSError as e:
-        raise SrdfError(f"cannot read SRDF: {e.strerror or e}", path=path) from e
+    text = read_text_capped(
+        path, what="SRDF", kind="xml", error=SrdfError, missing=InputNotFoundError, named=True, errors="strict"
+    )
     srdf = parse_srdf(path, text=text)
     if srdf.robot_name != model.name:
         raise SrdfError(

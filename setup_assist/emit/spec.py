@@ -360,21 +360,21 @@ def load_spec(path: str | Path) -> Spec:
         SpecError: unreadable file, YAML syntax error, unknown key (the message lists the valid
             keys), wrong type or value; with the file and line.
     """
+    from setup_assist.errors import InputNotFoundError
     from setup_assist.fileio import sha256_bytes
+    from setup_assist.readers import read_capped
 
-    p = Path(path)
-    try:
-        data = p.read_bytes()
-    except OSError as e:
-        raise SpecError(f"cannot read spec file: {e.strerror or e}", path=str(path)) from e
+    data = read_capped(path, what="spec file", kind="yaml", error=SpecError, missing=InputNotFoundError, named=True)
     return parse_spec(data.decode("utf-8", errors="replace"), path=str(path), sha256=sha256_bytes(data))
 
 
 def parse_spec(text: str, *, path: str | None = None, sha256: str | None = None) -> Spec:
     """Parse spec ``text`` (see :func:`load_spec`)."""
+    from setup_assist.readers import YamlLimitError, load_yaml
+
     try:
-        doc = yaml.load(text, Loader=_LineLoader)  # noqa: S506 - SafeLoader subclass
-    except SpecError as e:
+        doc = load_yaml(text, path, loader=_LineLoader)
+    except (SpecError, YamlLimitError) as e:
         raise SpecError(e.message, path=path, line=e.line) from None
     except yaml.YAMLError as e:
         mark = getattr(e, "problem_mark", None)

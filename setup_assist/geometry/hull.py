@@ -8,6 +8,15 @@ import numpy as np
 
 from setup_assist.model.types import frozen_array
 
+#: A point set whose thinnest PCA extent is below this fraction of its largest is *flat*: qhull
+#: and coal's ``Convex.convexHull`` fail (coal with a segfault) on such sets, so their hull is
+#: replaced by a slab (see :func:`slab_hull`).
+FLAT_RATIO = 1e-6
+#: Thickness of that slab in each degenerate direction: this fraction of the set's size ...
+SLAB_RATIO = 1e-4
+#: ... and at least this many metres.
+SLAB_MIN = 1e-9
+
 
 @dataclass(frozen=True, slots=True)
 class ConvexPiece:
@@ -28,24 +37,92 @@ class ConvexPiece:
         return float(abs(np.einsum("ij,ij->i", v[:, 0], np.cross(v[:, 1], v[:, 2])).sum()) / 6.0)
 
 
+def _frame(pts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(centre, axes (3, 3) columns, half extents)`` of the PCA box of ``pts``."""
+    c = pts.mean(axis=0)
+    d = pts - c
+    scale = float(np.abs(d).max())
+    if scale == 0.0 or not np.isfinite(scale):
+        return c, np.eye(3), np.zeros(3)
+    _, _, vt = np.linalg.svd(d / scale, full_matrices=False)  # scaled: no overflow or underflow
+    axes = vt.T
+    if np.linalg.det(axes) < 0:
+        axes[:, 0] = -axes[:, 0]
+    loc = d @ axes
+    lo, hi = loc.min(axis=0), loc.max(axis=0)
+    return c + axes @ ((lo + hi) / 2.0), axes, (hi - lo) / 2.0
+
+
+def degeneracy(points: np.ndarray) -> str | None:
+    """Why ``points`` ``(n, 3)`` have no proper 3-D hull (``"a point"``, ``"colinear"``, ``"flat"``), or None.
+
+    Raises:
+        ValueError: not an ``(n, 3)`` array of finite numbers.
+    """
+    pts = np.asarray(points, dtype=np.float64)
+    if pts.ndim != 2 or pts.shape[1] != 3 or len(pts) == 0:
+        raise ValueError(f"need points of shape (n, 3), got {pts.shape}")
+    if not np.all(np.isfinite(pts)):
+        raise ValueError("points contain NaN or inf")
+    _, _, h = _frame(pts)
+    big = float(h.max())
+    if big == 0.0:
+        return "a point"
+    thin = int((h < FLAT_RATIO * big).sum())
+    if thin >= 2:
+        return "colinear"
+    if thin == 1:  # (fewer than 4 points are always flat or colinear)
+        return "flat"
+    return None
+
+
+def slab_hull(points: np.ndarray) -> ConvexPiece:
+    """A box containing ``points``: their PCA box, thickened to :data:`SLAB_RATIO` of its size
+    (at least :data:`SLAB_MIN`) in every direction thinner than that.
+
+    The conservative stand-in for the hull of a flat, colinear or single-point set: it contains
+    the points (so it hides no collision) and is a proper solid every library handles.
+    """
+    pts = np.asarray(points, dtype=np.float64)
+    c, axes, h = _frame(pts)
+    t = max(SLAB_RATIO * float(h.max()), SLAB_MIN)
+    h = np.maximum(h, t)
+    signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=np.float64)
+    vertices = c + (signs * h) @ axes.T
+    # corner index = 4*ix + 2*iy + iz; outward triangles of the 6 faces (axes are right-handed)
+    faces = np.array(
+        [
+            [0, 1, 3], [0, 3, 2], [4, 6, 7], [4, 7, 5],  # -x, +x
+            [0, 4, 5], [0, 5, 1], [2, 3, 7], [2, 7, 6],  # -y, +y
+            [0, 2, 6], [0, 6, 4], [1, 5, 7], [1, 7, 3],  # -z, +z
+        ],
+        dtype=np.int64,
+    )  # fmt: skip
+    return ConvexPiece(frozen_array(vertices), frozen_array(faces, np.int64))
+
+
 def convex_hull(points: np.ndarray) -> ConvexPiece:
     """Convex hull of ``points`` ``(n, 3)``, robust to flat and degenerate inputs.
 
     qhull (scipy) with ``QbB Pp Qt``; unreferenced points dropped, zero-area triangles removed and
     every triangle wound outward (the same steps, and the same result, as
-    ``trimesh.convex.convex_hull``, without importing trimesh on the collision path). Flat
-    (coplanar) point sets get a hull of zero thickness via qhull's ``QJ`` joggle, so a degenerate
-    mesh still yields usable (conservative) collision geometry instead of failing.
+    ``trimesh.convex.convex_hull``, without importing trimesh on the collision path). Flat,
+    colinear and single-point sets (see :func:`degeneracy`), and any set qhull rejects, get the
+    box of :func:`slab_hull` instead: it contains the points, so a degenerate mesh still yields
+    conservative collision geometry instead of failing (or crashing a geometry library).
+
+    Raises:
+        ValueError: not an ``(n, 3)`` array of finite numbers.
     """
     from scipy.spatial import ConvexHull, QhullError
 
     pts = np.asarray(points, dtype=np.float64)
-    if pts.ndim != 2 or pts.shape[1] != 3 or len(pts) < 4:
-        raise ValueError(f"need at least 4 points of shape (n, 3), got {pts.shape}")
+    if degeneracy(pts) is not None:
+        return slab_hull(pts)
     try:
         hull = ConvexHull(pts, qhull_options="QbB Pp Qt")
     except QhullError:
-        hull = ConvexHull(pts, qhull_options="QJ")
+        return slab_hull(pts)
     vid = np.sort(hull.vertices)
     remap = np.zeros(len(hull.points), dtype=np.int64)
     remap[vid] = np.arange(len(vid))

@@ -20,6 +20,9 @@ from setup_assist.model.types import MeshData, frozen_array
 log = logging.getLogger(__name__)
 
 MESH_SUFFIXES = (".stl", ".dae", ".obj")
+#: Largest coordinate of a scaled collision mesh [m]: beyond it the scale is a mistake (URDF
+#: units are metres) and the geometry libraries overflow.
+MAX_EXTENT = 1e5
 
 
 def mesh_candidates(uri: str, base_dir: Path, packages: PackageMap) -> list[Path]:
@@ -68,9 +71,7 @@ def resolve_mesh_uri(
         pkg = uri[len("package://") :].lstrip("/").partition("/")[0]
         if packages.find(pkg) is None:
             reason = f"package '{pkg}' is unknown; searched {', '.join(packages.searched(pkg)) or 'no roots'}"
-    raise MeshResolutionError(
-        uri, tuple(str(c) for c in cands), path=source, line=line, element=element, reason=reason
-    )
+    raise MeshResolutionError(uri, tuple(str(c) for c in cands), path=source, line=line, element=element, reason=reason)
 
 
 @dataclass
@@ -96,26 +97,39 @@ class MeshLoader:
         key = (str(path), scale)
         if key in self._cache:
             return self._cache[key]
-        mesh = _load_mesh_file(path, scale, source=source, line=line, element=element)
+        mesh = load_mesh_file(path, scale, source=source, line=line, element=element)
         self._cache[key] = mesh
         return mesh
 
 
-def _load_mesh_file(
+def load_mesh_file(
     path: Path,
     scale: tuple[float, float, float],
     *,
-    source: str | None,
-    line: int | None,
-    element: str | None,
+    source: str | None = None,
+    line: int | None = None,
+    element: str | None = None,
 ) -> MeshData | None:
+    """Read the STL/DAE/OBJ file ``path`` (capped, see :mod:`setup_assist.readers`), scale it.
+
+    Returns None for a mesh without triangles.
+
+    Raises:
+        MeshLoadError: unreadable, too large, not a mesh, NaN/inf vertices, or the scaled mesh
+            reaches beyond :data:`MAX_EXTENT`.
+    """
+    from setup_assist.errors import SetupAssistError
+    from setup_assist.readers import read_capped
+
     suffix = path.suffix.lower()
     if suffix not in MESH_SUFFIXES:
-        raise MeshLoadError(str(path), f"unsupported file type '{path.suffix}'", path=source, line=line, element=element)
+        raise MeshLoadError(
+            str(path), f"unsupported file type '{path.suffix}'", path=source, line=line, element=element
+        )
     try:
-        data = path.read_bytes()
-    except OSError as e:
-        raise MeshLoadError(str(path), e.strerror or str(e), path=source, line=line, element=element) from e
+        data = read_capped(path, what="mesh", kind="mesh")
+    except SetupAssistError as e:
+        raise MeshLoadError(str(path), e.message, path=source, line=line, element=element) from None
     if not data:
         raise MeshLoadError(str(path), "the file is empty", path=source, line=line, element=element)
     problem = _format_problem(suffix, data)
@@ -128,25 +142,38 @@ def _load_mesh_file(
         except ValueError as e:
             raise MeshLoadError(str(path), str(e), path=source, line=line, element=element) from e
     else:
-        v, f = _load_with_trimesh(path, suffix, source=source, line=line, element=element)
+        v, f = _load_with_trimesh(path, data, suffix, source=source, line=line, element=element)
     if v.size == 0 or f.size == 0:
         return None
     if not np.all(np.isfinite(v)):
         raise MeshLoadError(str(path), "vertices contain NaN or inf", path=source, line=line, element=element)
     s = np.asarray(scale, dtype=np.float64)
-    v = v * s
+    with np.errstate(all="ignore"):
+        v = v * s
+        reach = float(np.abs(v).max())
+    if not np.isfinite(reach) or reach > MAX_EXTENT:
+        raise MeshLoadError(
+            str(path),
+            f"with scale {' '.join(f'{x:g}' for x in scale)} the mesh reaches {reach:g} m from its origin, beyond "
+            f"the {MAX_EXTENT:g} m limit; check the scale (URDF units are metres)",
+            path=source,
+            line=line,
+            element=element,
+        )
     if np.prod(np.sign(s)) < 0:  # a mirroring scale flips the winding: restore outward normals
         f = f[:, ::-1]
     return MeshData(vertices=frozen_array(v), faces=frozen_array(f, np.int64), path=str(path), sha256=digest)
 
 
 def _load_with_trimesh(
-    path: Path, suffix: str, *, source: str | None, line: int | None, element: str | None
+    path: Path, data: bytes, suffix: str, *, source: str | None, line: int | None, element: str | None
 ) -> tuple[np.ndarray, np.ndarray]:
+    import io
+
     import trimesh
 
-    try:
-        loaded = trimesh.load(str(path), file_type=suffix[1:], force="mesh", process=True)
+    try:  # from the bytes already read (capped): trimesh never opens the file itself
+        loaded = trimesh.load(io.BytesIO(data), file_type=suffix[1:], force="mesh", process=True)
     except Exception as e:  # noqa: BLE001 - trimesh raises many types for corrupt files
         raise MeshLoadError(
             str(path), f"{type(e).__name__}: {e}".strip(), path=source, line=line, element=element

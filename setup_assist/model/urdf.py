@@ -163,6 +163,7 @@ def _parse_collision(ctx: _Ctx, link: str, index: int, el: etree._Element) -> Co
                     g,
                 )
                 return None
+            _warn_degenerate(ctx, g, what, uri, mesh.vertices)
         return CollisionElement(
             link,
             index,
@@ -176,6 +177,22 @@ def _parse_collision(ctx: _Ctx, link: str, index: int, el: etree._Element) -> Co
             source=loc,  # type: ignore[arg-type]
         )
     raise ctx.error(g, what, f"unknown geometry <{g.tag}>; expected box, cylinder, sphere or mesh")
+
+
+def _warn_degenerate(ctx: _Ctx, g: etree._Element, what: str, uri: str, vertices: np.ndarray) -> None:
+    """A warning for a flat, colinear or single-point mesh: its hull becomes a thin box."""
+    from setup_assist.geometry.hull import SLAB_MIN, SLAB_RATIO, degeneracy
+
+    why = degeneracy(vertices)
+    if why is not None:
+        ctx.diag(
+            "warning",
+            "degenerate-collision-mesh",
+            f"{what}: mesh '{uri}' is {why} (no volume); MoveIt checks its triangles as they are, and where "
+            f"a convex hull is needed (--geometry hull, bounds) a box containing it, {SLAB_RATIO:g} of its size "
+            f"(at least {SLAB_MIN:g} m) thick, stands in for it",
+            g,
+        )
 
 
 def _parse_link(ctx: _Ctx, el: etree._Element) -> Link:

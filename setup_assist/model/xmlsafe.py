@@ -8,8 +8,6 @@ from lxml import etree
 
 from setup_assist.errors import InputNotFoundError, ModelLoadError
 
-_MAX_BYTES = 512 * 1024 * 1024
-
 
 def _parser() -> etree.XMLParser:
     return etree.XMLParser(
@@ -22,24 +20,28 @@ def _parser() -> etree.XMLParser:
     )
 
 
-def read_text_file(path: Path, what: str = "robot description") -> bytes:
-    """Read ``path`` as bytes, refusing missing, empty and binary files with clear errors."""
-    if not path.exists():
-        raise InputNotFoundError(f"{what} file does not exist", path=path)
-    if path.is_dir():
-        raise InputNotFoundError(f"{what} path is a directory, expected a file", path=path)
-    try:
-        data = path.read_bytes()
-    except OSError as e:
-        raise InputNotFoundError(f"cannot read {what}: {e.strerror}", path=path) from e
+def read_text_file(path: Path, what: str = "robot description", *, named: bool = True) -> bytes:
+    """Read ``path`` as bytes (capped before reading, see :mod:`setup_assist.readers`), refusing
+    missing, empty and binary files with clear errors.
+
+    Args:
+        named: The user named the file on the command line (a FIFO or device is then read, capped).
+    """
+    from setup_assist.readers import read_capped
+
+    data = read_capped(
+        path, what=f"{what} file", kind="xml", error=ModelLoadError, missing=InputNotFoundError, named=named
+    )
     check_xml_bytes(data, path, what)
     return data
 
 
 def check_xml_bytes(data: bytes, path: str | Path, what: str = "robot description") -> None:
     """Refuse empty, oversized and binary inputs before they reach a parser."""
-    if len(data) > _MAX_BYTES:
-        raise ModelLoadError(f"{what} is {len(data)} bytes; refusing files over {_MAX_BYTES} bytes", path=path)
+    from setup_assist.readers import cap_for
+
+    if len(data) > cap_for("xml"):
+        raise ModelLoadError(f"{what} is {len(data)} bytes; refusing XML over {cap_for('xml')} bytes", path=path)
     if not data.strip():
         raise ModelLoadError(f"{what} is empty; expected a URDF <robot> document (or xacro)", path=path)
     head = data[:4096]

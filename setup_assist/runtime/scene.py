@@ -40,6 +40,9 @@ import numpy as np
 from setup_assist.errors import PlanningError, UsageError
 
 KINDS = ("box", "cylinder", "sphere", "mesh")
+#: Largest coordinate or dimension accepted in a scene [m]: beyond it the numbers are a mistake
+#: (and squared distances would overflow).
+MAX_EXTENT = 1e5
 
 
 @dataclass(frozen=True)
@@ -78,7 +81,12 @@ def pose_matrix(xyz, quat_xyzw) -> np.ndarray:
         [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
         [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
     ]
-    T[:3, 3] = [float(v) for v in xyz]
+    t = [float(v) for v in xyz]
+    if len(t) != 3:
+        raise ValueError(f"position {tuple(xyz)} must have 3 numbers")
+    if not all(np.isfinite(t)) or max(abs(v) for v in t) > MAX_EXTENT:
+        raise ValueError(f"position {tuple(t)} is not finite or beyond {MAX_EXTENT:g} m")
+    T[:3, 3] = t
     return T
 
 
@@ -88,6 +96,20 @@ def _check_size(kind: str, size: tuple[float, ...], where: str, path: str, line:
         raise UsageError(f"{where}: a {kind} needs {need} dimension(s), got {len(size)}", path=path, line=line)
     if any(not np.isfinite(s) or s <= 0 for s in size):
         raise UsageError(f"{where}: dimensions must be positive, got {size}", path=path, line=line)
+    if any(s > MAX_EXTENT for s in size):
+        raise UsageError(f"{where}: dimensions beyond {MAX_EXTENT:g} m, got {size}", path=path, line=line)
+
+
+def _check_mesh(verts: np.ndarray, where: str, path: str, line: int | None) -> None:
+    """Refuse NaN/inf vertices and meshes beyond :data:`MAX_EXTENT` (degenerate ones are fine)."""
+    if verts.size == 0:
+        raise UsageError(f"{where}: the mesh has no vertices", path=path, line=line)
+    if not np.all(np.isfinite(verts)):
+        raise UsageError(f"{where}: mesh vertices contain NaN or inf", path=path, line=line)
+    if float(np.abs(verts).max()) > MAX_EXTENT:
+        raise UsageError(
+            f"{where}: mesh reaches beyond {MAX_EXTENT:g} m (check the scale; units are metres)", path=path, line=line
+        )
 
 
 # ---------------------------------------------------------------------------------------------
@@ -189,13 +211,23 @@ def parse_scene_text(text: str, path: str = "<scene>") -> list[SceneObject]:
             elif kind == "mesh":
                 nv = tk.count("mesh vertex count")
                 nt = tk.count("mesh triangle count")
-                verts = np.array([[tk.num("mesh vertex") for _ in range(3)] for _ in range(nv)], dtype=float).reshape(-1, 3)
-                faces = np.array([[tk.num("mesh triangle") for _ in range(3)] for _ in range(nt)], dtype=np.int64).reshape(-1, 3)
+                verts = np.array([[tk.num("mesh vertex") for _ in range(3)] for _ in range(nv)], dtype=float).reshape(
+                    -1, 3
+                )
+                tri = np.array([[tk.num("mesh triangle") for _ in range(3)] for _ in range(nt)], dtype=float).reshape(
+                    -1, 3
+                )
+                if not np.all(np.isfinite(tri)) or np.any(tri != np.round(tri)):
+                    raise UsageError(f"object '{oid}': mesh triangles must be vertex indices", path=path, line=kline)
+                faces = np.clip(tri, -1, nv).astype(np.int64)
+                _check_mesh(verts, f"object '{oid}'", path, kline)
                 if nt == 0 or faces.min(initial=0) < 0 or faces.max(initial=0) >= nv:
                     raise UsageError(f"object '{oid}': mesh triangles index missing vertices", path=path, line=kline)
                 size = ()
             elif kind == "plane":
-                raise UsageError(f"object '{oid}': planes are not supported by the bundled runtime", path=path, line=kline)
+                raise UsageError(
+                    f"object '{oid}': planes are not supported by the bundled runtime", path=path, line=kline
+                )
             else:
                 raise UsageError(f"object '{oid}': unknown shape type '{kind}'", path=path, line=kline)
             shape_pose = tk.pose(f"object '{oid}' shape pose")
@@ -215,7 +247,7 @@ def parse_scene_text(text: str, path: str = "<scene>") -> list[SceneObject]:
 # YAML
 
 
-def _yaml_pose(v, where: str, path: str) -> np.ndarray:
+def _yaml_pose(v, where: str, path: str, line: int | None = None) -> np.ndarray:
     if v is None:
         return np.eye(4)
     try:
@@ -226,9 +258,36 @@ def _yaml_pose(v, where: str, path: str) -> np.ndarray:
             return pose_matrix(v, (0, 0, 0, 1))
         if len(v) == 7:
             return pose_matrix(v[:3], v[3:])
-    except (TypeError, ValueError) as e:
-        raise UsageError(f"{where}: bad pose ({e})", path=path) from None
-    raise UsageError(f"{where}: pose must be [x, y, z] or [x, y, z, qx, qy, qz, qw]", path=path)
+    except (TypeError, ValueError, OverflowError) as e:
+        raise UsageError(f"{where}: bad pose ({e})", path=path, line=line) from None
+    raise UsageError(f"{where}: pose must be [x, y, z] or [x, y, z, qx, qy, qz, qw]", path=path, line=line)
+
+
+def _yaml_scale(v, where: str, path: str, line: int | None) -> np.ndarray:
+    """``scale: s`` or ``scale: [x, y, z]`` as 3 positive finite numbers."""
+    try:
+        vals = [float(x) for x in (v if isinstance(v, (list, tuple)) else [v])]
+    except (TypeError, ValueError, OverflowError):
+        raise UsageError(f"{where}: scale must be a number or [x, y, z], got {v!r}", path=path, line=line) from None
+    if len(vals) == 1:
+        vals *= 3
+    if len(vals) != 3 or not all(np.isfinite(vals)) or any(x == 0 for x in vals):
+        raise UsageError(f"{where}: scale must be 1 or 3 finite, non-zero numbers, got {v!r}", path=path, line=line)
+    return np.asarray(vals, dtype=float)
+
+
+def _yaml_mesh(f: Path, where: str, path: str, line: int | None) -> tuple[np.ndarray, np.ndarray]:
+    """Vertices and faces of the mesh file ``f`` (capped read; STL/DAE/OBJ)."""
+    from setup_assist.errors import ModelLoadError
+    from setup_assist.model.meshes import load_mesh_file
+
+    try:
+        m = load_mesh_file(f, (1.0, 1.0, 1.0), source=path, line=line, element=where)
+    except ModelLoadError as e:
+        raise UsageError(e.message, path=path, line=line) from None
+    if m is None:
+        raise UsageError(f"{where}: mesh {f} holds no triangles", path=path, line=line)
+    return np.asarray(m.vertices, dtype=float), np.asarray(m.faces, dtype=np.int64)
 
 
 def parse_scene_yaml(doc, path: str) -> list[SceneObject]:
@@ -251,8 +310,10 @@ def parse_scene_yaml(doc, path: str) -> list[SceneObject]:
         names.add(name)
         kind = str(ent.get("type", ent.get("kind", ""))).lower()
         if kind not in KINDS:
-            raise UsageError(f"scene object '{name}': type must be one of {', '.join(KINDS)}, got {kind!r}", path=path, line=line)
-        pose = _yaml_pose(ent.get("pose"), f"scene object '{name}'", path)
+            raise UsageError(
+                f"scene object '{name}': type must be one of {', '.join(KINDS)}, got {kind!r}", path=path, line=line
+            )
+        pose = _yaml_pose(ent.get("pose"), f"scene object '{name}'", path, line)
         frame = str(ent.get("frame", ent.get("frame_id", "")) or "")
         verts = faces = None
         size: tuple[float, ...] = ()
@@ -261,22 +322,21 @@ def parse_scene_yaml(doc, path: str) -> list[SceneObject]:
             if not isinstance(mp, str):
                 raise UsageError(f"scene object '{name}': a mesh needs 'mesh: FILE'", path=path, line=line)
             f = Path(mp) if Path(mp).is_absolute() else base / mp
-            try:
-                import trimesh
-
-                m = trimesh.load(str(f), force="mesh")
-            except Exception as e:  # noqa: BLE001 - trimesh raises many types
-                raise UsageError(f"scene object '{name}': cannot load mesh {f}: {e}", path=path, line=line) from None
-            scale = np.asarray(ent.get("scale", (1.0, 1.0, 1.0)), dtype=float).reshape(-1)
-            if scale.size == 1:
-                scale = np.repeat(scale, 3)
-            verts = np.asarray(m.vertices, dtype=float) * scale
-            faces = np.asarray(m.faces, dtype=np.int64)
+            where = f"scene object '{name}'"
+            scale = _yaml_scale(ent.get("scale", 1.0), where, path, line)
+            verts, faces = _yaml_mesh(f, where, path, line)
+            with np.errstate(all="ignore"):
+                verts = verts * scale
+            if np.prod(np.sign(scale)) < 0:
+                faces = faces[:, ::-1]
+            _check_mesh(verts, where, path, line)
         else:
             try:
                 size = tuple(float(x) for x in (ent.get("size") or ent.get("dimensions") or ()))
-            except (TypeError, ValueError):
-                raise UsageError(f"scene object '{name}': size must be a list of numbers", path=path, line=line) from None
+            except (TypeError, ValueError, OverflowError):
+                raise UsageError(
+                    f"scene object '{name}': size must be a list of numbers", path=path, line=line
+                ) from None
             _check_size(kind, size, f"scene object '{name}'", path, line)
         out.append(SceneObject(name, kind, size, pose, frame, verts, faces))
     return out
@@ -288,22 +348,25 @@ def load_scene(path: str | Path) -> list[SceneObject]:
     Raises:
         UsageError: unreadable or malformed file.
     """
-    p = Path(path)
-    if not p.is_file():
-        raise UsageError("scene file does not exist", path=p)
-    if p.suffix.lower() in (".yaml", ".yml"):
-        from setup_assist.errors import SetupAssistError
-        from setup_assist.runtime.yamlsrc import read_yaml
+    from setup_assist.errors import SetupAssistError
+    from setup_assist.readers import read_capped
+    from setup_assist.runtime.yamlsrc import parse_yaml_text
 
+    p = Path(path)
+    data = read_capped(p, what="scene file", kind="yaml", error=UsageError, named=True)
+    text = data.decode("utf-8", errors="replace")
+    if p.suffix.lower() in (".yaml", ".yml"):
         try:
-            doc = read_yaml(p)
+            doc = parse_yaml_text(text, str(p))
         except SetupAssistError as e:
             raise UsageError(e.message, path=e.path, line=e.line) from e
         return parse_scene_yaml(doc, str(p))
-    return parse_scene_text(p.read_text(encoding="utf-8", errors="replace"), str(p))
+    return parse_scene_text(text, str(p))
 
 
-def resolve_frames(objects: list[SceneObject], model, q: np.ndarray, planning_frames: tuple[str, ...]) -> list[SceneObject]:
+def resolve_frames(
+    objects: list[SceneObject], model, q: np.ndarray, planning_frames: tuple[str, ...]
+) -> list[SceneObject]:
     """Express every object in the root frame (``frame`` = a link: its pose at configuration ``q``).
 
     Raises:

@@ -14,6 +14,7 @@ from typing import Any
 import yaml
 
 from setup_assist.errors import ConfigPackageError
+from setup_assist.readers import YamlLimitError, load_yaml, read_text_capped, yaml_error_message
 
 KeyPath = tuple[Any, ...]
 
@@ -85,13 +86,13 @@ def parse_yaml_text(text: str, path: str) -> YamlDoc:
         ConfigPackageError: the text is not valid YAML (with the parser's line).
     """
     try:
-        data = yaml.safe_load(text)
+        data = load_yaml(text, path)  # depth, alias-expansion and integer limits first
         root = yaml.compose(text, Loader=yaml.SafeLoader)
+    except YamlLimitError as e:
+        raise ConfigPackageError(e.message, path=path, line=e.line) from None
     except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None) or getattr(e, "context_mark", None)
-        line = mark.line + 1 if mark is not None else None
-        problem = getattr(e, "problem", None) or str(e).splitlines()[0]
-        raise ConfigPackageError(f"invalid YAML: {problem}", path=path, line=line) from e
+        problem, line = yaml_error_message(e)
+        raise ConfigPackageError(problem, path=path, line=line) from e
     lines: dict[KeyPath, int] = {}
     dups: list = []
     if root is not None:
@@ -106,10 +107,5 @@ def read_yaml(path: str | Path) -> YamlDoc:
         ConfigPackageError: missing/unreadable file or invalid YAML.
     """
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ConfigPackageError("file does not exist", path=p) from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise ConfigPackageError(f"cannot read file: {e}", path=p) from e
+    text = read_text_capped(p, what="file", kind="yaml", error=ConfigPackageError, errors="strict")
     return parse_yaml_text(text, str(p))

@@ -58,7 +58,14 @@ def test_ascii_stl():
         read_stl(b"\x01" * 90)
 
 
-def test_flat_points_get_a_flat_hull():
+def test_flat_points_get_a_thin_slab_containing_them():
     pts = np.c_[np.random.default_rng(0).normal(size=(50, 2)), np.zeros(50)]
     p = convex_hull(pts)
-    assert p.volume == pytest.approx(0.0, abs=1e-9) and len(p.faces) > 0
+    assert len(p.vertices) == 8 and len(p.faces) == 12  # a box, not a zero-thickness hull
+    size = np.ptp(pts, axis=0).max()
+    thickness = p.volume / (np.ptp(p.vertices[:, 0]) * np.ptp(p.vertices[:, 1]))
+    assert 0 < thickness < 1e-3 * size  # thin (2 * SLAB_RATIO of the size), yet a solid
+    # every point lies inside the slab: check against each outward face plane
+    tri = p.vertices[p.faces]
+    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    assert (np.einsum("fj,pfj->pf", n, pts[:, None, :] - tri[None, :, 0]) <= 1e-12).all()
