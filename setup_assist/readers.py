@@ -361,5 +361,24 @@ def load_json(data: bytes | str, path: str | Path | None = None) -> Any:
 def json_error_message(e: ValueError) -> tuple[str, int | None]:
     """``(problem, line)`` of a JSON decoding error."""
     if isinstance(e, json.JSONDecodeError):
-        return f"invalid JSON: {e.msg}", e.lineno
-    return f"invalid JSON: {e}", None
+        return f"not valid JSON: {e.msg} (column {e.colno})", e.lineno
+    return f"not valid JSON: {e}", None
+
+
+def read_json_file(
+    path: str | Path,
+    *,
+    what: str,
+    error: type[SetupAssistError] = SetupAssistError,
+    missing: type[SetupAssistError] | None = None,
+    named: bool = False,
+) -> Any:
+    """Read (capped) and parse (:func:`load_json`) a JSON file; every failure is ``error`` with the line."""
+    data = read_capped(path, what=what, kind="json", error=error, missing=missing, named=named)
+    try:
+        return load_json(data, path)
+    except YamlLimitError as e:
+        raise error(e.message, path=path) from None
+    except ValueError as e:  # JSONDecodeError, UnicodeDecodeError
+        msg, line = json_error_message(e)
+        raise error(msg, path=path, line=line) from None

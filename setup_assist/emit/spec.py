@@ -353,6 +353,12 @@ class _Reader:
 # loading
 
 
+class SpecNotFoundError(SpecError):
+    """The spec file does not exist or is a directory (an unreadable input: exit 2)."""
+
+    exit_code = 2
+
+
 def load_spec(path: str | Path) -> Spec:
     """Read and check a spec file.
 
@@ -360,11 +366,10 @@ def load_spec(path: str | Path) -> Spec:
         SpecError: unreadable file, YAML syntax error, unknown key (the message lists the valid
             keys), wrong type or value; with the file and line.
     """
-    from setup_assist.errors import InputNotFoundError
     from setup_assist.fileio import sha256_bytes
     from setup_assist.readers import read_capped
 
-    data = read_capped(path, what="spec file", kind="yaml", error=SpecError, missing=InputNotFoundError, named=True)
+    data = read_capped(path, what="spec file", kind="yaml", error=SpecError, missing=SpecNotFoundError, named=True)
     return parse_spec(data.decode("utf-8", errors="replace"), path=str(path), sha256=sha256_bytes(data))
 
 

@@ -16,7 +16,6 @@ the hash of every file, is written after all of them, so an interrupted run neve
 
 from __future__ import annotations
 
-import json
 import logging
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
@@ -63,15 +62,26 @@ class WriteReport:
 
 def read_manifest(root: str | Path) -> dict[str, Any] | None:
     """The manifest of a package we generated, or None (absent or unreadable)."""
+    from setup_assist.errors import SetupAssistError
+    from setup_assist.readers import read_json_file
+
     p = Path(root) / MANIFEST_NAME
     if not p.is_file():
         return None
     try:
-        data = json.loads(p.read_text(encoding="utf-8"))
-    except (OSError, ValueError) as e:
-        log.warning("ignoring unreadable manifest %s: %s", p, e)
+        data = read_json_file(p, what="manifest")
+    except SetupAssistError as e:
+        log.warning("ignoring unreadable manifest %s", e)
         return None
-    return data if isinstance(data, dict) else None
+    if not isinstance(data, dict):
+        log.warning("ignoring manifest %s: not a JSON object", p)
+        return None
+    for key in ("files", "pending_new"):  # {relative path: sha256}, or the manifest is not ours
+        v = data.get(key, {})
+        if v is not None and not (isinstance(v, dict) and all(isinstance(x, str) for kv in v.items() for x in kv)):
+            log.warning("ignoring manifest %s: '%s' is not a mapping of paths to hashes", p, key)
+            return None
+    return data
 
 
 def check_output_dir(root: Path) -> None:

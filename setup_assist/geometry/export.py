@@ -14,7 +14,6 @@ first and the manifest last: a directory with a manifest is complete.
 from __future__ import annotations
 
 import copy
-import json
 import logging
 import os
 import re
@@ -72,7 +71,9 @@ def read_stl_piece(path: str | Path) -> ConvexPiece:
     Raises:
         DecompositionError: not a binary STL of the expected size.
     """
-    data = Path(path).read_bytes()
+    from setup_assist.readers import read_capped
+
+    data = read_capped(path, what="piece file", kind="mesh", error=DecompositionError)
     if len(data) < 84:
         raise DecompositionError("piece file is too short to be a binary STL", path=path)
     n = int(np.frombuffer(data[80:84], dtype="<u4")[0])
@@ -80,6 +81,8 @@ def read_stl_piece(path: str | Path) -> ConvexPiece:
         raise DecompositionError(f"piece file is not a binary STL of {n} triangles", path=path)
     rec = np.frombuffer(data[84:], dtype=_STL_DTYPE)
     v, f = index_triangles(rec["corners"].astype(np.float64))
+    if not np.all(np.isfinite(v)):
+        raise DecompositionError("piece file has NaN or inf vertices", path=path)
     return ConvexPiece(frozen_array(v), frozen_array(f, np.int64))
 
 
@@ -242,12 +245,15 @@ def write_decomposition(result: DecompositionResult, model: RobotModel, director
 
 
 def _old_piece_files(out: Path) -> set[str]:
+    from setup_assist.errors import SetupAssistError
+    from setup_assist.readers import read_json_file
+
     try:
-        m = json.loads((out / MANIFEST).read_text(encoding="utf-8"))
+        m = read_json_file(out / MANIFEST, what="decomposition manifest")
         return {
             p["file"] for e in m.get("elements", []) for p in e.get("pieces", []) if p["file"].startswith("meshes/")
         }
-    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+    except (SetupAssistError, KeyError, TypeError, AttributeError):
         return set()
 
 
@@ -262,11 +268,12 @@ def read_manifest(directory: str | Path) -> dict:
         raise DecompositionError(
             f"no {MANIFEST} in {directory}; create it with 'setup-assist decompose ROBOT -o {directory}'", path=p
         )
-    try:
-        m = json.loads(p.read_text(encoding="utf-8"))
-    except (OSError, ValueError) as e:
-        raise DecompositionError(f"cannot read the decomposition manifest: {e}", path=p) from e
-    if not isinstance(m, dict) or m.get("format") != MANIFEST_FORMAT:
+    from setup_assist.readers import read_json_file
+
+    m = read_json_file(p, what="decomposition manifest", error=DecompositionError)
+    if not isinstance(m, dict):
+        raise DecompositionError("the decomposition manifest is not a JSON object", path=p)
+    if m.get("format") != MANIFEST_FORMAT:
         raise DecompositionError(f"not a setup_assist decomposition manifest (format {m.get('format')!r})", path=p)
     if m.get("version") != MANIFEST_VERSION:
         raise DecompositionError(

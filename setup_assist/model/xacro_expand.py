@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import contextlib
+import errno
 import io
 import logging
+import os
 import re
 import xml.parsers.expat
 from collections.abc import Iterator, Mapping
@@ -59,6 +61,46 @@ def _find_hook(packages: PackageMap, source: Path) -> Iterator[None]:
         substitution_args._eval_dict["find"] = old_dict
 
 
+@contextlib.contextmanager
+def _capped_open() -> Iterator[None]:
+    """Make xacro read every file it opens (includes, ``xacro.load_yaml``) through
+    :func:`~setup_assist.readers.read_capped`: size cap first, no FIFOs or devices, and YAML
+    checked for alias bombs and depth before PyYAML sees it."""
+    import xacro
+
+    from setup_assist.errors import SetupAssistError
+    from setup_assist.readers import check_yaml_limits, read_capped
+
+    def capped_open(file, mode="r", *args, **kwargs):  # noqa: ANN001, ANN202 - open()'s signature
+        if not isinstance(file, (str, os.PathLike)) or any(c in mode for c in "wax+"):
+            return open(file, mode, *args, **kwargs)  # noqa: SIM115 - xacro closes it
+        if not os.path.lexists(file):  # xacro's own message, and optional includes keep working
+            raise FileNotFoundError(errno.ENOENT, os.strerror(errno.ENOENT), str(file))
+        try:
+            data = read_capped(file, what="xacro input", kind="xml", error=XacroError)
+        except XacroError:
+            raise
+        except SetupAssistError as e:
+            raise XacroError(e.message, path=e.path, line=e.line) from None
+        text = data.decode("utf-8", errors="replace")
+        if str(file).endswith((".yaml", ".yml")):
+            import yaml
+
+            try:
+                check_yaml_limits(text, file)
+            except SetupAssistError as e:
+                raise XacroError(e.message, path=e.path, line=e.line) from None
+            except yaml.YAMLError:
+                pass  # xacro reports syntax errors itself
+        return io.BytesIO(data) if "b" in mode else io.StringIO(text)
+
+    xacro.open = capped_open
+    try:
+        yield
+    finally:
+        del xacro.open
+
+
 def _current_file(default: Path) -> str:
     import xacro
 
@@ -79,10 +121,15 @@ def expand_xacro(path: Path, args: Mapping[str, str], packages: PackageMap) -> s
 
     stderr = io.StringIO()
     try:
-        with _find_hook(packages, path), contextlib.redirect_stderr(stderr), contextlib.redirect_stdout(stderr):
+        with (
+            _find_hook(packages, path),
+            _capped_open(),
+            contextlib.redirect_stderr(stderr),
+            contextlib.redirect_stdout(stderr),
+        ):
             doc = xacro.process_file(str(path), mappings=dict(args))
             text = doc.toprettyxml(indent="  ")
-    except PackageNotFoundError:
+    except (PackageNotFoundError, XacroError):
         raise
     except RecursionError as e:
         raise XacroError("xacro recursion too deep (a macro or include calls itself?)", path=path) from e

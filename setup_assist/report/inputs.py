@@ -151,17 +151,11 @@ class DecompositionRun:
 
 def load_json_file(path: str | Path) -> Any:
     """Parse a JSON file, raising :class:`ReportInputError` with the path and line on failure."""
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ReportInputError("file not found", path=p) from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise ReportInputError(f"cannot read: {e}", path=p) from e
-    try:
-        return json.loads(text)
-    except json.JSONDecodeError as e:
-        raise ReportInputError(f"not valid JSON: {e.msg} (column {e.colno})", path=p, line=e.lineno) from e
+    from setup_assist.readers import read_json_file
+
+    if not Path(path).exists():
+        raise ReportInputError("file not found", path=path)
+    return read_json_file(path, what="JSON file", error=ReportInputError, named=True)
 
 
 def as_plain(obj: Any) -> Any:

@@ -80,8 +80,9 @@ def test_structure_errors_name_the_line_and_the_valid_choices(tmp_path, text, li
 
 
 def test_unreadable_spec(tmp_path):
-    with pytest.raises(SpecError, match="cannot read spec file"):
+    with pytest.raises(SpecError, match="spec file does not exist") as ei:
         load_spec(tmp_path / "missing.yaml")
+    assert ei.value.exit_code == 2  # an unreadable input, like a missing URDF
 
 
 def test_all_planners_known():
