@@ -79,10 +79,20 @@ def sha256_bytes(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()
 
 
+#: What :func:`sha256_file` returns for anything but a regular file (never equal to a digest).
+NOT_A_FILE = "not-a-regular-file"
+
+
 def sha256_file(path: str | Path) -> str:
-    """Hex SHA-256 of a file's bytes."""
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
+    """Hex SHA-256 of a regular file's bytes; :data:`NOT_A_FILE` for a FIFO, device or socket
+    (opened without blocking and never read, so ``/dev/zero`` is never hashed)."""
+    import stat
+
+    fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOCTTY", 0))
+    with os.fdopen(fd, "rb") as f:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            return NOT_A_FILE
+        h = hashlib.sha256()
         for chunk in iter(lambda: f.read(1 << 20), b""):
             h.update(chunk)
     return h.hexdigest()

@@ -26,9 +26,14 @@ def _setup_assistant_srdf(pkg: Path) -> str | None:
         return None
     import yaml
 
+    from setup_assist.errors import SetupAssistError
+    from setup_assist.readers import load_yaml, read_text_capped
+
     try:
-        data = yaml.safe_load(sa.read_text(encoding="utf-8"))
-    except (yaml.YAMLError, UnicodeDecodeError) as e:
+        data = load_yaml(read_text_capped(sa, what=".setup_assistant", kind="yaml", errors="strict"), sa)
+    except SetupAssistError as e:
+        raise AuditInputError(f"cannot parse .setup_assistant: {e.message}", path=sa, line=e.line) from None
+    except yaml.YAMLError as e:
         raise AuditInputError(f"cannot parse .setup_assistant: {e}", path=sa) from e
     top = data.get("moveit_setup_assistant_config") if isinstance(data, dict) else None
     if not isinstance(top, dict):
@@ -83,9 +88,9 @@ def read_srdf_text(path: Path) -> str:
         raise AuditInputError(
             "this SRDF is a xacro file: expand it first (xacro FILE > robot.srdf) and audit the result", path=path
         )
+    from setup_assist.readers import read_capped
+
     try:
-        return path.read_bytes().decode("utf-8")
-    except OSError as e:
-        raise AuditInputError(f"cannot read the SRDF: {e.strerror or e}", path=path) from e
+        return read_capped(path, what="SRDF", kind="xml", error=AuditInputError, named=True).decode("utf-8")
     except UnicodeDecodeError as e:
         raise AuditInputError(f"the SRDF is not UTF-8 text ({e.reason} at byte {e.start})", path=path) from e

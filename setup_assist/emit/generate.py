@@ -142,7 +142,9 @@ def find_enclosing_package(path: str | Path) -> tuple[str, Path] | None:
     for d in p.parents:
         pxml = d / "package.xml"
         if pxml.is_file():
-            m = _NAME_RE.search(pxml.read_text(encoding="utf-8", errors="replace"))
+            from setup_assist.readers import read_text_capped
+
+            m = _NAME_RE.search(read_text_capped(pxml, what="package.xml", kind="xml"))
             if m:
                 return m.group(1), d
     return None

@@ -24,9 +24,12 @@ _SKIP_DIRS = {".git", "__pycache__", "node_modules", ".venv", "build", "install"
 
 
 def _package_name(package_xml: Path) -> str | None:
+    from setup_assist.errors import SetupAssistError
+    from setup_assist.readers import read_text_capped
+
     try:
-        text = package_xml.read_text(encoding="utf-8", errors="replace")
-    except OSError:
+        text = read_text_capped(package_xml, what="package.xml", kind="xml")
+    except SetupAssistError:
         return None
     m = _NAME_RE.search(text)
     return m.group(1) if m else None

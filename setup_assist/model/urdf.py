@@ -13,6 +13,7 @@ from lxml import etree
 from setup_assist.errors import Diagnostic, ModelLoadError
 from setup_assist.model.meshes import MeshLoader, resolve_mesh_uri
 from setup_assist.model.packages import PackageMap
+from setup_assist.model.ranges import ABSURD_RANGE, WINDOW_HALF_WIDTH, is_absurd
 from setup_assist.model.types import (
     CollisionElement,
     Joint,
@@ -276,6 +277,16 @@ def _parse_joint(ctx: _Ctx, el: etree._Element) -> Joint:
                 "warning",
                 "joint-zero-range",
                 f"{what}: position range [{lower:g}, {upper:g}] has zero width{why}; the joint cannot move",
+                lim,
+            )
+        if jtype != "continuous" and is_absurd(lower, upper):
+            unit = "rad" if jtype == "revolute" else "m"
+            ctx.diag(
+                "warning",
+                "absurd-joint-range",
+                f"{what}: position range [{lower:g}, {upper:g}] {unit} is wider than {ABSURD_RANGE:g} {unit} "
+                f"(a continuous joint, or a unit mistake?); random configurations and planners stay within "
+                f"±{WINDOW_HALF_WIDTH:.3g} {unit} of zero (or of the start and goal) inside it",
                 lim,
             )
         if jtype == "continuous":

@@ -194,9 +194,19 @@ def check_endpoint(pm: PlanningModel, validity: StateValidity, q: np.ndarray, wh
 class _Problem:
     """OMPL objects for one group, with Python validity callbacks over full configurations."""
 
-    def __init__(self, pm: PlanningModel, group: str, base: np.ndarray, validity: StateValidity, lvsf: float):
+    def __init__(
+        self,
+        pm: PlanningModel,
+        group: str,
+        base: np.ndarray,
+        validity: StateValidity,
+        lvsf: float,
+        goal: np.ndarray | None = None,
+    ):
         import ompl.base as ob
         import ompl.geometric as og
+
+        from setup_assist.model.ranges import planning_bounds
 
         g = pm.group(group)
         self.idx = g.indices
@@ -211,6 +221,8 @@ class _Problem:
                 f"({', '.join(f'{v} [{a:g}, {b:g}]' for v, a, b in zip(g.variables, lo, hi))}); "
                 "a URDF <limit> without lower/upper attributes means [0, 0]"
             )
+        if goal is not None:  # absurd ranges (±1e5 rad): search near the start and goal only
+            lo, hi = planning_bounds(lo, hi, self.base[self.idx], np.asarray(goal, dtype=float))
         space = ob.RealVectorStateSpace(self.n)
         b = ob.RealVectorBounds(self.n)
         for i in range(self.n):
@@ -341,7 +353,7 @@ def plan(
     ou.setLogLevel(ou.LogLevel.LOG_WARN if log.isEnabledFor(logging.DEBUG) else ou.LogLevel.LOG_ERROR)
     _seed_ompl(options.seed)
     checks0 = (validity.n_checks, validity.n_states)
-    prob = _Problem(pm, group, start, validity, lvsf)
+    prob = _Problem(pm, group, start, validity, lvsf, goal=goal_full[g.indices])
     planner = make_planner(prob.si, name, config)
     pe = _projection(
         prob.space, g.variables, (gs.projection_evaluator if gs else None) or config.get("projection_evaluator")

@@ -11,6 +11,7 @@ every output point is within the limits by construction.
 from __future__ import annotations
 
 import logging
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -73,12 +74,33 @@ def densify(waypoints: np.ndarray, max_step: float) -> np.ndarray:
     w = np.asarray(waypoints, dtype=float)
     if len(w) < 2:
         return w.copy()
+    with np.errstate(all="ignore"):
+        ks = np.ceil(np.max(np.abs(np.diff(w, axis=0)), axis=1) / max_step)
+    check_state_count(float(ks.sum()) if np.all(np.isfinite(ks)) else math.inf, "densified path")
     out = [w[:1]]
-    for a, b in zip(w[:-1], w[1:]):
-        k = max(1, int(np.ceil(np.max(np.abs(b - a)) / max_step)))
+    for a, b, kf in zip(w[:-1], w[1:], ks):
+        k = max(1, int(kf))
         t = np.arange(1, k + 1)[:, None] / k
         out.append(a + (b - a) * t)
     return np.concatenate(out)
+
+
+#: Most states a path may be expanded to (densified, resampled or re-checked): beyond it the
+#: path is absurdly long for its resolution and planning refuses instead of exhausting memory.
+MAX_PATH_STATES = 1_000_000
+
+
+def check_state_count(n: float, what: str) -> None:
+    """Refuse to build more than :data:`MAX_PATH_STATES` states for ``what``.
+
+    Raises:
+        PlanningError: ``n`` is over the cap (or not finite).
+    """
+    if not n <= MAX_PATH_STATES:
+        raise PlanningError(
+            f"the {what} would need {n:.3g} states, over the cap of {MAX_PATH_STATES:,}; the path is absurdly long "
+            "for its resolution (joint ranges of thousands of rad or m?). Plan between closer configurations"
+        )
 
 
 def _dedupe(points: np.ndarray, eps: float = 1e-12) -> np.ndarray:
@@ -162,6 +184,7 @@ def time_parameterize(
     qd, qdd = traj(td, 1), traj(td, 2)
     k = max(1.0, float(np.max(np.abs(qd) / vmax)), float(np.sqrt(np.max(np.abs(qdd) / amax))))
     k *= 1.0 + 1e-9
+    check_state_count(T * k / resample_dt, f"trajectory ({T * k:.3g} s at {resample_dt:g} s steps)")
     n_out = max(2, int(np.ceil(T * k / resample_dt)) + 1)
     tt = np.linspace(0.0, T, n_out)
     q, v, a = traj(tt), traj(tt, 1) / k, traj(tt, 2) / (k * k)
@@ -183,6 +206,7 @@ def sample_positions(traj: JointTrajectory, max_step: float) -> np.ndarray:
     """
     if traj.curve is None or traj.curve_length <= 0:
         return densify(traj.positions, max_step)
+    check_state_count(traj.curve_length / max_step, "dense re-check")
     m = max(2, int(np.ceil(traj.curve_length / max_step)) + 1)
     s = np.linspace(0.0, 1.0, m)
     q = np.asarray(traj.curve(s))

@@ -94,6 +94,7 @@ def validate_config(pkg_dir: str | Path, options: ValidateOptions | None = None,
         check_srdf_alone(ctx)
     if ctx.model is not None:
         check_urdf(ctx)
+        ctx.extend(d for d in ctx.model.diagnostics if d.code in ("absurd-joint-range", "degenerate-collision-mesh"))
     if ctx.model is not None and ctx.srdf is not None:
         from setup_assist.runtime.robot import build_planning_model
 

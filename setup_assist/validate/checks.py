@@ -47,6 +47,8 @@ _TABLE = [
     ("urdf-load", "error", "urdf", "the URDF/xacro does not load (xacro error, missing package or mesh, invalid URDF)"),
     ("mesh-uri-relative", "warning", "urdf", "a mesh filename is a relative path, which MoveIt/RViz (resource_retriever) cannot resolve"),
     ("link-visual-only", "info", "urdf", "a link has visual but no collision geometry: MoveIt ignores it for collisions"),
+    ("absurd-joint-range", "warning", "urdf", "a joint range is wider than 50 rad or m: sampling and planning search a window of it"),
+    ("degenerate-collision-mesh", "warning", "urdf", "a collision mesh is flat, colinear or a point: a thin box stands in for its convex hull"),
     ("velocity-limit-urdf-zero", "error", "model", "a joint has no usable velocity limit (URDF velocity 0 and none in joint_limits.yaml)"),
     # --- SRDF ------------------------------------------------------------------------------
     ("srdf-parse", "error", "srdf", "the SRDF does not parse"),

@@ -112,8 +112,9 @@ class DynamicOptions:
 def random_valid_configs(pm, group: str, validity, n: int, rng: np.random.Generator, max_attempts: int = 200) -> np.ndarray:
     """Up to ``n`` collision-free full configurations varying only ``group``'s joints."""
     g = pm.group(group)
-    lo = pm.limits.position[g.indices, 0]
-    hi = pm.limits.position[g.indices, 1]
+    from setup_assist.model.ranges import sampling_bounds
+
+    lo, hi = sampling_bounds(pm.limits.position[g.indices, 0], pm.limits.position[g.indices, 1])
     base = pm.model.default_configuration()
     out: list[np.ndarray] = []
     tried = 0
