@@ -186,10 +186,11 @@ class YamlLimitError(SetupAssistError):
     """A YAML or JSON document breaks a structural limit (depth, alias expansion, integer size)."""
 
 
-_INT_RE = re.compile(r"[-+]?(0|[1-9][0-9_]*)$")
+#: The parser for events and nodes: libyaml's when PyYAML has it (same events, about 10x faster).
+_FAST_LOADER: type = getattr(yaml, "CSafeLoader", yaml.SafeLoader) if yaml.__with_libyaml__ else yaml.SafeLoader
 
 
-def check_yaml_limits(text: str, path: str | Path | None = None, loader: type = yaml.SafeLoader) -> None:
+def check_yaml_limits(text: str, path: str | Path | None = None) -> None:
     """Refuse YAML whose structure would exhaust the machine, before any object is built.
 
     Walks the event stream once (PyYAML's parser keeps an explicit stack, so deep nesting cannot
@@ -202,12 +203,22 @@ def check_yaml_limits(text: str, path: str | Path | None = None, loader: type = 
             that contains it; with the line.
         yaml.YAMLError: the text is not valid YAML (let the caller word it).
     """
+    try:
+        _walk_events(text, path)
+    except yaml.YAMLError as e:  # libyaml has its own depth limit (1000): word it as ours
+        if "nesting depth" not in str(e):
+            raise
+        raise YamlLimitError(
+            f"YAML nested deeper than {YAML_MAX_DEPTH} levels; refusing it", path=path, line=yaml_error_message(e)[1]
+        ) from None
+
+
+def _walk_events(text: str, path: str | Path | None) -> None:
     sizes: dict[str, int] = {}
-    # stack of [anchor, node count so far] for open collections
-    stack: list[list[Any]] = []
+    stack: list[list[Any]] = []  # [anchor, node count so far] of each open collection
     total = 0
     open_anchors: set[str] = set()
-    for ev in yaml.parse(text, Loader=loader):
+    for ev in yaml.parse(text, Loader=_FAST_LOADER):
         line = ev.start_mark.line + 1 if ev.start_mark is not None else None
         if isinstance(ev, (yaml.MappingStartEvent, yaml.SequenceStartEvent)):
             if len(stack) >= YAML_MAX_DEPTH:
@@ -288,8 +299,38 @@ def limited_loader(base: type = yaml.SafeLoader) -> type:
     return cls
 
 
+def compose_yaml(text: str, path: str | Path | None = None) -> yaml.Node | None:
+    """The node graph of YAML ``text`` (None when empty), after :func:`check_yaml_limits`.
+
+    Raises:
+        YamlLimitError: see :func:`check_yaml_limits`.
+        yaml.YAMLError: invalid YAML, or more than one document.
+    """
+    check_yaml_limits(text, path)
+    return yaml.compose(text, Loader=_FAST_LOADER)
+
+
+def construct_yaml(node: yaml.Node | None, path: str | Path | None = None, *, loader: type = yaml.SafeLoader) -> Any:
+    """Python objects of a node graph from :func:`compose_yaml`, built by the SafeLoader
+    subclass ``loader`` with the 64-bit integer rule.
+
+    Raises:
+        YamlLimitError: an out-of-range integer (path and line set).
+        yaml.YAMLError: a value the safe constructor rejects.
+    """
+    if node is None:
+        return None
+    inst = limited_loader(loader)("")
+    try:
+        return inst.construct_document(node)
+    except YamlLimitError as e:
+        raise YamlLimitError(e.message, path=path, line=e.line) from None
+    finally:
+        inst.dispose()
+
+
 def load_yaml(text: str, path: str | Path | None = None, *, loader: type = yaml.SafeLoader) -> Any:
-    """Parse YAML ``text`` safely: :func:`check_yaml_limits`, then a safe load with 64-bit integers.
+    """Parse YAML ``text`` safely: :func:`compose_yaml` (limits first), then :func:`construct_yaml`.
 
     Args:
         text: The document.
@@ -300,11 +341,7 @@ def load_yaml(text: str, path: str | Path | None = None, *, loader: type = yaml.
         YamlLimitError: see :func:`check_yaml_limits`, or an out-of-range integer (path set).
         yaml.YAMLError: invalid YAML.
     """
-    check_yaml_limits(text, path, loader)
-    try:
-        return yaml.load(text, Loader=limited_loader(loader))  # noqa: S506 - SafeLoader subclasses only
-    except YamlLimitError as e:
-        raise YamlLimitError(e.message, path=path, line=e.line) from None
+    return construct_yaml(compose_yaml(text, path), path, loader=loader)
 
 
 def yaml_error_message(e: yaml.YAMLError) -> tuple[str, int | None]:

@@ -251,6 +251,8 @@ class Checker:
 
     # -------------------------------------------------------------------------------------
     def _pin_path(self) -> _PinPath | None:
+        if self._pin is None and not self._pin_failed and not _pin_fits(self._engine):
+            self._pin_failed = True  # the numpy engine scales with the shapes and pairs; pinocchio does not
         if self._pin is None and not self._pin_failed:
             try:
                 self._pin = _PinPath(self)
@@ -303,6 +305,22 @@ def build_checker(
     if clash:
         raise CollisionSetupError(f"world object names clash with link names: {sorted(clash)}")
     return Checker(model, options, tuple(norm), world, padding)
+
+
+#: Most geometry objects / collision pairs given to pinocchio's fast path. Beyond them it costs
+#: more than it saves: ``GeometryModel.addGeometryObject`` grows superlinearly (4,000 scene
+#: spheres: 2 minutes) and ``GeometryData`` keeps a request and a result per pair (125k pairs of a
+#: 500-link chain: gigabytes). Larger problems use the vectorized engine, which checks the same pairs.
+PIN_MAX_GEOMETRIES = 500
+PIN_MAX_PAIRS = 20_000
+
+
+def _pin_fits(engine) -> bool:  # noqa: ANN001 - the checker's CollisionEngine
+    n_geoms, n_pairs = len(engine.shapes), len(engine._spa)
+    if n_geoms > PIN_MAX_GEOMETRIES or n_pairs > PIN_MAX_PAIRS:
+        log.debug("pinocchio fast path skipped: %d shapes, %d shape pairs", n_geoms, n_pairs)
+        return False
+    return True
 
 
 class _PinPath:

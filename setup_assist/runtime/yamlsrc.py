@@ -14,7 +14,7 @@ from typing import Any
 import yaml
 
 from setup_assist.errors import ConfigPackageError
-from setup_assist.readers import YamlLimitError, load_yaml, read_text_capped, yaml_error_message
+from setup_assist.readers import YamlLimitError, compose_yaml, construct_yaml, read_text_capped, yaml_error_message
 
 KeyPath = tuple[Any, ...]
 
@@ -86,8 +86,8 @@ def parse_yaml_text(text: str, path: str) -> YamlDoc:
         ConfigPackageError: the text is not valid YAML (with the parser's line).
     """
     try:
-        data = load_yaml(text, path)  # depth, alias-expansion and integer limits first
-        root = yaml.compose(text, Loader=yaml.SafeLoader)
+        root = compose_yaml(text, path)  # depth and alias-expansion limits first
+        data = construct_yaml(root, path)
     except YamlLimitError as e:
         raise ConfigPackageError(e.message, path=path, line=e.line) from None
     except yaml.YAMLError as e:
