@@ -62,11 +62,16 @@ def resolve_mesh_uri(
 ) -> Path:
     """Resolve a mesh ``filename`` to an existing file or raise with every place tried."""
     cands = mesh_candidates(uri, base_dir, packages)
+    special = []
     for c in cands:
         log.debug("mesh %s: trying %s", uri, c)
         if c.is_file():
             return c.resolve()
+        if c.exists():
+            special.append(c)
     reason = None
+    if special:
+        reason = f"{special[0]} exists but is not a regular file (a directory, FIFO or device)"
     if uri.startswith("package://"):
         pkg = uri[len("package://") :].lstrip("/").partition("/")[0]
         if packages.find(pkg) is None:
