@@ -153,11 +153,14 @@ class _Tokens:
 
     def pose(self, what: str) -> np.ndarray:
         xyz = [self.num(f"{what} position") for _ in range(3)]
+        line = self.toks[self.i - 1][1]
         q = [self.num(f"{what} orientation") for _ in range(4)]
         try:
             return pose_matrix(xyz, q)
         except ValueError as e:
-            raise UsageError(f"{what}: {e}", path=self.path, line=self.toks[self.i - 1][1]) from None
+            if "quaternion" in str(e):
+                line = self.toks[self.i - 1][1]
+            raise UsageError(f"{what}: {e}", path=self.path, line=line) from None
 
 
 def parse_scene_text(text: str, path: str = "<scene>") -> list[SceneObject]:

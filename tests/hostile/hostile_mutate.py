@@ -36,6 +36,14 @@ def _stl(tris: np.ndarray) -> bytes:
     return bytes(out)
 
 
+def cube_stl(size: float = 1.0) -> bytes:
+    """A closed cube of side ``size`` (12 triangles) as binary STL."""
+    c = np.array([[x, y, z] for x in (0, size) for y in (0, size) for z in (0, size)], dtype=float)
+    f = [[0, 1, 3], [0, 3, 2], [4, 6, 7], [4, 7, 5], [0, 4, 5], [0, 5, 1], [2, 3, 7], [2, 7, 6],
+         [0, 2, 6], [0, 6, 4], [1, 5, 7], [1, 7, 3]]  # fmt: skip
+    return _stl(c[np.array(f)])
+
+
 #: Degenerate collision meshes planted next to the document.
 DEGENERATE_MESHES = {
     "quad.stl": _stl([[[0, 0, 0], [1, 0, 0], [1, 1, 0]], [[0, 0, 0], [1, 1, 0], [0, 1, 0]]]),
