@@ -44,7 +44,7 @@ def _frame(pts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     scale = float(np.abs(d).max())
     if scale == 0.0 or not np.isfinite(scale):
         return c, np.eye(3), np.zeros(3)
-    _, _, vt = np.linalg.svd(d / scale, full_matrices=False)  # scaled: no overflow or underflow
+    _, _, vt = np.linalg.svd(d / scale, full_matrices=True)  # scaled: no overflow or underflow
     axes = vt.T
     if np.linalg.det(axes) < 0:
         axes[:, 0] = -axes[:, 0]
@@ -85,7 +85,8 @@ def slab_hull(points: np.ndarray) -> ConvexPiece:
     """
     pts = np.asarray(points, dtype=np.float64)
     c, axes, h = _frame(pts)
-    t = max(SLAB_RATIO * float(h.max()), SLAB_MIN)
+    # (and at least 1e-10 of the distance from the origin, so the corners stay apart in floating point)
+    t = max(SLAB_RATIO * float(h.max()), SLAB_MIN, 1e-10 * float(np.abs(c).max()))
     h = np.maximum(h, t)
     signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=np.float64)
     vertices = c + (signs * h) @ axes.T

@@ -2,9 +2,18 @@
 
 from __future__ import annotations
 
+import json
+import os
+import resource
+import subprocess
+import sys
 from pathlib import Path
 
 from setup_assist.cli import main
+
+HERE = Path(__file__).resolve().parent
+REPO = HERE.parents[1]
+MEMORY_LIMIT = 3 << 30  # bytes of address space per child process
 
 
 def chain_urdf(n: int, limit: float, name: str = "arm") -> str:
@@ -61,3 +70,53 @@ def run_limited(argv: list[str], *, memory: int = 2 << 30, timeout: float = 120.
         preexec_fn=limit,
     )
     return p.returncode, p.stdout + p.stderr
+
+
+def _limit_memory() -> None:  # runs in the child before exec
+    resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT, MEMORY_LIMIT))
+
+
+def run_in_children(cases: list[dict], tmp: Path, workers: int = 2) -> list[dict]:
+    """Run ``cases`` (see ``fuzz_child.py``) in ``workers`` child processes, each limited to
+    :data:`MEMORY_LIMIT` of address space; a child killed by a signal is reported for the case it
+    was in, and a new one runs the rest. Returns the results in the order of ``cases``."""
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")]),
+           "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}  # fmt: skip
+    results: dict[str, dict] = {}
+    queues = [cases[k::workers] for k in range(workers)]
+    procs: list[tuple[subprocess.Popen, list[dict], Path]] = []
+
+    def start(k: int, todo: list[dict]) -> None:
+        f = tmp / f"cases{k}_{len(results)}.json"
+        f.write_text(json.dumps(todo))
+        p = subprocess.Popen(
+            [sys.executable, str(HERE / "fuzz_child.py"), str(f)],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.DEVNULL,
+            env=env,
+            preexec_fn=_limit_memory,
+            text=True,
+        )
+        procs.append((p, todo, f))
+
+    for k, q in enumerate(queues):
+        if q:
+            start(k, q)
+    while procs:
+        p, todo, f = procs.pop(0)
+        started = None
+        for line in p.stdout:
+            msg = json.loads(line)
+            if "start" in msg:
+                started = msg["start"]
+            else:
+                results[msg["id"]] = msg
+                started = None
+        rc = p.wait()
+        if started is not None:  # the process died inside a case
+            results[started] = {"id": started, "rc": f"process died (returncode {rc})", "traceback": False,
+                                "changed": [], "seconds": None, "stderr": ""}  # fmt: skip
+        rest = [c for c in todo if c["id"] not in results]
+        if rest:
+            start(len(procs), rest)
+    return [results[c["id"]] for c in cases]

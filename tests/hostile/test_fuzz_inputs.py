@@ -9,15 +9,11 @@ the time limit, and change nothing in its directory outside its output directory
 
 from __future__ import annotations
 
-import json
-import os
-import resource
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from hostile_helpers import run_in_children
 from hostile_mutate import mutate
 
 HERE = Path(__file__).resolve().parent
@@ -26,7 +22,6 @@ SEED = 14
 N_URDF = 240
 N_SRDF = 60
 CASE_TIMEOUT = 20.0  # s, per case (typical: well under 1 s)
-MEMORY_LIMIT = 3 << 30  # bytes of address space per child process
 ERD_ROBOTS = ("panda", "ur5", "a1", "solo12")
 
 
@@ -99,60 +94,12 @@ def _make_cases(tmp: Path, sources: list[dict]) -> list[dict]:
     return cases
 
 
-def _limit_memory() -> None:  # runs in the child before exec
-    resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT, MEMORY_LIMIT))
-
-
-def _run_children(cases: list[dict], tmp: Path, workers: int = 2) -> list[dict]:
-    """Run ``cases`` in ``workers`` children; a child killed by a signal is reported and restarted."""
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")]),
-           "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}  # fmt: skip
-    results: dict[str, dict] = {}
-    queues = [cases[k::workers] for k in range(workers)]
-    procs: list[tuple[subprocess.Popen, list[dict], Path]] = []
-
-    def start(k: int, todo: list[dict]) -> None:
-        f = tmp / f"cases{k}_{len(results)}.json"
-        f.write_text(json.dumps(todo))
-        p = subprocess.Popen(
-            [sys.executable, str(HERE / "fuzz_child.py"), str(f)],
-            stdout=subprocess.PIPE,
-            stderr=subprocess.DEVNULL,
-            env=env,
-            preexec_fn=_limit_memory,
-            text=True,
-        )
-        procs.append((p, todo, f))
-
-    for k, q in enumerate(queues):
-        if q:
-            start(k, q)
-    while procs:
-        p, todo, f = procs.pop(0)
-        started = None
-        for line in p.stdout:
-            msg = json.loads(line)
-            if "start" in msg:
-                started = msg["start"]
-            else:
-                results[msg["id"]] = msg
-                started = None
-        rc = p.wait()
-        if started is not None:  # the process died inside a case
-            results[started] = {"id": started, "rc": f"process died (returncode {rc})", "traceback": False,
-                                "changed": [], "seconds": None, "stderr": ""}  # fmt: skip
-        rest = [c for c in todo if c["id"] not in results]
-        if rest:
-            start(len(procs), rest)
-    return [results[c["id"]] for c in cases]
-
-
 @pytest.mark.slow
 def test_fuzzed_urdfs_and_srdfs_never_crash_hang_or_write_outside(tmp_path, demo_model):
     sources = _sources(demo_model)
     cases = _make_cases(tmp_path, sources)
     assert len(cases) == N_URDF + N_SRDF
-    results = _run_children(cases, tmp_path)
+    results = run_in_children(cases, tmp_path)
     bad = [
         r
         for r in results
