@@ -44,8 +44,8 @@ def _frame(pts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     scale = float(np.abs(d).max())
     if scale == 0.0 or not np.isfinite(scale):
         return c, np.eye(3), np.zeros(3)
-    _, _, vt = np.linalg.svd(d / scale, full_matrices=True)  # scaled: no overflow or underflow
-    axes = vt.T
+    ds = d / scale  # scaled: no overflow or underflow
+    _, axes = np.linalg.eigh(ds.T @ ds)  # principal axes (columns), from the 3x3 scatter matrix
     if np.linalg.det(axes) < 0:
         axes[:, 0] = -axes[:, 0]
     loc = d @ axes

@@ -11,7 +11,7 @@ import numpy as np
 from lxml import etree
 
 from setup_assist.errors import Diagnostic, ModelLoadError
-from setup_assist.model.meshes import MeshLoader, resolve_mesh_uri
+from setup_assist.model.meshes import MAX_EXTENT, MeshLoader, resolve_mesh_uri
 from setup_assist.model.packages import PackageMap
 from setup_assist.model.ranges import ABSURD_RANGE, WINDOW_HALF_WIDTH, is_absurd
 from setup_assist.model.types import (
@@ -101,12 +101,22 @@ def rpy_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
     )
 
 
+def _check_lengths(ctx: _Ctx, el: etree._Element, attr: str, what: str, vals: tuple[float, ...]) -> None:
+    """Refuse lengths beyond :data:`~setup_assist.model.meshes.MAX_EXTENT` (a unit mistake, and
+    squared distances would overflow in the collision checks)."""
+    if any(abs(v) > MAX_EXTENT for v in vals):
+        raise ctx.error(
+            el, what, f'attribute {attr}="{el.get(attr)}" is beyond {MAX_EXTENT:g} m; URDF lengths are in metres'
+        )
+
+
 def _origin(ctx: _Ctx, parent: etree._Element, what: str) -> np.ndarray:
     T = np.eye(4)
     o = parent.find("origin")
     if o is None:
         return frozen_array(T)
     xyz = _floats(ctx, o, "xyz", 3, what, default="0 0 0")
+    _check_lengths(ctx, o, "xyz", what, xyz)
     rpy = _floats(ctx, o, "rpy", 3, what, default="0 0 0")
     T[:3, :3] = rpy_matrix(*rpy)
     T[:3, 3] = xyz
@@ -117,6 +127,7 @@ def _positive(ctx: _Ctx, el: etree._Element, attr: str, what: str) -> float:
     v = _float(ctx, el, attr, what)
     if v <= 0.0:
         raise ctx.error(el, what, f"{el.tag} {attr}={v:g} must be positive")
+    _check_lengths(ctx, el, attr, what, (v,))
     return v
 
 
@@ -136,6 +147,7 @@ def _parse_collision(ctx: _Ctx, link: str, index: int, el: etree._Element) -> Co
         size = _floats(ctx, g, "size", 3, what)
         if min(size) <= 0.0:
             raise ctx.error(g, what, f'box size="{g.get("size")}" must be positive in every dimension')
+        _check_lengths(ctx, g, "size", what, size)
         return CollisionElement(link, index, "box", origin, size=size, name=name, source=loc)
     if g.tag in ("cylinder", "capsule"):
         r = _positive(ctx, g, "radius", what)
@@ -256,12 +268,13 @@ def _parse_joint(ctx: _Ctx, el: etree._Element) -> Joint:
     if a is not None:
         axis = np.array(_floats(ctx, a, "xyz", 3, what, default="1 0 0"))
     if jtype in ("revolute", "continuous", "prismatic", "planar"):
-        n = float(np.linalg.norm(axis))
+        big = float(np.abs(axis).max())
+        n = float(np.linalg.norm(axis / big)) * big if big > 0 else 0.0  # scaled: no overflow
         if n < 1e-12:
             raise ctx.error(a, what, 'axis xyz="0 0 0" is a zero vector; give the joint a unit axis')
         if abs(n - 1.0) > 1e-6:
             ctx.diag("info", "axis-normalized", f"{what}: axis has norm {n:g}; normalised to unit length", a)
-        axis = axis / n
+        axis = (axis / big) / np.linalg.norm(axis / big)
     limit = None
     lim = el.find("limit")
     if jtype in ("revolute", "prismatic"):
@@ -279,6 +292,8 @@ def _parse_joint(ctx: _Ctx, el: etree._Element) -> Joint:
                 f"{what}: position range [{lower:g}, {upper:g}] has zero width{why}; the joint cannot move",
                 lim,
             )
+        if jtype != "continuous" and not math.isfinite(upper - lower):
+            raise ctx.error(lim, what, f"position range [{lower:g}, {upper:g}] is too wide to sample (its width overflows)")
         if jtype != "continuous" and is_absurd(lower, upper):
             unit = "rad" if jtype == "revolute" else "m"
             ctx.diag(

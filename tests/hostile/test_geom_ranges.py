@@ -120,3 +120,47 @@ def test_engine_path_and_pinocchio_path_agree(tmp_path, monkeypatch):
     b = np.concatenate([slow.any_collision(q[i : i + 1]) for i in range(len(q))])
     assert slow._pin is None and slow._pin_failed
     assert np.array_equal(a, b) and 0 < a.sum() < len(a)
+
+
+_TEMPLATE = """<robot name="r"><link name="base"><collision><origin xyz="{o}"/><geometry>{g}</geometry></collision></link>
+<link name="l1"><collision><geometry><box size="0.1 0.1 0.1"/></geometry></collision></link>
+<joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><origin xyz="{jo}"/><axis xyz="{ax}"/>
+<limit lower="{lo}" upper="{hi}" effort="1" velocity="1"/></joint></robot>"""
+
+
+@pytest.mark.parametrize(
+    ("change", "needle"),
+    [
+        ({"g": '<box size="1e200 1 1"/>'}, "beyond 100000 m"),
+        ({"g": '<cylinder radius="1" length="1e300"/>'}, "beyond 100000 m"),
+        ({"g": '<sphere radius="1e154"/>'}, "beyond 100000 m"),
+        ({"o": "1e300 0 0"}, "beyond 100000 m"),
+        ({"jo": "0 -1e308 0"}, "beyond 100000 m"),
+        ({"lo": "-1e308", "hi": "1e308"}, "too wide to sample"),
+    ],
+)
+def test_absurd_lengths_are_errors_with_the_line(tmp_path, change, needle):
+    from setup_assist.errors import ModelLoadError
+
+    d = {
+        "o": "0 0 0",
+        "g": '<box size="0.1 0.1 0.1"/>',
+        "jo": "0 0 0.3",
+        "ax": "0 0 1",
+        "lo": "-1",
+        "hi": "1",
+        **change,
+    }
+    p = tmp_path / "r.urdf"
+    p.write_text(_TEMPLATE.format(**d))
+    with pytest.raises(ModelLoadError, match=needle) as ei:
+        load_robot(p)
+    assert ei.value.path == str(p) and ei.value.line in (1, 3, 4)
+
+
+def test_huge_axis_is_normalised_not_zeroed(tmp_path):
+    d = {"o": "0 0 0", "g": '<box size="0.1 0.1 0.1"/>', "jo": "0 0 0.3", "ax": "1e300 1e300 0", "lo": "-1", "hi": "1"}
+    p = tmp_path / "r.urdf"
+    p.write_text(_TEMPLATE.format(**d))
+    axis = load_robot(p).joint("j1").axis
+    np.testing.assert_allclose(axis, [2**-0.5, 2**-0.5, 0.0])
