@@ -419,3 +419,12 @@ def read_json_file(
     except ValueError as e:  # JSONDecodeError, UnicodeDecodeError
         msg, line = json_error_message(e)
         raise error(msg, path=path, line=line) from None
+
+
+def read_text_lenient(path: str | Path, kind: str = "text") -> str | None:
+    """For optional scans (a package name, a robot name in a launch file): the file as text
+    (capped, undecodable bytes replaced), or None if it is missing, too large, special or unreadable."""
+    try:
+        return read_capped(path, what="file", kind=kind).decode("utf-8", errors="replace")
+    except SetupAssistError:
+        return None

@@ -63,6 +63,9 @@ def _slerp_poses(T0: np.ndarray, T1: np.ndarray, eef_step: float, rot_step: floa
     dp = float(np.linalg.norm(T1[:3, 3] - T0[:3, 3]))
     rots = Rotation.from_matrix(np.stack([T0[:3, :3], T1[:3, :3]]))
     dr = float((rots[1] * rots[0].inv()).magnitude())
+    from setup_assist.runtime.timing import check_state_count
+
+    check_state_count(max(dp / eef_step, dr / rot_step), "Cartesian path (distance / --eef-step)")
     k = max(1, int(np.ceil(max(dp / eef_step, dr / rot_step))))
     ts = np.arange(1, k + 1) / k
     R = Slerp([0.0, 1.0], rots)(ts).as_matrix()

@@ -39,6 +39,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from setup_assist.errors import Diagnostic
+from setup_assist.readers import read_text_lenient
 
 #: MoveIt's TrajectoryExecutionManager defaults.
 DEFAULT_SCALING = 1.1
@@ -112,9 +113,8 @@ def read_ros2_control_interfaces(files) -> dict[str, tuple[set, set, str, int]]:
     """``{joint: (command interfaces, state interfaces, file, line)}`` of every ``<ros2_control>`` block."""
     out: dict[str, tuple[set, set, str, int]] = {}
     for f in files:
-        try:
-            text = Path(f).read_text(encoding="utf-8", errors="replace")
-        except OSError:
+        text = read_text_lenient(f, "xml")
+        if text is None:
             continue
         for b in _BLOCK_RE.finditer(text):
             for m in _JOINT_RE.finditer(b.group(0)):

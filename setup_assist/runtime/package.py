@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from setup_assist.errors import ConfigPackageError, Diagnostic, SetupAssistError, UsageError
+from setup_assist.readers import read_text_lenient
 from setup_assist.runtime.yamlsrc import YamlDoc, read_yaml
 
 log = logging.getLogger(__name__)
@@ -100,7 +101,7 @@ class PackageLayout:
 def _package_name(root: Path) -> str:
     pxml = root / "package.xml"
     if pxml.is_file():
-        m = _PKG_NAME_RE.search(pxml.read_text(encoding="utf-8", errors="replace"))
+        m = _PKG_NAME_RE.search(read_text_lenient(pxml, "xml") or "")
         if m:
             return m.group(1)
     return root.name
@@ -151,12 +152,12 @@ def _robot_name(root: Path, sa_srdf: dict, package_name: str) -> tuple[str, str]
     launch = root / "launch"
     if launch.is_dir():
         for f in sorted(launch.glob("*.launch.py")):
-            m = _BUILDER_RE.search(f.read_text(encoding="utf-8", errors="replace"))
+            m = _BUILDER_RE.search(read_text_lenient(f) or "")
             if m:
                 return m.group(1), f"MoveItConfigsBuilder in {f.relative_to(root)}"
     rel = sa_srdf.get("relative_path")
     if isinstance(rel, str) and (root / rel).is_file():
-        m = re.search(r"<robot\b[^>]*\bname\s*=\s*[\"']([^\"']+)", (root / rel).read_text(encoding="utf-8", errors="replace"))
+        m = re.search(r"<robot\b[^>]*\bname\s*=\s*[\"']([^\"']+)", read_text_lenient(root / rel, "xml") or "")
         if m:
             return m.group(1), f"robot name of {rel}"
     srdfs = sorted((root / "config").glob("*.srdf")) if (root / "config").is_dir() else []

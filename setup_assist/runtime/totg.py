@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from setup_assist.errors import PlanningError
-from setup_assist.runtime.timing import JointTrajectory
+from setup_assist.runtime.timing import JointTrajectory, check_state_count
 
 log = logging.getLogger(__name__)
 
@@ -238,6 +238,7 @@ def totg(
     path = BlendedPath(pts, path_tolerance)
     L = path.length
     # grid: uniform, plus every segment boundary (approached from both sides)
+    check_state_count(L / grid_step, "time-parameterization grid")
     k = max(50, int(np.ceil(L / grid_step)))
     s = np.unique(np.concatenate([np.linspace(0.0, L, k + 1), path.boundaries()]))
     seg_idx = np.minimum(path._locate(s), len(path.segments) - 1)
@@ -320,6 +321,7 @@ def totg(
 
     def resample(scale: float):
         Ts = T * scale
+        check_state_count(Ts / resample_dt, f"trajectory ({Ts:.3g} s at {resample_dt:g} s steps)")
         cnt = int(np.ceil(Ts / resample_dt - 1e-9))
         ts = np.minimum(np.arange(cnt + 1) * resample_dt, Ts)
         if ts[-1] < Ts:

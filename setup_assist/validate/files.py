@@ -7,6 +7,7 @@ import re
 from pathlib import Path
 
 from setup_assist.errors import SetupAssistError
+from setup_assist.readers import read_text_lenient
 from setup_assist.validate.context import Context
 
 log = logging.getLogger(__name__)
@@ -28,7 +29,7 @@ def check_files(ctx: Context) -> None:
     if not (root / "package.xml").is_file():
         ctx.add("package-xml-missing", "package.xml is missing: colcon cannot build or install this package", root)
     else:
-        text = (root / "package.xml").read_text(encoding="utf-8", errors="replace")
+        text = read_text_lenient(root / "package.xml", "xml") or ""
         # blank out comments (keeping line numbers): a commented-out dependency is not one
         live = re.sub(r"<!--.*?-->", lambda c: re.sub(r"[^\n]", " ", c.group(0)), text, flags=re.S)
         m = re.search(r"<(?:exec_)?depend>\s*warehouse_ros_mongo\s*</", live)
@@ -41,7 +42,7 @@ def check_files(ctx: Context) -> None:
             )
     cm = root / "CMakeLists.txt"
     if cm.is_file():
-        text = cm.read_text(encoding="utf-8", errors="replace")
+        text = read_text_lenient(cm) or ""
         missing = [x for x in ("config", ".setup_assistant") if x not in text]
         if missing:
             ctx.add(
