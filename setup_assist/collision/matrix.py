@@ -38,6 +38,7 @@ import numpy as np
 
 from setup_assist.collision.adjacency import adjacent_pairs
 from setup_assist.collision.backends import BACKENDS, CONTACT_TOLERANCE, make_backend
+from setup_assist.collision.budget import check_pair_budget
 from setup_assist.collision.engine import ChunkStats, Engine, merge_axis_tables
 from setup_assist.collision.fk import SoaKinematics
 from setup_assist.collision.sampling import PHASE_ALWAYS, PHASE_MAIN, sample_batch
@@ -407,6 +408,7 @@ def _compute(
     jobs = int(opts.jobs) if opts.jobs else default_jobs()
     n_chunks = (opts.samples + CHUNK - 1) // CHUNK
     jobs = max(1, min(jobs, max(n_chunks, 1)))
+    check_pair_budget(P, max(min(opts.samples, CHUNK), ALWAYS_BATCH), jobs)  # refuse before memory runs out
     _W.update(engine=engine, bounds=bounds, seed=int(opts.seed))
     total = opts.samples + ALWAYS_BATCH
     done = 0

@@ -164,3 +164,21 @@ def test_huge_axis_is_normalised_not_zeroed(tmp_path):
     p.write_text(_TEMPLATE.format(**d))
     axis = load_robot(p).joint("j1").axis
     np.testing.assert_allclose(axis, [2**-0.5, 2**-0.5, 0.0])
+
+
+def test_pair_budget_refuses_what_cannot_fit():
+    from setup_assist.collision.budget import GiB, check_pair_budget, estimate_bytes
+    from setup_assist.collision.shapes import CollisionSetupError
+
+    assert estimate_bytes(2 * 1000, 1000, 1) < estimate_bytes(2 * 1000, 1000, 2) < estimate_bytes(4 * 1000, 1000, 2)
+    check_pair_budget(20_000, 1000, 1, available=2 * GiB)
+    with pytest.raises(CollisionSetupError, match="refusing before memory runs out"):
+        check_pair_budget(2_000_000, 1000, 1, available=16 * GiB)  # a 2,000-link chain
+
+
+@pytest.mark.slow
+def test_collisions_on_a_500_link_chain_is_refused_under_a_memory_limit(tmp_path):
+    urdf = tmp_path / "chain.urdf"
+    urdf.write_text(chain_urdf(500, 3.14))
+    rc, out = run_limited(["collisions", str(urdf), "--samples", "1000", "-q"], memory=3 << 30, timeout=200)
+    assert rc == 1 and "125,250 link pairs" in out and "refusing before memory runs out" in out, out
