@@ -159,7 +159,8 @@ def test_bad_meshes_decompose_or_fall_back_with_a_diagnostic(load_tiny):
 
     flat = res.report("flat", 0)
     assert flat.method == "hull" and flat.fallback_kind == "flat" and "mesh-flat" in codes["flat"]
-    assert flat.hull_volume == pytest.approx(0.0, abs=1e-12)
+    # its hull is the thin box of geometry.hull.slab_hull (a solid containing it, 1e-4 of its size thick)
+    assert 0.0 < flat.hull_volume < 1e-6
 
     op = res.report("open", 0)  # one triangle missing: the hole is closed, then decomposed
     assert op.watertight and "mesh-repaired" in codes["open"] and op.faces == len(f)
