@@ -55,7 +55,7 @@ def test_inside_out_mesh_is_detected_and_flipped():
 def test_flat_mesh_is_flat_and_convex():
     a = analyze_mesh(*flat_square())
     assert a.flat and a.is_convex(0.0)
-    assert a.hull_volume == pytest.approx(0.0, abs=1e-12)
+    assert 0.0 < a.hull_volume < 1e-6  # the thin slab box that stands in for a flat hull
 
 
 def test_a_small_hole_is_closed():
