@@ -7,8 +7,14 @@
    fingerprint as in the manifest), else computed by the collision stage (User entries kept);
 3. the semantic model (:func:`~setup_assist.emit.semantics.build_semantics`);
 4. every named pose checked within limits and collision-free;
-5. :func:`~setup_assist.emit.render.render_config` (pure), then
-   :func:`~setup_assist.emit.write.write_config` (atomic, edits kept, manifest last).
+5. :func:`~setup_assist.emit.render.render_config` (pure), plus the vendored description if
+   any (:mod:`~setup_assist.emit.description`), then
+   :func:`~setup_assist.emit.write.write_config` (atomic, edits kept, manifest last);
+6. the self-check (:mod:`~setup_assist.emit.selfcheck`): the package, read back as MoveIt will
+   read it, loads.
+
+No generated file holds an absolute path: the description is referred to through a package,
+and the manifest records the input files relative to the package.
 
 Same inputs and seed give byte-identical files: the only clock value, ``.setup_assistant``'s
 ``generated_timestamp``, comes from the manifest when the inputs are unchanged (else from
@@ -19,7 +25,6 @@ from __future__ import annotations
 
 import logging
 import os
-import re
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
@@ -29,19 +34,26 @@ from typing import Any
 from setup_assist import __version__
 from setup_assist.emit.acm import AcmOutcome, check_poses, compute_acm, reuse_acm
 from setup_assist.emit.context import PackageInputs, UrdfRef, default_package_name
+from setup_assist.emit.description import (
+    DescriptionOptions,
+    DescriptionRef,
+    find_enclosing_package,
+    resolve_description,
+    urdf_reference,
+)
 from setup_assist.emit.render import MANIFEST_NAME, render_config
 from setup_assist.emit.semantics import Semantics, build_semantics
 from setup_assist.emit.spec import DEFAULT_ROS_DISTRO, ROS_DISTROS, Spec, empty_spec
+from setup_assist.emit.vendor import own_description_files
 from setup_assist.emit.write import WriteReport, check_output_dir, read_manifest, write_config
 from setup_assist.errors import Diagnostic, SrdfError, UsageError
 from setup_assist.fileio import dumps_json, sha256_bytes
 from setup_assist.model import RobotModel
-from setup_assist.srdf import Srdf, parse_srdf
+from setup_assist.srdf import Srdf
 
 log = logging.getLogger(__name__)
 
 MANIFEST_FORMAT = 1
-_NAME_RE = re.compile(r"<name>\s*([^<\s]+)\s*</name>")
 _LIBRARIES = ("numpy", "lxml", "xacro", "trimesh", "coal", "python-fcl", "pin", "jinja2", "pyyaml", "coacd")
 
 
@@ -60,6 +72,10 @@ class GenerateOptions:
         pose_geometry: Geometry of the named-pose collision check (``mesh``: as MoveIt checks).
         decomposition_dir: For ``geometry="decomposed"``: output of ``setup-assist decompose``
             (None: decompose now, through the decomposition cache).
+        package_paths: ``--package-path`` values: package names ROS resolves, and where the
+            self-check finds the installed packages (None: those the model was loaded with).
+        description: ``--description-package`` / ``--vendor-description``.
+        verify: Run the self-check after writing (load the package as MoveIt will).
     """
 
     output_dir: Path
@@ -75,6 +91,9 @@ class GenerateOptions:
     timestamp: int | None = None
     pose_geometry: str = "mesh"
     decomposition_dir: Path | None = None
+    package_paths: tuple[str, ...] | None = None
+    description: DescriptionOptions = field(default_factory=DescriptionOptions)
+    verify: bool = True
 
     def __post_init__(self) -> None:
         if self.ros_distro is not None and self.ros_distro not in ROS_DISTROS:
@@ -98,6 +117,7 @@ class GenerateResult:
         urdf: How the package refers to the robot description.
         elapsed_s: Wall time [s].
         diagnostics: Every finding (model, ACM, semantics, package).
+        check_package_paths: ``--package-path`` values that load the package (the self-check's).
     """
 
     root: Path
@@ -110,6 +130,7 @@ class GenerateResult:
     urdf: UrdfRef
     elapsed_s: float
     diagnostics: tuple[Diagnostic, ...] = ()
+    check_package_paths: tuple[str, ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
         """JSON report (``--json``)."""
@@ -126,7 +147,9 @@ class GenerateResult:
                 "package": self.urdf.package,
                 "relative_path": self.urdf.relative_path,
                 "xacro_args": dict(self.urdf.xacro_args),
+                "vendored": self.urdf.package == self.package_name,
             },
+            "validate_package_paths": list(self.check_package_paths),
             "elapsed_s": round(self.elapsed_s, 3),
             "diagnostics": [d.to_dict() for d in self.diagnostics],
         }
@@ -136,44 +159,22 @@ class GenerateResult:
 # inputs
 
 
-def find_enclosing_package(path: str | Path) -> tuple[str, Path] | None:
-    """``(package name, package dir)`` of the ROS package holding ``path``, or None."""
-    p = Path(path).resolve()
-    for d in p.parents:
-        pxml = d / "package.xml"
-        if pxml.is_file():
-            from setup_assist.readers import read_text_capped
-
-            m = _NAME_RE.search(read_text_capped(pxml, what="package.xml", kind="xml"))
-            if m:
-                return m.group(1), d
-    return None
-
-
-def urdf_reference(model: RobotModel) -> tuple[UrdfRef, list[Diagnostic]]:
-    """How ``.setup_assistant`` and ``config/<robot>.urdf.xacro`` refer to the description."""
-    diags: list[Diagnostic] = []
+def _source_ref(model: RobotModel, urdf: UrdfRef, desc: DescriptionRef) -> str:
+    """Where the robot came from, as the manifest records it (no machine path): ``package://pkg/path``,
+    or the file name of a vendored file that is in no package (its hash is recorded beside it)."""
     src = Path(model.source_path).resolve()
-    args = tuple(model.xacro_args)
-    for k, v in args:
-        if " " in v or " " in k:
-            raise UsageError(
-                f"--xacro-arg {k}:={v}: values with spaces cannot be stored in .setup_assistant (MoveIt splits xacro_args on spaces)"
-            )
-    found = find_enclosing_package(src)
-    if found is None:
-        diags.append(
-            Diagnostic(
-                "warning",
-                "urdf-not-in-package",
-                f"{src} is not inside a ROS package (no package.xml above it): the config refers to it by absolute path, "
-                "so it only works on this machine. Put the description in a package to make the config portable.",
-                path=str(src),
-            )
-        )
-        return UrdfRef(None, str(src), args), diags
-    name, d = found
-    return UrdfRef(name, src.relative_to(d).as_posix(), args), diags
+    if desc.vendored:
+        found = find_enclosing_package(src)
+        if found is None:
+            return src.name
+        return f"package://{found[0]}/{src.relative_to(found[1]).as_posix()}"
+    return f"package://{urdf.package}/{urdf.relative_path}"
+
+
+def _spec_ref(path: str | Path, root: Path) -> str:
+    """The spec file relative to the package when inside it, else its name (no machine path)."""
+    p, r = Path(path).resolve(), root.resolve()
+    return p.relative_to(r).as_posix() if p.is_relative_to(r) else p.name
 
 
 def _robot_fingerprint(model: RobotModel) -> dict[str, Any]:
@@ -232,8 +233,10 @@ def _pieces_digest(decomposition: Any) -> str:
 def _read_existing_srdf(path: Path, force: bool, diags: list[Diagnostic]) -> Srdf | None:
     if not path.is_file():
         return None
+    from setup_assist.runtime.package import load_srdf
+
     try:
-        return parse_srdf(path)
+        return load_srdf(path, lenient=False)  # xacro-expanded as MoveIt loads it; strict: merge loses nothing
     except SrdfError as e:
         if force:
             diags.append(Diagnostic("warning", "srdf-unreadable", f"old SRDF ignored (--force): {e}", path=str(path)))
@@ -269,11 +272,20 @@ def generate_package(
     previous = read_manifest(root)
     distro = options.ros_distro or spec.ros_distro or DEFAULT_ROS_DISTRO
     package_name = spec.package_name or default_package_name(model.name)
-    urdf, d = urdf_reference(model)
-    diags += d
+    desc, check_paths = resolve_description(
+        model,
+        package_paths=options.package_paths,
+        options=options.description,
+        package_name=package_name,
+        output_dir=root,
+    )
+    urdf = desc.urdf
+    diags += desc.diagnostics
 
     srdf_rel = f"config/{model.name}.srdf"
-    existing = _read_existing_srdf(root / srdf_rel, options.force, diags)
+    from setup_assist.runtime.package import regeneration_srdf
+
+    existing = _read_existing_srdf(regeneration_srdf(root, srdf_rel), options.force, diags)
     if existing is not None and existing.robot_name != model.name:
         diags.append(
             Diagnostic(
@@ -352,8 +364,10 @@ def generate_package(
     )
     timestamp = _timestamp(options, previous, inputs_fp)
     inputs = PackageInputs(model, sem, srdf, spec, distro, package_name, urdf, timestamp, initial)
-    files = render_config(inputs)
-    diags += _package_diagnostics(model, inputs)
+    files: dict[str, str | bytes] = dict(render_config(inputs))
+    files.update(desc.files)
+    files.update(own_description_files(model, root, urdf, package_name, files))
+    diags += _package_diagnostics(model, inputs, vendored=desc.vendored)
 
     manifest = {
         "format": MANIFEST_FORMAT,
@@ -363,20 +377,34 @@ def generate_package(
         "ros_distro": distro,
         "package_name": package_name,
         "inputs": {
-            "robot": {"path": str(Path(model.source_path).resolve()), "xacro_args": dict(model.xacro_args), **robot_fp},
-            "spec": {"path": str(Path(spec.path).resolve()), "sha256": spec.sha256} if spec.path else None,
+            "robot": {"path": _source_ref(model, urdf, desc), "xacro_args": dict(model.xacro_args), **robot_fp},
+            "spec": {"path": _spec_ref(spec.path, root), "sha256": spec.sha256} if spec.path else None,
         },
         "acm": {**acm_settings, "counts": acm.counts},
         "fingerprints": {"acm": acm_fp, "inputs": inputs_fp},
         "srdf_generated": sem.generated,
     }
     report = write_config(root, files, manifest, previous=previous, force=options.force, merge_paths=(srdf_rel,))
+    if options.verify:
+        from setup_assist.emit.selfcheck import check_package_loads
+
+        check_package_loads(root, check_paths, model)
     return GenerateResult(
-        root, package_name, distro, files, report, acm, sem, urdf, time.perf_counter() - t0, tuple(diags)
+        root,
+        package_name,
+        distro,
+        files,
+        report,
+        acm,
+        sem,
+        urdf,
+        time.perf_counter() - t0,
+        tuple(diags),
+        check_paths,
     )
 
 
-def _package_diagnostics(model: RobotModel, inputs: PackageInputs) -> list[Diagnostic]:
+def _package_diagnostics(model: RobotModel, inputs: PackageInputs, *, vendored: bool = False) -> list[Diagnostic]:
     """Findings about the package as MoveIt will run it."""
     out = []
     grouped = {j for g in inputs.semantics.groups.values() for j in g.variables}
@@ -392,7 +420,7 @@ def _package_diagnostics(model: RobotModel, inputs: PackageInputs) -> list[Diagn
         )
     rel = sorted({c.mesh_uri for ln in model.links for c in ln.collisions if c.mesh_uri and "://" not in c.mesh_uri})
     rel += sorted({m.uri for m in model.resolved_meshes if "://" not in m.uri and m.uri not in rel})
-    if rel:
+    if rel and not vendored:  # a vendored copy has them rewritten
         out.append(
             Diagnostic(
                 "warning",
@@ -438,4 +466,11 @@ def _initial_positions(model: RobotModel, srdf: Srdf, spec: Spec) -> dict[str, f
     return values
 
 
-__all__ = ["MANIFEST_NAME", "GenerateOptions", "GenerateResult", "generate_package", "urdf_reference"]
+__all__ = [
+    "MANIFEST_NAME",
+    "DescriptionOptions",
+    "GenerateOptions",
+    "GenerateResult",
+    "generate_package",
+    "urdf_reference",
+]

@@ -47,17 +47,26 @@ def check_files(ctx: Context) -> None:
         if missing:
             ctx.add(
                 "cmake-install-incomplete",
-                f"CMakeLists.txt does not install {', '.join(missing)} into share/${{PROJECT_NAME}}",
+                f"CMakeLists.txt does not install {', '.join(missing)} into share/${{PROJECT_NAME}}"
+                + (
+                    ": MoveIt reads config/ from the installed share directory and fails at launch"
+                    if "config" in missing
+                    else ": moveit_configs_utils falls back to config/<robot>.urdf/.srdf"
+                ),
                 cm,
+                severity="error" if "config" in missing else "warning",
             )
     if len(lay.controllers_candidates) > 1:
         chosen = lay.paths.get("controllers")
         for c in lay.controllers_candidates:
             p = root / "config" / f"{c}_controllers.yaml"
             if chosen is not None and p != chosen and c != "ros2":
+                why = lay.sources.get("controllers") or "precedence moveit > moveit2 > <robot>"
+                if why.startswith("*_controllers.yaml precedence"):
+                    why = "precedence moveit > moveit2 > <robot>"
                 ctx.add(
                     "controllers-ignored-file",
-                    f"{p.name} is ignored: MoveIt loads {chosen.name} (precedence moveit > moveit2 > <robot>)",
+                    f"{p.name} is ignored: MoveIt loads {chosen.name} ({why})",
                     p,
                 )
     cfg = root / "config"
@@ -70,6 +79,13 @@ def check_files(ctx: Context) -> None:
                 doc = read_yaml(p)
             except SetupAssistError:
                 continue
+            for keys, line in doc.duplicates:  # files MoveIt or the demo launch may read (initial positions, sensors, ...)
+                ctx.add(
+                    "yaml-duplicate-key",
+                    f"key '{'.'.join(str(k) for k in keys)}' appears twice; the last value wins",
+                    doc.path,
+                    line,
+                )
         for keys, line in doc.lines.items():
             if keys and isinstance(keys[-1], str) and "jump_threshold" in keys[-1]:
                 v = doc.get(*keys)
