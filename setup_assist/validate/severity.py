@@ -50,6 +50,8 @@ CONSEQUENCE: dict[str, str] = {
     "urdf-load": "robot_description does not load: nothing plans",
     "mesh-uri-relative": "resource_retriever cannot load it: a collision mesh is left out, its collisions go unchecked (warning: a visual mesh)",
     "link-visual-only": "the link is never collision-checked (often intended)",
+    "absurd-joint-range": "random configurations and planner bounds cover only a window of the range (docs/untrusted-input.md)",
+    "degenerate-collision-mesh": "hull-based checks use a box slightly thicker than the mesh (conservative)",
     "velocity-limit-urdf-zero": "time parameterization of every trajectory of the group fails",
     # SRDF
     "srdf-parse": "srdfdom refuses the SRDF: MoveIt has no semantic model",
