@@ -27,6 +27,7 @@ from pathlib import Path
 from setup_assist.emit.inputs import UrdfRef
 from setup_assist.errors import Diagnostic, UsageError
 from setup_assist.model import PackageMap, RobotModel
+from setup_assist.readers import read_text_lenient
 
 log = logging.getLogger(__name__)
 
@@ -94,7 +95,7 @@ def find_enclosing_package(path: str | Path) -> tuple[str, Path] | None:
     for d in p.parents:
         pxml = d / "package.xml"
         if pxml.is_file():
-            m = _NAME_RE.search(pxml.read_text(encoding="utf-8", errors="replace"))
+            m = _NAME_RE.search(read_text_lenient(pxml, "xml") or "")
             if m:
                 return m.group(1), d
     return None
@@ -235,9 +236,8 @@ def declared_xacro_args(model: RobotModel, packages: PackageMap) -> frozenset[st
     declaration's default, so the wrapper's would shadow the robot's.
     """
     src = Path(model.source_path)
-    try:
-        raw = src.read_text(encoding="utf-8", errors="replace")
-    except OSError:
+    raw = read_text_lenient(src, "xml")
+    if raw is None:
         return frozenset()
     if "xacro" not in raw and "$(" not in raw:
         return frozenset()

@@ -18,6 +18,7 @@ from setup_assist.emit.description import VENDOR_DIR, DescriptionRef, find_enclo
 from setup_assist.emit.inputs import UrdfRef
 from setup_assist.errors import Diagnostic, UsageError
 from setup_assist.model import PackageMap, RobotModel
+from setup_assist.readers import read_capped, read_text_lenient
 
 
 def _mesh_dest(uri: str, path: Path, used: dict[str, Path], packages: PackageMap) -> str:
@@ -40,10 +41,7 @@ def _mesh_dest(uri: str, path: Path, used: dict[str, Path], packages: PackageMap
 
 def _companions(path: Path) -> list[Path]:
     """Files a mesh file refers to by relative path: an OBJ's ``mtllib``, a DAE's images."""
-    try:
-        text = path.read_text(encoding="utf-8", errors="replace") if path.suffix.lower() in (".obj", ".dae") else ""
-    except OSError:
-        return []
+    text = (read_text_lenient(path, "mesh") or "") if path.suffix.lower() in (".obj", ".dae") else ""
     if path.suffix.lower() == ".obj":
         names = re.findall(r"^\s*mtllib\s+(\S+)", text, re.M)
     else:
@@ -90,10 +88,10 @@ def vendor_description(model: RobotModel, package_name: str, packages: PackageMa
             for comp in _companions(path):
                 cd = str(PurePosixPath(dest_of[path]).parent / comp.relative_to(path.parent.resolve()).as_posix())
                 if cd not in files:
-                    files[cd] = comp.read_bytes()
+                    files[cd] = read_capped(comp, what="mesh companion file", kind="mesh")
         mesh.set("filename", f"package://{package_name}/{dest_of[path]}")
     for path, dest in dest_of.items():
-        files[dest] = path.read_bytes()
+        files[dest] = read_capped(path, what="mesh", kind="mesh")
     text = etree.tostring(root, encoding="unicode")
     text = _unabsolute(text, packages, Path(model.source_path).resolve())
     stem = (
@@ -146,12 +144,12 @@ def own_description_files(
     if urdf.package != package_name or Path(urdf.relative_path).is_absolute():
         return {}
     src = root / urdf.relative_path
-    out: dict[str, bytes] = {urdf.relative_path: src.read_bytes()} if src.is_file() else {}
+    out: dict[str, bytes] = {urdf.relative_path: read_capped(src, what="URDF", kind="xml")} if src.is_file() else {}
     base = (root / "description").resolve()
     for m in model.resolved_meshes:
         p = Path(m.path).resolve()
         if p.is_relative_to(base) and p.is_file():
             rel = p.relative_to(root.resolve()).as_posix()
             if rel not in files:
-                out[rel] = p.read_bytes()
+                out[rel] = read_capped(p, what="mesh", kind="mesh")
     return out

@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from setup_assist.errors import Diagnostic, SetupAssistError, UsageError
+from setup_assist.readers import read_text_lenient
 from setup_assist.runtime.launchfiles import PACKAGE_PREFIX, BuilderCall, read_launch_dir
 from setup_assist.runtime.yamlsrc import YamlDoc, read_yaml
 
@@ -30,7 +31,7 @@ def package_name_of(root: Path) -> str:
     """``<name>`` of ``root/package.xml`` (the directory name without one)."""
     pxml = root / "package.xml"
     if pxml.is_file():
-        m = _PKG_NAME_RE.search(pxml.read_text(encoding="utf-8", errors="replace"))
+        m = _PKG_NAME_RE.search(read_text_lenient(pxml, "xml") or "")
         if m:
             return m.group(1)
     return root.name
@@ -286,7 +287,7 @@ def robot_name(scan: Scan) -> tuple[str, str]:
     sa_srdf, _ = sa_section(scan.sa, "srdf")
     r = sa_srdf.get("relative_path")
     if isinstance(r, str) and (root / r).is_file():
-        m = re.search(r"<robot\b[^>]*\bname\s*=\s*[\"']([^\"']+)", (root / r).read_text(encoding="utf-8", errors="replace"))
+        m = re.search(r"<robot\b[^>]*\bname\s*=\s*[\"']([^\"']+)", read_text_lenient(root / r, "xml") or "")
         if m:
             return m.group(1), f"robot name of {r}"
     srdfs = sorted(scan.cfg.glob("*.srdf")) if scan.cfg.is_dir() else []

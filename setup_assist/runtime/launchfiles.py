@@ -29,6 +29,9 @@ import logging
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from setup_assist.errors import SetupAssistError
+from setup_assist.readers import read_text_capped
+
 log = logging.getLogger(__name__)
 
 #: Builder methods whose ``file_path`` names a package file, and the role that file plays.
@@ -226,8 +229,10 @@ class _Chain:
 def read_launch_file(path: Path, text: str | None = None) -> tuple[list[BuilderCall], str | None]:
     """Every ``MoveItConfigsBuilder`` chain in one launch file, and an error text if it does not parse."""
     try:
-        src = path.read_text(encoding="utf-8", errors="replace") if text is None else text
+        src = read_text_capped(path, what="launch file", kind="text") if text is None else text
         tree = ast.parse(src, filename=str(path))
+    except SetupAssistError as e:  # too large, a FIFO or device, unreadable
+        return [], e.message
     except (OSError, SyntaxError, ValueError, RecursionError, MemoryError) as e:
         line = getattr(e, "lineno", None)
         return [], f"cannot parse as Python ({type(e).__name__}: {getattr(e, 'msg', e)}{f', line {line}' if line else ''})"

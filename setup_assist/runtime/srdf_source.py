@@ -35,12 +35,10 @@ def srdf_text(
     from setup_assist.model.load import LoadOptions, build_package_map
     from setup_assist.model.xacro_expand import expand_xacro, needs_xacro
     from setup_assist.model.xmlsafe import parse_xml
+    from setup_assist.readers import read_capped
 
     p = Path(path)
-    try:
-        data = p.read_bytes()
-    except OSError as e:
-        raise SrdfError(f"cannot read the SRDF: {e.strerror or e}", path=p) from e
+    data = read_capped(p, what="SRDF", kind="xml", error=SrdfError)
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as e:
