@@ -166,6 +166,6 @@ def write_config(
     manifest["pending_new"] = dict(sorted(pending.items()))
     mpath = root / MANIFEST_NAME
     text = dumps_json(manifest).encode("utf-8")
-    if not mpath.is_file() or mpath.read_bytes() != text:
+    if not mpath.is_file() or mpath.stat().st_size != len(text) or mpath.read_bytes() != text:
         write_bytes_atomic(mpath, text)
     return WriteReport(root, tuple(actions), manifest)
