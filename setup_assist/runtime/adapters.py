@@ -303,7 +303,10 @@ def apply_pre(chain: AdapterChain, pm, group: str, start: np.ndarray, validity, 
             if validity is None or not bool(validity.in_collision(q[None])[0]):
                 continue
             rng = np.random.default_rng(seed)
-            span = (lim[g.indices, 1] - lim[g.indices, 0]) * chain.params["jiggle_fraction"]
+            from setup_assist.model.ranges import sampling_bounds
+
+            wlo, whi = sampling_bounds(lim[g.indices, 0], lim[g.indices, 1])  # absurd ranges: their window
+            span = (whi - wlo) * chain.params["jiggle_fraction"]
             for _ in range(int(chain.params["max_sampling_attempts"])):
                 c = q.copy()
                 c[g.indices] = np.clip(q[g.indices] + rng.uniform(-span, span), lim[g.indices, 0], lim[g.indices, 1])

@@ -154,8 +154,9 @@ def random_walk_goals(pm, group: str, validity, starts: np.ndarray, rng: np.rand
     """
     g = pm.group(group)
     idx = np.asarray(g.indices)
-    lo = pm.limits.position[idx, 0]
-    hi = pm.limits.position[idx, 1]
+    from setup_assist.model.ranges import sampling_bounds
+
+    lo, hi = sampling_bounds(pm.limits.position[idx, 0], pm.limits.position[idx, 1])  # absurd ranges: a window
     gs = pm.group_planners.get(group)
     lvsf = gs.longest_valid_segment_fraction if gs else 0.005
     extent = float(np.sqrt(np.sum((hi - lo) ** 2)))
