@@ -32,3 +32,97 @@ def test_failed_write_leaves_old_file(tmp_path):
         write_json_atomic(p, {"x": float("nan")})
     assert p.read_text() == dumps_json({"a": 2, "b": 1})
     assert [x.name for x in tmp_path.iterdir()] == ["a.json"]
+
+
+def test_output_lock_is_reentrant_and_released_even_with_a_forked_child_alive(tmp_path):
+    import fcntl
+    import signal
+
+    from setup_assist.fileio import output_lock
+
+    d = tmp_path / "pkg"
+    with output_lock(d):
+        with output_lock(d):  # generate holds it around write_config, which takes it again
+            pass
+        pid = os.fork()
+        if pid == 0:  # a pool worker forked while the lock is held: it inherits the descriptor
+            signal.pause()
+            os._exit(0)
+    try:
+        fd = os.open(d, os.O_RDONLY | os.O_DIRECTORY)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)  # free although the child still runs
+        finally:
+            os.close(fd)
+    finally:
+        os.kill(pid, signal.SIGKILL)
+        os.waitpid(pid, 0)
+
+
+def test_write_bytes_atomic_refuses_special_files_and_keeps_them(tmp_path):
+    from setup_assist.errors import OutputError
+    from setup_assist.fileio import write_bytes_atomic
+
+    fifo = tmp_path / "f"
+    os.mkfifo(fifo)
+    with pytest.raises(OutputError, match="a FIFO is in the way") as e:
+        write_bytes_atomic(fifo, b"x")
+    assert e.value.exit_code == 2 and stat.S_ISFIFO(os.lstat(fifo).st_mode)
+    with pytest.raises(OutputError, match="a FIFO") as e:
+        write_bytes_atomic(fifo, b"x", within=tmp_path)
+    assert e.value.exit_code == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["f"]  # no temp file left
+
+
+def test_write_output_streams(capsys, tmp_path):
+    from setup_assist.fileio import write_output, writes_stdout
+
+    write_output("-", "a\n")
+    write_output("/dev/stdout", "b\n")
+    write_output("/dev/stderr", "c\n")
+    out = capsys.readouterr()
+    assert out.out == "a\nb\n" and out.err == "c\n"
+    assert writes_stdout("-") and writes_stdout("/dev/stdout") and not writes_stdout(tmp_path / "x")
+
+
+def test_signals_are_deferred_while_a_package_is_written(tmp_path):
+    import signal
+
+    from setup_assist.emit.write import write_config
+
+    got = []
+    old = signal.signal(signal.SIGUSR1, lambda *a: None)
+    prev = signal.signal(signal.SIGTERM, lambda s, f: got.append(len(list((tmp_path / "pkg").rglob("*")))))
+    try:
+        import setup_assist.emit.write as w
+
+        real = w._write_locked
+
+        def slow(*a, **k):
+            os.kill(os.getpid(), signal.SIGTERM)  # arrives in the middle of the write
+            assert got == []  # ... and is held back
+            return real(*a, **k)
+
+        w._write_locked = slow
+        try:
+            write_config(tmp_path / "pkg", {"a.txt": "a", "b/c.txt": "c"}, {})
+        finally:
+            w._write_locked = real
+        assert got == [4]  # delivered after both files, their directory and the manifest were written
+    finally:
+        signal.signal(signal.SIGTERM, prev)
+        signal.signal(signal.SIGUSR1, old)
+
+
+def test_write_output_lets_a_broken_pipe_through(monkeypatch):
+    """`--json - | head`: the CLI ends quietly (exit 0) on BrokenPipeError, so it is not wrapped."""
+    import sys
+
+    from setup_assist.fileio import write_output
+
+    def broken(_):
+        raise BrokenPipeError(32, "Broken pipe")
+
+    monkeypatch.setattr(sys.stdout, "write", broken)
+    with pytest.raises(BrokenPipeError):
+        write_output("-", "x")

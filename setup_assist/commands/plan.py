@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from setup_assist.commands._common import emit_json
+from setup_assist.commands._common import emit_json, to_stdout
 
 NAME = "plan"
 HELP = "plan a collision-free, time-parameterized motion with a MoveIt config package (OMPL, no ROS)"
@@ -212,7 +212,7 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         emit_json(out, args.json)
     if hasattr(res, "fraction"):
-        if not args.quiet and args.json != "-":
+        if not args.quiet and not to_stdout(args.json):
             n = len(res.path)
             dur = f", {res.trajectory.duration:.3f} s" if res.trajectory is not None else ""
             sys.stdout.write(f"cartesian path: {res.fraction * 100:.1f}% achieved, {n} waypoints{dur}")
@@ -221,7 +221,7 @@ def run(args: argparse.Namespace) -> int:
                 _print_execution(out["execution"])
         return 0 if res.fraction >= 1.0 - 1e-9 and exe_ok else 1
     ok = res.success and exe_ok
-    if not args.quiet and args.json != "-":
+    if not args.quiet and not to_stdout(args.json):
         if res.success:
             t = res.trajectory
             dur = f", duration {t.duration:.3f} s, {len(t.time_from_start)} points" if t is not None else ""
