@@ -184,7 +184,8 @@ def test_missing_spec_is_exit_2(tmp_path, capsys):
     urdf = tmp_path / "arm.urdf"
     urdf.write_text(chain_urdf(2, 1.0))
     assert main(["generate", str(urdf), "--spec", str(tmp_path / "missing.yaml"), "-o", str(tmp_path / "o")]) == 2
-    assert "spec file does not exist" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "missing.yaml" in err and ("not found" in err or "does not exist" in err)
 
 
 def test_non_utf8_srdf_for_collisions_names_file_and_line(tmp_path, capsys):
