@@ -77,6 +77,7 @@ class GenerateOptions:
             self-check finds the installed packages (None: those the model was loaded with).
         description: ``--description-package`` / ``--vendor-description``.
         verify: Run the self-check after writing (load the package as MoveIt will).
+        executor: Where the ACM sampling runs (:mod:`setup_assist.executors`; None = local, ``jobs``).
     """
 
     output_dir: Path
@@ -95,6 +96,7 @@ class GenerateOptions:
     package_paths: tuple[str, ...] | None = None
     description: DescriptionOptions = field(default_factory=DescriptionOptions)
     verify: bool = True
+    executor: Any = field(default=None, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         if self.ros_distro is not None and self.ros_distro not in ROS_DISTROS:
@@ -342,6 +344,7 @@ def _generate_locked(
             backend=options.backend,
             jobs=options.jobs,
             decomposition=decomposition,
+            executor=options.executor,
         )
         acm = compute_acm(model, copts, existing=existing, on_progress=on_progress)
     diags += acm.diagnostics
