@@ -40,6 +40,7 @@ import numpy as np
 
 from setup_assist.collision.adjacency import adjacent_pairs
 from setup_assist.collision.backends import BACKENDS, CONTACT_TOLERANCE, make_backend
+from setup_assist.collision.budget import check_pair_budget
 from setup_assist.collision.engine import Engine, merge_axis_tables
 from setup_assist.collision.fk import SoaKinematics
 from setup_assist.collision.sampling import (
@@ -460,6 +461,9 @@ def _compute(
     n_chunks = (opts.samples + CHUNK - 1) // CHUNK
     ctx = SamplingContext(engine, np.asarray(bounds, dtype=np.float64), int(opts.seed))
     executor = resolve(opts.executor, opts.jobs)
+    # refuse before memory runs out (remote executors' workers use their own machines' memory)
+    local_jobs = max(1, min(int(getattr(executor, "jobs", 1) or 1), max(n_chunks, 1)))
+    check_pair_budget(P, max(min(opts.samples, CHUNK), ALWAYS_BATCH), local_jobs)
     total = opts.samples + ALWAYS_BATCH
     done = 0
     always_samples = 0

@@ -353,6 +353,12 @@ class _Reader:
 # loading
 
 
+class SpecNotFoundError(SpecError):
+    """The spec file does not exist or is a directory (an unreadable input: exit 2)."""
+
+    exit_code = 2
+
+
 def load_spec(path: str | Path) -> Spec:
     """Read and check a spec file.
 
@@ -361,20 +367,19 @@ def load_spec(path: str | Path) -> Spec:
             keys), wrong type or value; with the file and line.
     """
     from setup_assist.fileio import sha256_bytes
+    from setup_assist.readers import read_capped
 
-    p = Path(path)
-    try:
-        data = p.read_bytes()
-    except OSError as e:
-        raise SpecError(f"cannot read spec file: {e.strerror or e}", path=str(path)) from e
+    data = read_capped(path, what="spec file", kind="yaml", error=SpecError, missing=SpecNotFoundError, named=True)
     return parse_spec(data.decode("utf-8", errors="replace"), path=str(path), sha256=sha256_bytes(data))
 
 
 def parse_spec(text: str, *, path: str | None = None, sha256: str | None = None) -> Spec:
     """Parse spec ``text`` (see :func:`load_spec`)."""
+    from setup_assist.readers import YamlLimitError, load_yaml
+
     try:
-        doc = yaml.load(text, Loader=_LineLoader)  # noqa: S506 - SafeLoader subclass
-    except SpecError as e:
+        doc = load_yaml(text, path, loader=_LineLoader)
+    except (SpecError, YamlLimitError) as e:
         raise SpecError(e.message, path=path, line=e.line) from None
     except yaml.YAMLError as e:
         mark = getattr(e, "problem_mark", None)

@@ -22,7 +22,6 @@ replaced or removed.
 
 from __future__ import annotations
 
-import json
 import logging
 import os
 import re
@@ -88,12 +87,18 @@ def read_manifest(root: str | Path) -> dict[str, Any] | None:
     a manifest that is not a regular file inside ``root`` is ignored.
     """
     p = Path(root) / MANIFEST_NAME
+    from setup_assist.errors import SetupAssistError
+    from setup_assist.readers import read_json_file
+
     try:
         if not p.is_file() or not is_within(p, root):
             return None
-        data = json.loads(p.read_text(encoding="utf-8"))
-    except (OSError, ValueError, RecursionError) as e:
+        data = read_json_file(p, what="manifest")
+    except OSError as e:
         log.warning("ignoring unreadable manifest %s: %s", p, e)
+        return None
+    except SetupAssistError as e:
+        log.warning("ignoring unreadable manifest %s", e)
         return None
     if not isinstance(data, dict):
         log.warning("ignoring manifest %s: not a JSON object", p)
@@ -261,7 +266,7 @@ def _write_locked(
     manifest["pending_new"] = dict(sorted(pending.items()))
     mpath = root / MANIFEST_NAME
     text = dumps_json(manifest).encode("utf-8")
-    if not _regular(mpath) or mpath.read_bytes() != text:
+    if not _regular(mpath) or mpath.stat().st_size != len(text) or mpath.read_bytes() != text:
         write_bytes_atomic(mpath, text, within=root)
     return WriteReport(root, tuple(actions), manifest)
 

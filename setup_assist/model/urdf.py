@@ -11,8 +11,9 @@ import numpy as np
 from lxml import etree
 
 from setup_assist.errors import Diagnostic, ModelLoadError
-from setup_assist.model.meshes import MeshLoader, resolve_mesh_uri
+from setup_assist.model.meshes import MAX_EXTENT, MeshLoader, resolve_mesh_uri
 from setup_assist.model.packages import PackageMap
+from setup_assist.model.ranges import ABSURD_RANGE, WINDOW_HALF_WIDTH, is_absurd
 from setup_assist.model.types import (
     CollisionElement,
     Joint,
@@ -100,12 +101,22 @@ def rpy_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
     )
 
 
+def _check_lengths(ctx: _Ctx, el: etree._Element, attr: str, what: str, vals: tuple[float, ...]) -> None:
+    """Refuse lengths beyond :data:`~setup_assist.model.meshes.MAX_EXTENT` (a unit mistake, and
+    squared distances would overflow in the collision checks)."""
+    if any(abs(v) > MAX_EXTENT for v in vals):
+        raise ctx.error(
+            el, what, f'attribute {attr}="{el.get(attr)}" is beyond {MAX_EXTENT:g} m; URDF lengths are in metres'
+        )
+
+
 def _origin(ctx: _Ctx, parent: etree._Element, what: str) -> np.ndarray:
     T = np.eye(4)
     o = parent.find("origin")
     if o is None:
         return frozen_array(T)
     xyz = _floats(ctx, o, "xyz", 3, what, default="0 0 0")
+    _check_lengths(ctx, o, "xyz", what, xyz)
     rpy = _floats(ctx, o, "rpy", 3, what, default="0 0 0")
     T[:3, :3] = rpy_matrix(*rpy)
     T[:3, 3] = xyz
@@ -116,6 +127,7 @@ def _positive(ctx: _Ctx, el: etree._Element, attr: str, what: str) -> float:
     v = _float(ctx, el, attr, what)
     if v <= 0.0:
         raise ctx.error(el, what, f"{el.tag} {attr}={v:g} must be positive")
+    _check_lengths(ctx, el, attr, what, (v,))
     return v
 
 
@@ -135,6 +147,7 @@ def _parse_collision(ctx: _Ctx, link: str, index: int, el: etree._Element) -> Co
         size = _floats(ctx, g, "size", 3, what)
         if min(size) <= 0.0:
             raise ctx.error(g, what, f'box size="{g.get("size")}" must be positive in every dimension')
+        _check_lengths(ctx, g, "size", what, size)
         return CollisionElement(link, index, "box", origin, size=size, name=name, source=loc)
     if g.tag in ("cylinder", "capsule"):
         r = _positive(ctx, g, "radius", what)
@@ -163,6 +176,7 @@ def _parse_collision(ctx: _Ctx, link: str, index: int, el: etree._Element) -> Co
                     g,
                 )
                 return None
+            _warn_degenerate(ctx, g, what, uri, mesh.vertices)
         return CollisionElement(
             link,
             index,
@@ -176,6 +190,22 @@ def _parse_collision(ctx: _Ctx, link: str, index: int, el: etree._Element) -> Co
             source=loc,  # type: ignore[arg-type]
         )
     raise ctx.error(g, what, f"unknown geometry <{g.tag}>; expected box, cylinder, sphere or mesh")
+
+
+def _warn_degenerate(ctx: _Ctx, g: etree._Element, what: str, uri: str, vertices: np.ndarray) -> None:
+    """A warning for a flat, colinear or single-point mesh: its hull becomes a thin box."""
+    from setup_assist.geometry.hull import SLAB_MIN, SLAB_RATIO, degeneracy
+
+    why = degeneracy(vertices)
+    if why is not None:
+        ctx.diag(
+            "warning",
+            "degenerate-collision-mesh",
+            f"{what}: mesh '{uri}' is {why} (no volume); MoveIt checks its triangles as they are, and where "
+            f"a convex hull is needed (--geometry hull, bounds) a box containing it, {SLAB_RATIO:g} of its size "
+            f"(at least {SLAB_MIN:g} m) thick, stands in for it",
+            g,
+        )
 
 
 def _parse_link(ctx: _Ctx, el: etree._Element) -> Link:
@@ -238,12 +268,13 @@ def _parse_joint(ctx: _Ctx, el: etree._Element) -> Joint:
     if a is not None:
         axis = np.array(_floats(ctx, a, "xyz", 3, what, default="1 0 0"))
     if jtype in ("revolute", "continuous", "prismatic", "planar"):
-        n = float(np.linalg.norm(axis))
+        big = float(np.abs(axis).max())
+        n = float(np.linalg.norm(axis / big)) * big if big > 0 else 0.0  # scaled: no overflow
         if n < 1e-12:
             raise ctx.error(a, what, 'axis xyz="0 0 0" is a zero vector; give the joint a unit axis')
         if abs(n - 1.0) > 1e-6:
             ctx.diag("info", "axis-normalized", f"{what}: axis has norm {n:g}; normalised to unit length", a)
-        axis = axis / n
+        axis = (axis / big) / np.linalg.norm(axis / big)
     limit = None
     lim = el.find("limit")
     if jtype in ("revolute", "prismatic"):
@@ -259,6 +290,18 @@ def _parse_joint(ctx: _Ctx, el: etree._Element) -> Joint:
                 "warning",
                 "joint-zero-range",
                 f"{what}: position range [{lower:g}, {upper:g}] has zero width{why}; the joint cannot move",
+                lim,
+            )
+        if jtype != "continuous" and not math.isfinite(upper - lower):
+            raise ctx.error(lim, what, f"position range [{lower:g}, {upper:g}] is too wide to sample (its width overflows)")
+        if jtype != "continuous" and is_absurd(lower, upper):
+            unit = "rad" if jtype == "revolute" else "m"
+            ctx.diag(
+                "warning",
+                "absurd-joint-range",
+                f"{what}: position range [{lower:g}, {upper:g}] {unit} is wider than {ABSURD_RANGE:g} {unit} "
+                f"(a continuous joint, or a unit mistake?); random configurations and planners stay within "
+                f"±{WINDOW_HALF_WIDTH:.3g} {unit} of zero (or of the start and goal) inside it",
                 lim,
             )
         if jtype == "continuous":

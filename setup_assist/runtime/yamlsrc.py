@@ -14,6 +14,14 @@ from typing import Any
 import yaml
 
 from setup_assist.errors import ConfigPackageError
+from setup_assist.readers import (
+    YamlLimitError,
+    check_yaml_limits,
+    compose_yaml,
+    construct_yaml,
+    read_text_capped,
+    yaml_error_message,
+)
 
 KeyPath = tuple[Any, ...]
 
@@ -98,6 +106,7 @@ def duplicate_keys(text: str, loader=yaml.SafeLoader) -> list[tuple[KeyPath, int
     Works from the composed node tree (no construction), so it sits on top of any loader class
     (pass it as ``loader``). Raises ``yaml.YAMLError`` for invalid YAML.
     """
+    check_yaml_limits(text)  # the walk follows aliases: refuse bombs and deep nesting first
     return index_node(yaml.compose(text, Loader=loader))[1]
 
 
@@ -108,13 +117,13 @@ def parse_yaml_text(text: str, path: str) -> YamlDoc:
         ConfigPackageError: the text is not valid YAML (with the parser's line).
     """
     try:
-        data = yaml.safe_load(text)
-        root = yaml.compose(text, Loader=yaml.SafeLoader)
+        root = compose_yaml(text, path)  # depth and alias-expansion limits first
+        data = construct_yaml(root, path)
+    except YamlLimitError as e:
+        raise ConfigPackageError(e.message, path=path, line=e.line) from None
     except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None) or getattr(e, "context_mark", None)
-        line = mark.line + 1 if mark is not None else None
-        problem = getattr(e, "problem", None) or str(e).splitlines()[0]
-        raise ConfigPackageError(f"invalid YAML: {problem}", path=path, line=line) from e
+        problem, line = yaml_error_message(e)
+        raise ConfigPackageError(problem, path=path, line=line) from e
     lines, dups = index_node(root)
     return YamlDoc(path=path, data=data, lines=lines, duplicates=tuple(dups))
 
@@ -126,10 +135,5 @@ def read_yaml(path: str | Path) -> YamlDoc:
         ConfigPackageError: missing/unreadable file or invalid YAML.
     """
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ConfigPackageError("file does not exist", path=p) from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise ConfigPackageError(f"cannot read file: {e}", path=p) from e
+    text = read_text_capped(p, what="file", kind="yaml", error=ConfigPackageError, errors="strict")
     return parse_yaml_text(text, str(p))
