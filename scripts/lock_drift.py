@@ -1,6 +1,6 @@
 """Print the installed packages whose versions differ from a pip lock file (``./dev test --latest``).
 
-Usage: ``python scripts/lock_drift.py requirements.lock``. Exit code 0 always: drift is
+Usage: ``python scripts/lock_drift.py requirements.txt``. Exit code 0 always: drift is
 information for whoever refreshes the lock, not a failure in itself.
 """
 

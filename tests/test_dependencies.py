@@ -1,4 +1,4 @@
-"""The declared dependencies cover every import, and requirements.lock pins every one of them
+"""The declared dependencies cover every import, and requirements.txt pins every one of them
 within its declared range (what ./dev and CI install on a fresh clone)."""
 
 from __future__ import annotations
@@ -72,20 +72,20 @@ def test_every_library_import_is_a_declared_dependency():
 
 
 def test_lock_pins_every_declared_dependency_within_its_range():
-    locked = locked_versions((REPO / "requirements.lock").read_text(encoding="utf-8"))
+    locked = locked_versions((REPO / "requirements.txt").read_text(encoding="utf-8"))
     for extra in (None, "test", "dask"):
         for req in _declared(extra):
             if req.marker is not None and not req.marker.evaluate():
                 continue
             name = _norm(req.name)
-            assert name in locked, f"{req.name} is declared but not pinned in requirements.lock (run ./dev lock)"
+            assert name in locked, f"{req.name} is declared but not pinned in requirements.txt (run ./dev lock)"
             assert req.specifier.contains(locked[name], prereleases=True), (
-                f"requirements.lock pins {req.name}=={locked[name]}, outside the declared {req.specifier}"
+                f"requirements.txt pins {req.name}=={locked[name]}, outside the declared {req.specifier}"
             )
 
 
 def test_every_pin_of_the_lock_has_hashes():
-    text = (REPO / "requirements.lock").read_text(encoding="utf-8")
+    text = (REPO / "requirements.txt").read_text(encoding="utf-8")
     blocks = re.split(r"\n(?=[A-Za-z0-9])", text.split("\n", 2)[2])
     pins = [b for b in blocks if "==" in b.split("\n", 1)[0]]
     assert len(pins) > 50
@@ -97,7 +97,7 @@ def test_the_locked_versions_are_the_installed_ones():
     """The venv the suite runs in is the lock (skipped in ./dev test --latest's venv, which drifts on purpose)."""
     if Path(sys.prefix).name == ".venv-latest":
         pytest.skip("the --latest venv resolves the newest allowed versions on purpose")
-    locked = locked_versions((REPO / "requirements.lock").read_text(encoding="utf-8"))
+    locked = locked_versions((REPO / "requirements.txt").read_text(encoding="utf-8"))
     if Path(sys.prefix).resolve() != (REPO / ".venv").resolve():
         pytest.skip(f"not running in {REPO / '.venv'} (the venv ./dev builds from the lock)")
     wrong = {}
@@ -109,4 +109,4 @@ def test_the_locked_versions_are_the_installed_ones():
             continue
         if have != version:
             wrong[name] = (version, have)
-    assert not wrong, f"installed versions differ from requirements.lock (locked, installed): {wrong}"
+    assert not wrong, f"installed versions differ from requirements.txt (locked, installed): {wrong}"
