@@ -30,6 +30,7 @@ from typing import Any
 
 from setup_assist.errors import OutputError
 from setup_assist.names import is_within
+from setup_assist.readers import file_kind
 
 #: Our temp files: ``.NAME.XXXXXXXX.tmp`` beside ``NAME`` (8 characters from mkstemp).
 _TMP_RE = re.compile(r"^\.(?P<stem>.+)\.[a-z0-9_]{8}\.tmp$")
@@ -94,7 +95,7 @@ def _write_atomic(path: Path, data: bytes, within: str | Path | None) -> None:
         st = None
     if st is not None and not stat.S_ISREG(st.st_mode):
         raise OutputError(
-            f"refused: {_kind(st.st_mode)} is in the way, and only regular files are written",
+            f"refused: {(file_kind(st.st_mode) or 'a special file')} is in the way, and only regular files are written",
             path=str(path),
             exit_code=1 if within is not None else 2,  # in a package: its content; else the path named
         )
@@ -126,20 +127,6 @@ def _write_all(fd: int, data: bytes) -> None:
     while view:
         n = os.write(fd, view)
         view = view[n:]
-
-
-def _kind(mode: int) -> str:
-    if stat.S_ISDIR(mode):
-        return "a directory"
-    if stat.S_ISFIFO(mode):
-        return "a FIFO"
-    if stat.S_ISCHR(mode):
-        return "a character device"
-    if stat.S_ISBLK(mode):
-        return "a block device"
-    if stat.S_ISSOCK(mode):
-        return "a socket"
-    return "a special file"
 
 
 def writes_stdout(dest: str | Path) -> bool:
@@ -177,7 +164,7 @@ def write_output(dest: str | Path, data: str | bytes) -> None:
             return
         if st is not None and not stat.S_ISREG(st.st_mode):
             raise OutputError(
-                f"refused: {_kind(st.st_mode)} is in the way, and only regular files are written",
+                f"refused: {(file_kind(st.st_mode) or 'a special file')} is in the way, and only regular files are written",
                 path=name,
                 exit_code=2,
             )

@@ -62,13 +62,14 @@ def cap_for(kind: str) -> int:
     return cap
 
 
-def _kind_of(mode: int) -> str | None:
+def file_kind(mode: int) -> str | None:
+    """What a non-regular file is, for messages (``a FIFO``); None for a regular file."""
     if stat.S_ISREG(mode):
         return None
     if stat.S_ISDIR(mode):
         return "a directory"
     if stat.S_ISFIFO(mode):
-        return "a FIFO (named pipe)"
+        return "a FIFO"
     if stat.S_ISCHR(mode):
         return "a character device"
     if stat.S_ISBLK(mode):
@@ -111,7 +112,7 @@ def read_capped(
         raise missing(f"{what} does not exist", path=p) from None
     except OSError as e:
         raise missing(f"cannot read {what}: {e.strerror or e}", path=p) from None
-    special = _kind_of(st.st_mode)
+    special = file_kind(st.st_mode)
     if special == "a directory":
         raise missing(f"{what} path is a directory, expected a file", path=p)
     if special and not named:
@@ -130,7 +131,7 @@ def read_capped(
     try:
         st2 = os.fstat(fd)
         if not special and not stat.S_ISREG(st2.st_mode):  # swapped after the stat
-            raise error(f"{what} changed into {_kind_of(st2.st_mode)} while being opened; refusing it", path=p)
+            raise error(f"{what} changed into {file_kind(st2.st_mode)} while being opened; refusing it", path=p)
         chunks: list[bytes] = []
         total = 0
         while True:

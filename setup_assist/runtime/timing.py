@@ -111,6 +111,30 @@ def _dedupe(points: np.ndarray, eps: float = 1e-12) -> np.ndarray:
     return points[keep]
 
 
+def scaled_limits(
+    joint_names, max_velocity, max_acceleration, velocity_scaling: float, acceleration_scaling: float, method: str
+) -> tuple[np.ndarray, np.ndarray]:
+    """Velocity and acceleration limits ``(n,)`` times the scaling factors, checked for TOTG and TOPP-RA alike.
+
+    Raises:
+        PlanningError: a missing or non-positive limit, or a scaling factor outside (0, 1].
+    """
+    vmax = np.asarray(max_velocity, dtype=float) * velocity_scaling
+    amax = np.asarray(max_acceleration, dtype=float) * acceleration_scaling
+    bad_a = [n for n, a in zip(joint_names, amax) if not np.isfinite(a) or a <= 0]
+    if bad_a:
+        raise PlanningError(
+            f"no acceleration limit for joint(s) {', '.join(bad_a)}: {method} needs "
+            "has_acceleration_limits: true and max_acceleration > 0 in joint_limits.yaml"
+        )
+    bad_v = [n for n, v in zip(joint_names, vmax) if not np.isfinite(v) or v <= 0]
+    if bad_v:
+        raise PlanningError(f"velocity limit of joint(s) {', '.join(bad_v)} is not positive (joint_limits.yaml / URDF)")
+    if not (0 < velocity_scaling <= 1 and 0 < acceleration_scaling <= 1):
+        raise PlanningError(f"scaling factors must be in (0, 1]; got {velocity_scaling}, {acceleration_scaling}")
+    return vmax, amax
+
+
 def time_parameterize(
     waypoints: np.ndarray,
     joint_names: tuple[str, ...],
@@ -138,19 +162,9 @@ def time_parameterize(
         PlanningError: missing or non-positive limits, or TOPP-RA failing.
     """
     w = np.asarray(waypoints, dtype=float)
-    vmax = np.asarray(max_velocity, dtype=float) * velocity_scaling
-    amax = np.asarray(max_acceleration, dtype=float) * acceleration_scaling
-    bad_a = [n for n, a in zip(joint_names, amax) if not np.isfinite(a) or a <= 0]
-    if bad_a:
-        raise PlanningError(
-            f"no acceleration limit for joint(s) {', '.join(bad_a)}: time parameterization needs "
-            "has_acceleration_limits: true and max_acceleration > 0 in joint_limits.yaml"
-        )
-    bad_v = [n for n, v in zip(joint_names, vmax) if not np.isfinite(v) or v <= 0]
-    if bad_v:
-        raise PlanningError(f"velocity limit of joint(s) {', '.join(bad_v)} is not positive (joint_limits.yaml / URDF)")
-    if not (0 < velocity_scaling <= 1 and 0 < acceleration_scaling <= 1):
-        raise PlanningError(f"scaling factors must be in (0, 1]; got {velocity_scaling}, {acceleration_scaling}")
+    vmax, amax = scaled_limits(
+        joint_names, max_velocity, max_acceleration, velocity_scaling, acceleration_scaling, "time parameterization"
+    )
     pts = _dedupe(densify(w, path_step)) if len(w) else w
     n = w.shape[1] if w.ndim == 2 else 0
     if len(pts) < 2:

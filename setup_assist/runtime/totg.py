@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from setup_assist.errors import PlanningError
-from setup_assist.runtime.timing import JointTrajectory, check_state_count
+from setup_assist.runtime.timing import JointTrajectory, check_state_count, scaled_limits
 
 log = logging.getLogger(__name__)
 
@@ -215,19 +215,9 @@ def totg(
         PlanningError: missing/non-positive limits, a 180° turn, bad scaling.
     """
     w = np.asarray(waypoints, dtype=float)
-    vmax = np.asarray(max_velocity, dtype=float) * velocity_scaling
-    amax = np.asarray(max_acceleration, dtype=float) * acceleration_scaling
-    bad_a = [n for n, a in zip(joint_names, amax) if not np.isfinite(a) or a <= 0]
-    if bad_a:
-        raise PlanningError(
-            f"no acceleration limit for joint(s) {', '.join(bad_a)}: TOTG needs has_acceleration_limits: true "
-            "and max_acceleration > 0 in joint_limits.yaml"
-        )
-    bad_v = [n for n, v in zip(joint_names, vmax) if not np.isfinite(v) or v <= 0]
-    if bad_v:
-        raise PlanningError(f"velocity limit of joint(s) {', '.join(bad_v)} is not positive (joint_limits.yaml / URDF)")
-    if not (0 < velocity_scaling <= 1 and 0 < acceleration_scaling <= 1):
-        raise PlanningError(f"scaling factors must be in (0, 1]; got {velocity_scaling}, {acceleration_scaling}")
+    vmax, amax = scaled_limits(
+        joint_names, max_velocity, max_acceleration, velocity_scaling, acceleration_scaling, "TOTG"
+    )
     if not (resample_dt > 0):
         raise PlanningError(f"resample_dt must be > 0, got {resample_dt}")
     n = w.shape[1] if w.ndim == 2 else 0
