@@ -25,6 +25,13 @@ _XACRO_DOLLAR_RE = re.compile(r"(\$+)(?=[{(])")
 YAML_KEY_MAX = 1024
 
 
+
+def _escape_code(c: int) -> str:
+    """A code point as a Python/YAML-style escape: ``\\xHH``, ``\\uHHHH`` or ``\\UHHHHHHHH``."""
+    if c < 0x100:
+        return f"\\x{c:02x}"
+    return f"\\u{c:04x}" if c < 0x10000 else f"\\U{c:08x}"
+
 def _short(s: str) -> str:
     return repr(s if len(s) <= 60 else s[:57] + "...")
 
@@ -79,12 +86,8 @@ def xacro_string(s: object) -> str:
         c = ord(ch)
         if ch.isascii() and (ch.isalnum() or ch in "_ .-"):
             out.append(ch)
-        elif c < 0x100:
-            out.append(f"\\x{c:02x}")
-        elif c < 0x10000:
-            out.append(f"\\u{c:04x}")
         else:
-            out.append(f"\\U{c:08x}")
+            out.append(_escape_code(c))
     return "'" + "".join(out) + "'"
 
 
@@ -123,12 +126,8 @@ def python_string(s: object) -> str:
             out.append(ch)
         elif ch == "\n":
             out.append("\\n")
-        elif c < 0x100:
-            out.append(f"\\x{c:02x}")
-        elif c < 0x10000:
-            out.append(f"\\u{c:04x}")
         else:
-            out.append(f"\\U{c:08x}")
+            out.append(_escape_code(c))
     return '"' + "".join(out) + '"'
 
 
