@@ -49,6 +49,16 @@ class SearchResult:
     x_before_hit: np.ndarray | None = None
 
 
+#: Iterations without progress after which a collision-free restart is ended (``stall``).
+#: Measured on the Never candidates of every example-robot-data robot with meshes
+#: (``benchmarks/bench_stall.py``): restarts that settle in a local minimum reach it
+#: within ~10 iterations and then spend the remaining ~50 of ``max_iter`` on sub-millimetre
+#: changes; ending them finds the same collisions with fewer evaluations.
+STALL_ITERATIONS = 15
+#: [m] Progress that counts for ``stall``.
+STALL_TOL = 1e-4
+
+
 class _Stop(Exception):
     pass
 
@@ -125,6 +135,8 @@ def minimize_signed_distance(
     improve_tol: float = 1e-3,
     patience_above: float = 0.05,
     method: str = "spg",
+    stall: int | None = STALL_ITERATIONS,
+    stall_tol: float = STALL_TOL,
 ) -> SearchResult:
     """Look for ``x`` within ``bounds`` with ``fun(x) < 0`` (a collision), as deep as ``min_depth``.
 
@@ -158,6 +170,10 @@ def minimize_signed_distance(
         method: Local optimiser: ``spg`` (spectral projected gradient, default: about 10 µs of
             overhead per step) or ``lbfgsb`` (scipy's L-BFGS-B: fewer steps on smooth functions
             but 50-400 µs of overhead per step here, more than a distance query).
+        stall: End a restart (``spg``) that has not lowered its own best value by ``stall_tol``
+            within this many iterations while still collision-free: it sits in a local minimum
+            (see :data:`STALL_ITERATIONS`); None = run every restart to ``max_iter``.
+        stall_tol: [m] see ``stall``.
     """
     bounds = np.asarray(bounds, dtype=float).reshape(-1, 2)
     lo, hi = bounds[:, 0].copy(), bounds[:, 1].copy()
@@ -171,7 +187,7 @@ def minimize_signed_distance(
         st = np.asarray(starts, dtype=float)
         given = st.reshape(st.shape[0] if st.ndim == 2 else 1, k)  # reshape(-1, 0) is ambiguous
     started = 0
-    stall = 0
+    no_gain = 0
     try:
         if k == 0:  # nothing moves the pair: one evaluation (per piece) decides
             started = 1
@@ -191,15 +207,15 @@ def minimize_signed_distance(
                 vals = [tr.value(c, need_grad=False)[0] for c in cand]
                 x0 = cand[int(np.argmin(vals))]
             if method == "spg":
-                _spg(tr, x0, lo, hi, max_iter)
+                _spg(tr, x0, lo, hi, max_iter, stall, stall_tol)
             else:
                 from scipy.optimize import minimize  # imported only here: 0.3 s, more than a whole spg search
 
                 _local(minimize, tr, x0, bounds, max_iter)
             if tr.best_v < hit_below:
                 break
-            stall = stall + 1 if before - tr.best_v < improve_tol else 0
-            if patience is not None and stall >= patience and tr.best_v >= patience_above:
+            no_gain = no_gain + 1 if before - tr.best_v < improve_tol else 0
+            if patience is not None and no_gain >= patience and tr.best_v >= patience_above:
                 break
     except _Stop:
         pass
@@ -247,13 +263,24 @@ def _local(minimize, tr: _Tracker, x0: np.ndarray, bounds: np.ndarray, max_iter:
     )
 
 
-def _spg(tr: _Tracker, x0: np.ndarray, lo: np.ndarray, hi: np.ndarray, max_iter: int) -> None:
+def _spg(
+    tr: _Tracker,
+    x0: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    max_iter: int,
+    stall: int | None = None,
+    stall_tol: float = STALL_TOL,
+) -> None:
     """Spectral projected gradient with a non-monotone line search (Birgin, Martinez, Raydan 2000).
 
     Projected steps ``P(x - a g) - x`` with the Barzilai-Borwein step length ``a = s·s / s·y``;
     a step is accepted when it is below the largest of the last 10 values plus an Armijo term.
     Cheap per iteration (a few numpy operations on ``k``-vectors), robust on the kinked,
-    bounded distance functions of the audit. ``_Stop`` propagates.
+    bounded distance functions of the audit. ``_Stop`` propagates. With ``stall``, the run ends
+    once ``stall`` iterations in a row have not lowered its best value by ``stall_tol`` while
+    that value is still collision-free (above ``tr.hit_below``): a penetration keeps being
+    deepened to ``min_depth`` as before.
     """
     width = float(np.max(hi - lo)) if len(lo) else 1.0
     x = np.clip(np.asarray(x0, float), lo, hi)
@@ -264,7 +291,10 @@ def _spg(tr: _Tracker, x0: np.ndarray, lo: np.ndarray, hi: np.ndarray, max_iter:
     a_max = 10.0 * width / gn
     a = min(0.2 / gn, a_max)  # first step moves about 0.2 rad (or m)
     hist = [f]
-    for _ in range(max_iter):
+    run_best, run_best_at = f, 0
+    for it in range(max_iter):
+        if stall is not None and run_best >= tr.hit_below and it - run_best_at >= stall:
+            return
         d = np.clip(x - a * g, lo, hi) - x
         if float(np.max(np.abs(d))) < 1e-9:
             return
@@ -286,3 +316,5 @@ def _spg(tr: _Tracker, x0: np.ndarray, lo: np.ndarray, hi: np.ndarray, max_iter:
         a = min(max(float(s @ s) / sy, 1e-10), a_max) if sy > 0 else a_max
         x, f, g = xn, fn, gn_vec
         hist.append(f)
+        if f < run_best - stall_tol:
+            run_best, run_best_at = f, it + 1

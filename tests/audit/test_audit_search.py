@@ -104,3 +104,30 @@ def test_no_variables_with_a_start_point():
 
     res = minimize_signed_distance(lambda x: (0.5, None), np.zeros((0, 2)), np.random.default_rng(0), starts=np.zeros((1, 0)))
     assert not res.hit and res.value == 0.5 and res.evaluations >= 1
+
+
+def _kinked(x):
+    """A local minimum of 0.2 at a kink (x = 0.3): the projected gradient zig-zags on it for ever."""
+    return float(0.2 + np.abs(x - 0.3).sum()), np.sign(x - 0.3)
+
+
+def test_stall_ends_restarts_that_sit_in_a_minimum():
+    kw = dict(restarts=6, patience=None, max_iter=60)
+    full = minimize_signed_distance(_kinked, np.array([[-1.0, 1.0]] * 3), np.random.default_rng(0), stall=None, **kw)
+    cut = minimize_signed_distance(_kinked, np.array([[-1.0, 1.0]] * 3), np.random.default_rng(0), **kw)
+    assert cut.restarts == full.restarts == 6
+    assert cut.evaluations < 0.7 * full.evaluations
+    assert cut.value == pytest.approx(full.value, abs=2e-4) and full.value == pytest.approx(0.2, abs=2e-4)
+
+
+def test_stall_never_ends_a_descent_that_keeps_gaining():
+    """A long valley with a rare hit at its end: every step gains more than ``stall_tol``, so even
+    ``stall=1`` follows it (with ``stall_tol`` above the gains it stops short in 2 of 5 seeds)."""
+
+    def valley(x):  # distance falls 1 cm per 0.1 of x[0]; the hit needs x[0] > 0.95
+        d = 0.0095 - 0.1 * x[0] + 10 * (x[1] - 0.2) ** 2
+        return float(d), np.array([-0.1, 20 * (x[1] - 0.2)])
+
+    for seed in range(5):
+        res = minimize_signed_distance(valley, np.array([[-1.0, 1.0]] * 2), np.random.default_rng(seed), restarts=1, stall=1)
+        assert res.hit, seed
