@@ -53,7 +53,9 @@ def main() -> int:
     values: list[int | None] = [None] + [int(v) for v in args.stall.split(",") if v]
     names = args.robots.split(",") if args.robots else None
     print(f"load average at start: {os.getloadavg()[0]:.2f}\n")
-    print("| robot | Never candidates | stall | found colliding | evaluations | CPU [s] | vs off: evaluations, CPU | differs |")
+    print(
+        "| robot | Never candidates | stall | found colliding | evaluations | CPU [s] | vs off: evaluations, CPU | differs |"
+    )
     print("|---|---|---|---|---|---|---|---|")
     total: dict[int | None, list[float]] = {v: [0, 0, 0.0] for v in values}
     defaults = dict(search.minimize_signed_distance.__kwdefaults__)
