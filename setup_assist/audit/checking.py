@@ -51,10 +51,11 @@ class _PoseDistance:
     def __init__(self, shapes: list, geoms: list, backend: Any, links: set[str]):
         """``shapes`` and their backend ``geoms`` (the stage checker's own: no second build)."""
         self.backend = backend
-        self.by_link: dict[str, list[tuple[Any, Any]]] = {}
+        self.by_link: dict[str, list[tuple[Any, Any, np.ndarray | None]]] = {}
         for s, g in zip(shapes, geoms):
             if s.body in links:
-                self.by_link.setdefault(s.body, []).append((s, g))
+                o = np.asarray(s.origin, dtype=np.float64)
+                self.by_link.setdefault(s.body, []).append((s, g, None if np.array_equal(o, np.eye(4)) else o))
 
     def n_elements(self, link: str) -> int:
         return len(self.by_link.get(link, []))
@@ -65,11 +66,12 @@ class _PoseDistance:
         la, lb = self.by_link.get(link1, []), self.by_link.get(link2, [])
         if element is not None:
             la, lb = [la[element[0]]], [lb[element[1]]]
+        placed = [(sb, gb, T2 if ob is None else T2 @ ob) for sb, gb, ob in lb]  # an identity origin costs nothing
         best = None
-        for sa, ga in la:
-            Ta = T1 @ sa.origin
-            for sb, gb in lb:
-                d, p1, p2 = self.backend.distance(ga, Ta, gb, T2 @ sb.origin)
+        for sa, ga, oa in la:
+            Ta = T1 if oa is None else T1 @ oa
+            for sb, gb, Tb in placed:
+                d, p1, p2 = self.backend.distance(ga, Ta, gb, Tb)
                 if best is None or d < best.distance:
                     best = PairDistance(float(d), sa.label, sb.label, np.asarray(p1), np.asarray(p2))
         if best is None:

@@ -111,22 +111,30 @@ def pair_path(model: RobotModel, link1: str, link2: str) -> PairPath:
     return PairPath(link1, link2, ancestor, sides[0], sides[1], cols, (_compile(sides[0]), _compile(sides[1])))
 
 
-def _compile(steps: tuple[PathStep, ...]) -> tuple[tuple, np.ndarray]:
-    """Fold fixed joints into the next moving joint's origin: ``((R, t, kind, ax, ay, az, column,
-    multiplier, offset), ...)`` (``R``, ``t`` of the origin as Python floats) and the fixed
-    transform after the last moving joint."""
+def _compile(steps: tuple[PathStep, ...]) -> tuple[tuple, tuple]:
+    """Fold fixed joints into the next moving joint's origin and precompute its rotation's terms.
+
+    Returns ``(moving, tail)``: per moving joint ``(kind, column, multiplier, offset, Ot, Oa,
+    M0, M1, M2)`` as Python floats, where ``Ot`` is the origin's translation, ``Oa = O a`` the
+    axis in the parent's frame and ``M0 = O``, ``M1 = O [a]x``, ``M2 = O a a^T`` (row-major
+    9-tuples), so that by Rodrigues ``O Rot(a, v) = cos v M0 + sin v M1 + (1 - cos v) M2``;
+    ``tail`` is ``(R 9-tuple, t 3-tuple)`` of the fixed transform after the last moving joint.
+    """
     out = []
     acc = np.eye(4)
     for st in steps:
         acc = acc @ st.origin
         if st.kind == _FIXED:
             continue
-        ax, ay, az = (float(v) for v in st.axis)
-        R = tuple(tuple(float(v) for v in row) for row in acc[:3, :3])
-        t = tuple(float(v) for v in acc[:3, 3])
-        out.append((R, t, st.kind, ax, ay, az, st.column, float(st.multiplier), float(st.offset)))
+        a = np.asarray(st.axis, dtype=float)
+        rot = acc[:3, :3]
+        cross = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+        M0, M1, M2 = (tuple(float(v) for v in M.ravel()) for M in (rot, rot @ cross, rot @ np.outer(a, a)))
+        Ot = tuple(float(v) for v in acc[:3, 3])
+        Oa = tuple(float(v) for v in rot @ a)
+        out.append((st.kind, st.column, float(st.multiplier), float(st.offset), Ot, Oa, M0, M1, M2))
         acc = np.eye(4)
-    return tuple(out), acc
+    return tuple(out), (tuple(float(v) for v in acc[:3, :3].ravel()), tuple(float(v) for v in acc[:3, 3]))
 
 
 @dataclass(frozen=True, slots=True)
@@ -144,62 +152,86 @@ class PathPose:
     frames: tuple[tuple[int, int, float, bool, tuple[float, float, float], tuple[float, float, float]], ...]
 
 
-def _mm(A, B) -> tuple:
-    """3x3 product of nested tuples (plain floats: 3x cheaper than numpy at this size)."""
-    (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = A
-    (b00, b01, b02), (b10, b11, b12), (b20, b21, b22) = B
-    return (
-        (a00 * b00 + a01 * b10 + a02 * b20, a00 * b01 + a01 * b11 + a02 * b21, a00 * b02 + a01 * b12 + a02 * b22),
-        (a10 * b00 + a11 * b10 + a12 * b20, a10 * b01 + a11 * b11 + a12 * b21, a10 * b02 + a11 * b12 + a12 * b22),
-        (a20 * b00 + a21 * b10 + a22 * b20, a20 * b01 + a21 * b11 + a22 * b21, a20 * b02 + a21 * b12 + a22 * b22),
-    )
-
-
-_I3 = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
-
-
 def path_forward(path: PairPath, q: np.ndarray, *, frames: bool = True) -> PathPose:
     """Poses of both links (ancestor frame) and the moving joints' axes for ``q`` ``(n_dof,)``.
 
-    Fixed joints are folded into the next moving joint's origin (:func:`_compile`) and the
-    chain is composed in plain Python floats (the targeted search's inner loop: 3x4 products of
-    numpy arrays cost more in call overhead than in arithmetic). ``frames=False`` leaves out the
-    joints' axes (``PathPose.frames`` empty): the poses are the same, for a value without gradient.
+    Fixed joints are folded into the next moving joint's origin and each revolute joint's
+    ``origin x rotation`` is a weighted sum of three precomputed matrices (:func:`_compile`),
+    so a joint costs one 3x3 product, written out in plain Python floats (the targeted
+    search's inner loop: numpy's call overhead at this size costs more than the arithmetic).
+    ``frames=False`` leaves out the joints' axes (``PathPose.frames`` empty): the poses are the
+    same, for a value without gradient.
     """
     axes: list = []
     out = []
     sides = path.compiled or (_compile(path.steps1), _compile(path.steps2))
     qv = q.tolist() if isinstance(q, np.ndarray) else list(q)
     for side, (moving, tail) in ((1, sides[0]), (2, sides[1])):
-        R, t = _I3, (0.0, 0.0, 0.0)
-        for OR, Ot, kind, ax, ay, az, col, mult, off in moving:
-            (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R
-            t = (
-                r00 * Ot[0] + r01 * Ot[1] + r02 * Ot[2] + t[0],
-                r10 * Ot[0] + r11 * Ot[1] + r12 * Ot[2] + t[1],
-                r20 * Ot[0] + r21 * Ot[1] + r22 * Ot[2] + t[2],
+        r0, r1, r2, r3, r4, r5, r6, r7, r8 = 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
+        tx = ty = tz = 0.0
+        for kind, col, mult, off, Ot, Oa, M0, M1, M2 in moving:
+            ox, oy, oz = Ot
+            tx, ty, tz = (
+                r0 * ox + r1 * oy + r2 * oz + tx,
+                r3 * ox + r4 * oy + r5 * oz + ty,
+                r6 * ox + r7 * oy + r8 * oz + tz,
             )
-            R = _mm(R, OR)
-            (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R
-            w = (r00 * ax + r01 * ay + r02 * az, r10 * ax + r11 * ay + r12 * az, r20 * ax + r21 * ay + r22 * az)
             v = mult * qv[col] + off
-            if kind == _REVOLUTE:  # a rotation about the axis keeps the axis and the origin
+            if frames or kind != _REVOLUTE:
+                ax, ay, az = Oa
+                w = (r0 * ax + r1 * ay + r2 * az, r3 * ax + r4 * ay + r5 * az, r6 * ax + r7 * ay + r8 * az)
+            if kind == _REVOLUTE:  # O Rot(a, v) = c M0 + s M1 + (1 - c) M2 (Rodrigues)
                 c, sn = math.cos(v), math.sin(v)
                 C = 1.0 - c
-                R = _mm(
-                    R,
-                    (
-                        (c + ax * ax * C, ax * ay * C - az * sn, ax * az * C + ay * sn),
-                        (ay * ax * C + az * sn, c + ay * ay * C, ay * az * C - ax * sn),
-                        (az * ax * C - ay * sn, az * ay * C + ax * sn, c + az * az * C),
-                    ),
-                )
+                p0, p1, p2, p3, p4, p5, p6, p7, p8 = M0
+                g0, g1, g2, g3, g4, g5, g6, g7, g8 = M1
+                h0, h1, h2, h3, h4, h5, h6, h7, h8 = M2
+                b0, b1, b2 = c * p0 + sn * g0 + C * h0, c * p1 + sn * g1 + C * h1, c * p2 + sn * g2 + C * h2
+                b3, b4, b5 = c * p3 + sn * g3 + C * h3, c * p4 + sn * g4 + C * h4, c * p5 + sn * g5 + C * h5
+                b6, b7, b8 = c * p6 + sn * g6 + C * h6, c * p7 + sn * g7 + C * h7, c * p8 + sn * g8 + C * h8
             else:
-                t = (t[0] + w[0] * v, t[1] + w[1] * v, t[2] + w[2] * v)
+                b0, b1, b2, b3, b4, b5, b6, b7, b8 = M0
+            r0, r1, r2, r3, r4, r5, r6, r7, r8 = (
+                r0 * b0 + r1 * b3 + r2 * b6,
+                r0 * b1 + r1 * b4 + r2 * b7,
+                r0 * b2 + r1 * b5 + r2 * b8,
+                r3 * b0 + r4 * b3 + r5 * b6,
+                r3 * b1 + r4 * b4 + r5 * b7,
+                r3 * b2 + r4 * b5 + r5 * b8,
+                r6 * b0 + r7 * b3 + r8 * b6,
+                r6 * b1 + r7 * b4 + r8 * b7,
+                r6 * b2 + r7 * b5 + r8 * b8,
+            )
+            if kind != _REVOLUTE:  # prismatic: a translation along the (parent-frame) axis
+                tx, ty, tz = tx + w[0] * v, ty + w[1] * v, tz + w[2] * v
             if frames:
-                axes.append((side, col, mult, kind == _PRISMATIC, w, t))
-        T = np.array((R[0] + (t[0],), R[1] + (t[1],), R[2] + (t[2],), (0.0, 0.0, 0.0, 1.0)))
-        out.append(T @ tail)
+                axes.append((side, col, mult, kind == _PRISMATIC, w, (tx, ty, tz)))
+        (e0, e1, e2, e3, e4, e5, e6, e7, e8), (ex, ey, ez) = tail
+        out.append(
+            np.array(
+                (
+                    (
+                        r0 * e0 + r1 * e3 + r2 * e6,
+                        r0 * e1 + r1 * e4 + r2 * e7,
+                        r0 * e2 + r1 * e5 + r2 * e8,
+                        r0 * ex + r1 * ey + r2 * ez + tx,
+                    ),
+                    (
+                        r3 * e0 + r4 * e3 + r5 * e6,
+                        r3 * e1 + r4 * e4 + r5 * e7,
+                        r3 * e2 + r4 * e5 + r5 * e8,
+                        r3 * ex + r4 * ey + r5 * ez + ty,
+                    ),
+                    (
+                        r6 * e0 + r7 * e3 + r8 * e6,
+                        r6 * e1 + r7 * e4 + r8 * e7,
+                        r6 * e2 + r7 * e5 + r8 * e8,
+                        r6 * ex + r7 * ey + r8 * ez + tz,
+                    ),
+                    (0.0, 0.0, 0.0, 1.0),
+                )
+            )
+        )
     return PathPose(out[0], out[1], tuple(axes))
 
 

@@ -78,6 +78,8 @@ class CoalBackend:
         self._identity = coal.Transform3s()
         self._res = coal.CollisionResult()
         self._reqs: dict[float, Any] = {}
+        self._dreq = coal.DistanceRequest()  # configuration only: safe to share between queries
+        self._dreq.enable_signed_distance = True
 
     def _request(self, margin: float) -> Any:
         req = self._reqs.get(margin)
@@ -133,16 +135,15 @@ class CoalBackend:
     def distance(self, ga: Any, Ta: np.ndarray, gb: Any, Tb: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
         """See :meth:`Backend.distance`."""
         coal = self._coal
-        req = coal.DistanceRequest()
-        req.enable_signed_distance = True
         res = coal.DistanceResult()
-        coal.distance(ga, _coal_tf(coal, Ta), gb, _coal_tf(coal, Tb), req, res)
+        coal.distance(ga, _coal_tf(coal, Ta), gb, _coal_tf(coal, Tb), self._dreq, res)
         return float(res.min_distance), np.array(res.getNearestPoint1()), np.array(res.getNearestPoint2())
 
 
 def _coal_tf(coal: Any, T: np.ndarray) -> Any:
+    """A coal transform from a ``(4, 4)`` pose (the bindings copy strided views correctly, tested)."""
     T = np.asarray(T, dtype=np.float64)
-    return coal.Transform3s(np.ascontiguousarray(T[:3, :3]), np.ascontiguousarray(T[:3, 3]))
+    return coal.Transform3s(T[:3, :3], T[:3, 3])
 
 
 class FclBackend:

@@ -112,7 +112,7 @@ def _kinked(x):
 
 
 def test_stall_ends_restarts_that_sit_in_a_minimum():
-    kw = dict(restarts=6, patience=None, max_iter=60)
+    kw = dict(restarts=6, patience=None, max_iter=200)
     full = minimize_signed_distance(_kinked, np.array([[-1.0, 1.0]] * 3), np.random.default_rng(0), stall=None, **kw)
     cut = minimize_signed_distance(_kinked, np.array([[-1.0, 1.0]] * 3), np.random.default_rng(0), **kw)
     assert cut.restarts == full.restarts == 6
