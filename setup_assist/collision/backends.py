@@ -64,6 +64,37 @@ def make_backend(name: str) -> Backend:
     raise CollisionSetupError(f"unknown collision backend '{name}'; choose one of {', '.join(BACKENDS)}")
 
 
+_COAL_SETTLED = False
+
+
+def _settle_coal(coal: Any) -> None:
+    """Make coal's distance answers independent of the queries a process ran before.
+
+    Measured with coal 3.0.3: the very first distance query of a process leaves state behind
+    that shifts later answers in the last digits (a box pair 44 mm apart: 0.04399999999745 m
+    when it is the first query, 0.044000000000000004 after a search on other shapes). That is
+    harmless for one answer but not for the targeted search, whose path follows those digits:
+    the number of evaluations for a pair depended on which pairs its process had searched
+    first, so ``--jobs 1`` and ``--jobs 2`` (and different Dask workers) wrote different
+    ``falsify_evaluations``. One fixed first query in every process, before any other, makes
+    every later answer the same whatever came before (tested: tests/collision/test_backends.py).
+    """
+    global _COAL_SETTLED
+    if _COAL_SETTLED:
+        return
+    req = coal.DistanceRequest()
+    req.enable_signed_distance = True
+    coal.distance(
+        coal.Box(0.1, 0.1, 0.1),
+        coal.Transform3s(),
+        coal.Box(0.1, 0.1, 0.1),
+        coal.Transform3s(np.eye(3), np.array([0.3, 0.0, 0.0])),
+        req,
+        coal.DistanceResult(),
+    )
+    _COAL_SETTLED = True
+
+
 class CoalBackend:
     """coal (the successor of hpp-fcl) through its Python bindings."""
 
@@ -74,6 +105,7 @@ class CoalBackend:
             import coal
         except ImportError as e:  # pragma: no cover - coal is a hard dependency
             raise CollisionSetupError("the coal backend needs the 'coal' package: pip install coal") from e
+        _settle_coal(coal)
         self._coal = coal
         self._identity = coal.Transform3s()
         self._res = coal.CollisionResult()

@@ -72,3 +72,45 @@ def test_distance_is_signed_on_both_backends():
 def test_unknown_backend():
     with pytest.raises(CollisionSetupError, match="coal, fcl"):
         make_backend("ode")
+
+
+_HISTORY_SCRIPT = r"""
+import json, sys
+from setup_assist.collision import backends
+if sys.argv[1] == "unsettled":
+    backends._COAL_SETTLED = True  # skip the fixed first query (to show what it is for)
+from setup_assist.model import LoadOptions, load_robot
+from setup_assist.audit.falsify import falsify_pairs
+m = load_robot(sys.argv[2], LoadOptions())
+before = [("forearm_link", "wrist_2_link")] if sys.argv[3] == "after" else []
+for p in before:
+    falsify_pairs(m, [p], jobs=1)
+r = falsify_pairs(m, [("gripper_base", "wrist_2_link")], jobs=1)[0]
+print(json.dumps([r.evaluations, r.closest_distance]))
+"""
+
+
+def _search_in_fresh_process(settled: str, history: str) -> list:
+    import json
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    urdf = Path(__file__).resolve().parents[2] / "robots/demo_arm/urdf/demo_arm.urdf.xacro"
+    out = subprocess.run(
+        [sys.executable, "-c", _HISTORY_SCRIPT, settled, str(urdf), history],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def test_a_pair_search_does_not_depend_on_what_its_process_searched_before():
+    """coal's first distance query leaves state behind that shifts later answers in the last
+    digits; the backend's fixed first query makes a pair's targeted search (which follows those
+    digits) the same whether its process searched another pair first or not, so worker
+    processes given pairs in another order (``--jobs``, Dask) write the same JSON."""
+    # without the fixed first query ("unsettled") the second process took another path with
+    # coal 3.0.3: 867 evaluations, closest 0.04399999999745 m alone; 636 and 0.04399999999999996 after
+    assert _search_in_fresh_process("settled", "alone") == _search_in_fresh_process("settled", "after")

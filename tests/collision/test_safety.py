@@ -100,6 +100,28 @@ def test_falsification_does_not_depend_on_jobs(tiny_robot):
     assert a == b
 
 
+def test_the_command_writes_the_same_json_whatever_jobs(demo_xacro, tmp_path):
+    """Each run a fresh process, as users run it: the workers of ``--jobs 2`` search their pairs
+    in another order than ``--jobs 1`` does (a coal first-query effect once made the targeted
+    search's evaluation counts differ between them)."""
+    import json
+    import subprocess
+    import sys
+
+    docs = []
+    for jobs in (1, 2):
+        out = tmp_path / f"j{jobs}.json"
+        argv = [sys.executable, "-m", "setup_assist", "collisions", str(demo_xacro), "--samples", "20000"]
+        argv += ["--jobs", str(jobs), "-q", "--json", str(out), "-o", str(tmp_path / f"j{jobs}.srdf")]
+        subprocess.run(argv, check=True, capture_output=True)
+        d = json.loads(out.read_text())
+        d.pop("elapsed_s")
+        docs.append(d)
+    assert docs[0]["falsify"]["evaluations"] > 0
+    assert docs[0] == docs[1]
+    assert (tmp_path / "j1.srdf").read_bytes() == (tmp_path / "j2.srdf").read_bytes()
+
+
 # --- hulls overlap at the default state, meshes do not ------------------------------------------
 
 
