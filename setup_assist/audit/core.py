@@ -379,12 +379,24 @@ def run_searches(
     on_progress: ProgressCallback | None = None,
     deadline: float | None = None,
     per_pair_s: float | None = None,
+    executor: Any = None,
 ) -> list[_Outcome]:
     """Stages 2-4 for every task (in forked workers when there are enough), in task order.
 
     The one entry point of the targeted search: the audit and the collision stage's
-    falsification (:mod:`.falsify`) both call it.
+    falsification (:mod:`.falsify`) both call it. With a remote ``executor`` (Dask) and no time
+    limit, the searches run on its workers (:mod:`.remote`); a time budget stays local (the
+    workers' clocks are not this process's).
     """
+    if (
+        executor is not None
+        and getattr(executor, "name", "local") != "local"
+        and deadline is None
+        and per_pair_s is None
+    ):
+        from setup_assist.audit.remote import run_on_executor
+
+        return run_on_executor(executor, searcher, tasks, on_progress)
     _W.update(searcher=searcher, deadline=deadline, per_pair_s=per_pair_s)
     try:
         return _run_tasks(tasks, jobs, on_progress)
@@ -673,7 +685,18 @@ def audit_srdf(
         deadline = time.monotonic() + opts.budget_s
         per_pair = max(4.0 * opts.budget_s * jobs / max(1, n_targeted), 0.5)
     outcomes = dict(
-        zip(to_search, run_searches(searcher, tasks, jobs=jobs, on_progress=on_progress, deadline=deadline, per_pair_s=per_pair))
+        zip(
+            to_search,
+            run_searches(
+                searcher,
+                tasks,
+                jobs=jobs,
+                on_progress=on_progress,
+                deadline=deadline,
+                per_pair_s=per_pair,
+                executor=opts.executor,
+            ),
+        )
     )
     timing["search"] = time.perf_counter() - t1
 

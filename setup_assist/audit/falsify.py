@@ -87,6 +87,7 @@ def falsify_pairs(
     on_progress: Callable[[int, int], None] | None = None,
     universe: list[tuple[str, str]] | None = None,
     mesh_checker: Any = None,
+    executor: Any = None,
 ) -> list[Falsification]:
     """Run the audit's targeted search on every pair of ``pairs`` (one result each, same order).
 
@@ -105,6 +106,8 @@ def falsify_pairs(
         universe: The pairs of ``mesh_checker`` (a superset of ``pairs``; default ``pairs``).
         mesh_checker: An :class:`~setup_assist.audit.checking.AuditChecker` on the meshes for
             ``universe`` to reuse (default: one built on first use).
+        executor: A remote executor (Dask) to run the searches on (None or local: ``jobs``
+            forked processes); the results are the same.
     """
     from setup_assist.audit import core
     from setup_assist.audit.checking import make_checker
@@ -129,7 +132,7 @@ def falsify_pairs(
     search = mesh if geometry == "mesh" else make_checker(model, geometry, backend, universe, decomposition)
     searcher = core.PairSearcher(model, universe, search, mesh, opts, geometry)
     tasks = [core.Task(index[(a, b)], a, b, None, None) for a, b in pairs]
-    outcomes = core.run_searches(searcher, tasks, jobs=jobs, on_progress=on_progress)
+    outcomes = core.run_searches(searcher, tasks, jobs=jobs, on_progress=on_progress, executor=executor)
     out = []
     for (a, b), o in zip(pairs, outcomes):
         if o.witness is not None:

@@ -239,6 +239,7 @@ def refine_matrix(
             on_progress=prog,
             universe=universe,
             mesh_checker=mesh,
+            executor=opts.executor,
         )
         refuted = []
         for k, f in zip(never, res):

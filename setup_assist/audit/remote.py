@@ -1,0 +1,94 @@
+"""The targeted search on an executor's workers (``--executor dask``): the same search, elsewhere.
+
+A worker on another machine cannot use the forked state the local pool inherits, so it gets a
+:class:`SearchContext` through the cluster, once per session: the loaded model (meshes
+included), the pairs, the geometry and the options. On first use each worker builds its own
+checkers and :class:`~setup_assist.audit.core.PairSearcher` from it and keeps them for the
+session's later tasks. Each task is a run of consecutive pairs; results come back in task
+order.
+
+Determinism: a pair's search depends only on the seed, the pair and the geometry (its own
+generator; no time limit; coal's answers settled per process, see
+:func:`setup_assist.collision.backends._settle_coal`), so the results are byte-identical to
+the local executor's whichever worker ran which pairs, and a task re-run after a worker died
+gives the same outcome.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+from setup_assist.model import RobotModel
+
+#: Tasks per worker (pairs differ a lot in cost: more, smaller tasks balance the load).
+TASKS_PER_WORKER = 6
+
+
+@dataclass(frozen=True)
+class SearchContext:
+    """What a worker needs to search pairs (picklable)."""
+
+    model: RobotModel
+    pairs: list[tuple[str, str]]
+    geometry: str
+    options: Any  # AuditOptions without its executor
+    token: int = field(default_factory=lambda: int.from_bytes(os.urandom(8), "little"))
+
+
+_SEARCHERS: dict[int, Any] = {}
+
+
+def _searcher(ctx: SearchContext) -> Any:
+    """This worker's searcher for ``ctx`` (built on first use, kept for the session)."""
+    s = _SEARCHERS.get(ctx.token)
+    if s is None:
+        from setup_assist.audit.checking import make_checker
+        from setup_assist.audit.core import PairSearcher
+        from setup_assist.audit.falsify import LazyChecker
+
+        o = ctx.options
+        _SEARCHERS.clear()  # one session at a time per worker
+        mesh: Any = LazyChecker(lambda: make_checker(ctx.model, "mesh", o.backend, ctx.pairs))
+        search = (
+            mesh
+            if ctx.geometry == "mesh"
+            else make_checker(ctx.model, ctx.geometry, o.backend, ctx.pairs, o.decomposition)
+        )
+        s = PairSearcher(ctx.model, ctx.pairs, search, mesh, o, ctx.geometry)
+        _SEARCHERS[ctx.token] = s
+    return s
+
+
+def search_tasks(ctx: SearchContext, shared: Any, tasks: tuple) -> list:
+    """Worker side: the outcomes of consecutive pair tasks, in order."""
+    from setup_assist.audit.search import single_threaded_blas
+
+    s = _searcher(ctx)
+    with single_threaded_blas():
+        return [s.run(t, None) for t in tasks]
+
+
+def run_on_executor(
+    executor: Any, searcher: Any, tasks: list, on_progress: Callable[[int, int], None] | None = None
+) -> list:
+    """Every task's outcome (task order), the searches run on ``executor``'s workers."""
+    from setup_assist.executors import chunk_groups
+
+    if on_progress:
+        on_progress(0, len(tasks))
+    if not tasks:
+        return []
+    ctx = SearchContext(
+        searcher.model, list(searcher.pairs), searcher.geometry, replace(searcher.options, executor=None)
+    )
+    out: list = []
+    with executor.session(ctx, max_tasks=len(tasks)) as session:
+        groups = chunk_groups(range(len(tasks)), TASKS_PER_WORKER * session.workers)
+        for res in session.map(search_tasks, [tuple(tasks[i] for i in g) for g in groups]):
+            out.extend(res)
+            if on_progress:
+                on_progress(len(out), len(tasks))
+    return out
