@@ -66,3 +66,19 @@ def erd_model(erd):
     return get
 
 
+
+
+@pytest.fixture(scope="session")
+def dask_client():
+    """A real two-worker Dask cluster on loopback (worker processes, one thread each), shared by
+    every test that needs one (skips where ``distributed`` is not installed)."""
+    distributed = pytest.importorskip("distributed")
+    cluster = distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+    )
+    client = distributed.Client(cluster, set_as_default=False)
+    try:
+        yield client
+    finally:
+        client.close()
+        cluster.close()

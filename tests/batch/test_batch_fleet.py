@@ -116,21 +116,6 @@ def test_failing_robot_never_stops_the_others_and_only_changed_robots_rerun(writ
     assert not s3["ur5_robot"]["skipped"] and (out / "ur5_robot" / "audit.json").is_file()
 
 
-@pytest.fixture(scope="module")
-def dask_client():
-    """A real two-worker Dask cluster on loopback (worker processes, one thread each)."""
-    distributed = pytest.importorskip("distributed")
-    cluster = distributed.LocalCluster(
-        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
-    )
-    client = distributed.Client(cluster, set_as_default=False)
-    try:
-        yield client
-    finally:
-        client.close()
-        cluster.close()
-
-
 @pytest.mark.slow
 def test_batch_on_dask_is_byte_identical_to_local(write_manifest, erd_robot_path, tmp_path, dask_client):
     from setup_assist.batch import BatchOptions, load_manifest, run_batch
