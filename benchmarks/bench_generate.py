@@ -8,8 +8,9 @@ from __future__ import annotations
 
 import argparse
 import tempfile
-import time
 from pathlib import Path
+
+from _timing import best_of
 
 from setup_assist import corpus
 from setup_assist.emit import GenerateOptions, generate_package
@@ -30,15 +31,6 @@ def _robots(names: list[str]):
         yield n, r.urdf, (f"example-robot-data={r.share / 'example-robot-data'}",)
 
 
-def _best(fn, repeat: int) -> float:
-    best = float("inf")
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t)
-    return best
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--samples", type=int, default=2000)
@@ -57,8 +49,8 @@ def main() -> None:
                 )
                 generate_package(model, opts)
 
-            off = _best(lambda: run(False), a.repeat)
-            on = _best(lambda: run(True), a.repeat)
+            off = best_of(lambda: run(False), a.repeat)
+            on = best_of(lambda: run(True), a.repeat)
         print(f"{name:<10} {len(model.links):>5} {off:>11.2f} {on:>9.2f} {on - off:>10.2f} {on / off:>6.2f}")
 
 

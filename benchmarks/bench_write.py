@@ -11,8 +11,9 @@ import argparse
 import os
 import shutil
 import tempfile
-import time
 from pathlib import Path
+
+from _timing import best_of
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -27,15 +28,6 @@ def _bare_write(root: Path, files: dict[str, str]) -> None:
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, p)
-
-
-def _best(fn, repeat: int) -> float:
-    best = float("inf")
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t)
-    return best
 
 
 def main() -> None:
@@ -59,14 +51,14 @@ def main() -> None:
             return work / f"{kind}{n[0]}"
 
         rows = []
-        bare_new = _best(lambda: _bare_write(fresh("b"), files), args.repeat)
-        guarded_new = _best(lambda: write_config(fresh("g"), files, manifest), args.repeat)
+        bare_new = best_of(lambda: _bare_write(fresh("b"), files), args.repeat)
+        guarded_new = best_of(lambda: write_config(fresh("g"), files, manifest), args.repeat)
         rows.append(("write a new package", bare_new, guarded_new))
         (work / "bu").mkdir()
         _bare_write(work / "bu", files)
         prev = write_config(work / "gu", files, manifest).manifest
-        bare_same = _best(lambda: _bare_write(work / "bu", files), args.repeat)
-        guarded_same = _best(lambda: write_config(work / "gu", files, manifest, previous=prev), args.repeat)
+        bare_same = best_of(lambda: _bare_write(work / "bu", files), args.repeat)
+        guarded_same = best_of(lambda: write_config(work / "gu", files, manifest, previous=prev), args.repeat)
         rows.append(("rewrite, unchanged (bare rewrites, guarded compares)", bare_same, guarded_same))
         print(f"{len(files)} files, {sum(len(t) for t in files.values()) / 1024:.0f} KiB, best of {args.repeat}")
         print(f"{'case':55s} {'bare ms':>9s} {'guarded ms':>11s} {'ratio':>7s}")

@@ -97,6 +97,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     o = parser.add_argument_group("output")
     o.add_argument("--json", metavar="OUT", help="write the trajectory JSON here ('-' for stdout)")
+    add_package_model_arguments(parser)
+
+
+def add_package_model_arguments(parser: argparse.ArgumentParser) -> None:
+    """The "robot model" group of commands that read a config package (plan, validate)."""
     m = parser.add_argument_group("robot model")
     m.add_argument(
         "--xacro-arg",

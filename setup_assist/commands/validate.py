@@ -49,24 +49,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default="mesh",
         help="robot collision geometry (default mesh, as MoveIt)",
     )
-    m = parser.add_argument_group("robot model")
-    m.add_argument(
-        "--xacro-arg",
-        action="append",
-        default=[],
-        metavar="NAME:=VALUE",
-        help="xacro argument (repeatable; overrides .setup_assistant's)",
-    )
-    m.add_argument(
-        "--package-path",
-        action="append",
-        default=[],
-        metavar="NAME=DIR|DIR",
-        help="where a ROS package lives, or a directory to scan (repeatable); the config package's siblings are found automatically",
-    )
-    from setup_assist.commands.plan import add_file_override_arguments
+    from setup_assist.commands.plan import add_package_model_arguments
 
-    add_file_override_arguments(m)
+    add_package_model_arguments(parser)
 
 
 def run(args: argparse.Namespace) -> int:
