@@ -51,7 +51,7 @@ if executor.startswith("dask"):
     from setup_assist.executors import DaskExecutor
     n = int(executor.split("-")[1])
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                           dashboard_address=None, silence_logs=40)
+                           dashboard_address=":0", silence_logs=40)
     client = Client(cluster)
     opts = CollisionOptions(samples=samples, seed=seed, executor=DaskExecutor(client))
 else:

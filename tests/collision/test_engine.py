@@ -224,21 +224,6 @@ def test_engine_pickles_as_its_inputs(erd_model):
     np.testing.assert_array_equal(ga, gb)
 
 
-@pytest.fixture(scope="module")
-def dask_client():
-    """A real two-worker Dask cluster on loopback (worker processes, one thread each)."""
-    distributed = pytest.importorskip("distributed")
-    cluster = distributed.LocalCluster(
-        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
-    )
-    client = distributed.Client(cluster, set_as_default=False)
-    try:
-        yield client
-    finally:
-        client.close()
-        cluster.close()
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize("robot", ["panda", "ur5"])
 def test_dask_matrix_is_byte_identical_to_local(erd_model, dask_client, robot):
