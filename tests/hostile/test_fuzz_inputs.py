@@ -71,6 +71,8 @@ def _make_cases(tmp: Path, sources: list[dict]) -> list[dict]:
                 argv = ["inspect", str(urdf), *pkg_args, *(["--json"] if i % 4 == 0 else [])]
             else:
                 argv = ["collisions", str(urdf), *pkg_args, "--samples", "20", "-q", "-o", str(out / "r.srdf")]
+                if i % 6 != 1:  # a third of them falsify too (with 20 samples every pair is a candidate)
+                    argv.append("--no-falsify")
             what = f"{src['name']} URDF"
         else:
             src = with_srdf[int(rng.integers(len(with_srdf)))]
@@ -79,7 +81,7 @@ def _make_cases(tmp: Path, sources: list[dict]) -> list[dict]:
             pkg_args = [a for p in src["packages"] for a in ("--package-path", p)]
             argv = [
                 "collisions", src["urdf_path"], *pkg_args, "--srdf", str(srdf), "--samples", "20", "-q",
-                "-o", str(out / "r.srdf"),
+                "-o", str(out / "r.srdf"), *(["--no-falsify"] if i % 3 else []),
             ]  # fmt: skip
             what = f"{src['name']} SRDF"
         cases.append(
