@@ -34,6 +34,7 @@ import numpy as np
 from setup_assist.collision.backends import Backend
 from setup_assist.collision.fk import SoaKinematics, as_batch
 from setup_assist.collision.shapes import Shape, polytope_shape, support
+from setup_assist.collision.soa3 import mat_mat, mat_vec, matT_mat, matT_vec, obb_separated
 from setup_assist.model.kinematics import Kinematics
 
 
@@ -280,7 +281,7 @@ class Engine:
         used, inv = np.unique(np.concatenate([a, b]), return_inverse=True)
         ia, ib = inv[: len(a)], inv[len(a) :]
         bu = self.shape_body[used]
-        cw = _mat_vec(R[:, :, bu], self._sc[used].T[:, :, None]) + t[:, bu]  # (3, used, n)
+        cw = mat_vec(R[:, :, bu], self._sc[used].T[:, :, None]) + t[:, bu]  # (3, used, n)
         # float32 halves the memory traffic of this, the widest tier; the 10 µm slack on the
         # radii covers its rounding (~1e-7 relative) for robots up to kilometres across
         cw = cw.astype(np.float32)
@@ -301,12 +302,12 @@ class Engine:
         Rf, tf = R.reshape(3, 3, -1), t.reshape(3, -1)
         Ra_link, Rb_link = np.take(Rf, fa, axis=2), np.take(Rf, fb, axis=2)  # (3, 3, m)
         ta_link, tb_link = np.take(tf, fa, axis=1), np.take(tf, fb, axis=1)  # (3, m)
-        RA = _mat_mat(Ra_link, np.take(self._BRs, sa, axis=2))
-        RB = _mat_mat(Rb_link, np.take(self._BRs, sb, axis=2))
-        cA = _mat_vec(Ra_link, self._Bt[sa].T) + ta_link
-        cB = _mat_vec(Rb_link, self._Bt[sb].T) + tb_link
+        RA = mat_mat(Ra_link, np.take(self._BRs, sa, axis=2))
+        RB = mat_mat(Rb_link, np.take(self._BRs, sb, axis=2))
+        cA = mat_vec(Ra_link, self._Bt[sa].T) + ta_link
+        cB = mat_vec(Rb_link, self._Bt[sb].T) + tb_link
         m_cell = marg[ki]
-        sep = _obb_separated(RA, cA, self._bh[sa].T + m_cell, RB, cB, self._bh[sb].T)
+        sep = obb_separated(RA, cA, self._bh[sa].T + m_cell, RB, cB, self._bh[sb].T)
         keep = ~sep
         self.tier_counts[2] += int(keep.sum())
         kept = np.flatnonzero(keep)
@@ -315,12 +316,12 @@ class Engine:
             return hits, G
         # --- relative pose of shape b in shape a's frame ---------------------------------
         Ra_link, Rb_link = np.take(Ra_link, kept, axis=2), np.take(Rb_link, kept, axis=2)
-        SaR = _mat_mat(Ra_link, np.take(self._ORs, sa, axis=2))
-        SbR = _mat_mat(Rb_link, np.take(self._ORs, sb, axis=2))
-        Sat = _mat_vec(Ra_link, self._Ot[sa].T) + np.take(ta_link, kept, axis=1)
-        Sbt = _mat_vec(Rb_link, self._Ot[sb].T) + np.take(tb_link, kept, axis=1)
-        Rrel = np.ascontiguousarray(_matT_mat(SaR, SbR).transpose(2, 0, 1))  # (m, 3, 3)
-        trel = np.ascontiguousarray(_matT_vec(SaR, Sbt - Sat).T)  # (m, 3)
+        SaR = mat_mat(Ra_link, np.take(self._ORs, sa, axis=2))
+        SbR = mat_mat(Rb_link, np.take(self._ORs, sb, axis=2))
+        Sat = mat_vec(Ra_link, self._Ot[sa].T) + np.take(ta_link, kept, axis=1)
+        Sbt = mat_vec(Rb_link, self._Ot[sb].T) + np.take(tb_link, kept, axis=1)
+        Rrel = np.ascontiguousarray(matT_mat(SaR, SbR).transpose(2, 0, 1))  # (m, 3, 3)
+        trel = np.ascontiguousarray(matT_vec(SaR, Sbt - Sat).T)  # (m, 3)
         spg = sp[ki]  # global shape-pair index of each cell
         # --- tier 4: cached separating axes ------------------------------------------------
         if self._axes:
@@ -512,75 +513,6 @@ def _rebuild_engine(kin, shapes, shape_body, pairs, margins, backend, n_world, l
     from setup_assist.collision.backends import make_backend
 
     return Engine(kin, shapes, shape_body, pairs, margins, make_backend(backend), n_world, learn=learn, fk=fk)
-
-
-# 3x3 algebra on structure-of-arrays stacks: a matrix is (3, 3, ...), a vector (3, ...)
-
-
-def _mat_mat(A: np.ndarray, B: np.ndarray) -> np.ndarray:
-    """``A @ B`` for stacks ``(3, 3, ...)``."""
-    return np.einsum("ij...,jk...->ik...", A, B)
-
-
-def _matT_mat(A: np.ndarray, B: np.ndarray) -> np.ndarray:
-    """``A^T @ B`` for stacks ``(3, 3, ...)``."""
-    return np.einsum("ji...,jk...->ik...", A, B)
-
-
-def _mat_vec(A: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """``A @ v`` for a stack ``(3, 3, ...)`` and ``(3, ...)`` (broadcasting)."""
-    return np.stack([A[i, 0] * v[0] + A[i, 1] * v[1] + A[i, 2] * v[2] for i in range(3)])
-
-
-def _matT_vec(A: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """``A^T @ v`` for a stack ``(3, 3, ...)`` and ``(3, ...)``."""
-    return np.einsum("ji...,j...->i...", A, v)
-
-
-def _obb_separated(
-    RA: np.ndarray,
-    cA: np.ndarray,
-    eA: np.ndarray,
-    RB: np.ndarray,
-    cB: np.ndarray,
-    eB: np.ndarray,
-) -> np.ndarray:
-    """Separating-axis test for ``m`` pairs of oriented boxes (Gottschalk's 15 axes).
-
-    Args:
-        RA: ``(3, 3, m)`` box A axes (columns) in the world.
-        cA: ``(3, m)`` box A centres.
-        eA: ``(3, m)`` box A half extents.
-        RB: Box B axes.
-        cB: Box B centres.
-        eB: Box B half extents.
-
-    Returns:
-        ``(m,) bool``: True where an axis proves the boxes apart.
-    """
-    Rm = _matT_mat(RA, RB)  # B's axes in A's frame
-    tt = _matT_vec(RA, cB - cA)  # B's centre in A's frame
-    AR = np.abs(Rm) + 1e-9  # robustness slack (Ericson): only ever makes the test more conservative
-    sep = np.zeros(tt.shape[1], dtype=bool)
-    for i in range(3):  # A's face axes
-        sep |= np.abs(tt[i]) > eA[i] + AR[i, 0] * eB[0] + AR[i, 1] * eB[1] + AR[i, 2] * eB[2]
-    for j in range(3):  # B's face axes
-        proj = tt[0] * Rm[0, j] + tt[1] * Rm[1, j] + tt[2] * Rm[2, j]
-        sep |= np.abs(proj) > eA[0] * AR[0, j] + eA[1] * AR[1, j] + eA[2] * AR[2, j] + eB[j]
-    rest = np.flatnonzero(~sep)
-    if len(rest) == 0:
-        return sep
-    Rm, AR, tt, eA, eB = Rm[:, :, rest], AR[:, :, rest], tt[:, rest], eA[:, rest], eB[:, rest]
-    out = np.zeros(len(rest), dtype=bool)
-    for i in range(3):  # the 9 edge-edge axes a_i x b_j
-        i1, i2 = (i + 1) % 3, (i + 2) % 3
-        for j in range(3):
-            j1, j2 = (j + 1) % 3, (j + 2) % 3
-            lhs = np.abs(tt[i2] * Rm[i1, j] - tt[i1] * Rm[i2, j])
-            rhs = eA[i1] * AR[i2, j] + eA[i2] * AR[i1, j] + eB[j1] * AR[i, j2] + eB[j2] * AR[i, j1]
-            out |= lhs > rhs
-    sep[rest] = out
-    return sep
 
 
 def merge_axis_tables(
