@@ -57,6 +57,31 @@ class ChunkStats:
     axes: dict = field(default_factory=dict)
 
 
+@dataclass(slots=True)
+class _Call:
+    """What one :meth:`Engine.evaluate` call accumulates across its slices."""
+
+    k: int
+    want_bounds: bool
+    G: np.ndarray | None = None
+    axes: dict = field(default_factory=dict)  # shape pair -> new unit axes, in cell order
+    keys: dict = field(default_factory=dict)  # shape pair -> key blocks of those axes
+
+    def __post_init__(self) -> None:
+        self.G = np.full(self.k, np.inf) if self.want_bounds else None
+
+
+@dataclass(frozen=True, slots=True)
+class _CellTable:
+    """The active shape pairs of a call: global index, active slot, shapes and margin of each."""
+
+    sp: np.ndarray
+    slot: np.ndarray
+    a: np.ndarray
+    b: np.ndarray
+    marg: np.ndarray
+
+
 class Engine:
     """Evaluate body pairs for batches of configurations.
 
@@ -77,6 +102,11 @@ class Engine:
     #: Axis-cache capacity per shape pair, and new entries kept per shape pair per call.
     AXES_PER_PAIR = 64
     AXES_PER_CALL = 12
+    #: Cells (sample x shape pair) the sphere tier of one slice holds, and cells the later tiers
+    #: take at a time: a call's working memory is bounded by these, whatever the batch size
+    #: (about 20 bytes per slice cell and 1 KB per block cell; ``benchmarks/bench_memory.py``).
+    SLICE_CELLS = 1 << 21
+    BLOCK_CELLS = 1 << 16
 
     def __init__(
         self,
@@ -265,41 +295,96 @@ class Engine:
             narrow phase), or None.
         """
         q = as_batch(q, self.kin.n_dof)
-        n = q.shape[0]
-        self.last_new_axes = {}
         active = np.arange(self.n_pairs) if active is None else np.asarray(active, dtype=np.int64)
-        k = len(active)
-        hits = np.zeros(n if any_only else (n, k), dtype=bool)
+        hits = np.zeros(q.shape[0] if any_only else (q.shape[0], len(active)), dtype=bool)
+        call = _Call(len(active), want_bounds)
+        for lo, hi, h in self._slices(q, active, any_only, call):
+            hits[lo:hi] = h
+        self._finish(call)
+        return hits, call.G
+
+    def slice_samples(self, n_cells: int) -> int:
+        """Samples one slice of :meth:`evaluate` takes for ``n_cells`` shape pairs (at least 1)."""
+        return max(1, self.SLICE_CELLS // max(1, int(n_cells)))
+
+    def _slices(self, q: np.ndarray, active: np.ndarray, any_only: bool, call: _Call):
+        """Evaluate ``q`` in slices of samples (and, above :attr:`SLICE_CELLS` shape pairs, of
+        pairs); yield ``(lo, hi, hits of samples lo:hi)`` after each sample slice.
+
+        The cells reach every tier in the order an unsliced call visits them (sample-major, then
+        shape pair), the axis cache stays fixed during the call, and the per-call axis quota is
+        counted across slices: results, bounds and new axes equal those of one whole batch.
+        """
+        n, k = q.shape[0], len(active)
+        self.last_new_axes = {}
         sp, slot = self._active_shape_pairs(active)
-        if n == 0 or len(sp) == 0:
-            return hits, (np.full(k, np.inf) if want_bounds else None)
-        # structure-of-arrays layout: components first, samples contiguous (3x faster numpy)
+        cells = len(sp)
+        if n == 0 or cells == 0:
+            yield 0, n, np.zeros(n if any_only else (n, k), dtype=bool)
+            return
+        # FK once for the whole batch: only O(links x batch), and exactly the poses of a whole call
         R, t = self.soa_poses(q)  # (3, 3, bodies, n), (3, bodies, n)
         a, b = self._spa[sp], self._spb[sp]
         marg = self._sp_margin[sp]
-        # --- tier 2: bounding spheres, every cell ------------------------------------------
         used, inv = np.unique(np.concatenate([a, b]), return_inverse=True)
-        ia, ib = inv[: len(a)], inv[len(a) :]
+        ia, ib = inv[:cells], inv[cells:]
         bu = self.shape_body[used]
-        cw = mat_vec(R[:, :, bu], self._sc[used].T[:, :, None]) + t[:, bu]  # (3, used, n)
-        # float32 halves the memory traffic of this, the widest tier; the 10 µm slack on the
-        # radii covers its rounding (~1e-7 relative) for robots up to kilometres across
-        cw = cw.astype(np.float32)
-        d = cw[:, ia] - cw[:, ib]
-        dist2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]  # (cells, n)
+        sc_used = self._sc[used].T[:, :, None]
         thr = (self._sr[a] + self._sr[b] + marg + 1e-5).astype(np.float32)
-        near = (dist2 <= (thr * thr)[:, None]).T  # (n, cells): sample-major order below
-        G = np.full(k, np.inf) if want_bounds else None
-        ni, ki = np.nonzero(near)
-        self.tier_counts[0] += near.size
-        self.tier_counts[1] += len(ni)
+        thr2 = (thr * thr)[:, None]
+        tab = _CellTable(sp, slot, a, b, marg)
+        step_n = self.slice_samples(cells)
+        step_p = min(cells, self.SLICE_CELLS)
+        for lo in range(0, n, step_n):
+            hi = min(n, lo + step_n)
+            ns = hi - lo
+            Rs = np.ascontiguousarray(R[..., lo:hi])
+            ts = np.ascontiguousarray(t[..., lo:hi])
+            hs = np.zeros(ns if any_only else (ns, k), dtype=bool)
+            # --- tier 2: bounding spheres, every cell ----------------------------------------
+            # float32 halves the memory traffic of this, the widest tier; the 10 µm slack on the
+            # radii covers its rounding (~1e-7 relative) for robots up to kilometres across
+            cw = (mat_vec(Rs[:, :, bu], sc_used) + ts[:, bu]).astype(np.float32)  # (3, used, ns)
+            for plo in range(0, cells, step_p):
+                phi = min(cells, plo + step_p)
+                dist2 = None
+                for c in range(3):  # one component at a time: 3 float32 temporaries per cell, not 9
+                    dc = cw[c, ia[plo:phi]] - cw[c, ib[plo:phi]]
+                    dist2 = dc * dc if dist2 is None else dist2 + dc * dc
+                near = (dist2 <= thr2[plo:phi]).T  # (ns, cells): sample-major order below
+                del dist2, dc
+                ni, ki = np.nonzero(near)
+                self.tier_counts[0] += near.size
+                self.tier_counts[1] += len(ni)
+                del near
+                if plo:
+                    ki += plo
+                for blo in range(0, len(ni), self.BLOCK_CELLS):
+                    bhi = blo + self.BLOCK_CELLS
+                    self._narrow(Rs, ts, ni[blo:bhi], ki[blo:bhi], tab, hs, any_only, call)
+            yield lo, hi, hs
+
+    def _narrow(
+        self,
+        Rs: np.ndarray,
+        ts: np.ndarray,
+        ni: np.ndarray,
+        ki: np.ndarray,
+        tab: _CellTable,
+        hits: np.ndarray,
+        any_only: bool,
+        call: _Call,
+    ) -> None:
+        """Tiers 3-5 on cells ``(ni sample of the slice, ki index into tab)``, in their order."""
         if len(ni) == 0:
-            return hits, G
+            return
+        n = Rs.shape[-1]
+        marg, G = tab.marg, call.G
         # --- tier 3: oriented boxes (separating axis theorem) ------------------------------
-        sa, sb = a[ki], b[ki]
+        sa, sb = tab.a[ki], tab.b[ki]
         # gathers through flat indices and np.take: 3x faster than 2-axis fancy indexing
         fa, fb = self.shape_body[sa] * n + ni, self.shape_body[sb] * n + ni
-        Rf, tf = R.reshape(3, 3, -1), t.reshape(3, -1)
+        Rf, tf = Rs.reshape(3, 3, -1), ts.reshape(3, -1)
         Ra_link, Rb_link = np.take(Rf, fa, axis=2), np.take(Rf, fb, axis=2)  # (3, 3, m)
         ta_link, tb_link = np.take(tf, fa, axis=1), np.take(tf, fb, axis=1)  # (3, m)
         RA = mat_mat(Ra_link, np.take(self._BRs, sa, axis=2))
@@ -308,21 +393,24 @@ class Engine:
         cB = mat_vec(Rb_link, self._Bt[sb].T) + tb_link
         m_cell = marg[ki]
         sep = obb_separated(RA, cA, self._bh[sa].T + m_cell, RB, cB, self._bh[sb].T)
+        del RA, RB, cA, cB
         keep = ~sep
         self.tier_counts[2] += int(keep.sum())
         kept = np.flatnonzero(keep)
         ni, ki, sa, sb = ni[kept], ki[kept], sa[kept], sb[kept]
         if len(ni) == 0:
-            return hits, G
+            return
         # --- relative pose of shape b in shape a's frame ---------------------------------
         Ra_link, Rb_link = np.take(Ra_link, kept, axis=2), np.take(Rb_link, kept, axis=2)
         SaR = mat_mat(Ra_link, np.take(self._ORs, sa, axis=2))
         SbR = mat_mat(Rb_link, np.take(self._ORs, sb, axis=2))
         Sat = mat_vec(Ra_link, self._Ot[sa].T) + np.take(ta_link, kept, axis=1)
         Sbt = mat_vec(Rb_link, self._Ot[sb].T) + np.take(tb_link, kept, axis=1)
+        del Ra_link, Rb_link, ta_link, tb_link
         Rrel = np.ascontiguousarray(matT_mat(SaR, SbR).transpose(2, 0, 1))  # (m, 3, 3)
         trel = np.ascontiguousarray(matT_vec(SaR, Sbt - Sat).T)  # (m, 3)
-        spg = sp[ki]  # global shape-pair index of each cell
+        del SaR, SbR, Sat, Sbt
+        spg = tab.sp[ki]  # global shape-pair index of each cell
         # --- tier 4: cached separating axes ------------------------------------------------
         if self._axes:
             clear, _ = self._axis_test(spg, sb, Rrel, trel, marg[ki])
@@ -332,11 +420,12 @@ class Engine:
                 Rrel, trel = Rrel[keep], trel[keep]
         # --- tier 5: exact narrow phase -----------------------------------------------------
         collect = self.learn or self.collect_axes
-        new_axes: dict[int, list] = {}
+        new_axes = call.axes
+        pending: dict[int, list[int]] = {}  # this block's new entries: shape pair -> cells
         collide = self.backend.collide_rel
         last_axis = self.backend.last_axis
         geoms = self.geoms
-        slot_l = slot[ki].tolist()
+        slot_l = tab.slot[ki].tolist()
         ni_l, sa_l, sb_l, spg_l = ni.tolist(), sa.tolist(), sb.tolist(), spg.tolist()
         marg_l = marg[ki].tolist()
         cap = self.AXES_PER_CALL
@@ -370,17 +459,21 @@ class Engine:
                             continue
                     u = last_axis()
                     if u is not None:
-                        lst.append((c, u))
+                        lst.append(u)
+                        pending.setdefault(spg_l[c], []).append(c)
+        for g, cs in pending.items():  # keys now, while this block's relative poses exist
+            idx = np.array(cs, dtype=np.int64)
+            call.keys.setdefault(g, []).append(self._keys(g, Rrel[idx], trel[idx]))
+
+    def _finish(self, call: _Call) -> None:
+        """The call's new axes as a table (learnt into the cache when :attr:`learn`)."""
         table = {}
-        for g, lst in new_axes.items():
-            if not lst:
-                continue
-            idx = np.array([c for c, _ in lst], dtype=np.int64)
-            table[g] = (self._keys(g, Rrel[idx], trel[idx]), np.array([u for _, u in lst]))
+        for g, lst in call.axes.items():
+            if lst:
+                table[g] = (np.vstack(call.keys[g]), np.array(lst))
         if self.learn and table:
             self.merge_axes(table)
         self.last_new_axes = table
-        return hits, G
 
     def _hull_geom(self, i: int) -> object:
         """The backend geometry of shape ``i``'s convex hull (the shape itself unless a mesh)."""
@@ -500,12 +593,25 @@ class Engine:
         return self._flat
 
     def chunk_stats(self, q: np.ndarray, active: np.ndarray) -> ChunkStats:
-        """Counts, first hit and closest-approach bound per active pair over the batch ``q``."""
-        hits, bounds = self.evaluate(q, active, want_bounds=True)
-        count = hits.sum(axis=0).astype(np.int64)
-        first = np.where(count > 0, hits.argmax(axis=0), -1).astype(np.int64)
-        assert bounds is not None
-        mb = np.where(count > 0, 0.0, bounds)
+        """Counts, first hit and closest-approach bound per active pair over the batch ``q``.
+
+        Folds slice by slice: memory stays O(pairs x slice), never O(pairs x batch).
+        """
+        q = as_batch(q, self.kin.n_dof)
+        active = np.asarray(active, dtype=np.int64)
+        k = len(active)
+        count = np.zeros(k, np.int64)
+        first = np.full(k, -1, np.int64)
+        call = _Call(k, True)
+        for lo, _hi, h in self._slices(q, active, False, call):
+            c = h.sum(axis=0).astype(np.int64)
+            new = np.flatnonzero((first < 0) & (c > 0))
+            if len(new):
+                first[new] = lo + h[:, new].argmax(axis=0)
+            count += c
+        self._finish(call)
+        assert call.G is not None
+        mb = np.where(count > 0, 0.0, call.G)
         return ChunkStats(count, first, mb, self.last_new_axes)
 
 
