@@ -53,6 +53,7 @@ from setup_assist.collision.sampling import (
     run_chunks,
 )
 from setup_assist.collision.shapes import GEOMETRY_MODES, CollisionSetupError, robot_shapes
+from setup_assist.collision.witness import Witness
 from setup_assist.errors import Diagnostic
 from setup_assist.executors import chunk_groups, resolve
 from setup_assist.executors import default_jobs as _default_jobs
@@ -531,7 +532,7 @@ def _compute(
         on_progress(total, total)
 
     out: list[PairResult] = []
-    joint_names = model.active_joint_names
+    joint_names = tuple(model.active_joint_names)
     for i, (a, b) in enumerate(pairs):
         r = reason[i]
         if r is None and not seen[i]:
@@ -546,7 +547,7 @@ def _compute(
                 samples=int(checked[i]),
                 p_upper_95=float(f"{p_upper_95(int(checked[i])):.6g}") if r == "Never" else None,
                 min_distance=(round(float(min_bound[i]), 6) if r == "Never" and np.isfinite(min_bound[i]) else None),
-                witness=tuple((j, float(v)) for j, v in zip(joint_names, w)) if w is not None else None,
+                witness=Witness(joint_names, w) if w is not None else None,
             )
         )
     if opts.samples < 1000:
