@@ -100,8 +100,7 @@ def _write_atomic(path: Path, data: bytes, within: str | Path | None) -> None:
             exit_code=1 if within is not None else 2,  # in a package: its content; else the path named
         )
     target.parent.mkdir(parents=True, exist_ok=True)
-    stem = target.name.encode("utf-8", "surrogateescape")[:_TMP_STEM_MAX].decode("utf-8", "ignore")
-    fd, tmp = tempfile.mkstemp(prefix=f".{stem}.", suffix=".tmp", dir=target.parent)
+    fd, tmp = _locked_temp(target)
     try:
         # mkstemp creates 0600 files: give the new file the mode an ordinary open() would
         # (or keep the mode of the file it replaces)
@@ -120,6 +119,25 @@ def _write_atomic(path: Path, data: bytes, within: str | Path | None) -> None:
         except FileNotFoundError:
             pass
         raise
+
+
+def _locked_temp(target: Path) -> tuple[int, str]:
+    """A new temp file beside ``target``, held under an exclusive ``flock`` until it is closed.
+
+    The lock tells :func:`clean_stale_temps` that a live writer owns the file (the kernel drops
+    it when the writer dies, even by SIGKILL). A cleaner that took the lock in the instant
+    between ``mkstemp`` and ``flock`` may have deleted the file: then take another.
+    """
+    stem = target.name.encode("utf-8", "surrogateescape")[:_TMP_STEM_MAX].decode("utf-8", "ignore")
+    while True:
+        fd, tmp = tempfile.mkstemp(prefix=f".{stem}.", suffix=".tmp", dir=target.parent)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX)
+        except OSError:  # a file system without flock: no cleaner can take it either
+            return fd, tmp
+        if os.fstat(fd).st_nlink > 0:
+            return fd, tmp
+        os.close(fd)
 
 
 def _write_all(fd: int, data: bytes) -> None:
@@ -168,6 +186,8 @@ def write_output(dest: str | Path, data: str | bytes) -> None:
                 path=name,
                 exit_code=2,
             )
+        target = Path(os.path.realpath(name)) if os.path.islink(name) else Path(name)
+        clean_stale_temps(target.parent, [target.name])  # left by a run killed while writing this output
         _write_atomic(Path(name), raw, None)
     except BrokenPipeError:
         raise  # the reader of a pipe went away (`| head`): the CLI ends quietly, as for stdout
@@ -178,8 +198,10 @@ def write_output(dest: str | Path, data: str | bytes) -> None:
 def clean_stale_temps(directory: str | Path, names: Iterable[str]) -> list[str]:
     """Delete our temp files for ``names`` in ``directory`` (left by a killed run); return them.
 
-    Only ``.NAME.XXXXXXXX.tmp`` regular files whose ``NAME`` is one of ``names`` (or its
-    truncation) are deleted. Call it only while holding :func:`output_lock` on the directory.
+    Only ``.NAME.XXXXXXXX.tmp`` regular files (never through a symlink) whose ``NAME`` is one of
+    ``names`` (or its truncation) and that no live writer holds (see :func:`_locked_temp`) are
+    deleted, and only in ``directory`` itself. Safe without :func:`output_lock`: a concurrent run's
+    temp file is locked by it and kept.
     """
     d = Path(directory)
     stems = {n.encode("utf-8", "surrogateescape")[:_TMP_STEM_MAX].decode("utf-8", "ignore") for n in names}
@@ -190,13 +212,36 @@ def clean_stale_temps(directory: str | Path, names: Iterable[str]) -> list[str]:
         return removed
     for e in entries:
         m = _TMP_RE.match(e.name)
-        if m and m.group("stem") in stems and e.is_file(follow_symlinks=False):
-            try:
-                os.unlink(e.path)
-                removed.append(e.name)
-            except OSError:
-                pass
+        if m and m.group("stem") in stems and e.is_file(follow_symlinks=False) and _unlink_unheld(e.path):
+            removed.append(e.name)
     return removed
+
+
+def _unlink_unheld(path: str) -> bool:
+    """Unlink the regular file ``path`` if no process holds a ``flock`` on it (not following links)."""
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK | os.O_NOCTTY | os.O_CLOEXEC)
+    except OSError:
+        return False
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode):
+            return False
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            return False  # a live writer's
+        except OSError:
+            pass  # no flock on this file system: the caller's directory lock is all there is
+        now = os.stat(path, follow_symlinks=False)
+        if (now.st_dev, now.st_ino) != (st.st_dev, st.st_ino):
+            return False  # replaced meanwhile
+        os.unlink(path)
+        return True
+    except OSError:
+        return False
+    finally:
+        os.close(fd)
 
 
 @contextlib.contextmanager
@@ -207,6 +252,10 @@ def output_lock(directory: str | Path, *, timeout_s: float | None = None) -> Ite
     is done, at most ``timeout_s`` seconds (default ``$SETUP_ASSIST_LOCK_TIMEOUT`` or 600),
     then gives up. The lock is on the directory itself: no lock file is left behind, and the
     kernel releases it when the holder dies (even by SIGKILL).
+
+    If the block fails (an exception, Ctrl-C) and leaves the directory empty, the directories this
+    call created (``directory`` and missing parents) are removed again: a run refused for bad
+    input leaves no empty output behind. A directory that existed before is never removed.
 
     Raises:
         OutputError: the directory cannot be created/opened, or the wait timed out (exit 1).
@@ -225,18 +274,22 @@ def output_lock(directory: str | Path, *, timeout_s: float | None = None) -> Ite
             timeout_s = float(os.environ.get("SETUP_ASSIST_LOCK_TIMEOUT", "600"))
         except ValueError:
             timeout_s = 600.0
-    try:
-        d.mkdir(parents=True, exist_ok=True)
-        fd = os.open(d, os.O_RDONLY | os.O_DIRECTORY | os.O_CLOEXEC)
-    except OSError as e:
-        raise output_error(d, e) from None
+    created: list[Path] = []
+    fd = _open_dir(d, created)
     try:
         deadline = time.monotonic() + timeout_s
         told = False
         while True:
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-                break
+                if _same_dir(fd, d):
+                    break
+                # the run we waited for failed and removed the directory it had created: again
+                fcntl.flock(fd, fcntl.LOCK_UN)
+                os.close(fd)
+                fd = -1
+                fd = _open_dir(d, created)
+                continue
             except BlockingIOError:
                 if time.monotonic() >= deadline:
                     raise OutputError(
@@ -251,14 +304,52 @@ def output_lock(directory: str | Path, *, timeout_s: float | None = None) -> Ite
         _HELD[key] = 1
         try:
             yield
+        except BaseException:
+            _remove_empty(created)
+            raise
         finally:
             del _HELD[key]
     finally:
         # unlock explicitly: forked pool workers share the open file description, and a close here
         # alone would leave the directory locked until the last of them exits
-        with contextlib.suppress(OSError):
-            fcntl.flock(fd, fcntl.LOCK_UN)
-        os.close(fd)
+        if fd >= 0:
+            with contextlib.suppress(OSError):
+                fcntl.flock(fd, fcntl.LOCK_UN)
+            os.close(fd)
+
+
+def _open_dir(d: Path, created: list[Path]) -> int:
+    """Create ``d`` (noting in ``created`` the directories this made, deepest first) and open it."""
+    missing = []
+    p = Path(os.path.abspath(d))
+    while not os.path.lexists(p) and p != p.parent:
+        missing.append(p)
+        p = p.parent
+    try:
+        d.mkdir(parents=True, exist_ok=True)
+        fd = os.open(d, os.O_RDONLY | os.O_DIRECTORY | os.O_CLOEXEC)
+    except OSError as e:
+        raise output_error(d, e) from None
+    created.extend(m for m in missing if m not in created)
+    return fd
+
+
+def _same_dir(fd: int, d: Path) -> bool:
+    """Whether ``d`` still names the directory open as ``fd``."""
+    try:
+        a, b = os.fstat(fd), os.stat(d)
+    except OSError:
+        return False
+    return (a.st_dev, a.st_ino) == (b.st_dev, b.st_ino)
+
+
+def _remove_empty(dirs: list[Path]) -> None:
+    """``rmdir`` each of ``dirs`` (deepest first) that is empty; stop at the first that is not."""
+    for p in dirs:
+        try:
+            os.rmdir(p)  # only ever removes an empty directory
+        except OSError:
+            return
 
 
 _HELD: dict[str, int] = {}
