@@ -150,23 +150,10 @@ class Engine:
         self._bh = np.array([s.box_half for s in shapes], dtype=np.float64).reshape(-1, 3)
         self._BRs = np.ascontiguousarray(self._BR.transpose(1, 2, 0))  # (3, 3, n_shapes)
         self._ORs = np.ascontiguousarray(self._OR.transpose(1, 2, 0))
-        # shape pairs of every body pair, in CSR order
-        by_body: dict[int, list[int]] = {}
-        for i, b in enumerate(self.shape_body.tolist()):
-            by_body.setdefault(b, []).append(i)
-        sa, sb, owner, start = [], [], [], [0]
-        for p, (i, j) in enumerate(self.pairs.tolist()):
-            for x in by_body.get(i, []):
-                for y in by_body.get(j, []):
-                    sa.append(x)
-                    sb.append(y)
-                    owner.append(p)
-            start.append(len(sa))
-        self._spa = np.array(sa, dtype=np.int64)
-        self._spb = np.array(sb, dtype=np.int64)
-        self._spp = np.array(owner, dtype=np.int64)
-        self._sp_start = np.array(start, dtype=np.int64)
-        self._sp_margin = self.margins[self._spp] if len(owner) else np.zeros(0)
+        # shape pairs of every body pair, in CSR order (each body's shapes in index order, A's
+        # outer, B's inner); vectorised: a 2,000-link chain has 2 million body pairs
+        self._spa, self._spb, self._spp, self._sp_start = _shape_pair_table(self.shape_body, self.pairs)
+        self._sp_margin = self.margins[self._spp] if len(self._spp) else np.zeros(0)
         self._world_eye = np.broadcast_to(np.eye(4), (n_world, 4, 4))
         # key scale: a rotation error moves B's points by up to |dR| * reach
         self._reach = np.array([float(np.linalg.norm(s.sphere_center)) + s.sphere_radius for s in shapes])
@@ -613,6 +600,23 @@ class Engine:
         assert call.G is not None
         mb = np.where(count > 0, 0.0, call.G)
         return ChunkStats(count, first, mb, self.last_new_axes)
+
+
+def _shape_pair_table(shape_body: np.ndarray, pairs: np.ndarray) -> tuple[np.ndarray, ...]:
+    """``(shape a, shape b, owning body pair)`` of every shape pair, and each body pair's start."""
+    n_bodies = int(max(shape_body.max(initial=-1), pairs.max(initial=-1))) + 1
+    order = np.argsort(shape_body, kind="stable")  # shapes grouped by body, index order within
+    count = np.bincount(shape_body, minlength=n_bodies).astype(np.int64)
+    first = np.cumsum(count) - count
+    pi, pj = pairs[:, 0], pairs[:, 1]
+    lens = count[pi] * count[pj]
+    start = np.concatenate([[0], np.cumsum(lens)]).astype(np.int64)
+    owner = np.repeat(np.arange(len(pairs), dtype=np.int64), lens)
+    offs = np.arange(int(start[-1]), dtype=np.int64) - start[:-1][owner]
+    nb = count[pj][owner]
+    sa = order[first[pi][owner] + offs // np.maximum(nb, 1)].astype(np.int64)
+    sb = order[first[pj][owner] + offs % np.maximum(nb, 1)].astype(np.int64)
+    return sa, sb, owner, start
 
 
 def _rebuild_engine(kin, shapes, shape_body, pairs, margins, backend, n_world, learn, fk) -> Engine:

@@ -464,7 +464,9 @@ def _compute(
     executor = resolve(opts.executor, opts.jobs)
     # refuse before memory runs out (remote executors' workers use their own machines' memory)
     local_jobs = max(1, min(int(getattr(executor, "jobs", 1) or 1), max(n_chunks, 1)))
-    check_pair_budget(P, max(min(opts.samples, CHUNK), ALWAYS_BATCH), local_jobs)
+    check_pair_budget(
+        P, max(min(opts.samples, CHUNK), ALWAYS_BATCH), local_jobs, n_dof=kin.n_dof, n_links=len(kin.link_names)
+    )
     total = opts.samples + ALWAYS_BATCH
     done = 0
     always_samples = 0

@@ -315,3 +315,32 @@ def test_unreachable_scheduler_is_a_usage_error():
 
     with pytest.raises(UsageError, match="cannot reach the Dask scheduler"):
         DaskExecutor("tcp://127.0.0.1:9", timeout=1).client()
+
+
+def _shape_pairs_by_loops(shape_body, pairs):
+    """The shape-pair table as the obvious loops build it (the reference)."""
+    by_body: dict[int, list[int]] = {}
+    for i, b in enumerate(shape_body.tolist()):
+        by_body.setdefault(b, []).append(i)
+    sa, sb, owner, start = [], [], [], [0]
+    for p, (i, j) in enumerate(pairs.tolist()):
+        for x in by_body.get(i, []):
+            for y in by_body.get(j, []):
+                sa.append(x)
+                sb.append(y)
+                owner.append(p)
+        start.append(len(sa))
+    return sa, sb, owner, start
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_shape_pair_table_equals_the_loops(seed):
+    from setup_assist.collision.engine import _shape_pair_table
+
+    rng = np.random.default_rng(seed)
+    n_bodies = int(rng.integers(1, 12))
+    shape_body = rng.integers(0, n_bodies, int(rng.integers(0, 30)))  # some bodies without shapes
+    pairs = rng.integers(0, n_bodies + 2, (int(rng.integers(0, 40)), 2))  # and pairs naming none
+    got = _shape_pair_table(shape_body, pairs)
+    for g, w in zip(got, _shape_pairs_by_loops(shape_body, pairs)):
+        assert g.dtype == np.int64 and g.tolist() == w

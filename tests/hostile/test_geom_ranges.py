@@ -173,12 +173,16 @@ def test_pair_budget_refuses_what_cannot_fit():
     assert estimate_bytes(2 * 1000, 1000, 1) < estimate_bytes(2 * 1000, 1000, 2) < estimate_bytes(4 * 1000, 1000, 2)
     check_pair_budget(20_000, 1000, 1, available=2 * GiB)
     with pytest.raises(CollisionSetupError, match="refusing before memory runs out"):
-        check_pair_budget(2_000_000, 1000, 1, available=16 * GiB)  # a 2,000-link chain
+        check_pair_budget(2_001_000, 1000, 1, available=8 * GiB, n_dof=2000)  # a 2,000-link chain
 
 
 @pytest.mark.slow
-def test_collisions_on_a_500_link_chain_is_refused_under_a_memory_limit(tmp_path):
+def test_collisions_on_a_500_link_chain_runs_under_a_memory_limit(tmp_path):
+    """125,250 pairs: 2.7 GB before the engine sliced its chunks; now it runs in a 3 GB address space."""
     urdf = tmp_path / "chain.urdf"
     urdf.write_text(chain_urdf(500, 3.14))
-    rc, out = run_limited(["collisions", str(urdf), "--samples", "1000", "-q"], memory=3 << 30, timeout=200)
-    assert rc == 1 and "125,250 link pairs" in out and "refusing before memory runs out" in out, out
+    out_srdf = tmp_path / "o.srdf"
+    argv = ["collisions", str(urdf), "--samples", "1000", "--no-falsify", "--jobs", "1", "-q", "-o", str(out_srdf)]
+    rc, out = run_limited(argv, memory=3 << 30, timeout=400)
+    assert rc == 0, out
+    assert out_srdf.read_text().count("<disable_collisions") > 80_000
