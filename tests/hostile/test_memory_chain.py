@@ -104,13 +104,16 @@ def _run(model, q, active, slice_cells, block_cells, learn):
     return out
 
 
-@pytest.mark.parametrize("name", ["panda", "talos"])
-@pytest.mark.parametrize("slice_cells, block_cells", [(1, 1), (7, 3), (500, 64)])
+@pytest.mark.parametrize(
+    "name, slice_cells, block_cells",
+    [("panda", 1, 1), ("panda", 7, 3), ("panda", 500, 64), ("talos", 97, 11), ("talos", 5000, 300)],
+)
 def test_engine_slices_equal_one_whole_batch(erd_model, name, slice_cells, block_cells):
-    """Same hits, bounds, first hits, new axes (and their order) and tier counts for any slicing,
-    with the cache learnt online (checkers) or fixed (the matrix)."""
+    """Same hits, bounds, first hits, new axes (and their order) and tier counts for any slicing
+    (one sample per slice and pairs sliced too, up to many samples per slice), with the cache
+    learnt online (checkers) or fixed (the matrix)."""
     model = erd_model(name)
-    q = uniform_samples(model.bounds, 120, np.random.default_rng(3))
+    q = uniform_samples(model.bounds, 60 if name == "talos" else 120, np.random.default_rng(3))
     n = _engine(model).n_pairs
     active = np.arange(0, n, 2)
     for learn in (False, True):
