@@ -85,7 +85,7 @@ def main() -> None:
             urdf.write_text(chain_urdf(n))
             s = run(urdf, a.samples, False)
             u = run(urdf, a.samples, True) if n <= a.unsliced_max else None
-            est = estimate_bytes(s["pairs"], min(a.samples, CHUNK), 1) / 2**20
+            est = estimate_bytes(s["pairs"], min(a.samples, CHUNK), 1, n_dof=n, n_links=n + 1) / 2**20
             um = (
                 f"{u['peak_kb'] / 1024:12.0f} {u['seconds']:7.1f} {u['peak_kb'] / s['peak_kb']:5.1f}x"
                 if u

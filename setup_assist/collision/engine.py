@@ -187,6 +187,11 @@ class Engine:
         ``r_B``-Lipschitz about B's sphere centre ``c_B``, so for any rotation
         ``h_B(v) <= v·c_B + h_B(v0) - v0·c_B + r_B |v - v0|`` costs O(1) per cell.
         """
+        self._axes = self._prepare_axes(table)
+        self._flat = None
+
+    def _prepare_axes(self, table: dict[int, tuple[np.ndarray, np.ndarray]]) -> dict:
+        """:meth:`set_axes`'s per-entry precomputation of ``table`` (empty entries dropped)."""
         out = {}
         for g, (K, U) in table.items():
             if len(K):
@@ -198,12 +203,20 @@ class Engine:
                 sb = self.shapes[b]
                 H0 = support(sb, V0) - V0 @ sb.sphere_center
                 out[int(g)] = (K, U, support(self.shapes[a], U), V0, H0)
-        self._axes = out
-        self._flat = None
+        return out
 
     def merge_axes(self, new: dict[int, tuple[np.ndarray, np.ndarray]]) -> None:
-        """Add entries to the cache while there is room (:attr:`AXES_PER_PAIR` per shape pair)."""
-        self.set_axes(merge_axis_tables(self.axes(), new, self.AXES_PER_PAIR))
+        """Add entries to the cache while there is room (:attr:`AXES_PER_PAIR` per shape pair).
+
+        Equal to ``set_axes(merge_axis_tables(axes(), new, AXES_PER_PAIR))``, but only the shape
+        pairs in ``new`` are prepared again (a learning checker merges after every call: redoing
+        the whole cache each time made long runs quadratic).
+        """
+        merged = merge_axis_tables(self.axes(), new, self.AXES_PER_PAIR)
+        out = dict(self._axes)
+        out.update(self._prepare_axes({g: merged[g] for g in new}))
+        self._axes = out
+        self._flat = None
 
     # ------------------------------------------------------------------------------------
     @property

@@ -206,7 +206,9 @@ def test_jobs_do_not_change_the_matrix(erd_model, robot):
     from setup_assist.collision import CollisionOptions, compute_collision_matrix
 
     model = erd_model(robot)
-    reports = {j: _report(compute_collision_matrix(model, CollisionOptions(samples=5500, seed=4, jobs=j))) for j in (1, 2, 3)}
+    reports = {
+        j: _report(compute_collision_matrix(model, CollisionOptions(samples=5500, seed=4, jobs=j))) for j in (1, 2, 3)
+    }
     assert reports[1] == reports[2] == reports[3]
 
 
@@ -296,7 +298,16 @@ def test_cli_collisions_on_dask_writes_the_same_files(erd, dask_client, tmp_path
     base = ["collisions", str(r.urdf), "--package-path", str(r.share), "--samples", "6000", "--seed", "3", "-q"]
     assert main([*base, "-o", str(tmp_path / "l.srdf"), "--json", str(tmp_path / "l.json"), "--jobs", "2"]) == 0
     addr = dask_client.scheduler.address
-    args = ["--executor", "dask", "--scheduler", addr, "-o", str(tmp_path / "d.srdf"), "--json", str(tmp_path / "d.json")]
+    args = [
+        "--executor",
+        "dask",
+        "--scheduler",
+        addr,
+        "-o",
+        str(tmp_path / "d.srdf"),
+        "--json",
+        str(tmp_path / "d.json"),
+    ]
     assert main([*base, *args]) == 0
     assert (tmp_path / "l.srdf").read_bytes() == (tmp_path / "d.srdf").read_bytes()
 
@@ -344,3 +355,22 @@ def test_shape_pair_table_equals_the_loops(seed):
     got = _shape_pair_table(shape_body, pairs)
     for g, w in zip(got, _shape_pairs_by_loops(shape_body, pairs)):
         assert g.dtype == np.int64 and g.tolist() == w
+
+
+def test_merge_axes_equals_setting_the_merged_table(erd_model):
+    """The incremental merge gives the cache (entries, their order, precomputed bounds) that
+    ``set_axes`` of the merged table gives."""
+    model = erd_model("panda")
+    eng, _, _ = _engine(model, "hull", learn=True)
+    ref, _, _ = _engine(model, "hull", learn=False)
+    rng = np.random.default_rng(8)
+    for _ in range(4):
+        q = uniform_samples(model.bounds, 150, rng)
+        before = ref.axes()
+        eng.evaluate(q)
+        ref.set_axes(merge_axis_tables(before, eng.last_new_axes, Engine.AXES_PER_PAIR))
+        assert list(eng._axes) == list(ref._axes)
+        for g, e in eng._axes.items():
+            for x, y in zip(e, ref._axes[g]):
+                assert np.array_equal(x, y)
+    assert len(eng._axes) > 0
