@@ -28,6 +28,7 @@ Statistics per pair: ``samples`` counts the random samples in which the pair was
 
 from __future__ import annotations
 
+import functools
 import logging
 import math
 import time
@@ -286,10 +287,13 @@ class CollisionMatrix:
     def pair(self, a: str, b: str) -> PairResult:
         """The result for links ``a`` and ``b`` (either order; KeyError if not a pair)."""
         key = (a, b) if a < b else (b, a)
-        for p in self.pairs:
-            if (p.link1, p.link2) == key:
-                return p
-        raise KeyError(key)
+        return self._by_key[key]
+
+    @functools.cached_property
+    def _by_key(self) -> dict[tuple[str, str], PairResult]:
+        """Pairs by ``(link1, link2)``, built on first use (an audit of a 500-link chain looks up
+        96k pairs of 125k: a scan per lookup took minutes)."""
+        return {(p.link1, p.link2): p for p in self.pairs}
 
     @property
     def disabled(self) -> tuple[tuple[str, str, str], ...]:
