@@ -298,8 +298,11 @@ class Engine:
         active = np.arange(self.n_pairs) if active is None else np.asarray(active, dtype=np.int64)
         hits = np.zeros(q.shape[0] if any_only else (q.shape[0], len(active)), dtype=bool)
         call = _Call(len(active), want_bounds)
-        for lo, hi, h in self._slices(q, active, any_only, call):
-            hits[lo:hi] = h
+        for lo, _hi, h in self._slices(q, active, any_only, call):
+            # only the hits: the pages of a large all-free answer stay untouched (lazily zero)
+            nz = np.nonzero(h)
+            if len(nz[0]):
+                hits[(nz[0] + lo, *nz[1:])] = True
         self._finish(call)
         return hits, call.G
 
