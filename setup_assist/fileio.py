@@ -81,7 +81,7 @@ def write_bytes_atomic(path: str | Path, data: bytes, *, within: str | Path | No
         raise output_error(path, e) from None
 
 
-def _write_atomic(path: Path, data: bytes, within: str | Path | None) -> None:
+def _write_atomic(path: Path, data: bytes | Iterable[bytes], within: str | Path | None) -> None:
     if within is not None and not is_within(path, within):
         raise OutputError(
             f"refused: resolves to {os.path.realpath(path)}, outside {os.path.realpath(within)} (a symlink in the "
@@ -106,7 +106,11 @@ def _write_atomic(path: Path, data: bytes, within: str | Path | None) -> None:
         # (or keep the mode of the file it replaces)
         mode = st.st_mode & 0o7777 if st is not None else 0o666 & ~_umask()
         os.fchmod(fd, mode)
-        _write_all(fd, data)
+        if isinstance(data, bytes | bytearray | memoryview):
+            _write_all(fd, data)
+        else:
+            for block in data:
+                _write_all(fd, block)
         os.fsync(fd)
         os.close(fd)
         fd = -1
@@ -152,7 +156,7 @@ def writes_stdout(dest: str | Path) -> bool:
     return _STREAMS.get(str(dest)) == 1
 
 
-def write_output(dest: str | Path, data: str | bytes) -> None:
+def write_output(dest: str | Path, data: str | bytes | Iterable[str]) -> None:
     """Write a user-named output (``--json``, ``--junit``, ``--fix``, ``--report``, ``-o FILE``).
 
     * ``-``, ``/dev/stdout``, ``/dev/stderr``: written to that stream;
@@ -161,10 +165,16 @@ def write_output(dest: str | Path, data: str | bytes) -> None:
     * a symlink: its referent is written (atomically when it is a regular file or absent);
     * otherwise the file is replaced atomically. Directories and block devices are refused.
 
+    ``data`` may be an iterable of text pieces (:func:`iter_json`): then a file or FIFO is
+    written piece by piece, and the whole text is never held in memory (a stream named ``-``
+    still gets it in one write).
+
     Raises:
         OutputError: as :func:`write_bytes_atomic`.
     """
-    raw = data.encode("utf-8") if isinstance(data, str) else data
+    if not isinstance(data, str | bytes) and str(dest) in _STREAMS:
+        data = "".join(data)
+    raw = data.encode("utf-8") if isinstance(data, str) else data if isinstance(data, bytes) else _blocks(data)
     name = str(dest)
     try:
         if name in _STREAMS:
@@ -178,7 +188,8 @@ def write_output(dest: str | Path, data: str | bytes) -> None:
             st = None
         if st is not None and (stat.S_ISFIFO(st.st_mode) or stat.S_ISCHR(st.st_mode)):
             with open(name, "wb", buffering=0) as f:  # a stream: write into it, never replace it
-                _write_all(f.fileno(), raw)
+                for block in [raw] if isinstance(raw, bytes) else raw:
+                    _write_all(f.fileno(), block)
             return
         if st is not None and not stat.S_ISREG(st.st_mode):
             raise OutputError(
@@ -371,6 +382,28 @@ def write_text_atomic(path: str | Path, text: str, *, within: str | Path | None 
 def dumps_json(obj: Any) -> str:
     """Deterministic JSON text: sorted keys, 2-space indent, trailing newline."""
     return json.dumps(obj, indent=2, sort_keys=True, allow_nan=False, default=_json_default) + "\n"
+
+
+def iter_json(obj: Any) -> Iterator[str]:
+    """The text of :func:`dumps_json`, in pieces (for :func:`write_output`): same bytes, but a
+    740 MB report is never one string (nor its list of pieces, nor its UTF-8 copy)."""
+    enc = json.JSONEncoder(indent=2, sort_keys=True, allow_nan=False, default=_json_default)
+    yield from enc.iterencode(obj)
+    yield "\n"
+
+
+def _blocks(pieces: Iterable[str], size: int = 1 << 20) -> Iterator[bytes]:
+    """UTF-8 blocks of about ``size`` bytes from many small text pieces."""
+    buf: list[str] = []
+    n = 0
+    for p in pieces:
+        buf.append(p)
+        n += len(p)
+        if n >= size:
+            yield "".join(buf).encode("utf-8")
+            buf, n = [], 0
+    if buf:
+        yield "".join(buf).encode("utf-8")
 
 
 def _json_default(o: Any) -> Any:

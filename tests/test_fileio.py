@@ -126,3 +126,33 @@ def test_write_output_lets_a_broken_pipe_through(monkeypatch):
     monkeypatch.setattr(sys.stdout, "write", broken)
     with pytest.raises(BrokenPipeError):
         write_output("-", "x")
+
+
+def test_iter_json_gives_the_bytes_of_dumps_json(tmp_path):
+    """Streaming a report changes no byte: same text as dumps_json, to a file and to a FIFO."""
+    import threading
+
+    import numpy as np
+
+    from setup_assist.fileio import dumps_json, iter_json, write_output
+
+    rng = np.random.default_rng(0)
+    obj = {
+        "pairs": [
+            {"w": {f"j{k}": float(v) for k, v in enumerate(rng.random(50))}, "n": np.int64(i)} for i in range(300)
+        ],
+        "z": ["é", "\u2028", None, True, 1e-300, np.float64(2.5)],
+        "a": np.arange(4),
+    }
+    want = dumps_json(obj)
+    assert "".join(iter_json(obj)) == want
+    write_output(tmp_path / "o.json", iter_json(obj))
+    assert (tmp_path / "o.json").read_text(encoding="utf-8") == want
+    fifo = tmp_path / "f"
+    os.mkfifo(fifo)
+    got = []
+    t = threading.Thread(target=lambda: got.append(fifo.read_bytes()))
+    t.start()
+    write_output(fifo, iter_json(obj))
+    t.join(30)
+    assert got == [want.encode("utf-8")] and fifo.is_fifo()

@@ -7,7 +7,7 @@ import sys
 from typing import Any
 
 from setup_assist.choices import BACKENDS, GEOMETRY_MODES
-from setup_assist.fileio import dumps_json, write_output, writes_stdout
+from setup_assist.fileio import iter_json, write_output, writes_stdout
 
 
 def add_model_arguments(parser: argparse.ArgumentParser, *, robot: bool = True) -> None:
@@ -64,7 +64,7 @@ def load_robot_from_args(args: argparse.Namespace, *, load_meshes: bool = True):
 def emit_json(obj: Any, dest: str) -> None:
     """Write ``obj`` as JSON to ``dest`` (``-`` or ``/dev/stdout`` for stdout; see
     :func:`setup_assist.fileio.write_output` for FIFOs, devices and symlinks)."""
-    write_output(dest, dumps_json(obj))
+    write_output(dest, iter_json(obj))  # in pieces: a large report is never one string
 
 
 def to_stdout(dest: str | None) -> bool:
