@@ -2,7 +2,7 @@
 
 For chains of N links (cylinders, alternating revolute axes, ±3 rad; ``tests/hostile``'s chain),
 each run is a fresh subprocess computing the matrix (``--samples``, ``--jobs 1``, no
-falsification), and its peak RSS (``ru_maxrss``) is printed with the time and the pair count:
+falsification), and its peak RSS (``VmHWM``: ``ru_maxrss`` would include the forking parent) is printed with the time and the pair count:
 
 * ``sliced``: the engine as shipped (:attr:`Engine.SLICE_CELLS` cells per slice);
 * ``unsliced``: the same code with the slice and block limits lifted, i.e. every active pair on
@@ -32,15 +32,17 @@ import json, resource, sys, time
 from setup_assist.collision.engine import Engine
 from setup_assist.collision.matrix import CollisionOptions, compute_collision_matrix
 from setup_assist.model import load_robot
+def hwm():  # this process's peak RSS [kB]; ru_maxrss would count the forking parent
+    return int(next(l for l in open("/proc/self/status") if l.startswith("VmHWM:")).split()[1])
 urdf, samples, unsliced = sys.argv[1], int(sys.argv[2]), sys.argv[3] == "1"
 if unsliced:
     Engine.SLICE_CELLS = Engine.BLOCK_CELLS = 1 << 62
 m = load_robot(urdf)
-base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+base = hwm()
 t = time.perf_counter()
 cm = compute_collision_matrix(m, CollisionOptions(samples=samples, jobs=1, falsify=False))
 dt = time.perf_counter() - t
-peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+peak = hwm()
 print(json.dumps({"pairs": len(cm.pairs), "seconds": dt, "peak_kb": peak, "loaded_kb": base,
                   "enabled": sum(1 for p in cm.pairs if p.reason is None)}))
 """

@@ -122,15 +122,17 @@ def test_engine_slices_equal_one_whole_batch(erd_model, name, slice_cells, block
 
 _PEAK = textwrap.dedent(
     """
-    import json, resource, sys
+    import json, sys
     from setup_assist.collision.engine import Engine
     from setup_assist.collision.matrix import CollisionOptions, compute_collision_matrix
     from setup_assist.model import load_robot
+    def hwm():  # this process's peak RSS [kB]; ru_maxrss would count the forking parent
+        return int(next(l for l in open("/proc/self/status") if l.startswith("VmHWM:")).split()[1])
     if sys.argv[2] == "unsliced":
         Engine.SLICE_CELLS = Engine.BLOCK_CELLS = 1 << 62
     m = load_robot(sys.argv[1])
     cm = compute_collision_matrix(m, CollisionOptions(samples=1000, jobs=1, falsify=False))
-    print(json.dumps({"pairs": len(cm.pairs), "peak_kb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss}))
+    print(json.dumps({"pairs": len(cm.pairs), "peak_kb": hwm()}))
     """
 )
 
