@@ -604,6 +604,7 @@ def audit_srdf(
             )
             todo.remove(i)
     keys = sorted({entries[i].key for i in todo})
+    pos = {k: i for i, k in enumerate(keys)}  # list.index per key is quadratic (96k keys on a 500-link chain)
     adjacent = adjacent_pairs(model)
     acm = {k: matrix.pair(*k) for k in keys}
 
@@ -665,7 +666,9 @@ def audit_srdf(
     if search is not mesh and stage1:
         wkeys = sorted(stage1)
         W = np.array([stage1[k][0] for k in wkeys])
-        ok = mesh.collide(W)[np.arange(len(wkeys)), [keys.index(k) for k in wkeys]]
+        # each witness against its own pair only (the full answer is witnesses x pairs: 9 GB on
+        # a 500-link chain, for its diagonal)
+        ok = [bool(mesh.collide(W[i][None, :], only=[pos[k]])[0, 0]) for i, k in enumerate(wkeys)]
         unverified = [k for k, good in zip(wkeys, ok) if not good]
         if unverified:
             mesh_stats = _mesh_sampling(model, unverified, opts)
@@ -673,7 +676,7 @@ def audit_srdf(
                 if first is not None:
                     stage1[k] = (first, "sampling")
     tasks = [
-        Task(keys.index(key), key[0], key[1], *(stage1[key] if key in stage1 else (None, None))) for key in to_search
+        Task(pos[key], key[0], key[1], *(stage1[key] if key in stage1 else (None, None))) for key in to_search
     ]
 
     # ---- stages 2-4 ---------------------------------------------------------------------------
