@@ -73,7 +73,40 @@ def _wait_gone(sid: int, timeout: float = 20.0, workers: tuple[int, ...] = ()) -
     return left
 
 
+def _signal(p: subprocess.Popen, sig: int, *, group: bool = False, timeout: float = 60) -> tuple[str, list[int]]:
+    """Send ``sig`` (to the whole process group: a terminal's Ctrl-C), wait for the end; return
+    stderr and whatever of the session or its workers is still alive (killed)."""
+    if group:
+        os.killpg(p.pid, sig)
+    else:
+        os.kill(p.pid, sig)  # `kill PID` / a CI runner's cancel: the parent only
+    try:
+        _, err = p.communicate(timeout=timeout)
+    finally:
+        left = _wait_gone(p.pid, workers=p.workers)
+    return err, left
+
+
+def _assert_stopped_cleanly(p: subprocess.Popen, err: str, left: list[int]) -> None:
+    """Exit 130, no traceback from the parent or a worker, no worker left."""
+    assert p.returncode == 130, err[-3000:]
+    assert_no_traceback(err)
+    assert "KeyboardInterrupt" not in err and "BrokenPipeError" not in err, err[-3000:]
+    assert not left, f"workers outlived the parent: {left}"
+
+
+def _assert_workers_die_with_a_sigkilled_parent(p: subprocess.Popen) -> None:
+    os.kill(p.pid, signal.SIGKILL)
+    p.communicate(timeout=30)
+    left = _wait_gone(p.pid, timeout=10, workers=p.workers)
+    assert not left, f"workers {p.workers} outlived the SIGKILLed parent: {left}"
+
+
 COLLISIONS = ("collisions", str(DEMO), "--samples", "50000000", "--jobs", "2")
+
+
+def _decompose(tmp_path) -> tuple[str, ...]:
+    return ("decompose", str(DEMO), "-o", str(tmp_path / "dec"), "--jobs", "2", "--no-cache")
 
 
 @pytest.mark.parametrize(
@@ -81,28 +114,13 @@ COLLISIONS = ("collisions", str(DEMO), "--samples", "50000000", "--jobs", "2")
 )
 def test_collisions_pool_stops_on_ctrl_c_and_sigterm(sig, group, line):
     p = _start(*COLLISIONS)
-    if group:
-        os.killpg(p.pid, sig)  # a terminal's Ctrl-C reaches every process of the group
-    else:
-        os.kill(p.pid, sig)  # `kill PID` / a CI runner's cancel: the parent only
-    try:
-        out, err = p.communicate(timeout=60)
-    finally:
-        left = _wait_gone(p.pid, workers=p.workers)
-    assert p.returncode == 130, err[-3000:]
-    assert_no_traceback(err)
-    assert "KeyboardInterrupt" not in err and "BrokenPipeError" not in err, err[-3000:]
+    err, left = _signal(p, sig, group=group)
+    _assert_stopped_cleanly(p, err, left)
     assert err.strip().splitlines()[-1] == line, err[-3000:]
-    assert not left, f"workers outlived the parent: {left}"
 
 
 def test_collision_workers_die_with_a_sigkilled_parent():
-    p = _start(*COLLISIONS)
-    workers = _children(p.pid)
-    os.kill(p.pid, signal.SIGKILL)
-    p.communicate(timeout=30)
-    left = _wait_gone(p.pid, timeout=10, workers=p.workers)
-    assert not left, f"workers {workers} outlived the SIGKILLed parent: {left}"
+    _assert_workers_die_with_a_sigkilled_parent(_start(*COLLISIONS))
 
 
 def test_audit_pool_stops_on_sigterm(tmp_path):
@@ -116,54 +134,16 @@ def test_audit_pool_stops_on_sigterm(tmp_path):
     )
     assert r.returncode in (0, 1), r.stderr
     p = _start("audit", str(DEMO), str(srdf), "--jobs", "2", "--samples", "20000", "--budget-s", "600")
-    os.kill(p.pid, signal.SIGTERM)
-    try:
-        out, err = p.communicate(timeout=60)
-    finally:
-        left = _wait_gone(p.pid, workers=p.workers)
-    assert p.returncode == 130, err[-3000:]
-    assert_no_traceback(err)
-    assert not left
+    err, left = _signal(p, signal.SIGTERM)
+    _assert_stopped_cleanly(p, err, left)
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_decompose_workers_stop_on_ctrl_c_and_sigterm(tmp_path, sig):
-    p = _start(
-        "decompose",
-        str(DEMO),
-        "-o",
-        str(tmp_path / "dec"),
-        "--jobs",
-        "2",
-        "--no-cache",
-        extra_env={"OMP_NUM_THREADS": "1"},
-    )
-    if sig == signal.SIGINT:
-        os.killpg(p.pid, sig)
-    else:
-        os.kill(p.pid, sig)
-    try:
-        out, err = p.communicate(timeout=60)
-    finally:
-        left = _wait_gone(p.pid, workers=p.workers)
-    assert p.returncode == 130, err[-3000:]
-    assert_no_traceback(err)
-    assert "BrokenPipeError" not in err and "KeyboardInterrupt" not in err
-    assert not left, f"decompose workers outlived the parent: {left}"
+    p = _start(*_decompose(tmp_path), extra_env={"OMP_NUM_THREADS": "1"})
+    err, left = _signal(p, sig, group=sig == signal.SIGINT)
+    _assert_stopped_cleanly(p, err, left)
 
 
 def test_decompose_workers_die_with_a_sigkilled_parent(tmp_path):
-    p = _start(
-        "decompose",
-        str(DEMO),
-        "-o",
-        str(tmp_path / "dec"),
-        "--jobs",
-        "2",
-        "--no-cache",
-        extra_env={"OMP_NUM_THREADS": "1"},
-    )
-    os.kill(p.pid, signal.SIGKILL)
-    p.communicate(timeout=30)
-    left = _wait_gone(p.pid, timeout=10, workers=p.workers)
-    assert not left, f"decompose workers {p.workers} outlived the SIGKILLed parent: {left}"
+    _assert_workers_die_with_a_sigkilled_parent(_start(*_decompose(tmp_path), extra_env={"OMP_NUM_THREADS": "1"}))
