@@ -61,6 +61,31 @@ class Rate:
         return self.collisions / self.samples if self.samples else 0.0
 
 
+
+#: Never candidates above which the targeted search is refused up front. Real robots have at
+#: most a few thousand (tiago, the largest of example-robot-data: 1,062); a search costs about
+#: 5-60 ms of CPU per candidate, so 20,000 is minutes already, and a generated 500-link chain
+#: (85,000 candidates) would take most of an hour: a hostile input must not do that silently.
+MAX_FALSIFY_CANDIDATES = 20_000
+
+
+def check_falsify_budget(n_candidates: int, limit: int | None = None) -> None:
+    """Refuse a falsification of more than :data:`MAX_FALSIFY_CANDIDATES` Never candidates.
+
+    Raises:
+        CollisionSetupError: with the count and the ways out.
+    """
+    from setup_assist.collision.shapes import CollisionSetupError
+
+    lim = MAX_FALSIFY_CANDIDATES if limit is None else int(limit)
+    if n_candidates > lim:
+        raise CollisionSetupError(
+            f"{n_candidates:,} Never candidates: the targeted search of each (on by default) would take about "
+            f"{n_candidates * 0.005 / 60:.0f}-{n_candidates * 0.06 / 60:.0f} CPU-minutes (5-60 ms per pair); "
+            f"refusing above {lim:,}. Use --no-falsify for MoveIt's plain sampling (then audit the pairs that "
+            "matter), or give fewer links collision geometry"
+        )
+
 def _interval(k: int, n: int) -> tuple[float, float]:
     """Wilson score 95 % interval of a binomial proportion ``k / n`` (pure Python: no scipy.stats import)."""
     z = 1.959963984540054
@@ -223,6 +248,8 @@ def refine_matrix(
     if never and opts.falsify:
         from setup_assist.audit.falsify import falsify_pairs
         from setup_assist.collision.matrix import FALSIFY_PATIENCE, default_jobs
+
+        check_falsify_budget(len(never))
 
         jobs = int(opts.jobs) if opts.jobs else default_jobs()
         prog = (lambda d, t: on_stage("falsify", d, t)) if on_stage else None

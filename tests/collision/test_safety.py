@@ -240,3 +240,16 @@ def test_collisions_command_keeps_hiding_default_pairs_enabled(tiny_robot, tmp_p
     assert main(["collisions", str(urdf), "--samples", "500", "--jobs", "1", "--default-hide-limit", "1"]) == 0
     summary = capsys.readouterr().out
     assert "disabling hides collisions in" in summary
+
+
+def test_a_falsification_too_large_for_the_machine_is_refused_up_front(demo_model, monkeypatch):
+    """More Never candidates than the limit (a generated 500-link chain has 85,000): a clear
+    refusal before the search starts, naming the count and --no-falsify; --no-falsify runs."""
+    from setup_assist.collision import safety
+    from setup_assist.collision.shapes import CollisionSetupError
+
+    monkeypatch.setattr(safety, "MAX_FALSIFY_CANDIDATES", 3)
+    with pytest.raises(CollisionSetupError, match=r"Never candidates.*refusing above 3.*--no-falsify"):
+        compute_collision_matrix(demo_model, CollisionOptions(samples=500, seed=1, jobs=1))
+    cm = compute_collision_matrix(demo_model, CollisionOptions(samples=500, seed=1, jobs=1, falsify=False))
+    assert cm.counts()["Never"] > 3
