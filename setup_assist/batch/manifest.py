@@ -5,7 +5,7 @@ Example (paths are relative to the manifest's directory)::
     stages: [generate, validate, audit, report]      # default: all four, in this order
     defaults:                                         # every robot, unless it says otherwise
       package_paths: [../descriptions]
-      options: {samples: 20000, seed: 0, geometry: hull}
+      options: {samples: 20000, seed: 0}              # + falsify, default_hide_limit, ... as generate
       validate: {dynamic: false}
       audit: {samples: 5000, budget_s: 20}
     robots:
@@ -40,6 +40,9 @@ OPTION_TYPES: dict[str, tuple[type, ...]] = {
     "geometry": (str,),
     "backend": (str,),
     "min_collision_fraction": (float, int),
+    "falsify": (bool,),
+    "falsify_restarts": (int,),
+    "default_hide_limit": (float, int),
     "ros_distro": (str,),
     "timestamp": (int,),
 }

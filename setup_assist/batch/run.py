@@ -297,6 +297,7 @@ class _RobotRun:
 
     # ---- stages ---------------------------------------------------------------------------
     def _generate(self) -> StageResult:
+        from setup_assist.collision.matrix import FALSIFY_RESTARTS
         from setup_assist.emit import GenerateOptions, empty_spec, generate_package, load_spec
 
         o = self.e.options
@@ -308,9 +309,13 @@ class _RobotRun:
             samples=int(o.get("samples", 100_000)),
             seed=int(o.get("seed", 0)),
             geometry=o.get("geometry", "hull"),
+            decision_geometry=None if "geometry" in o else "mesh",  # as generate's --geometry
             backend=o.get("backend", "coal"),
             jobs=self.opts.jobs,
             min_collision_fraction=float(o.get("min_collision_fraction", 0.95)),
+            falsify=bool(o.get("falsify", True)),
+            falsify_restarts=int(o.get("falsify_restarts", FALSIFY_RESTARTS)),
+            default_hide_limit=float(o.get("default_hide_limit", 0.01)),
             force=self.opts.force,
             timestamp=o.get("timestamp"),
             package_paths=self.e.package_paths,

@@ -72,6 +72,71 @@ def _fraction(s: str) -> float:
     return v
 
 
+def add_policy_arguments(group) -> None:
+    """``--no-falsify``, ``--falsify-restarts``, ``--default-hide-limit``: the safety policy of the
+    ACM (``collisions`` and ``generate`` share them, with the same defaults)."""
+    group.add_argument(
+        "--no-falsify",
+        dest="falsify",
+        action="store_false",
+        help="write Never from the samples alone (MoveIt's rule), without the targeted search for a collision",
+    )
+    group.add_argument(
+        "--falsify-restarts",
+        type=_pos_int,
+        default=FALSIFY_RESTARTS,
+        metavar="R",
+        help=f"restarts of the targeted search per Never candidate (default {FALSIFY_RESTARTS}, as the audit: "
+        "then an audit repeats the same search)",
+    )
+    group.add_argument(
+        "--default-hide-limit",
+        type=_unit,
+        default=0.01,
+        metavar="F",
+        help="a Default pair colliding on the meshes in at least F (and under half) of random configurations "
+        "stays enabled (default 0.01; 1 = disable every Default pair, as MoveIt's assistant)",
+    )
+
+
+def add_decision_geometry_arguments(group, parser: argparse.ArgumentParser) -> None:
+    """``--geometry`` (default None: each decision on its safe geometry), ``--decomposition-dir``,
+    ``--backend``; resolve with :func:`decision_geometry_from_args`."""
+    add_geometry_arguments(
+        group,
+        geometry_help="default: Never on convex hulls (an outer bound), Default/Always on the meshes; "
+        "given explicitly, that one geometry decides everything (hull, mesh: triangles as MoveIt, "
+        "decomposed: convex pieces)",
+    )
+    parser.set_defaults(geometry=None)  # None = the per-decision default above
+
+
+def decision_geometry_from_args(args: argparse.Namespace) -> str | None:
+    """Set ``args.geometry`` to the sampling geometry; return the Default/Always decision geometry
+    (``mesh`` by default, None when ``--geometry`` was given: that one geometry decides everything)."""
+    one_geometry = args.geometry is not None
+    args.geometry = args.geometry or "hull"
+    return None if one_geometry else "mesh"
+
+
+def stage_progress(stack: ExitStack, args: argparse.Namespace):
+    """``on_stage(stage, done, total)`` callback of the collision stage's later stages: one
+    progress bar each (the targeted search of Never pairs), closed with ``stack``."""
+    from setup_assist.progress import progress_bar
+
+    bars: dict = {}
+
+    def on_stage(stage: str, done: int, total: int) -> None:
+        if stage not in bars:
+            bars[stage] = stack.enter_context(
+                progress_bar("targeted search of Never pairs", enabled=show_progress(args), unit="pair")
+            )
+        if bars[stage]:
+            bars[stage](done, total)
+
+    return on_stage
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Register ``collisions``' options."""
     add_model_arguments(parser)
@@ -106,37 +171,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     s.add_argument(
         "--jobs", "-j", type=_pos_int, default=None, metavar="J", help="worker processes (default: all cores)"
     )
-    s.add_argument(
-        "--no-falsify",
-        dest="falsify",
-        action="store_false",
-        help="write Never from the samples alone (MoveIt's rule), without the targeted search for a collision",
-    )
-    s.add_argument(
-        "--falsify-restarts",
-        type=_pos_int,
-        default=FALSIFY_RESTARTS,
-        metavar="R",
-        help=f"restarts of the targeted search per Never candidate (default {FALSIFY_RESTARTS}, as the audit: "
-        "then an audit repeats the same search)",
-    )
-    s.add_argument(
-        "--default-hide-limit",
-        type=_unit,
-        default=0.01,
-        metavar="F",
-        help="a Default pair colliding on the meshes in at least F (and under half) of random configurations "
-        "stays enabled (default 0.01; 1 = disable every Default pair, as MoveIt's assistant)",
-    )
+    add_policy_arguments(s)
     add_executor_arguments(s)
     g = parser.add_argument_group("geometry")
-    add_geometry_arguments(
-        g,
-        geometry_help="default: Never on convex hulls (an outer bound), Default/Always on the meshes; "
-        "given explicitly, that one geometry decides everything (hull, mesh: triangles as MoveIt, "
-        "decomposed: convex pieces)",
-    )
-    parser.set_defaults(geometry=None)  # None = the per-decision default above
+    add_decision_geometry_arguments(g, parser)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -144,8 +182,7 @@ def run(args: argparse.Namespace) -> int:
     from setup_assist.collision import CollisionOptions, compute_collision_matrix
     from setup_assist.progress import progress_bar
 
-    one_geometry = args.geometry is not None
-    args.geometry = args.geometry or "hull"
+    decision_geometry = decision_geometry_from_args(args)
     check_geometry_arguments(args)
     executor = executor_from_args(args)
     model = load_robot_from_args(args)
@@ -161,7 +198,7 @@ def run(args: argparse.Namespace) -> int:
         backend=args.backend,
         jobs=args.jobs,
         decomposition=decomposition,
-        decision_geometry=None if one_geometry else "mesh",
+        decision_geometry=decision_geometry,
         falsify=args.falsify,
         falsify_restarts=args.falsify_restarts,
         default_hide_limit=args.default_hide_limit,
@@ -170,15 +207,7 @@ def run(args: argparse.Namespace) -> int:
     with ExitStack() as stack:
         stack.enter_context(executor)
         cb = stack.enter_context(progress_bar("collision samples", enabled=show_progress(args), unit="sample"))
-        bars: dict = {}
-
-        def on_stage(stage: str, done: int, total: int) -> None:
-            if stage not in bars:
-                bars[stage] = stack.enter_context(
-                    progress_bar("targeted search of Never pairs", enabled=show_progress(args), unit="pair")
-                )
-            if bars[stage]:
-                bars[stage](done, total)
+        on_stage = stage_progress(stack, args)
 
         cm = compute_collision_matrix(model, opts, on_progress=cb, on_stage=on_stage)
     degenerate = [d for d in model.diagnostics if d.code == "degenerate-collision-mesh"]
@@ -331,7 +360,7 @@ def format_summary(cm, *, output: str | None = None) -> str:
             note = _NOTE_TEXT[p.note](p)
         lines.append(f"{p.link1:<{w1}}  {p.link2:<{w2}}  {p.reason or '-':<8}  {hits:>17}  {note}".rstrip())
     lines.append("")
-    for text in _kept_lines(cm):
+    for text in kept_lines(cm):
         lines.append(text)
     lines.append(
         f"Never: not seen colliding in {n_total} samples; p = 95 % upper bound on the chance a random "
@@ -362,7 +391,7 @@ _NOTE_TEXT = {
 }
 
 
-def _kept_lines(cm) -> list[str]:
+def kept_lines(cm) -> list[str]:
     """One summary line per reason a pair was kept enabled that sampling alone would disable."""
     out = []
     fals = [p for p in cm.pairs if p.note == "falsified"]

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import argparse
 import sys
+from contextlib import ExitStack
 
 from setup_assist.choices import ROS_DISTROS
 from setup_assist.commands._common import (
-    add_geometry_arguments,
     add_model_arguments,
     add_report_argument,
     emit_json,
@@ -15,6 +15,12 @@ from setup_assist.commands._common import (
     show_progress,
     to_stdout,
     write_report_from_args,
+)
+from setup_assist.commands.collisions import (
+    add_decision_geometry_arguments,
+    add_policy_arguments,
+    decision_geometry_from_args,
+    stage_progress,
 )
 from setup_assist.executors import add_executor_arguments, executor_from_args
 
@@ -29,6 +35,14 @@ EXAMPLES = """\
   setup-assist generate robot.urdf.xacro --description-package my_robot_description=ws/src/my_robot_description -o pkg
   setup-assist generate robot.urdf.xacro -o robot_moveit_config --report robot_moveit_config/collision_report.html
   setup-assist generate robot.urdf -o pkg --force      # regenerate, replacing files you edited
+  setup-assist generate robot.urdf -o pkg --no-falsify --default-hide-limit 1   # MoveIt's plain ACM rules
+
+The ACM follows the collisions command's safety policy (docs/collisions.md): Never on convex
+hulls after the targeted search found no collision, Default and Always on the meshes, and a
+Default pair that also collides in at least --default-hide-limit of random configurations stays
+enabled. When that leaves MoveIt's default state in collision, the inferred 'home' pose (and
+initial_positions.yaml) moves to the closest collision-free configuration found (an info
+line says so); a pose you give in the spec is never moved.
 """
 
 
@@ -105,7 +119,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="S",
         help="sampling seed (default 0); same inputs + seed = same package",
     )
-    add_geometry_arguments(g, geometry_help="collision geometry for sampling (default hull: conservative, fast)")
+    add_decision_geometry_arguments(g, parser)
     g.add_argument(
         "--min-collision-fraction",
         type=float,
@@ -116,6 +130,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument(
         "--jobs", "-j", type=_positive_int, default=None, metavar="J", help="worker processes (default: all cores)"
     )
+    add_policy_arguments(g)
     add_executor_arguments(g)
 
 
@@ -127,11 +142,16 @@ def _summary(res, out, args) -> None:
     if acm.source == "reused":
         out.write(f"ACM: reused from the existing SRDF (robot and ACM options unchanged): {reasons}\n")
     else:
+        from setup_assist.commands.collisions import kept_lines
+
         m = acm.matrix
         extra = f", {acm.kept_user} User entries kept" if acm.kept_user else ""
+        geo = m.geometry if (m.decision_geometry or m.geometry) == m.geometry else f"{m.geometry}/{m.decision_geometry}"
         out.write(
-            f"ACM: computed from {m.samples} samples (seed {m.seed}, {m.geometry} geometry) in {m.elapsed_s:.1f} s: {reasons}{extra}\n"
+            f"ACM: computed from {m.samples} samples (seed {m.seed}, {geo} geometry) in {m.elapsed_s:.1f} s: {reasons}{extra}\n"
         )
+        for line in kept_lines(m):
+            out.write(f"  {line}\n")
     groups = ", ".join(f"{n} ({len(g.variables)} joints)" for n, g in res.semantics.groups.items())
     out.write(f"groups: {groups or '(none)'}\n")
     for note in res.semantics.kept:
@@ -163,7 +183,7 @@ def _summary(res, out, args) -> None:
     if n_same:
         out.write(f"  {n_same} file(s) unchanged\n")
     for d in res.diagnostics:
-        if d.severity != "info":
+        if d.severity != "info" or d.code == "home-pose-moved":
             out.write(f"{d}\n")
     flags = "".join(f" --package-path {p}" for p in res.check_package_paths)
     loads = "loads as MoveIt will load it; " if not args.no_self_check else ""
@@ -178,6 +198,7 @@ def run(args: argparse.Namespace) -> int:
     from setup_assist.emit import DescriptionOptions, GenerateOptions, empty_spec, generate_package, load_spec
     from setup_assist.progress import progress_bar
 
+    decision_geometry = decision_geometry_from_args(args)
     executor = executor_from_args(args)
     description = DescriptionOptions.parse(args.description_package, vendor=args.vendor_description)
     if description.package_dir is not None:  # the robot's package:// URIs may name it too
@@ -194,6 +215,10 @@ def run(args: argparse.Namespace) -> int:
         backend=args.backend,
         jobs=args.jobs,
         min_collision_fraction=args.min_collision_fraction,
+        decision_geometry=decision_geometry,
+        falsify=args.falsify,
+        falsify_restarts=args.falsify_restarts,
+        default_hide_limit=args.default_hide_limit,
         force=args.force,
         decomposition_dir=Path(args.decomposition_dir) if args.decomposition_dir else None,
         executor=executor,
@@ -201,8 +226,11 @@ def run(args: argparse.Namespace) -> int:
         description=description,
         verify=not args.no_self_check,
     )
-    with executor, progress_bar("collision samples", enabled=show_progress(args), unit="sample") as cb:
-        res = generate_package(model, opts, on_progress=cb)
+    with ExitStack() as stack:
+        stack.enter_context(executor)
+        cb = stack.enter_context(progress_bar("collision samples", enabled=show_progress(args), unit="sample"))
+        on_stage = stage_progress(stack, args)
+        res = generate_package(model, opts, on_progress=cb, on_stage=on_stage)
     if args.json:
         emit_json(res.to_dict(), args.json)
     if not args.quiet and not to_stdout(args.json):

@@ -37,16 +37,23 @@ class PoseCollisionError(SetupAssistError):
         *,
         path: str | None = None,
         line: int | None = None,
+        inferred: bool = False,
     ):
         self.group, self.pose, self.pairs = group, pose, pairs
         shown = ", ".join(f"{a}/{b}" for a, b in pairs[:6]) + (" ..." if len(pairs) > 6 else "")
-        super().__init__(
-            f"named pose '{pose}' of group '{group}' is in collision ({shown}); change its joint values"
-            + (" in the spec" if path else "")
-            + ", or disable those pairs (User entries) if the contact is intended",
-            path=path,
-            line=line,
-        )
+        if inferred:
+            msg = (
+                f"inferred pose '{pose}' of group '{group}' (MoveIt's default state) is in collision ({shown}), and "
+                f"no collision-free configuration of the group's joints was found near it; give named_poses.{pose} "
+                "for the group in a spec file, or disable those pairs (User entries) if the contact is intended"
+            )
+        else:
+            msg = (
+                f"named pose '{pose}' of group '{group}' is in collision ({shown}); change its joint values"
+                + (" in the spec" if path else "")
+                + ", or disable those pairs (User entries) if the contact is intended"
+            )
+        super().__init__(msg, path=path, line=line)
 
 
 @dataclass(frozen=True)
@@ -96,11 +103,15 @@ def compute_acm(
     *,
     existing: Srdf | None = None,
     on_progress: Callable[[int, int], None] | None = None,
+    on_stage: Callable[[str, int, int], None] | None = None,
 ) -> AcmOutcome:
-    """Sample the ACM with the collision stage; keep the old SRDF's User entries."""
+    """Sample the ACM with the collision stage; keep the old SRDF's User entries.
+
+    ``on_stage(stage, done, total)`` reports the later stages (the targeted search of Never pairs).
+    """
     from setup_assist.collision import compute_collision_matrix
 
-    matrix = compute_collision_matrix(model, collision_options, on_progress=on_progress)
+    matrix = compute_collision_matrix(model, collision_options, on_progress=on_progress, on_stage=on_stage)
     computed = {(a, b): DisabledPair(a, b, r) for a, b, r in matrix.disabled}
     diags: list[Diagnostic] = list(matrix.diagnostics)
     kept = 0
@@ -138,6 +149,8 @@ def check_poses(
     backend: str = "coal",
     lines: Mapping[tuple[str, str], int | None] | None = None,
     spec_path: str | None = None,
+    checker: Any = None,
+    inferred: Iterable[tuple[str, str]] = (),
 ) -> None:
     """Raise :class:`PoseCollisionError` for the first pose whose enabled pairs collide.
 
@@ -149,19 +162,26 @@ def check_poses(
         backend: Collision backend.
         lines: ``{(group, name): line}`` of poses that come from the spec (for the message).
         spec_path: The spec file.
+        checker: A checker over exactly the pairs ``disabled`` leaves enabled, on ``geometry``
+            (:attr:`HomePlacer.checker <setup_assist.emit.poses.HomePlacer.checker>`); None: build one.
+        inferred: ``(group, name)`` of inferred poses no free configuration was found for (their
+            error says so and what to do).
     """
     poses = list(poses)
     if not poses:
         return
-    from setup_assist.collision import CheckerOptions, build_checker
+    if checker is None:
+        from setup_assist.collision import CheckerOptions, build_checker
 
-    links = model.collision_links
-    off = {p.key for p in disabled}
-    pairs = [(a, b) if a < b else (b, a) for i, a in enumerate(links) for b in links[i + 1 :]]
-    pairs = [p for p in pairs if p not in off]
-    if not pairs:
-        return
-    checker = build_checker(model, CheckerOptions(geometry=geometry, backend=backend), pairs=pairs)
+        links = model.collision_links
+        off = {p.key for p in disabled}
+        pairs = [(a, b) if a < b else (b, a) for i, a in enumerate(links) for b in links[i + 1 :]]
+        pairs = [p for p in pairs if p not in off]
+        if not pairs:
+            return
+        checker = build_checker(model, CheckerOptions(geometry=geometry, backend=backend), pairs=pairs)
+    pairs = list(checker.pairs)
+    inferred = set(inferred)
     q = np.stack([model.configuration_from_dict(dict(values)) for _, _, values in poses])
     hits = np.asarray(checker.collide(q), dtype=bool)
     names = getattr(checker, "pairs", pairs)
@@ -169,4 +189,11 @@ def check_poses(
         if hits[k].any():
             bad = tuple(tuple(names[i]) for i in np.flatnonzero(hits[k]))
             line = (lines or {}).get((group, name))
-            raise PoseCollisionError(group, name, bad, path=spec_path if line is not None else None, line=line)  # type: ignore[arg-type]
+            raise PoseCollisionError(
+                group,
+                name,
+                bad,  # type: ignore[arg-type]
+                path=spec_path if line is not None else None,
+                line=line,
+                inferred=(group, name) in inferred,
+            )

@@ -4,8 +4,12 @@
 
 1. read the old package (manifest, SRDF) if ``output_dir`` holds one;
 2. the ACM: reused from the old SRDF when the robot and the ACM options are unchanged (same
-   fingerprint as in the manifest), else computed by the collision stage (User entries kept);
-3. the semantic model (:func:`~setup_assist.emit.semantics.build_semantics`);
+   fingerprint as in the manifest), else computed by the collision stage (User entries kept),
+   with the ``collisions`` command's safety policy (Never falsified, Default and Always decided
+   on the meshes, Default pairs that collide elsewhere kept enabled);
+3. the semantic model (:func:`~setup_assist.emit.semantics.build_semantics`); an inferred
+   ``home`` pose whose default state collides under that ACM is moved off the collision
+   (:mod:`~setup_assist.emit.poses`);
 4. every named pose checked within limits and collision-free;
 5. :func:`~setup_assist.emit.render.render_config` (pure), plus the vendored description if
    any (:mod:`~setup_assist.emit.description`), then
@@ -32,6 +36,7 @@ from pathlib import Path
 from typing import Any
 
 from setup_assist import __version__
+from setup_assist.collision.matrix import FALSIFY_RESTARTS
 from setup_assist.emit.acm import AcmOutcome, check_poses, compute_acm, reuse_acm
 from setup_assist.emit.context import PackageInputs, UrdfRef, default_package_name
 from setup_assist.emit.description import (
@@ -41,6 +46,7 @@ from setup_assist.emit.description import (
     resolve_description,
     urdf_reference,
 )
+from setup_assist.emit.poses import HomePlacer
 from setup_assist.emit.render import MANIFEST_NAME, render_config
 from setup_assist.emit.semantics import Semantics, build_semantics
 from setup_assist.emit.spec import DEFAULT_ROS_DISTRO, ROS_DISTROS, Spec, empty_spec
@@ -66,8 +72,13 @@ class GenerateOptions:
         output_dir: The package directory (created, or regenerated in place).
         spec: The spec (an empty one infers everything).
         ros_distro: ``humble`` or ``jazzy``; None: the spec's, else ``jazzy``.
-        samples, seed, geometry, backend, jobs, min_collision_fraction: ACM options
-            (see :class:`setup_assist.collision.CollisionOptions`).
+        samples, seed, geometry, backend, jobs, min_collision_fraction, decision_geometry,
+            falsify, falsify_restarts: ACM options (see :class:`setup_assist.collision.CollisionOptions`):
+            by default those of the ``collisions`` command (Never on hulls after the targeted
+            search, Default/Always on the meshes).
+        default_hide_limit: A Default pair colliding on the meshes in at least this share of
+            random configurations (and under half) stays enabled (default 0.01, as
+            ``collisions``; 1.0 = MoveIt's rule: every Default pair disabled).
         force: Overwrite files the user edited (and regenerate SRDF elements they changed).
         timestamp: ``generated_timestamp`` to write; None: reuse / ``SOURCE_DATE_EPOCH`` / clock.
         pose_geometry: Geometry of the named-pose collision check (``mesh``: as MoveIt checks).
@@ -89,6 +100,10 @@ class GenerateOptions:
     backend: str = "coal"
     jobs: int | None = None
     min_collision_fraction: float = 0.95
+    decision_geometry: str | None = "mesh"
+    falsify: bool = True
+    falsify_restarts: int = FALSIFY_RESTARTS
+    default_hide_limit: float = 0.01
     force: bool = False
     timestamp: int | None = None
     pose_geometry: str = "mesh"
@@ -103,6 +118,10 @@ class GenerateOptions:
             raise UsageError(f"unknown ROS distro '{self.ros_distro}'; choose one of {', '.join(ROS_DISTROS)}")
         if self.decomposition_dir is not None and self.geometry != "decomposed":
             raise UsageError("a decomposition directory is only used with geometry 'decomposed'")
+        if isinstance(self.falsify_restarts, bool) or int(self.falsify_restarts) < 1:
+            raise UsageError(f"falsify restarts must be >= 1, got {self.falsify_restarts!r}")
+        if not 0.0 <= float(self.default_hide_limit) <= 1.0:
+            raise UsageError(f"default hide limit must be in [0, 1], got {self.default_hide_limit!r}")
 
 
 @dataclass(frozen=True)
@@ -204,6 +223,21 @@ def _library_versions() -> dict[str, str]:
     return out
 
 
+def _acm_settings(options: GenerateOptions) -> dict[str, Any]:
+    """Every option that changes the ACM (the manifest's ``acm`` record and its fingerprint)."""
+    return {
+        "samples": int(options.samples),
+        "seed": int(options.seed),
+        "geometry": options.geometry,
+        "decision_geometry": options.decision_geometry or options.geometry,
+        "backend": options.backend,
+        "min_collision_fraction": float(options.min_collision_fraction),
+        "falsify": bool(options.falsify),
+        "falsify_restarts": int(options.falsify_restarts) if options.falsify else None,
+        "default_hide_limit": float(options.default_hide_limit),
+    }
+
+
 def _fp(obj: Any) -> str:
     return sha256_bytes(dumps_json(obj).encode("utf-8"))
 
@@ -258,8 +292,12 @@ def generate_package(
     model: RobotModel,
     options: GenerateOptions,
     on_progress: Callable[[int, int], None] | None = None,
+    on_stage: Callable[[str, int, int], None] | None = None,
 ) -> GenerateResult:
     """Generate (or regenerate in place) the MoveIt config package of ``model``.
+
+    ``on_progress(done, total)`` reports the ACM sampling, ``on_stage(stage, done, total)`` its
+    later stages (the targeted search of Never pairs).
 
     Raises:
         SpecError: invalid spec names or values (with file and line).
@@ -275,7 +313,7 @@ def generate_package(
     # the robot name becomes config/<name>.srdf etc.: refused here when it is no safe file name
     file_component(model.name, what="robot name", suffix=".ros2_control.xacro", path=model.source_path)
     with output_lock(root):  # a concurrent run into the same directory waits for this one
-        return _generate_locked(model, options, root, t0, on_progress)
+        return _generate_locked(model, options, root, t0, on_progress, on_stage)
 
 
 def _generate_locked(
@@ -284,6 +322,7 @@ def _generate_locked(
     root: Path,
     t0: float,
     on_progress: Callable[[int, int], None] | None,
+    on_stage: Callable[[str, int, int], None] | None = None,
 ) -> GenerateResult:
     spec = options.spec
     diags: list[Diagnostic] = list(model.diagnostics)
@@ -317,13 +356,7 @@ def _generate_locked(
 
     # the ACM
     robot_fp = _robot_fingerprint(model)
-    acm_settings = {
-        "samples": int(options.samples),
-        "seed": int(options.seed),
-        "geometry": options.geometry,
-        "backend": options.backend,
-        "min_collision_fraction": float(options.min_collision_fraction),
-    }
+    acm_settings = _acm_settings(options)
     decomposition = None
     if options.geometry == "decomposed":
         decomposition = _decomposition(model, options)
@@ -344,16 +377,27 @@ def _generate_locked(
             backend=options.backend,
             jobs=options.jobs,
             decomposition=decomposition,
+            decision_geometry=options.decision_geometry,
+            falsify=bool(options.falsify),
+            falsify_restarts=int(options.falsify_restarts),
+            default_hide_limit=float(options.default_hide_limit),
             executor=options.executor,
         )
-        acm = compute_acm(model, copts, existing=existing, on_progress=on_progress)
+        acm = compute_acm(model, copts, existing=existing, on_progress=on_progress, on_stage=on_stage)
     diags += acm.diagnostics
 
-    # groups, poses, ...
+    # groups, poses, ... (an inferred home pose that collides under the ACM is moved off it)
+    placer = HomePlacer(model, acm.pairs, geometry=options.pose_geometry, backend=options.backend, seed=options.seed)
     sem = build_semantics(
-        model, spec, existing=existing, previous=(previous or {}).get("srdf_generated"), force=options.force
+        model,
+        spec,
+        existing=existing,
+        previous=(previous or {}).get("srdf_generated"),
+        force=options.force,
+        place_home=placer,
     )
     diags += sem.diagnostics
+    diags += placer.diagnostics
     srdf = replace(sem.srdf, disabled=acm.pairs)
     check_names(_package_names(srdf, urdf=model.source_path, spec=spec.path or model.source_path))
 
@@ -368,6 +412,8 @@ def _generate_locked(
         backend=options.backend,
         lines=spec_lines,
         spec_path=spec.path,
+        checker=placer.checker,
+        inferred=placer.failed,
     )
 
     initial = _initial_positions(model, srdf, spec)
