@@ -334,7 +334,7 @@ def format_summary(cm, *, output: str | None = None) -> str:
     lines = [
         f"{cm.robot}: {len(cm.links)} links with collision geometry, {len(cm.pairs)} pairs; "
         f"{cm.samples} samples + {cm.always_samples} for Always, seed {cm.seed}, "
-        f"geometry {_geometry_text(cm)}, backend {cm.backend}, {cm.elapsed_s:.2f} s",
+        f"geometry {geometry_text(cm)}, backend {cm.backend}, {cm.elapsed_s:.2f} s",
         "  "
         + "  ".join(f"{k} {c[k]}" for k in ("Adjacent", "Default", "Always", "Never"))
         + f"  enabled {c['enabled']}",
@@ -371,7 +371,7 @@ def format_summary(cm, *, output: str | None = None) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _geometry_text(cm) -> str:
+def geometry_text(cm) -> str:
     dg = cm.decision_geometry or cm.geometry
     return cm.geometry if dg == cm.geometry else f"{cm.geometry} for Never, {dg} for Default/Always"
 

@@ -142,13 +142,13 @@ def _summary(res, out, args) -> None:
     if acm.source == "reused":
         out.write(f"ACM: reused from the existing SRDF (robot and ACM options unchanged): {reasons}\n")
     else:
-        from setup_assist.commands.collisions import kept_lines
+        from setup_assist.commands.collisions import geometry_text, kept_lines
 
         m = acm.matrix
         extra = f", {acm.kept_user} User entries kept" if acm.kept_user else ""
-        geo = m.geometry if (m.decision_geometry or m.geometry) == m.geometry else f"{m.geometry}/{m.decision_geometry}"
         out.write(
-            f"ACM: computed from {m.samples} samples (seed {m.seed}, {geo} geometry) in {m.elapsed_s:.1f} s: {reasons}{extra}\n"
+            f"ACM: computed from {m.samples} samples (seed {m.seed}, geometry {geometry_text(m)}) in {m.elapsed_s:.1f} s: "
+            f"{reasons}{extra}\n"
         )
         for line in kept_lines(m):
             out.write(f"  {line}\n")

@@ -151,6 +151,7 @@ def check_poses(
     spec_path: str | None = None,
     checker: Any = None,
     inferred: Iterable[tuple[str, str]] = (),
+    base: np.ndarray | None = None,
 ) -> None:
     """Raise :class:`PoseCollisionError` for the first pose whose enabled pairs collide.
 
@@ -166,23 +167,21 @@ def check_poses(
             (:attr:`HomePlacer.checker <setup_assist.emit.poses.HomePlacer.checker>`); None: build one.
         inferred: ``(group, name)`` of inferred poses no free configuration was found for (their
             error says so and what to do).
+        base: The robot's state the poses are applied to (the package's start state); None:
+            MoveIt's default state.
     """
     poses = list(poses)
     if not poses:
         return
     if checker is None:
-        from setup_assist.collision import CheckerOptions, build_checker
+        from setup_assist.emit.poses import pose_checker
 
-        links = model.collision_links
-        off = {p.key for p in disabled}
-        pairs = [(a, b) if a < b else (b, a) for i, a in enumerate(links) for b in links[i + 1 :]]
-        pairs = [p for p in pairs if p not in off]
-        if not pairs:
-            return
-        checker = build_checker(model, CheckerOptions(geometry=geometry, backend=backend), pairs=pairs)
+        checker = pose_checker(model, disabled, geometry=geometry, backend=backend)
+    if checker is None:
+        return
     pairs = list(checker.pairs)
     inferred = set(inferred)
-    q = np.stack([model.configuration_from_dict(dict(values)) for _, _, values in poses])
+    q = np.stack([model.configuration_from_dict(dict(values), base) for _, _, values in poses])
     hits = np.asarray(checker.collide(q), dtype=bool)
     names = getattr(checker, "pairs", pairs)
     for k, (group, name, _) in enumerate(poses):

@@ -46,7 +46,7 @@ from setup_assist.emit.description import (
     resolve_description,
     urdf_reference,
 )
-from setup_assist.emit.poses import HomePlacer
+from setup_assist.emit.poses import place_start_state
 from setup_assist.emit.render import MANIFEST_NAME, render_config
 from setup_assist.emit.semantics import Semantics, build_semantics
 from setup_assist.emit.spec import DEFAULT_ROS_DISTRO, ROS_DISTROS, Spec, empty_spec
@@ -386,18 +386,22 @@ def _generate_locked(
         acm = compute_acm(model, copts, existing=existing, on_progress=on_progress, on_stage=on_stage)
     diags += acm.diagnostics
 
-    # groups, poses, ... (an inferred home pose that collides under the ACM is moved off it)
-    placer = HomePlacer(model, acm.pairs, geometry=options.pose_geometry, backend=options.backend, seed=options.seed)
+    # the start state: MoveIt's default state, moved off a collision under this ACM
+    start = place_start_state(
+        model, acm.pairs, geometry=options.pose_geometry, backend=options.backend, seed=options.seed
+    )
+    diags += start.diagnostics
+
+    # groups, poses, ...
     sem = build_semantics(
         model,
         spec,
         existing=existing,
         previous=(previous or {}).get("srdf_generated"),
         force=options.force,
-        place_home=placer,
+        start=start.values,
     )
     diags += sem.diagnostics
-    diags += placer.diagnostics
     srdf = replace(sem.srdf, disabled=acm.pairs)
     check_names(_package_names(srdf, urdf=model.source_path, spec=spec.path or model.source_path))
 
@@ -412,11 +416,12 @@ def _generate_locked(
         backend=options.backend,
         lines=spec_lines,
         spec_path=spec.path,
-        checker=placer.checker,
-        inferred=placer.failed,
+        checker=start.checker,
+        inferred=() if start.found else [p for p in sem.checked_poses if p not in spec_lines],
+        base=start.q,
     )
 
-    initial = _initial_positions(model, srdf, spec)
+    initial = _initial_positions(model, srdf, spec, start.values)
 
     inputs_fp = _fp(
         {
@@ -535,11 +540,12 @@ def _timestamp(options: GenerateOptions, previous: dict | None, inputs_fp: str) 
     return int(time.time())
 
 
-def _initial_positions(model: RobotModel, srdf: Srdf, spec: Spec) -> dict[str, float]:
-    """``{joint: value}`` for ros2_control: MoveIt defaults, overlaid by every pose named
-    ``spec.initial_pose`` (default ``home``); mimic joints follow their masters."""
+def _initial_positions(model: RobotModel, srdf: Srdf, spec: Spec, start: dict[str, float]) -> dict[str, float]:
+    """``{joint: value}`` for ros2_control: the start state (MoveIt's default state unless it
+    collides), overlaid by every pose named ``spec.initial_pose`` (default ``home``); mimic
+    joints follow their masters."""
     name = spec.initial_pose or "home"
-    values = model.configuration_dict(model.default_configuration())
+    values = dict(start)
     found = False
     for s in srdf.group_states:
         if s.name == name:

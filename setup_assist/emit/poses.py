@@ -1,31 +1,37 @@
-"""Inferred named poses off the collision: a ``home`` pose that MoveIt's default state would put in collision.
+"""The package's start state off the collision, when MoveIt's default state collides under the ACM.
 
-``generate`` infers a ``home`` pose per group from MoveIt's default state (every joint at 0,
-or its range's midpoint when 0 is outside the limits). Once the ACM keeps a Default pair
+``generate`` infers a ``home`` pose per group from MoveIt's default state (every joint at 0, or
+its range's midpoint when 0 is outside the limits), and ``initial_positions.yaml`` (where the
+demo's ros2_control hardware starts) follows ``home``. Once the ACM keeps a Default pair
 enabled because disabling it would hide collisions elsewhere (docs/collisions.md), that state
-is in collision by definition, and a named pose must be collision-free. :class:`HomePlacer`
-then moves the inferred pose to a nearby configuration that is collision-free, with a margin,
-under the final ACM on the pose geometry (the meshes, as MoveIt checks):
+is in collision by definition, and a named pose must be collision-free. :func:`place_start_state`
+then finds a *start state* close to the default state that is collision-free, with a margin,
+under the final ACM on the pose geometry (the meshes, as MoveIt checks). The inferred ``home``
+poses take their group's values from it, the other named poses are checked with it as the
+robot's state, and ``initial_positions.yaml`` starts from it.
 
-1. *single-joint moves*, smallest first: each variable of the group in turn is moved by
-   1 %, 2 %, ... 50 % of its range, up and down (within its limits); the first move that is
-   free wins (distance = the move's share of the joint's range; ties: the group's joint order,
-   then up before down);
-2. if no single joint frees it, *random moves* on growing spheres (radius 2 %, 4 %, ... 50 % of
-   every joint's range), seeded by ``seed`` and the group's name; the closest free one of the
-   first sphere that has any wins.
+The search moves only joints on the kinematic path between the two links of a colliding pair
+(no other joint changes their relative pose):
 
-A configuration counts as free only if it and its neighbours, each variable moved by
-:data:`MARGIN` of its range either way, are all collision-free: the pose does not sit on the
-edge of a collision. Values are rounded to 1e-4. Everything is deterministic (same inputs and
-seed, same pose, whatever ``--jobs``). Poses given in a spec are never moved (a collision there
-is an error: the user's choice).
+1. *single-joint moves*, smallest first: each such joint (in the robot's joint order) moved by
+   1 %, 2 %, ... 50 % of its range, up before down, within its limits; the first move that
+   frees some colliding pairs and puts none in collision is taken, and the search repeats from
+   there until nothing collides (two grippers closed onto themselves: one move each);
+2. if that gets stuck, *random moves* of all those joints on growing spheres (radius 2 %,
+   4 %, ... 50 % of every joint's range), seeded by ``seed``; the closest free one of the first
+   sphere that has any wins.
+
+A move counts only if its neighbours (the moved joints each :data:`MARGIN` of their range
+either way) are no worse: the start state does not sit on the edge of a collision. Values are
+rounded to 1e-4. Everything is deterministic: same inputs and seed, same state, whatever
+``--jobs``. Poses given in a spec are never moved (a collision there is an error: the user's
+choice).
 """
 
 from __future__ import annotations
 
-import zlib
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -37,165 +43,192 @@ from setup_assist.srdf import DisabledPair
 #: Single-joint steps and sphere radii, as shares of each joint's range.
 STEP = 0.01
 MAX_MOVE = 0.5
-#: A free pose's neighbours (each variable moved by this share of its range) must be free too.
-MARGIN = 0.03
-#: Single-joint step sizes evaluated per batch (the search stops at the first batch with a free pose).
+#: Step sizes evaluated per batch (the search stops at the first batch with a move).
 STEPS_PER_BATCH = 5
+#: A move's neighbours (each moved joint this share of its range either way) must be no worse.
+MARGIN = 0.03
 #: Random moves per sphere.
 SPHERE_SAMPLES = 256
-#: Free candidates whose margin is checked per batch.
+#: Free random moves whose margin is checked per batch.
 MARGIN_BATCH = 16
 #: Decimals of the moved values.
 DECIMALS = 4
 
 
-class HomePlacer:
-    """Moves inferred poses whose default-state values collide (see the module docstring).
+@dataclass(frozen=True)
+class StartState:
+    """Where the package's robot starts.
 
-    Call it as ``placer(group, name, {joint: value}) -> {joint: value}`` (the same values when
-    they are free). :attr:`diagnostics` says which poses were moved and why; :attr:`failed`
-    lists ``(group, name)`` of poses no free configuration was found for (left as they were:
-    the pose check then refuses them).
-
-    Args:
-        model: The robot.
-        disabled: The final ACM (these pairs are not checked).
-        geometry: The pose geometry (``mesh``: what MoveIt checks).
-        backend: Collision backend.
-        seed: Seed of the random moves.
+    Attributes:
+        q: ``(n_dof,)`` configuration (MoveIt's default state when that is free).
+        values: ``{active joint: value}`` of ``q``.
+        colliding: ``(link1, link2)`` in collision at MoveIt's default state (enabled pairs).
+        moved: ``{joint: (default value, start value)}`` of the joints moved.
+        found: False when the default state collides and no free state was found (``q`` is
+            then the default state; the pose check refuses the inferred poses).
+        diagnostics: The info line saying what was moved and why.
+        checker: The pose checker over the pairs the ACM leaves enabled (None: no such pair).
     """
 
-    def __init__(
-        self,
-        model: RobotModel,
-        disabled: Iterable[DisabledPair],
-        *,
-        geometry: str = "mesh",
-        backend: str = "coal",
-        seed: int = 0,
-    ) -> None:
-        self.model = model
-        self.geometry, self.backend, self.seed = geometry, backend, int(seed)
-        self._off = {p.key for p in disabled}
-        self._checker: Any = None
-        self._built = False
-        self.diagnostics: list[Diagnostic] = []
-        self.failed: list[tuple[str, str]] = []
+    q: np.ndarray
+    values: dict[str, float]
+    colliding: tuple[tuple[str, str], ...] = ()
+    moved: dict[str, tuple[float, float]] = field(default_factory=dict)
+    found: bool = True
+    diagnostics: tuple[Diagnostic, ...] = ()
+    checker: Any = None
 
-    @property
-    def checker(self) -> Any:
-        """The pose checker over the pairs the ACM leaves enabled (None: no such pair)."""
-        if not self._built:
-            from setup_assist.collision import CheckerOptions, build_checker
 
-            links = self.model.collision_links
-            pairs = [(a, b) if a < b else (b, a) for i, a in enumerate(links) for b in links[i + 1 :]]
-            pairs = [p for p in pairs if p not in self._off]
-            if pairs:
-                opts = CheckerOptions(geometry=self.geometry, backend=self.backend)
-                self._checker = build_checker(self.model, opts, pairs=pairs)
-            self._built = True
-        return self._checker
+def pose_checker(model: RobotModel, disabled: Iterable[DisabledPair], *, geometry: str, backend: str) -> Any:
+    """A checker over every pair of collision links ``disabled`` leaves enabled (None: none is)."""
+    from setup_assist.collision import CheckerOptions, build_checker
 
-    def _free(self, q: np.ndarray) -> np.ndarray:
-        hits = np.asarray(self.checker.collide(q), dtype=bool)
-        return ~hits.any(axis=1)
+    off = {p.key for p in disabled}
+    links = model.collision_links
+    pairs = [(a, b) if a < b else (b, a) for i, a in enumerate(links) for b in links[i + 1 :]]
+    pairs = [p for p in pairs if p not in off]
+    if not pairs:
+        return None
+    return build_checker(model, CheckerOptions(geometry=geometry, backend=backend), pairs=pairs)
 
-    def __call__(self, group: str, name: str, values: Mapping[str, float]) -> dict[str, float]:
-        values = {j: float(v) for j, v in values.items()}
-        if not values or self.checker is None:
-            return values
-        model = self.model
-        q0 = model.configuration_from_dict(values)
-        hits = np.asarray(self.checker.collide(q0[None, :]), dtype=bool)[0]
-        if not hits.any():
-            return values
-        names = model.active_joint_names
-        idx = np.array([names.index(j) for j in values], dtype=np.int64)
-        bounds = model.bounds[idx]
-        lo, hi = bounds[:, 0], bounds[:, 1]
-        span = hi - lo
-        movable = span > 0
-        found = None
-        if movable.any():
-            found = self._single_joint(q0, idx[movable], lo[movable], hi[movable], span[movable])
-            if found is None:
-                found = self._spheres(group, q0, idx[movable], lo[movable], hi[movable], span[movable])
-        pairs = [tuple(self.checker.pairs[k]) for k in np.flatnonzero(hits)]
-        if found is None:
-            self.failed.append((group, name))
-            return values
-        new = {j: float(found[names.index(j)]) for j in values}
-        moved = [f"{j} {values[j]:g} -> {new[j]:g}" for j in values if new[j] != values[j]]
-        shown = ", ".join(f"{a}/{b}" for a, b in pairs[:4]) + (" ..." if len(pairs) > 4 else "")
-        self.diagnostics.append(
-            Diagnostic(
-                "info",
-                "home-pose-moved",
-                f"inferred pose '{name}' of group '{group}': MoveIt's default state is in collision under the ACM "
-                f"({shown}), so the pose was moved to the closest collision-free configuration found: "
-                f"{', '.join(moved)}. Give named_poses.{name} in a spec to choose it yourself",
-            )
-        )
-        return new
 
-    # -----------------------------------------------------------------------------------------
-    def _accept(self, cands: np.ndarray, dist: np.ndarray, idx, lo, hi, span) -> np.ndarray | None:
-        """The first candidate (by distance, stable) that is free with its margin, rounded; or None."""
-        if len(cands) == 0:
-            return None
-        cands = cands.copy()
-        cands[:, idx] = np.clip(np.round(cands[:, idx], DECIMALS), lo, hi)
-        free = np.flatnonzero(self._free(cands))
-        free = free[np.argsort(dist[free], kind="stable")]
-        n = len(idx)
-        for start in range(0, len(free), MARGIN_BATCH):
-            batch = free[start : start + MARGIN_BATCH]
-            nb = np.repeat(cands[batch], 2 * n, axis=0).reshape(len(batch), 2 * n, -1)
-            for k in range(n):
-                step = MARGIN * span[k]
-                nb[:, 2 * k, idx[k]] = np.minimum(nb[:, 2 * k, idx[k]] + step, hi[k])
-                nb[:, 2 * k + 1, idx[k]] = np.maximum(nb[:, 2 * k + 1, idx[k]] - step, lo[k])
-            ok = self._free(nb.reshape(len(batch) * 2 * n, -1)).reshape(len(batch), 2 * n).all(axis=1)
-            if ok.any():
-                return cands[batch[int(np.argmax(ok))]]
+def place_start_state(
+    model: RobotModel,
+    disabled: Iterable[DisabledPair],
+    *,
+    geometry: str = "mesh",
+    backend: str = "coal",
+    seed: int = 0,
+) -> StartState:
+    """The start state (see the module docstring)."""
+    q0 = model.default_configuration()
+    names = model.active_joint_names
+    checker = pose_checker(model, disabled, geometry=geometry, backend=backend)
+    if checker is None or not len(names):
+        return StartState(q0, model.configuration_dict(q0), checker=checker)
+    search = _Search(model, checker, seed)
+    hits0 = search.hits(q0[None, :])[0]
+    if not hits0.any():
+        return StartState(q0, model.configuration_dict(q0), checker=checker)
+    colliding = tuple(tuple(checker.pairs[k]) for k in np.flatnonzero(hits0))
+    q = search.greedy(q0, hits0)
+    if q is None:
+        q = search.spheres(q0, search.columns(hits0))
+    if q is None:
+        return StartState(q0, model.configuration_dict(q0), colliding, found=False, checker=checker)  # type: ignore[arg-type]
+    moved = {names[i]: (float(q0[i]), float(q[i])) for i in range(len(names)) if q[i] != q0[i]}
+    shown = ", ".join(f"{a}/{b}" for a, b in colliding[:4]) + (" ..." if len(colliding) > 4 else "")
+    diag = Diagnostic(
+        "info",
+        "home-pose-moved",
+        f"MoveIt's default state is in collision under the ACM ({shown}): the inferred 'home' poses and "
+        "initial_positions.yaml start from the closest collision-free state found instead: "
+        + ", ".join(f"{j} {a:g} -> {b:g}" for j, (a, b) in moved.items())
+        + ". Give named_poses.home in a spec to choose a pose yourself",
+    )
+    return StartState(q, model.configuration_dict(q), colliding, moved, True, (diag,), checker)  # type: ignore[arg-type]
+
+
+class _Search:
+    def __init__(self, model: RobotModel, checker: Any, seed: int) -> None:
+        from setup_assist.audit.kinpath import pair_path
+
+        self.checker, self.seed = checker, int(seed)
+        b = model.bounds
+        self.lo, self.hi = b[:, 0], b[:, 1]
+        self.span = self.hi - self.lo
+        self.pair_columns = [
+            tuple(c for c in pair_path(model, a, b2).columns if self.span[c] > 0) for a, b2 in checker.pairs
+        ]
+
+    def hits(self, q: np.ndarray) -> np.ndarray:
+        return np.asarray(self.checker.collide(q), dtype=bool)
+
+    def columns(self, hits: np.ndarray) -> list[int]:
+        """Sorted columns that move some pair in ``hits``."""
+        return sorted({c for k in np.flatnonzero(hits) for c in self.pair_columns[k]})
+
+    def _round(self, q: np.ndarray, cols) -> np.ndarray:
+        q = q.copy()
+        q[..., cols] = np.clip(np.round(q[..., cols], DECIMALS), self.lo[cols], self.hi[cols])
+        return q
+
+    def _neighbours(self, q: np.ndarray, cols) -> np.ndarray:
+        """``(len(q) * 2 * len(cols), n_dof)``: each row of ``q`` with one column moved by the margin."""
+        n = len(cols)
+        nb = np.repeat(q, 2 * n, axis=0).reshape(len(q), 2 * n, -1)
+        for k, c in enumerate(cols):
+            step = MARGIN * self.span[c]
+            nb[:, 2 * k, c] = np.minimum(nb[:, 2 * k, c] + step, self.hi[c])
+            nb[:, 2 * k + 1, c] = np.maximum(nb[:, 2 * k + 1, c] - step, self.lo[c])
+        return nb.reshape(len(q) * 2 * n, -1)
+
+    # ---- 1. single-joint moves, repeated --------------------------------------------------
+    def greedy(self, q0: np.ndarray, hits0: np.ndarray) -> np.ndarray | None:
+        q, hits, moved = q0, hits0, set()
+        for _ in range(2 * int(hits0.sum()) + 2):
+            step = self._single_move(q, hits)
+            if step is None:
+                return None
+            q, hits, col = step
+            moved.add(col)
+            if not hits.any():
+                cols = sorted(moved)
+                return q if not self.hits(self._neighbours(q[None, :], cols)).any() else None
         return None
 
-    def _single_joint(self, q0: np.ndarray, idx, lo, hi, span) -> np.ndarray | None:
+    def _single_move(self, q: np.ndarray, hits: np.ndarray):
+        """The smallest single-joint move from ``q`` that frees some pairs of ``hits`` and puts no
+        other pair in collision (its margin neighbours no worse): ``(q', hits', column)`` or None."""
+        cols = self.columns(hits)
         steps = np.arange(1, int(round(MAX_MOVE / STEP)) + 1) * STEP
         last: dict[tuple[int, float], float] = {}
         for chunk in np.array_split(steps, max(1, len(steps) // STEPS_PER_BATCH)):
-            rows, dist = [], []
+            rows, cand_cols = [], []
             for s in chunk:  # smallest move first; then joint order; up before down
-                for k in range(len(idx)):
+                for c in cols:
                     for sign in (1.0, -1.0):
-                        v = float(np.clip(q0[idx[k]] + sign * s * span[k], lo[k], hi[k]))
-                        if last.get((k, sign)) == v:  # held at a limit: tried already
+                        v = float(np.clip(q[c] + sign * s * self.span[c], self.lo[c], self.hi[c]))
+                        if last.get((c, sign)) == v:  # held at a limit: tried already
                             continue
-                        last[(k, sign)] = v
-                        q = q0.copy()
-                        q[idx[k]] = v
-                        rows.append(q)
-                        dist.append(abs(v - q0[idx[k]]) / span[k])
-            if rows:
-                found = self._accept(np.array(rows), np.array(dist), idx, lo, hi, span)
-                if found is not None:
-                    return found
+                        last[(c, sign)] = v
+                        r = q.copy()
+                        r[c] = v
+                        rows.append(r)
+                        cand_cols.append(c)
+            if not rows:
+                continue
+            cands = np.stack([self._round(r, [c]) for r, c in zip(rows, cand_cols, strict=True)])
+            h = self.hits(cands)
+            better = ~(h & ~hits).any(axis=1) & (h.sum(axis=1) < hits.sum())
+            for k in np.flatnonzero(better):  # in order: the smallest move first
+                nb = self.hits(self._neighbours(cands[k][None, :], [cand_cols[k]]))
+                if not (nb & ~h[k]).any():
+                    return cands[k], h[k], cand_cols[k]
         return None
 
-    def _spheres(self, group: str, q0: np.ndarray, idx, lo, hi, span) -> np.ndarray | None:
-        rng = np.random.default_rng([self.seed, zlib.crc32(group.encode("utf-8"))])
-        n = len(idx)
+    # ---- 2. random moves on spheres -------------------------------------------------------
+    def spheres(self, q0: np.ndarray, cols: list[int]) -> np.ndarray | None:
+        if not cols:
+            return None
+        rng = np.random.default_rng([self.seed, 13])
+        n, span = len(cols), self.span[cols]
         for r in np.arange(1, int(round(MAX_MOVE / (2 * STEP))) + 1) * 2 * STEP:
             d = rng.standard_normal((SPHERE_SAMPLES, n))
             d /= np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-12)
             q = np.repeat(q0[None, :], SPHERE_SAMPLES, axis=0)
-            q[:, idx] = np.clip(q0[idx] + r * d * span, lo, hi)
-            dist = np.linalg.norm((q[:, idx] - q0[idx]) / span, axis=1)
-            found = self._accept(q, dist, idx, lo, hi, span)
-            if found is not None:
-                return found
+            q[:, cols] = q0[cols] + r * d * span
+            q = self._round(q, cols)
+            dist = np.linalg.norm((q[:, cols] - q0[cols]) / span, axis=1)
+            free = np.flatnonzero(~self.hits(q).any(axis=1))
+            free = free[np.argsort(dist[free], kind="stable")]
+            for start in range(0, len(free), MARGIN_BATCH):
+                batch = free[start : start + MARGIN_BATCH]
+                nb = self.hits(self._neighbours(q[batch], cols)).any(axis=1).reshape(len(batch), -1)
+                ok = ~nb.any(axis=1)
+                if ok.any():
+                    return q[batch[int(np.argmax(ok))]]
         return None
 
 
-__all__ = ["HomePlacer"]
+__all__ = ["StartState", "place_start_state", "pose_checker"]

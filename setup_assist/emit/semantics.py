@@ -14,7 +14,7 @@ frozen :class:`Semantics` comes out. Rules, in order:
 from __future__ import annotations
 
 import logging
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass, replace
 
 from setup_assist.emit.groups import (
@@ -108,7 +108,7 @@ def build_semantics(
     existing: Srdf | None = None,
     previous: Mapping[str, Mapping[str, str]] | None = None,
     force: bool = False,
-    place_home: Callable[[str, str, dict[str, float]], Mapping[str, float]] | None = None,
+    start: Mapping[str, float] | None = None,
 ) -> Semantics:
     """Build the semantic model (see the module docstring).
 
@@ -119,10 +119,9 @@ def build_semantics(
         previous: The manifest's ``srdf_generated`` record of the last run (None: every
             element of ``existing`` counts as hand-added).
         force: Replace generated elements the user changed.
-        place_home: ``(group, pose, {joint: value}) -> {joint: value}``: where an inferred
-            ``home`` pose goes (:class:`~setup_assist.emit.poses.HomePlacer` moves one whose
-            default-state values collide); None: MoveIt's default state. A later inferred pose
-            (a combined group's) starts from the values earlier ones were moved to.
+        start: ``{active joint: value}``: the package's start state, the values of inferred
+            ``home`` poses and of the joints a spec pose leaves out
+            (:func:`~setup_assist.emit.poses.place_start_state`); None: MoveIt's default state.
 
     Raises:
         SpecError: a spec name that does not exist (the message lists the valid ones), a
@@ -270,7 +269,8 @@ def build_semantics(
     order: list[tuple[str, str]] = [(g, "home") for g in home_groups if g in infos and (g, "home") not in spec_poses]
     order += list(spec_poses)
     new_states: list[GroupState] = []
-    placed = dict(defaults)  # the inferred poses' values so far (a combined group follows its arms)
+    if start is not None:
+        defaults.update({j: float(v) for j, v in start.items() if j in defaults})
     for g, name in order:
         info = infos[g]
         values = {j: defaults[j] for j in info.variables}
@@ -279,11 +279,6 @@ def build_semantics(
             for j, v in p.joints:
                 _check_pose_joint(model, spec, p.name, info, j, v, p.line)
                 values[j] = v
-        else:
-            values = {j: placed[j] for j in info.variables}
-            if place_home is not None:
-                values = {j: float(v) for j, v in place_home(g, name, values).items()}
-                placed.update(values)
         new_states.append(GroupState(name, g, tuple((j, (float(values[j]),)) for j in info.variables)))
         checked.append((g, name))
     generated["group_states"] = {_state_key(s): fingerprint(s) for s in new_states}

@@ -19,7 +19,8 @@ def test_cli_writes_reports_and_regenerates(tmp_path, demo_xacro, capsys):
     assert rc == 0
     text = capsys.readouterr().out
     assert "package demo_arm_moveit_config (jazzy)" in text
-    assert "ACM: computed from 500 samples (seed 0, hull geometry)" in text
+    assert "ACM: computed from 500 samples (seed 0, geometry hull for Never, mesh for Default/Always)" in text
+    assert "Targeted search (32 restarts per Never candidate" in text  # the collisions policy, at defaults
     assert "wrote config/demo_arm.srdf" in text and "wrote launch/demo.launch.py" in text
     rep = json.loads((tmp_path / "r.json").read_text())
     assert rep["acm"]["source"] == "computed" and rep["package_name"] == "demo_arm_moveit_config"
