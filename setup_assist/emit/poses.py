@@ -14,11 +14,11 @@ The search moves only joints on the kinematic path between the two links of a co
 (no other joint changes their relative pose):
 
 1. *single-joint moves*, smallest first: each such joint (in the robot's joint order) moved by
-   1 %, 2 %, ... 50 % of its range, up before down, within its limits; the first move that
+   1 %, 2 %, ... of its range, up before down, up to its limits; the first move that
    frees some colliding pairs and puts none in collision is taken, and the search repeats from
    there until nothing collides (two grippers closed onto themselves: one move each);
 2. if that gets stuck, *random moves* of all those joints on growing spheres (radius 2 %,
-   4 %, ... 50 % of every joint's range), seeded by ``seed``; the closest free one of the first
+   4 %, ... 100 % of every joint's range), seeded by ``seed``; the closest free one of the first
    sphere that has any wins.
 
 A move counts only if its neighbours (the moved joints each :data:`MARGIN` of their range
@@ -42,7 +42,7 @@ from setup_assist.srdf import DisabledPair
 
 #: Single-joint steps and sphere radii, as shares of each joint's range.
 STEP = 0.01
-MAX_MOVE = 0.5
+MAX_MOVE = 1.0
 #: Step sizes evaluated per batch (the search stops at the first batch with a move).
 STEPS_PER_BATCH = 5
 #: A move's neighbours (each moved joint this share of its range either way) must be no worse.
