@@ -4,14 +4,15 @@ For every robot of example-robot-data with collision meshes (and the bundled dem
 fresh process each:
 
 1. ``setup-assist generate ROBOT -o PKG --json`` at its defaults (100,000 samples, seed 0,
-   falsification on, Default/Always on the meshes; Default pairs disabled as MoveIt does, their
-   rate elsewhere measured), and ``setup-assist collisions`` with the same settings for the
-   per-pair JSON (checked to give the same ACM);
+   falsification on, Default/Always on the meshes, Default pairs that collide in 1-50 % of
+   random configurations kept enabled, the start state moved off a colliding default state),
+   and ``setup-assist collisions`` at the same defaults for the per-pair JSON (checked to give
+   the same ACM);
 2. ``setup-assist audit PKG --json`` at its defaults (10,000 samples, 32 restarts per pair);
 
 and prints one table row per robot: Never written, Never falsified (kept enabled by the targeted
-search), Default written / kept enabled by the policy / hull-only, the audit's unsafe Never
-count (must be 0), and the times. Then, per robot with a reference SRDF (example-robot-data's;
+search), Default written / kept enabled by the policy / hull-only, whether the start state
+(home) was moved, the audit's unsafe Never count (must be 0), and the times. Then, per robot with a reference SRDF (example-robot-data's;
 panda also against moveit_resources' panda_moveit_config), every pair whose disabled reason
 differs from the reference, with the reason our JSON gives for it.
 
@@ -89,10 +90,10 @@ def main() -> int:
     tmp.mkdir(parents=True, exist_ok=True)
     print(f"machine: {os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f}; jobs {args.jobs}\n")
     print(
-        "| robot | pairs | Never written | Never falsified | Default written | of which collide elsewhere (1-50 %) | "
-        "hull-only kept enabled | audit unsafe Never | audit hides_collisions | generate [s] | audit [s] |"
+        "| robot | pairs | Never written | Never falsified | Default written | Default kept enabled | "
+        "hull-only kept enabled | home moved | audit unsafe Never | audit hides_collisions | generate [s] | audit [s] |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     diffs = []
     for name, urdf, pkgs, ref in robots(args.robots.split(",") if args.robots else None):
         pkg = tmp / f"{name}_moveit_config"
@@ -128,8 +129,9 @@ def main() -> int:
         hides = sum(1 for e in aud["entries"] if e["verdict"] == "hides_collisions") if aud else "?"
         print(
             f"| {name} | {len(pairs)} | {cm['counts']['Never']} | {notes.count('falsified')} | "
-            f"{cm['counts']['Default']} | {_hiding(pairs)} | "
-            f"{notes.count('hull_default_only') + notes.count('hull_always_only')} | {unsafe_never} | {hides} | "
+            f"{cm['counts']['Default']} | {_kept(pairs)} | "
+            f"{notes.count('hull_default_only') + notes.count('hull_always_only')} | {_moved(gen_json)} | "
+            f"{unsafe_never} | {hides} | "
             f"{t_gen:.1f} | {t_aud:.1f} |",
             flush=True,
         )
@@ -188,12 +190,20 @@ def _lenient_acm(path: Path) -> dict:
     return out
 
 
-def _hiding(pairs: list[dict]) -> str:
-    """Default pairs colliding on the meshes in 1-50 % of samples (``collisions`` keeps these enabled)."""
-    h = [p for p in pairs if p["reason"] == "Default" and 0.01 <= p.get("mesh_fraction", 0.0) < 0.5]
+def _kept(pairs: list[dict]) -> str:
+    """Default pairs kept enabled because they collide on the meshes in 1-50 % of samples."""
+    h = [p for p in pairs if p.get("note") == "default_hides_collisions"]
     return str(len(h)) + (
         " (" + ", ".join(f"{p['link1']}/{p['link2']} {p['mesh_fraction']:.1%}" for p in h) + ")" if h else ""
     )
+
+
+def _moved(gen_json: Path) -> str:
+    """The joints generate moved off a colliding default state (``home-pose-moved``), or ``-``."""
+    for d in json.loads(gen_json.read_text()).get("diagnostics", []):
+        if d.get("code") == "home-pose-moved":
+            return "yes: " + d["message"].split("found instead: ")[-1].split(". Give")[0]
+    return "-"
 
 
 def _matrix(path: Path, urdf: Path, pp: list[str], jobs: int, reuse: bool) -> dict:
@@ -201,7 +211,7 @@ def _matrix(path: Path, urdf: Path, pp: list[str], jobs: int, reuse: bool) -> di
     generate's JSON has counts only); the caller checks that both wrote the same ACM."""
     if reuse and path.is_file():
         return json.loads(path.read_text())
-    run(["collisions", str(urdf), *pp, "--jobs", str(jobs), "--default-hide-limit", "1", "-q", "--json", str(path)])
+    run(["collisions", str(urdf), *pp, "--jobs", str(jobs), "-q", "--json", str(path)])
     return json.loads(path.read_text())
 
 
