@@ -140,6 +140,7 @@ class GenerateResult:
         elapsed_s: Wall time [s].
         diagnostics: Every finding (model, ACM, semantics, package).
         check_package_paths: ``--package-path`` values that load the package (the self-check's).
+        start: The start state (:class:`~setup_assist.emit.poses.StartState`; None: not computed).
     """
 
     root: Path
@@ -153,6 +154,7 @@ class GenerateResult:
     elapsed_s: float
     diagnostics: tuple[Diagnostic, ...] = ()
     check_package_paths: tuple[str, ...] = ()
+    start: Any = None
 
     def to_dict(self) -> dict[str, Any]:
         """JSON report (``--json``)."""
@@ -165,6 +167,13 @@ class GenerateResult:
             "groups": {n: {"joints": list(g.variables), "chain": g.is_chain} for n, g in self.semantics.groups.items()},
             "named_poses": [f"{s.group}/{s.name}" for s in self.semantics.srdf.group_states],
             "srdf_kept": list(self.semantics.kept),
+            "start_state": None
+            if self.start is None
+            else {
+                "default_state_colliding": [list(p) for p in self.start.colliding],
+                "moved": {j: list(v) for j, v in self.start.moved.items()},
+                "found": self.start.found,
+            },
             "urdf": {
                 "package": self.urdf.package,
                 "relative_path": self.urdf.relative_path,
@@ -472,6 +481,7 @@ def _generate_locked(
         time.perf_counter() - t0,
         tuple(diags),
         check_paths,
+        start,
     )
 
 

@@ -84,6 +84,10 @@ def test_erd_robot_generates_at_defaults_with_a_free_home(tmp_path, erd, erd_mod
     report = json.loads(rep.read_text())
     moved = [d for d in report["diagnostics"] if d["code"] == "home-pose-moved"]
     assert len(moved) == 1 and moved[0]["severity"] == "info" and "->" in moved[0]["message"]
+    st = report["start_state"]
+    assert st["found"] and set(map(tuple, st["default_state_colliding"])) >= KEPT[name] and st["moved"]
+    names = model.active_joint_names
+    assert all(q_home[names.index(j)] == new for j, (_, new) in st["moved"].items())
     capsys.readouterr()
     assert main(["validate", str(pkg), "--package-path", str(r.share), "--no-dynamic", "-q"]) == 0
 
