@@ -279,3 +279,33 @@ def test_cli_policy_flags_reach_the_acm(tmp_path, demo_xacro, capsys):
             main([*argv, *bad])
         assert e.value.code == 2
     capsys.readouterr()
+
+
+def test_batch_applies_the_policy_and_passes_its_options(tmp_path, capsys):
+    """batch generates with generate's defaults; its manifest options reach the ACM."""
+    urdf = _folding_arm(tmp_path)
+    manifest = tmp_path / "fleet.yaml"
+    manifest.write_text(
+        "stages: [generate]\n"
+        "defaults:\n  options: {samples: 2000, timestamp: 0}\n"
+        "robots:\n"
+        f"  - {{name: policy, path: {urdf}}}\n"
+        f"  - {{name: msa, path: {urdf}, options: {{falsify: false, falsify_restarts: 4, default_hide_limit: 1}}}}\n"
+    )
+    out = tmp_path / "out"
+    assert main(["batch", str(manifest), "-o", str(out), "-j", "1", "-q"]) == 0, capsys.readouterr()
+    model = load_robot(urdf)
+    acm = {}
+    for name in ("policy", "msa"):
+        pkg = out / name / f"{name}_moveit_config"
+        srdf = _srdf(pkg)
+        acm[name] = {d.key: d.reason for d in srdf.disabled}
+        m = json.loads((pkg / MANIFEST_NAME).read_text())["acm"]
+        assert m["decision_geometry"] == "mesh" and m["falsify"] is (name == "policy")
+        home = _state(model, srdf)
+        assert np.array_equal(home, model.default_configuration()) is (name == "msa")
+    assert ("base", "link2") not in acm["policy"] and acm["msa"][("base", "link2")] == "Default"
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(f"robots:\n  - {{path: {urdf}, options: {{falsify: 1}}}}\n")
+    assert main(["batch", str(bad), "-o", str(out), "-q"]) == 2
+    assert "options.falsify must be bool" in capsys.readouterr().err
