@@ -131,22 +131,27 @@ def place_start_state(
 
 class _Search:
     def __init__(self, model: RobotModel, checker: Any, seed: int) -> None:
-        from setup_assist.audit.kinpath import pair_path
-
-        self.checker, self.seed = checker, int(seed)
+        self.model, self.checker, self.seed = model, checker, int(seed)
         b = model.bounds
         self.lo, self.hi = b[:, 0], b[:, 1]
         self.span = self.hi - self.lo
-        self.pair_columns = [
-            tuple(c for c in pair_path(model, a, b2).columns if self.span[c] > 0) for a, b2 in checker.pairs
-        ]
+        self._columns: dict[int, tuple[int, ...]] = {}
+
+    def pair_columns(self, k: int) -> tuple[int, ...]:
+        """Movable columns of ``q`` on the kinematic path between the links of pair ``k``."""
+        if k not in self._columns:
+            from setup_assist.audit.kinpath import pair_path
+
+            a, b = self.checker.pairs[k]
+            self._columns[k] = tuple(c for c in pair_path(self.model, a, b).columns if self.span[c] > 0)
+        return self._columns[k]
 
     def hits(self, q: np.ndarray) -> np.ndarray:
         return np.asarray(self.checker.collide(q), dtype=bool)
 
     def columns(self, hits: np.ndarray) -> list[int]:
         """Sorted columns that move some pair in ``hits``."""
-        return sorted({c for k in np.flatnonzero(hits) for c in self.pair_columns[k]})
+        return sorted({c for k in np.flatnonzero(hits) for c in self.pair_columns(int(k))})
 
     def _round(self, q: np.ndarray, cols) -> np.ndarray:
         q = q.copy()
