@@ -7,10 +7,11 @@
    fingerprint as in the manifest), else computed by the collision stage (User entries kept),
    with the ``collisions`` command's safety policy (Never falsified, Default and Always decided
    on the meshes, Default pairs that collide elsewhere kept enabled);
-3. the semantic model (:func:`~setup_assist.emit.semantics.build_semantics`); an inferred
-   ``home`` pose whose default state collides under that ACM is moved off the collision
-   (:mod:`~setup_assist.emit.poses`);
-4. every named pose checked within limits and collision-free;
+3. the start state: MoveIt's default state, or, when that collides under this ACM, the
+   closest collision-free state found (:mod:`~setup_assist.emit.poses`); the inferred ``home``
+   poses and ``initial_positions.yaml`` take their values from it;
+4. the semantic model (:func:`~setup_assist.emit.semantics.build_semantics`), and every named
+   pose checked within limits and collision-free (the other joints at the start state);
 5. :func:`~setup_assist.emit.render.render_config` (pure), plus the vendored description if
    any (:mod:`~setup_assist.emit.description`), then
    :func:`~setup_assist.emit.write.write_config` (atomic, edits kept, manifest last);

@@ -4,7 +4,8 @@
 already in the package plus the manifest's record of what we generated last time go in; a
 frozen :class:`Semantics` comes out. Rules, in order:
 
-1. Inferred groups, end effectors, virtual joint and ``home`` poses (unless ``infer: false``).
+1. Inferred groups, end effectors, virtual joint and ``home`` poses (unless ``infer: false``);
+   a ``home`` pose takes the start state's values (MoveIt's default state unless that collides).
 2. The spec's elements replace inferred ones of the same name and add new ones.
 3. Elements of the old SRDF that we did not generate (hand-added groups, poses, ...) are
    kept after ours; elements we generated and the user changed since are kept as the user
