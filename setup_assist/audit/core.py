@@ -379,12 +379,24 @@ def run_searches(
     on_progress: ProgressCallback | None = None,
     deadline: float | None = None,
     per_pair_s: float | None = None,
+    executor: Any = None,
 ) -> list[_Outcome]:
     """Stages 2-4 for every task (in forked workers when there are enough), in task order.
 
     The one entry point of the targeted search: the audit and the collision stage's
-    falsification (:mod:`.falsify`) both call it.
+    falsification (:mod:`.falsify`) both call it. With a remote ``executor`` (Dask) and no time
+    limit, the searches run on its workers (:mod:`.remote`); a time budget stays local (the
+    workers' clocks are not this process's).
     """
+    if (
+        executor is not None
+        and getattr(executor, "name", "local") != "local"
+        and deadline is None
+        and per_pair_s is None
+    ):
+        from setup_assist.audit.remote import run_on_executor
+
+        return run_on_executor(executor, searcher, tasks, on_progress)
     _W.update(searcher=searcher, deadline=deadline, per_pair_s=per_pair_s)
     try:
         return _run_tasks(tasks, jobs, on_progress)
@@ -592,6 +604,7 @@ def audit_srdf(
             )
             todo.remove(i)
     keys = sorted({entries[i].key for i in todo})
+    pos = {k: i for i, k in enumerate(keys)}  # list.index per key is quadratic (96k keys on a 500-link chain)
     adjacent = adjacent_pairs(model)
     acm = {k: matrix.pair(*k) for k in keys}
 
@@ -653,7 +666,9 @@ def audit_srdf(
     if search is not mesh and stage1:
         wkeys = sorted(stage1)
         W = np.array([stage1[k][0] for k in wkeys])
-        ok = mesh.collide(W)[np.arange(len(wkeys)), [keys.index(k) for k in wkeys]]
+        # each witness against its own pair only (the full answer is witnesses x pairs: 9 GB on
+        # a 500-link chain, for its diagonal)
+        ok = [bool(mesh.collide(W[i][None, :], only=[pos[k]])[0, 0]) for i, k in enumerate(wkeys)]
         unverified = [k for k, good in zip(wkeys, ok) if not good]
         if unverified:
             mesh_stats = _mesh_sampling(model, unverified, opts)
@@ -661,7 +676,7 @@ def audit_srdf(
                 if first is not None:
                     stage1[k] = (first, "sampling")
     tasks = [
-        Task(keys.index(key), key[0], key[1], *(stage1[key] if key in stage1 else (None, None))) for key in to_search
+        Task(pos[key], key[0], key[1], *(stage1[key] if key in stage1 else (None, None))) for key in to_search
     ]
 
     # ---- stages 2-4 ---------------------------------------------------------------------------
@@ -673,7 +688,18 @@ def audit_srdf(
         deadline = time.monotonic() + opts.budget_s
         per_pair = max(4.0 * opts.budget_s * jobs / max(1, n_targeted), 0.5)
     outcomes = dict(
-        zip(to_search, run_searches(searcher, tasks, jobs=jobs, on_progress=on_progress, deadline=deadline, per_pair_s=per_pair))
+        zip(
+            to_search,
+            run_searches(
+                searcher,
+                tasks,
+                jobs=jobs,
+                on_progress=on_progress,
+                deadline=deadline,
+                per_pair_s=per_pair,
+                executor=opts.executor,
+            ),
+        )
     )
     timing["search"] = time.perf_counter() - t1
 

@@ -34,6 +34,7 @@ import numpy as np
 from setup_assist.collision.backends import Backend
 from setup_assist.collision.fk import SoaKinematics, as_batch
 from setup_assist.collision.shapes import Shape, polytope_shape, support
+from setup_assist.collision.soa3 import mat_mat, mat_vec, matT_mat, matT_vec, obb_separated
 from setup_assist.model.kinematics import Kinematics
 
 
@@ -56,6 +57,31 @@ class ChunkStats:
     axes: dict = field(default_factory=dict)
 
 
+@dataclass(slots=True)
+class _Call:
+    """What one :meth:`Engine.evaluate` call accumulates across its slices."""
+
+    k: int
+    want_bounds: bool
+    G: np.ndarray | None = None
+    axes: dict = field(default_factory=dict)  # shape pair -> new unit axes, in cell order
+    keys: dict = field(default_factory=dict)  # shape pair -> key blocks of those axes
+
+    def __post_init__(self) -> None:
+        self.G = np.full(self.k, np.inf) if self.want_bounds else None
+
+
+@dataclass(frozen=True, slots=True)
+class _CellTable:
+    """The active shape pairs of a call: global index, active slot, shapes and margin of each."""
+
+    sp: np.ndarray
+    slot: np.ndarray
+    a: np.ndarray
+    b: np.ndarray
+    marg: np.ndarray
+
+
 class Engine:
     """Evaluate body pairs for batches of configurations.
 
@@ -76,6 +102,11 @@ class Engine:
     #: Axis-cache capacity per shape pair, and new entries kept per shape pair per call.
     AXES_PER_PAIR = 64
     AXES_PER_CALL = 12
+    #: Cells (sample x shape pair) the sphere tier of one slice holds, and cells the later tiers
+    #: take at a time: a call's working memory is bounded by these, whatever the batch size
+    #: (about 20 bytes per slice cell and 1 KB per block cell; ``benchmarks/bench_memory.py``).
+    SLICE_CELLS = 1 << 21
+    BLOCK_CELLS = 1 << 16
 
     def __init__(
         self,
@@ -119,23 +150,10 @@ class Engine:
         self._bh = np.array([s.box_half for s in shapes], dtype=np.float64).reshape(-1, 3)
         self._BRs = np.ascontiguousarray(self._BR.transpose(1, 2, 0))  # (3, 3, n_shapes)
         self._ORs = np.ascontiguousarray(self._OR.transpose(1, 2, 0))
-        # shape pairs of every body pair, in CSR order
-        by_body: dict[int, list[int]] = {}
-        for i, b in enumerate(self.shape_body.tolist()):
-            by_body.setdefault(b, []).append(i)
-        sa, sb, owner, start = [], [], [], [0]
-        for p, (i, j) in enumerate(self.pairs.tolist()):
-            for x in by_body.get(i, []):
-                for y in by_body.get(j, []):
-                    sa.append(x)
-                    sb.append(y)
-                    owner.append(p)
-            start.append(len(sa))
-        self._spa = np.array(sa, dtype=np.int64)
-        self._spb = np.array(sb, dtype=np.int64)
-        self._spp = np.array(owner, dtype=np.int64)
-        self._sp_start = np.array(start, dtype=np.int64)
-        self._sp_margin = self.margins[self._spp] if len(owner) else np.zeros(0)
+        # shape pairs of every body pair, in CSR order (each body's shapes in index order, A's
+        # outer, B's inner); vectorised: a 2,000-link chain has 2 million body pairs
+        self._spa, self._spb, self._spp, self._sp_start = _shape_pair_table(self.shape_body, self.pairs)
+        self._sp_margin = self.margins[self._spp] if len(self._spp) else np.zeros(0)
         self._world_eye = np.broadcast_to(np.eye(4), (n_world, 4, 4))
         # key scale: a rotation error moves B's points by up to |dR| * reach
         self._reach = np.array([float(np.linalg.norm(s.sphere_center)) + s.sphere_radius for s in shapes])
@@ -169,6 +187,11 @@ class Engine:
         ``r_B``-Lipschitz about B's sphere centre ``c_B``, so for any rotation
         ``h_B(v) <= v·c_B + h_B(v0) - v0·c_B + r_B |v - v0|`` costs O(1) per cell.
         """
+        self._axes = self._prepare_axes(table)
+        self._flat = None
+
+    def _prepare_axes(self, table: dict[int, tuple[np.ndarray, np.ndarray]]) -> dict:
+        """:meth:`set_axes`'s per-entry precomputation of ``table`` (empty entries dropped)."""
         out = {}
         for g, (K, U) in table.items():
             if len(K):
@@ -180,12 +203,20 @@ class Engine:
                 sb = self.shapes[b]
                 H0 = support(sb, V0) - V0 @ sb.sphere_center
                 out[int(g)] = (K, U, support(self.shapes[a], U), V0, H0)
-        self._axes = out
-        self._flat = None
+        return out
 
     def merge_axes(self, new: dict[int, tuple[np.ndarray, np.ndarray]]) -> None:
-        """Add entries to the cache while there is room (:attr:`AXES_PER_PAIR` per shape pair)."""
-        self.set_axes(merge_axis_tables(self.axes(), new, self.AXES_PER_PAIR))
+        """Add entries to the cache while there is room (:attr:`AXES_PER_PAIR` per shape pair).
+
+        Equal to ``set_axes(merge_axis_tables(axes(), new, AXES_PER_PAIR))``, but only the shape
+        pairs in ``new`` are prepared again (a learning checker merges after every call: redoing
+        the whole cache each time made long runs quadratic).
+        """
+        merged = merge_axis_tables(self.axes(), new, self.AXES_PER_PAIR)
+        out = dict(self._axes)
+        out.update(self._prepare_axes({g: merged[g] for g in new}))
+        self._axes = out
+        self._flat = None
 
     # ------------------------------------------------------------------------------------
     @property
@@ -264,64 +295,125 @@ class Engine:
             narrow phase), or None.
         """
         q = as_batch(q, self.kin.n_dof)
-        n = q.shape[0]
-        self.last_new_axes = {}
         active = np.arange(self.n_pairs) if active is None else np.asarray(active, dtype=np.int64)
-        k = len(active)
-        hits = np.zeros(n if any_only else (n, k), dtype=bool)
+        hits = np.zeros(q.shape[0] if any_only else (q.shape[0], len(active)), dtype=bool)
+        call = _Call(len(active), want_bounds)
+        for lo, _hi, h in self._slices(q, active, any_only, call):
+            # only the hits: the pages of a large all-free answer stay untouched (lazily zero)
+            nz = np.nonzero(h)
+            if len(nz[0]):
+                hits[(nz[0] + lo, *nz[1:])] = True
+        self._finish(call)
+        return hits, call.G
+
+    def slice_samples(self, n_cells: int) -> int:
+        """Samples one slice of :meth:`evaluate` takes for ``n_cells`` shape pairs (at least 1)."""
+        return max(1, self.SLICE_CELLS // max(1, int(n_cells)))
+
+    def _slices(self, q: np.ndarray, active: np.ndarray, any_only: bool, call: _Call):
+        """Evaluate ``q`` in slices of samples (and, above :attr:`SLICE_CELLS` shape pairs, of
+        pairs); yield ``(lo, hi, hits of samples lo:hi)`` after each sample slice.
+
+        The cells reach every tier in the order an unsliced call visits them (sample-major, then
+        shape pair), the axis cache stays fixed during the call, and the per-call axis quota is
+        counted across slices: results, bounds and new axes equal those of one whole batch.
+        """
+        n, k = q.shape[0], len(active)
+        self.last_new_axes = {}
         sp, slot = self._active_shape_pairs(active)
-        if n == 0 or len(sp) == 0:
-            return hits, (np.full(k, np.inf) if want_bounds else None)
-        # structure-of-arrays layout: components first, samples contiguous (3x faster numpy)
+        cells = len(sp)
+        if n == 0 or cells == 0:
+            yield 0, n, np.zeros(n if any_only else (n, k), dtype=bool)
+            return
+        # FK once for the whole batch: only O(links x batch), and exactly the poses of a whole call
         R, t = self.soa_poses(q)  # (3, 3, bodies, n), (3, bodies, n)
         a, b = self._spa[sp], self._spb[sp]
         marg = self._sp_margin[sp]
-        # --- tier 2: bounding spheres, every cell ------------------------------------------
         used, inv = np.unique(np.concatenate([a, b]), return_inverse=True)
-        ia, ib = inv[: len(a)], inv[len(a) :]
+        ia, ib = inv[:cells], inv[cells:]
         bu = self.shape_body[used]
-        cw = _mat_vec(R[:, :, bu], self._sc[used].T[:, :, None]) + t[:, bu]  # (3, used, n)
-        # float32 halves the memory traffic of this, the widest tier; the 10 µm slack on the
-        # radii covers its rounding (~1e-7 relative) for robots up to kilometres across
-        cw = cw.astype(np.float32)
-        d = cw[:, ia] - cw[:, ib]
-        dist2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]  # (cells, n)
+        sc_used = self._sc[used].T[:, :, None]
         thr = (self._sr[a] + self._sr[b] + marg + 1e-5).astype(np.float32)
-        near = (dist2 <= (thr * thr)[:, None]).T  # (n, cells): sample-major order below
-        G = np.full(k, np.inf) if want_bounds else None
-        ni, ki = np.nonzero(near)
-        self.tier_counts[0] += near.size
-        self.tier_counts[1] += len(ni)
+        thr2 = (thr * thr)[:, None]
+        tab = _CellTable(sp, slot, a, b, marg)
+        step_n = self.slice_samples(cells)
+        step_p = min(cells, self.SLICE_CELLS)
+        for lo in range(0, n, step_n):
+            hi = min(n, lo + step_n)
+            ns = hi - lo
+            Rs = np.ascontiguousarray(R[..., lo:hi])
+            ts = np.ascontiguousarray(t[..., lo:hi])
+            hs = np.zeros(ns if any_only else (ns, k), dtype=bool)
+            # --- tier 2: bounding spheres, every cell ----------------------------------------
+            # float32 halves the memory traffic of this, the widest tier; the 10 µm slack on the
+            # radii covers its rounding (~1e-7 relative) for robots up to kilometres across
+            cw = (mat_vec(Rs[:, :, bu], sc_used) + ts[:, bu]).astype(np.float32)  # (3, used, ns)
+            for plo in range(0, cells, step_p):
+                phi = min(cells, plo + step_p)
+                dist2 = None
+                for c in range(3):  # one component at a time: 3 float32 temporaries per cell, not 9
+                    dc = cw[c, ia[plo:phi]] - cw[c, ib[plo:phi]]
+                    dist2 = dc * dc if dist2 is None else dist2 + dc * dc
+                near = (dist2 <= thr2[plo:phi]).T  # (ns, cells): sample-major order below
+                del dist2, dc
+                ni, ki = np.nonzero(near)
+                self.tier_counts[0] += near.size
+                self.tier_counts[1] += len(ni)
+                del near
+                if plo:
+                    ki += plo
+                for blo in range(0, len(ni), self.BLOCK_CELLS):
+                    bhi = blo + self.BLOCK_CELLS
+                    self._narrow(Rs, ts, ni[blo:bhi], ki[blo:bhi], tab, hs, any_only, call)
+            yield lo, hi, hs
+
+    def _narrow(
+        self,
+        Rs: np.ndarray,
+        ts: np.ndarray,
+        ni: np.ndarray,
+        ki: np.ndarray,
+        tab: _CellTable,
+        hits: np.ndarray,
+        any_only: bool,
+        call: _Call,
+    ) -> None:
+        """Tiers 3-5 on cells ``(ni sample of the slice, ki index into tab)``, in their order."""
         if len(ni) == 0:
-            return hits, G
+            return
+        n = Rs.shape[-1]
+        marg, G = tab.marg, call.G
         # --- tier 3: oriented boxes (separating axis theorem) ------------------------------
-        sa, sb = a[ki], b[ki]
+        sa, sb = tab.a[ki], tab.b[ki]
         # gathers through flat indices and np.take: 3x faster than 2-axis fancy indexing
         fa, fb = self.shape_body[sa] * n + ni, self.shape_body[sb] * n + ni
-        Rf, tf = R.reshape(3, 3, -1), t.reshape(3, -1)
+        Rf, tf = Rs.reshape(3, 3, -1), ts.reshape(3, -1)
         Ra_link, Rb_link = np.take(Rf, fa, axis=2), np.take(Rf, fb, axis=2)  # (3, 3, m)
         ta_link, tb_link = np.take(tf, fa, axis=1), np.take(tf, fb, axis=1)  # (3, m)
-        RA = _mat_mat(Ra_link, np.take(self._BRs, sa, axis=2))
-        RB = _mat_mat(Rb_link, np.take(self._BRs, sb, axis=2))
-        cA = _mat_vec(Ra_link, self._Bt[sa].T) + ta_link
-        cB = _mat_vec(Rb_link, self._Bt[sb].T) + tb_link
+        RA = mat_mat(Ra_link, np.take(self._BRs, sa, axis=2))
+        RB = mat_mat(Rb_link, np.take(self._BRs, sb, axis=2))
+        cA = mat_vec(Ra_link, self._Bt[sa].T) + ta_link
+        cB = mat_vec(Rb_link, self._Bt[sb].T) + tb_link
         m_cell = marg[ki]
-        sep = _obb_separated(RA, cA, self._bh[sa].T + m_cell, RB, cB, self._bh[sb].T)
+        sep = obb_separated(RA, cA, self._bh[sa].T + m_cell, RB, cB, self._bh[sb].T)
+        del RA, RB, cA, cB
         keep = ~sep
         self.tier_counts[2] += int(keep.sum())
         kept = np.flatnonzero(keep)
         ni, ki, sa, sb = ni[kept], ki[kept], sa[kept], sb[kept]
         if len(ni) == 0:
-            return hits, G
+            return
         # --- relative pose of shape b in shape a's frame ---------------------------------
         Ra_link, Rb_link = np.take(Ra_link, kept, axis=2), np.take(Rb_link, kept, axis=2)
-        SaR = _mat_mat(Ra_link, np.take(self._ORs, sa, axis=2))
-        SbR = _mat_mat(Rb_link, np.take(self._ORs, sb, axis=2))
-        Sat = _mat_vec(Ra_link, self._Ot[sa].T) + np.take(ta_link, kept, axis=1)
-        Sbt = _mat_vec(Rb_link, self._Ot[sb].T) + np.take(tb_link, kept, axis=1)
-        Rrel = np.ascontiguousarray(_matT_mat(SaR, SbR).transpose(2, 0, 1))  # (m, 3, 3)
-        trel = np.ascontiguousarray(_matT_vec(SaR, Sbt - Sat).T)  # (m, 3)
-        spg = sp[ki]  # global shape-pair index of each cell
+        SaR = mat_mat(Ra_link, np.take(self._ORs, sa, axis=2))
+        SbR = mat_mat(Rb_link, np.take(self._ORs, sb, axis=2))
+        Sat = mat_vec(Ra_link, self._Ot[sa].T) + np.take(ta_link, kept, axis=1)
+        Sbt = mat_vec(Rb_link, self._Ot[sb].T) + np.take(tb_link, kept, axis=1)
+        del Ra_link, Rb_link, ta_link, tb_link
+        Rrel = np.ascontiguousarray(matT_mat(SaR, SbR).transpose(2, 0, 1))  # (m, 3, 3)
+        trel = np.ascontiguousarray(matT_vec(SaR, Sbt - Sat).T)  # (m, 3)
+        del SaR, SbR, Sat, Sbt
+        spg = tab.sp[ki]  # global shape-pair index of each cell
         # --- tier 4: cached separating axes ------------------------------------------------
         if self._axes:
             clear, _ = self._axis_test(spg, sb, Rrel, trel, marg[ki])
@@ -331,11 +423,12 @@ class Engine:
                 Rrel, trel = Rrel[keep], trel[keep]
         # --- tier 5: exact narrow phase -----------------------------------------------------
         collect = self.learn or self.collect_axes
-        new_axes: dict[int, list] = {}
+        new_axes = call.axes
+        pending: dict[int, list[int]] = {}  # this block's new entries: shape pair -> cells
         collide = self.backend.collide_rel
         last_axis = self.backend.last_axis
         geoms = self.geoms
-        slot_l = slot[ki].tolist()
+        slot_l = tab.slot[ki].tolist()
         ni_l, sa_l, sb_l, spg_l = ni.tolist(), sa.tolist(), sb.tolist(), spg.tolist()
         marg_l = marg[ki].tolist()
         cap = self.AXES_PER_CALL
@@ -369,17 +462,21 @@ class Engine:
                             continue
                     u = last_axis()
                     if u is not None:
-                        lst.append((c, u))
+                        lst.append(u)
+                        pending.setdefault(spg_l[c], []).append(c)
+        for g, cs in pending.items():  # keys now, while this block's relative poses exist
+            idx = np.array(cs, dtype=np.int64)
+            call.keys.setdefault(g, []).append(self._keys(g, Rrel[idx], trel[idx]))
+
+    def _finish(self, call: _Call) -> None:
+        """The call's new axes as a table (learnt into the cache when :attr:`learn`)."""
         table = {}
-        for g, lst in new_axes.items():
-            if not lst:
-                continue
-            idx = np.array([c for c, _ in lst], dtype=np.int64)
-            table[g] = (self._keys(g, Rrel[idx], trel[idx]), np.array([u for _, u in lst]))
+        for g, lst in call.axes.items():
+            if lst:
+                table[g] = (np.vstack(call.keys[g]), np.array(lst))
         if self.learn and table:
             self.merge_axes(table)
         self.last_new_axes = table
-        return hits, G
 
     def _hull_geom(self, i: int) -> object:
         """The backend geometry of shape ``i``'s convex hull (the shape itself unless a mesh)."""
@@ -499,88 +596,49 @@ class Engine:
         return self._flat
 
     def chunk_stats(self, q: np.ndarray, active: np.ndarray) -> ChunkStats:
-        """Counts, first hit and closest-approach bound per active pair over the batch ``q``."""
-        hits, bounds = self.evaluate(q, active, want_bounds=True)
-        count = hits.sum(axis=0).astype(np.int64)
-        first = np.where(count > 0, hits.argmax(axis=0), -1).astype(np.int64)
-        assert bounds is not None
-        mb = np.where(count > 0, 0.0, bounds)
+        """Counts, first hit and closest-approach bound per active pair over the batch ``q``.
+
+        Folds slice by slice: memory stays O(pairs x slice), never O(pairs x batch).
+        """
+        q = as_batch(q, self.kin.n_dof)
+        active = np.asarray(active, dtype=np.int64)
+        k = len(active)
+        count = np.zeros(k, np.int64)
+        first = np.full(k, -1, np.int64)
+        call = _Call(k, True)
+        for lo, _hi, h in self._slices(q, active, False, call):
+            c = h.sum(axis=0).astype(np.int64)
+            new = np.flatnonzero((first < 0) & (c > 0))
+            if len(new):
+                first[new] = lo + h[:, new].argmax(axis=0)
+            count += c
+        self._finish(call)
+        assert call.G is not None
+        mb = np.where(count > 0, 0.0, call.G)
         return ChunkStats(count, first, mb, self.last_new_axes)
+
+
+def _shape_pair_table(shape_body: np.ndarray, pairs: np.ndarray) -> tuple[np.ndarray, ...]:
+    """``(shape a, shape b, owning body pair)`` of every shape pair, and each body pair's start."""
+    n_bodies = int(max(shape_body.max(initial=-1), pairs.max(initial=-1))) + 1
+    order = np.argsort(shape_body, kind="stable")  # shapes grouped by body, index order within
+    count = np.bincount(shape_body, minlength=n_bodies).astype(np.int64)
+    first = np.cumsum(count) - count
+    pi, pj = pairs[:, 0], pairs[:, 1]
+    lens = count[pi] * count[pj]
+    start = np.concatenate([[0], np.cumsum(lens)]).astype(np.int64)
+    owner = np.repeat(np.arange(len(pairs), dtype=np.int64), lens)
+    offs = np.arange(int(start[-1]), dtype=np.int64) - start[:-1][owner]
+    nb = count[pj][owner]
+    sa = order[first[pi][owner] + offs // np.maximum(nb, 1)].astype(np.int64)
+    sb = order[first[pj][owner] + offs % np.maximum(nb, 1)].astype(np.int64)
+    return sa, sb, owner, start
 
 
 def _rebuild_engine(kin, shapes, shape_body, pairs, margins, backend, n_world, learn, fk) -> Engine:
     from setup_assist.collision.backends import make_backend
 
     return Engine(kin, shapes, shape_body, pairs, margins, make_backend(backend), n_world, learn=learn, fk=fk)
-
-
-# 3x3 algebra on structure-of-arrays stacks: a matrix is (3, 3, ...), a vector (3, ...)
-
-
-def _mat_mat(A: np.ndarray, B: np.ndarray) -> np.ndarray:
-    """``A @ B`` for stacks ``(3, 3, ...)``."""
-    return np.einsum("ij...,jk...->ik...", A, B)
-
-
-def _matT_mat(A: np.ndarray, B: np.ndarray) -> np.ndarray:
-    """``A^T @ B`` for stacks ``(3, 3, ...)``."""
-    return np.einsum("ji...,jk...->ik...", A, B)
-
-
-def _mat_vec(A: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """``A @ v`` for a stack ``(3, 3, ...)`` and ``(3, ...)`` (broadcasting)."""
-    return np.stack([A[i, 0] * v[0] + A[i, 1] * v[1] + A[i, 2] * v[2] for i in range(3)])
-
-
-def _matT_vec(A: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """``A^T @ v`` for a stack ``(3, 3, ...)`` and ``(3, ...)``."""
-    return np.einsum("ji...,j...->i...", A, v)
-
-
-def _obb_separated(
-    RA: np.ndarray,
-    cA: np.ndarray,
-    eA: np.ndarray,
-    RB: np.ndarray,
-    cB: np.ndarray,
-    eB: np.ndarray,
-) -> np.ndarray:
-    """Separating-axis test for ``m`` pairs of oriented boxes (Gottschalk's 15 axes).
-
-    Args:
-        RA: ``(3, 3, m)`` box A axes (columns) in the world.
-        cA: ``(3, m)`` box A centres.
-        eA: ``(3, m)`` box A half extents.
-        RB: Box B axes.
-        cB: Box B centres.
-        eB: Box B half extents.
-
-    Returns:
-        ``(m,) bool``: True where an axis proves the boxes apart.
-    """
-    Rm = _matT_mat(RA, RB)  # B's axes in A's frame
-    tt = _matT_vec(RA, cB - cA)  # B's centre in A's frame
-    AR = np.abs(Rm) + 1e-9  # robustness slack (Ericson): only ever makes the test more conservative
-    sep = np.zeros(tt.shape[1], dtype=bool)
-    for i in range(3):  # A's face axes
-        sep |= np.abs(tt[i]) > eA[i] + AR[i, 0] * eB[0] + AR[i, 1] * eB[1] + AR[i, 2] * eB[2]
-    for j in range(3):  # B's face axes
-        proj = tt[0] * Rm[0, j] + tt[1] * Rm[1, j] + tt[2] * Rm[2, j]
-        sep |= np.abs(proj) > eA[0] * AR[0, j] + eA[1] * AR[1, j] + eA[2] * AR[2, j] + eB[j]
-    rest = np.flatnonzero(~sep)
-    if len(rest) == 0:
-        return sep
-    Rm, AR, tt, eA, eB = Rm[:, :, rest], AR[:, :, rest], tt[:, rest], eA[:, rest], eB[:, rest]
-    out = np.zeros(len(rest), dtype=bool)
-    for i in range(3):  # the 9 edge-edge axes a_i x b_j
-        i1, i2 = (i + 1) % 3, (i + 2) % 3
-        for j in range(3):
-            j1, j2 = (j + 1) % 3, (j + 2) % 3
-            lhs = np.abs(tt[i2] * Rm[i1, j] - tt[i1] * Rm[i2, j])
-            rhs = eA[i1] * AR[i2, j] + eA[i2] * AR[i1, j] + eB[j1] * AR[i, j2] + eB[j2] * AR[i, j1]
-            out |= lhs > rhs
-    sep[rest] = out
-    return sep
 
 
 def merge_axis_tables(

@@ -28,6 +28,7 @@ Statistics per pair: ``samples`` counts the random samples in which the pair was
 
 from __future__ import annotations
 
+import functools
 import logging
 import math
 import time
@@ -53,6 +54,7 @@ from setup_assist.collision.sampling import (
     run_chunks,
 )
 from setup_assist.collision.shapes import GEOMETRY_MODES, CollisionSetupError, robot_shapes
+from setup_assist.collision.witness import Witness
 from setup_assist.errors import Diagnostic
 from setup_assist.executors import chunk_groups, resolve
 from setup_assist.executors import default_jobs as _default_jobs
@@ -285,10 +287,13 @@ class CollisionMatrix:
     def pair(self, a: str, b: str) -> PairResult:
         """The result for links ``a`` and ``b`` (either order; KeyError if not a pair)."""
         key = (a, b) if a < b else (b, a)
-        for p in self.pairs:
-            if (p.link1, p.link2) == key:
-                return p
-        raise KeyError(key)
+        return self._by_key[key]
+
+    @functools.cached_property
+    def _by_key(self) -> dict[tuple[str, str], PairResult]:
+        """Pairs by ``(link1, link2)``, built on first use (an audit of a 500-link chain looks up
+        96k pairs of 125k: a scan per lookup took minutes)."""
+        return {(p.link1, p.link2): p for p in self.pairs}
 
     @property
     def disabled(self) -> tuple[tuple[str, str, str], ...]:
@@ -463,7 +468,9 @@ def _compute(
     executor = resolve(opts.executor, opts.jobs)
     # refuse before memory runs out (remote executors' workers use their own machines' memory)
     local_jobs = max(1, min(int(getattr(executor, "jobs", 1) or 1), max(n_chunks, 1)))
-    check_pair_budget(P, max(min(opts.samples, CHUNK), ALWAYS_BATCH), local_jobs)
+    check_pair_budget(
+        P, max(min(opts.samples, CHUNK), ALWAYS_BATCH), local_jobs, n_dof=kin.n_dof, n_links=len(kin.link_names)
+    )
     total = opts.samples + ALWAYS_BATCH
     done = 0
     always_samples = 0
@@ -531,7 +538,7 @@ def _compute(
         on_progress(total, total)
 
     out: list[PairResult] = []
-    joint_names = model.active_joint_names
+    joint_names = tuple(model.active_joint_names)
     for i, (a, b) in enumerate(pairs):
         r = reason[i]
         if r is None and not seen[i]:
@@ -546,7 +553,7 @@ def _compute(
                 samples=int(checked[i]),
                 p_upper_95=float(f"{p_upper_95(int(checked[i])):.6g}") if r == "Never" else None,
                 min_distance=(round(float(min_bound[i]), 6) if r == "Never" and np.isfinite(min_bound[i]) else None),
-                witness=tuple((j, float(v)) for j, v in zip(joint_names, w)) if w is not None else None,
+                witness=Witness(joint_names, w) if w is not None else None,
             )
         )
     if opts.samples < 1000:
