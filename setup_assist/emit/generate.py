@@ -4,9 +4,14 @@
 
 1. read the old package (manifest, SRDF) if ``output_dir`` holds one;
 2. the ACM: reused from the old SRDF when the robot and the ACM options are unchanged (same
-   fingerprint as in the manifest), else computed by the collision stage (User entries kept);
-3. the semantic model (:func:`~setup_assist.emit.semantics.build_semantics`);
-4. every named pose checked within limits and collision-free;
+   fingerprint as in the manifest), else computed by the collision stage (User entries kept),
+   with the ``collisions`` command's safety policy (Never falsified, Default and Always decided
+   on the meshes, Default pairs that collide elsewhere kept enabled);
+3. the start state: MoveIt's default state, or, when that collides under this ACM, the
+   closest collision-free state found (:mod:`~setup_assist.emit.poses`); the inferred ``home``
+   poses and ``initial_positions.yaml`` take their values from it;
+4. the semantic model (:func:`~setup_assist.emit.semantics.build_semantics`), and every named
+   pose checked within limits and collision-free (the other joints at the start state);
 5. :func:`~setup_assist.emit.render.render_config` (pure), plus the vendored description if
    any (:mod:`~setup_assist.emit.description`), then
    :func:`~setup_assist.emit.write.write_config` (atomic, edits kept, manifest last);
@@ -32,6 +37,7 @@ from pathlib import Path
 from typing import Any
 
 from setup_assist import __version__
+from setup_assist.collision.matrix import FALSIFY_RESTARTS
 from setup_assist.emit.acm import AcmOutcome, check_poses, compute_acm, reuse_acm
 from setup_assist.emit.context import PackageInputs, UrdfRef, default_package_name
 from setup_assist.emit.description import (
@@ -41,6 +47,7 @@ from setup_assist.emit.description import (
     resolve_description,
     urdf_reference,
 )
+from setup_assist.emit.poses import place_start_state
 from setup_assist.emit.render import MANIFEST_NAME, render_config
 from setup_assist.emit.semantics import Semantics, build_semantics
 from setup_assist.emit.spec import DEFAULT_ROS_DISTRO, ROS_DISTROS, Spec, empty_spec
@@ -66,8 +73,13 @@ class GenerateOptions:
         output_dir: The package directory (created, or regenerated in place).
         spec: The spec (an empty one infers everything).
         ros_distro: ``humble`` or ``jazzy``; None: the spec's, else ``jazzy``.
-        samples, seed, geometry, backend, jobs, min_collision_fraction: ACM options
-            (see :class:`setup_assist.collision.CollisionOptions`).
+        samples, seed, geometry, backend, jobs, min_collision_fraction, decision_geometry,
+            falsify, falsify_restarts: ACM options (see :class:`setup_assist.collision.CollisionOptions`):
+            by default those of the ``collisions`` command (Never on hulls after the targeted
+            search, Default/Always on the meshes).
+        default_hide_limit: A Default pair colliding on the meshes in at least this share of
+            random configurations (and under half) stays enabled (default 0.01, as
+            ``collisions``; 1.0 = MoveIt's rule: every Default pair disabled).
         force: Overwrite files the user edited (and regenerate SRDF elements they changed).
         timestamp: ``generated_timestamp`` to write; None: reuse / ``SOURCE_DATE_EPOCH`` / clock.
         pose_geometry: Geometry of the named-pose collision check (``mesh``: as MoveIt checks).
@@ -89,6 +101,10 @@ class GenerateOptions:
     backend: str = "coal"
     jobs: int | None = None
     min_collision_fraction: float = 0.95
+    decision_geometry: str | None = "mesh"
+    falsify: bool = True
+    falsify_restarts: int = FALSIFY_RESTARTS
+    default_hide_limit: float = 0.01
     force: bool = False
     timestamp: int | None = None
     pose_geometry: str = "mesh"
@@ -103,6 +119,10 @@ class GenerateOptions:
             raise UsageError(f"unknown ROS distro '{self.ros_distro}'; choose one of {', '.join(ROS_DISTROS)}")
         if self.decomposition_dir is not None and self.geometry != "decomposed":
             raise UsageError("a decomposition directory is only used with geometry 'decomposed'")
+        if isinstance(self.falsify_restarts, bool) or int(self.falsify_restarts) < 1:
+            raise UsageError(f"falsify restarts must be >= 1, got {self.falsify_restarts!r}")
+        if not 0.0 <= float(self.default_hide_limit) <= 1.0:
+            raise UsageError(f"default hide limit must be in [0, 1], got {self.default_hide_limit!r}")
 
 
 @dataclass(frozen=True)
@@ -121,6 +141,7 @@ class GenerateResult:
         elapsed_s: Wall time [s].
         diagnostics: Every finding (model, ACM, semantics, package).
         check_package_paths: ``--package-path`` values that load the package (the self-check's).
+        start: The start state (:class:`~setup_assist.emit.poses.StartState`; None: not computed).
     """
 
     root: Path
@@ -134,6 +155,7 @@ class GenerateResult:
     elapsed_s: float
     diagnostics: tuple[Diagnostic, ...] = ()
     check_package_paths: tuple[str, ...] = ()
+    start: Any = None
 
     def to_dict(self) -> dict[str, Any]:
         """JSON report (``--json``)."""
@@ -146,6 +168,13 @@ class GenerateResult:
             "groups": {n: {"joints": list(g.variables), "chain": g.is_chain} for n, g in self.semantics.groups.items()},
             "named_poses": [f"{s.group}/{s.name}" for s in self.semantics.srdf.group_states],
             "srdf_kept": list(self.semantics.kept),
+            "start_state": None
+            if self.start is None
+            else {
+                "default_state_colliding": [list(p) for p in self.start.colliding],
+                "moved": {j: list(v) for j, v in self.start.moved.items()},
+                "found": self.start.found,
+            },
             "urdf": {
                 "package": self.urdf.package,
                 "relative_path": self.urdf.relative_path,
@@ -204,6 +233,21 @@ def _library_versions() -> dict[str, str]:
     return out
 
 
+def _acm_settings(options: GenerateOptions) -> dict[str, Any]:
+    """Every option that changes the ACM (the manifest's ``acm`` record and its fingerprint)."""
+    return {
+        "samples": int(options.samples),
+        "seed": int(options.seed),
+        "geometry": options.geometry,
+        "decision_geometry": options.decision_geometry or options.geometry,
+        "backend": options.backend,
+        "min_collision_fraction": float(options.min_collision_fraction),
+        "falsify": bool(options.falsify),
+        "falsify_restarts": int(options.falsify_restarts) if options.falsify else None,
+        "default_hide_limit": float(options.default_hide_limit),
+    }
+
+
 def _fp(obj: Any) -> str:
     return sha256_bytes(dumps_json(obj).encode("utf-8"))
 
@@ -258,8 +302,12 @@ def generate_package(
     model: RobotModel,
     options: GenerateOptions,
     on_progress: Callable[[int, int], None] | None = None,
+    on_stage: Callable[[str, int, int], None] | None = None,
 ) -> GenerateResult:
     """Generate (or regenerate in place) the MoveIt config package of ``model``.
+
+    ``on_progress(done, total)`` reports the ACM sampling, ``on_stage(stage, done, total)`` its
+    later stages (the targeted search of Never pairs).
 
     Raises:
         SpecError: invalid spec names or values (with file and line).
@@ -275,7 +323,7 @@ def generate_package(
     # the robot name becomes config/<name>.srdf etc.: refused here when it is no safe file name
     file_component(model.name, what="robot name", suffix=".ros2_control.xacro", path=model.source_path)
     with output_lock(root):  # a concurrent run into the same directory waits for this one
-        return _generate_locked(model, options, root, t0, on_progress)
+        return _generate_locked(model, options, root, t0, on_progress, on_stage)
 
 
 def _generate_locked(
@@ -284,6 +332,7 @@ def _generate_locked(
     root: Path,
     t0: float,
     on_progress: Callable[[int, int], None] | None,
+    on_stage: Callable[[str, int, int], None] | None = None,
 ) -> GenerateResult:
     spec = options.spec
     diags: list[Diagnostic] = list(model.diagnostics)
@@ -317,13 +366,7 @@ def _generate_locked(
 
     # the ACM
     robot_fp = _robot_fingerprint(model)
-    acm_settings = {
-        "samples": int(options.samples),
-        "seed": int(options.seed),
-        "geometry": options.geometry,
-        "backend": options.backend,
-        "min_collision_fraction": float(options.min_collision_fraction),
-    }
+    acm_settings = _acm_settings(options)
     decomposition = None
     if options.geometry == "decomposed":
         decomposition = _decomposition(model, options)
@@ -344,14 +387,29 @@ def _generate_locked(
             backend=options.backend,
             jobs=options.jobs,
             decomposition=decomposition,
+            decision_geometry=options.decision_geometry,
+            falsify=bool(options.falsify),
+            falsify_restarts=int(options.falsify_restarts),
+            default_hide_limit=float(options.default_hide_limit),
             executor=options.executor,
         )
-        acm = compute_acm(model, copts, existing=existing, on_progress=on_progress)
+        acm = compute_acm(model, copts, existing=existing, on_progress=on_progress, on_stage=on_stage)
     diags += acm.diagnostics
+
+    # the start state: MoveIt's default state, moved off a collision under this ACM
+    start = place_start_state(
+        model, acm.pairs, geometry=options.pose_geometry, backend=options.backend, seed=options.seed
+    )
+    diags += start.diagnostics
 
     # groups, poses, ...
     sem = build_semantics(
-        model, spec, existing=existing, previous=(previous or {}).get("srdf_generated"), force=options.force
+        model,
+        spec,
+        existing=existing,
+        previous=(previous or {}).get("srdf_generated"),
+        force=options.force,
+        start=start.values,
     )
     diags += sem.diagnostics
     srdf = replace(sem.srdf, disabled=acm.pairs)
@@ -368,9 +426,12 @@ def _generate_locked(
         backend=options.backend,
         lines=spec_lines,
         spec_path=spec.path,
+        checker=start.checker,
+        inferred=() if start.found else [p for p in sem.checked_poses if p not in spec_lines],
+        base=start.q,
     )
 
-    initial = _initial_positions(model, srdf, spec)
+    initial = _initial_positions(model, srdf, spec, start.values)
 
     inputs_fp = _fp(
         {
@@ -421,6 +482,7 @@ def _generate_locked(
         time.perf_counter() - t0,
         tuple(diags),
         check_paths,
+        start,
     )
 
 
@@ -489,11 +551,12 @@ def _timestamp(options: GenerateOptions, previous: dict | None, inputs_fp: str) 
     return int(time.time())
 
 
-def _initial_positions(model: RobotModel, srdf: Srdf, spec: Spec) -> dict[str, float]:
-    """``{joint: value}`` for ros2_control: MoveIt defaults, overlaid by every pose named
-    ``spec.initial_pose`` (default ``home``); mimic joints follow their masters."""
+def _initial_positions(model: RobotModel, srdf: Srdf, spec: Spec, start: dict[str, float]) -> dict[str, float]:
+    """``{joint: value}`` for ros2_control: the start state (MoveIt's default state unless it
+    collides), overlaid by every pose named ``spec.initial_pose`` (default ``home``); mimic
+    joints follow their masters."""
     name = spec.initial_pose or "home"
-    values = model.configuration_dict(model.default_configuration())
+    values = dict(start)
     found = False
     for s in srdf.group_states:
         if s.name == name:

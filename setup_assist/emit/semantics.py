@@ -4,7 +4,8 @@
 already in the package plus the manifest's record of what we generated last time go in; a
 frozen :class:`Semantics` comes out. Rules, in order:
 
-1. Inferred groups, end effectors, virtual joint and ``home`` poses (unless ``infer: false``).
+1. Inferred groups, end effectors, virtual joint and ``home`` poses (unless ``infer: false``);
+   a ``home`` pose takes the start state's values (MoveIt's default state unless that collides).
 2. The spec's elements replace inferred ones of the same name and add new ones.
 3. Elements of the old SRDF that we did not generate (hand-added groups, poses, ...) are
    kept after ours; elements we generated and the user changed since are kept as the user
@@ -108,6 +109,7 @@ def build_semantics(
     existing: Srdf | None = None,
     previous: Mapping[str, Mapping[str, str]] | None = None,
     force: bool = False,
+    start: Mapping[str, float] | None = None,
 ) -> Semantics:
     """Build the semantic model (see the module docstring).
 
@@ -118,6 +120,9 @@ def build_semantics(
         previous: The manifest's ``srdf_generated`` record of the last run (None: every
             element of ``existing`` counts as hand-added).
         force: Replace generated elements the user changed.
+        start: ``{active joint: value}``: the package's start state, the values of inferred
+            ``home`` poses and of the joints a spec pose leaves out
+            (:func:`~setup_assist.emit.poses.place_start_state`); None: MoveIt's default state.
 
     Raises:
         SpecError: a spec name that does not exist (the message lists the valid ones), a
@@ -265,6 +270,8 @@ def build_semantics(
     order: list[tuple[str, str]] = [(g, "home") for g in home_groups if g in infos and (g, "home") not in spec_poses]
     order += list(spec_poses)
     new_states: list[GroupState] = []
+    if start is not None:
+        defaults.update({j: float(v) for j, v in start.items() if j in defaults})
     for g, name in order:
         info = infos[g]
         values = {j: defaults[j] for j in info.variables}
