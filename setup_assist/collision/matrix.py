@@ -103,9 +103,10 @@ class CollisionOptions:
         default_hide_limit: Default pairs colliding on the meshes in at least this fraction of
             uniform samples (and less than half) stay enabled; 1.0 = MoveIt's rule (disable
             every Default pair, but measure and report the rate); None = do not measure. The
-            library default is 1.0 because ``generate`` takes MoveIt's default state as every
-            group's ``home`` pose (an enabled Default pair puts it in collision); the
-            ``collisions`` command defaults to 0.01 (see docs/collisions.md).
+            library default is 1.0 (the plain classification, which the audit's first stage
+            relies on); the ``collisions`` and ``generate`` commands and ``batch`` default to
+            0.01 (see docs/collisions.md; generate then moves its start state off a colliding
+            default state).
         executor: Where the sampling runs (:mod:`setup_assist.executors`); None: local
             processes (``jobs``). The result is the same whatever runs it.
     """

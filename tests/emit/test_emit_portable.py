@@ -422,7 +422,8 @@ def test_every_erd_robot_makes_a_package_that_loads_anywhere(name, erd, tmp_path
     same = flags(f"example-robot-data={r.share / 'example-robot-data'}")
     vendor = OTHER_ERD.index(name) % 2 == 1
     pkg = tmp_path / "a" / "cfg"
-    rep = gen(r.urdf, pkg, *same, *(["--vendor-description"] if vendor else []), samples=200)
+    # portability, not the matrix: --no-falsify (with 200 samples tiago has ~1,400 candidates)
+    rep = gen(r.urdf, pkg, *same, *(["--vendor-description"] if vendor else []), "--no-falsify", samples=200)
     assert rep["urdf"]["vendored"] == vendor
     assert rep["urdf"]["package"] == (rep["package_name"] if vendor else "example-robot-data")
     assert_no_machine_paths(pkg, tmp_path, r.share, REPO)
