@@ -385,6 +385,9 @@ def compute_collision_matrix(
         CollisionSetupError: bad options, missing decomposition, unavailable backend.
     """
     opts = options or CollisionOptions()
+    from setup_assist.executors import tune_malloc
+
+    tune_malloc()  # per-slice arrays on the heap, not mmapped afresh (see tune_malloc)
     with _single_threaded_blas():
         cm = _compute(model, opts, on_progress)
         if opts.falsify or (opts.decision_geometry or opts.geometry) != opts.geometry or opts.default_hide_limit is not None:
