@@ -72,6 +72,21 @@ class LazyChecker:
         return getattr(self._chk, name)
 
 
+def make_searcher(model: RobotModel, pairs: list[tuple[str, str]], geometry: str, options: Any, mesh: Any = None):
+    """The :class:`~setup_assist.audit.core.PairSearcher` for ``pairs`` on ``geometry``.
+
+    ``mesh``: a checker on the meshes for ``pairs`` to reuse (default: one built on first use).
+    The local falsification and the remote workers (:mod:`.remote`) both build theirs here.
+    """
+    from setup_assist.audit.checking import make_checker
+    from setup_assist.audit.core import PairSearcher
+
+    o = options
+    mesh = mesh or LazyChecker(lambda: make_checker(model, "mesh", o.backend, pairs))
+    search = mesh if geometry == "mesh" else make_checker(model, geometry, o.backend, pairs, o.decomposition)
+    return PairSearcher(model, pairs, search, mesh, o, geometry)
+
+
 def falsify_pairs(
     model: RobotModel,
     pairs: list[tuple[str, str]],
@@ -110,7 +125,6 @@ def falsify_pairs(
             forked processes); the results are the same.
     """
     from setup_assist.audit import core
-    from setup_assist.audit.checking import make_checker
     from setup_assist.audit.types import AuditOptions
 
     if not pairs:
@@ -128,38 +142,23 @@ def falsify_pairs(
     )
     universe = list(universe or pairs)
     index = {p: i for i, p in enumerate(universe)}
-    mesh: Any = mesh_checker or LazyChecker(lambda: make_checker(model, "mesh", backend, universe))
-    search = mesh if geometry == "mesh" else make_checker(model, geometry, backend, universe, decomposition)
-    searcher = core.PairSearcher(model, universe, search, mesh, opts, geometry)
+    searcher = make_searcher(model, universe, geometry, opts, mesh=mesh_checker)
     tasks = [core.Task(index[(a, b)], a, b, None, None) for a, b in pairs]
     outcomes = core.run_searches(searcher, tasks, jobs=jobs, on_progress=on_progress, executor=executor)
     out = []
     for (a, b), o in zip(pairs, outcomes):
-        if o.witness is not None:
-            c = o.contact
+        # a witness confirmed on the meshes, else one on the search geometry only, else none
+        q, c, where = (
+            (o.witness, o.contact, "mesh") if o.witness is not None else (o.hull_witness, o.hull_contact, geometry)
+        )
+        if q is not None:
             out.append(
                 Falsification(
                     a,
                     b,
                     True,
-                    tuple(o.witness),
-                    "mesh",
-                    c.depth if c else None,
-                    c.element1 if c else None,
-                    c.element2 if c else None,
-                    None,
-                    o.evaluations,
-                )
-            )
-        elif o.hull_witness is not None:
-            c = o.hull_contact
-            out.append(
-                Falsification(
-                    a,
-                    b,
-                    True,
-                    tuple(o.hull_witness),
-                    geometry,
+                    tuple(q),
+                    where,
                     c.depth if c else None,
                     c.element1 if c else None,
                     c.element2 if c else None,

@@ -45,19 +45,10 @@ def _searcher(ctx: SearchContext) -> Any:
     """This worker's searcher for ``ctx`` (built on first use, kept for the session)."""
     s = _SEARCHERS.get(ctx.token)
     if s is None:
-        from setup_assist.audit.checking import make_checker
-        from setup_assist.audit.core import PairSearcher
-        from setup_assist.audit.falsify import LazyChecker
+        from setup_assist.audit.falsify import make_searcher
 
-        o = ctx.options
         _SEARCHERS.clear()  # one session at a time per worker
-        mesh: Any = LazyChecker(lambda: make_checker(ctx.model, "mesh", o.backend, ctx.pairs))
-        search = (
-            mesh
-            if ctx.geometry == "mesh"
-            else make_checker(ctx.model, ctx.geometry, o.backend, ctx.pairs, o.decomposition)
-        )
-        s = PairSearcher(ctx.model, ctx.pairs, search, mesh, o, ctx.geometry)
+        s = make_searcher(ctx.model, ctx.pairs, ctx.geometry, ctx.options)
         _SEARCHERS[ctx.token] = s
     return s
 
