@@ -85,9 +85,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     SIGTERM and SIGHUP are handled like Ctrl-C while it runs; the caller's handlers are put
     back afterwards (``main`` is also called in-process, by tests and scripts).
     """
-    from setup_assist.executors import tune_malloc
-
-    tune_malloc()
     previous = install_handlers()
     try:
         return _main(argv)

@@ -176,6 +176,9 @@ class LocalExecutor:
 _PREPARED: dict[str, Any] = {}
 
 
+_MALLOC_TUNED: dict[str, tuple[int, int]] = {}
+
+
 def tune_malloc(mmap_threshold: int = 64 << 20, trim_threshold: int = 128 << 20) -> None:
     """Keep numpy's temporary arrays below ``mmap_threshold`` on the heap (glibc ``mallopt``).
 
@@ -183,9 +186,12 @@ def tune_malloc(mmap_threshold: int = 64 << 20, trim_threshold: int = 128 << 20)
     raises it) with a fresh ``mmap``, and page-faults it in again on every use: the collision
     engine's per-slice arrays (a few MB) then cost 1.1 million minor faults and 1.6 s of system
     time per 200,000 talos samples, 11 % of the wall time; with 64 MB, 29,000 faults, 0.1 s, and
-    the same peak memory (160 vs 163 MB). Set once per process, inherited by forked workers;
-    elsewhere than glibc nothing happens.
+    the same peak memory (160 vs 163 MB). Inherited by forked workers;
+    elsewhere than glibc nothing happens. Repeated calls with the same thresholds do nothing.
     """
+    if _MALLOC_TUNED.get("thresholds") == (mmap_threshold, trim_threshold):
+        return
+    _MALLOC_TUNED["thresholds"] = (mmap_threshold, trim_threshold)
     try:
         import ctypes
 

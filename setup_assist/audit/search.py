@@ -51,9 +51,9 @@ class SearchResult:
 
 #: Iterations without progress after which a collision-free restart is ended (``stall``).
 #: Measured on the Never candidates of every example-robot-data robot with meshes
-#: (``benchmarks/bench_stall.py``): restarts that settle in a local minimum reach it
-#: within ~10 iterations and then spend the remaining ~50 of ``max_iter`` on sub-millimetre
-#: changes; ending them finds the same collisions with fewer evaluations.
+#: (``benchmarks/bench_stall.py``: the same 189 collisions with 0.70x the evaluations at 15;
+#: 7 loses one). Traced on panda's leftfinger/link3 pair, 6 of its first 8 restarts settled
+#: within 10 iterations and spent the remaining ~50 of ``max_iter`` on sub-millimetre changes.
 STALL_ITERATIONS = 15
 #: [m] Progress that counts for ``stall``.
 STALL_TOL = 1e-4
