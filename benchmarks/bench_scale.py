@@ -80,8 +80,10 @@ me = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
 kids = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
 d = cm.to_json(); d.pop("elapsed_s")
 import hashlib
+acm = sorted((p.link1, p.link2, p.reason) for p in cm.pairs)
 print("RESULT " + json.dumps({"wall": wall, "cpu": cpu, "peak_kb": max(me, kids, worker_rss), "client_kb": me,
-      "counts": cm.counts(), "digest": hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:12]}))
+      "counts": cm.counts(), "digest": hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:12],
+      "acm": hashlib.sha256(json.dumps(acm).encode()).hexdigest()[:12]}))
 """
 
 
@@ -109,15 +111,18 @@ def main() -> int:
     ap.add_argument("--quick", action="store_true", help="10x fewer samples (a smoke run)")
     ap.add_argument("--baseline", type=Path, help="another checkout to measure with the local executor too")
     ap.add_argument("--only", choices=("panda", "talos"), help="one robot only")
+    ap.add_argument("--executors", default=",".join(EXECUTORS), help=f"comma-separated subset of {','.join(EXECUTORS)}")
     args = ap.parse_args()
     print(
         f"load: {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f} {os.getloadavg()[2]:.2f} (1, 5, 15 min); cores: {os.cpu_count()}"
     )
     cases = [(r, n // 10 if args.quick else n) for r, n in CASES if not args.only or r == args.only]
-    execs = list(EXECUTORS) + (["baseline"] if args.baseline else [])
+    execs = [e for e in args.executors.split(",") if e in EXECUTORS] + (["baseline"] if args.baseline else [])
     rows: dict[tuple[str, int, str], dict] = {}
-    print("\n| robot | samples | executor | wall [s] | CPU [s] (all processes) | peak RSS [MB] | result digest |")
-    print("|---|---:|---|---:|---:|---:|---|")
+    print(
+        "\n| robot | samples | executor | wall [s] | CPU [s] (all processes) | peak RSS [MB] | JSON digest | ACM digest |"
+    )
+    print("|---|---:|---|---:|---:|---:|---|---|")
     for robot, n in cases:
         for ex in execs:
             checkout = args.baseline if ex == "baseline" else REPO
@@ -125,7 +130,7 @@ def main() -> int:
             rows[(robot, n, ex)] = res
             print(
                 f"| {robot} | {n:,} | {ex} | {res['wall']:.1f} | {res['cpu']:.1f} | {res['peak_kb'] / 1024:.0f} "
-                f"| {res['digest']} |",
+                f"| {res['digest']} | {res['acm']} |",
                 flush=True,
             )
     print("\n| ratio | value |")
@@ -138,14 +143,16 @@ def main() -> int:
             print(f"| {robot} {ex}: peak memory at {hi:,} / at {lo:,} | {b['peak_kb'] / a['peak_kb']:.2f} |")
         for n in ns:
             r = {ex: rows[(robot, n, ex)] for ex in execs}
-            print(
-                f"| {robot} {n:,}: dask-1 wall / dask-2 wall (speed-up of 2 workers) | {r['dask-1']['wall'] / r['dask-2']['wall']:.2f} |"
-            )
-            print(f"| {robot} {n:,}: dask-2 wall / local wall | {r['dask-2']['wall'] / r['local']['wall']:.2f} |")
-            print(
-                f"| {robot} {n:,}: dask-2 CPU / local CPU (overhead, load-independent) | {r['dask-2']['cpu'] / r['local']['cpu']:.2f} |"
-            )
-            if "baseline" in r:
+            if "dask-1" in r and "dask-2" in r:
+                print(
+                    f"| {robot} {n:,}: dask-1 wall / dask-2 wall (speed-up of 2 workers) | {r['dask-1']['wall'] / r['dask-2']['wall']:.2f} |"
+                )
+            if "dask-2" in r and "local" in r:
+                print(f"| {robot} {n:,}: dask-2 wall / local wall | {r['dask-2']['wall'] / r['local']['wall']:.2f} |")
+                print(
+                    f"| {robot} {n:,}: dask-2 CPU / local CPU (overhead, load-independent) | {r['dask-2']['cpu'] / r['local']['cpu']:.2f} |"
+                )
+            if "baseline" in r and "local" in r:
                 print(
                     f"| {robot} {n:,}: local wall / baseline wall | {r['local']['wall'] / r['baseline']['wall']:.2f} |"
                 )
@@ -153,8 +160,11 @@ def main() -> int:
                 print(
                     f"| {robot} {n:,}: local peak / baseline peak | {r['local']['peak_kb'] / r['baseline']['peak_kb']:.2f} |"
                 )
-            same = len({x["digest"] for x in r.values()}) == 1
-            print(f"| {robot} {n:,}: identical results across executors | {'yes' if same else 'NO'} |")
+            same = len({x["digest"] for ex, x in r.items() if ex != "baseline"}) == 1
+            print(f"| {robot} {n:,}: identical JSON across executors | {'yes' if same else 'NO'} |")
+            if "baseline" in r:
+                same = len({x["acm"] for x in r.values()}) == 1
+                print(f"| {robot} {n:,}: same ACM as the baseline | {'yes' if same else 'NO'} |")
     print(f"\nload after: {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f} {os.getloadavg()[2]:.2f}")
     return 0
 

@@ -191,7 +191,12 @@ class Engine:
         self._flat = None
 
     def _prepare_axes(self, table: dict[int, tuple[np.ndarray, np.ndarray]]) -> dict:
-        """:meth:`set_axes`'s per-entry precomputation of ``table`` (empty entries dropped)."""
+        """:meth:`set_axes`'s per-entry precomputation of ``table`` (empty entries dropped).
+
+        Per shape pair: ``(K, U, UT (3, k), M (9, k), n2 (k,), c (k,), hA (k,))`` where, for a
+        cell of relative pose ``(R, t)``, ``P @ UT - c - r_B sqrt(n2 + 2 R.ravel() @ M)`` is
+        the O(1) lower bound on the gap along every entry's axis (see :meth:`_axis_test`).
+        """
         out = {}
         for g, (K, U) in table.items():
             if len(K):
@@ -202,7 +207,10 @@ class Engine:
                 V0 = -np.einsum("kji,kj->ki", R0, U)
                 sb = self.shapes[b]
                 H0 = support(sb, V0) - V0 @ sb.sphere_center
-                out[int(g)] = (K, U, support(self.shapes[a], U), V0, H0)
+                hA = support(self.shapes[a], U)
+                M = np.ascontiguousarray(np.einsum("ki,kj->ijk", U, V0).reshape(9, -1))
+                n2 = (U * U).sum(1) + (V0 * V0).sum(1)
+                out[int(g)] = (K, U, np.ascontiguousarray(U.T), M, n2, hA + H0, hA)
         return out
 
     def merge_axes(self, new: dict[int, tuple[np.ndarray, np.ndarray]]) -> None:
@@ -504,95 +512,81 @@ class Engine:
     ) -> tuple[np.ndarray, np.ndarray]:
         """Tier 4 on ``m`` cells: ``(cleared (m,) bool, gap (m,) float lower bound on distance)``.
 
-        Per shape pair only the nearest-key search runs (one matrix product and a partition);
-        the bound of the three nearest axes and the exact support check then run over every
-        cell at once, on the cache entries gathered into flat tables.
+        Every cached axis ``u`` of the cell's shape pair is bounded in O(1): with ``v = -R^T u``
+        (the direction in B's frame) and the entry's ``v0``, ``h_B(v) <= v.c_B + H0 + r_B |v - v0|``
+        (see :meth:`set_axes`), so the gap along ``u`` is at least
+        ``u.(t + R c_B) - h_A(u) - H0 - r_B |v - v0|``, where ``|v - v0|^2 = |u|^2 + |v0|^2 +
+        2 u^T R v0``. Per shape pair that is two matrix products over all its entries (no
+        nearest-key search); the best axis of a cell the bound leaves is then checked exactly
+        with B's support function.
         """
         m = len(spg)
         clear = np.zeros(m, bool)
         gap = np.full(m, -np.inf)
-        if m == 0:
-            return clear, gap
-        flat = self._flat_axes()
-        if flat is None:
+        if m == 0 or not self._axes:
             return clear, np.maximum(gap, 0.0)
-        row0, U_all, hA_all, V0_all, H0_all, KK = flat
+        row0, U_all, hA_all = self._flat_axes()
         order = np.argsort(spg, kind="stable")
         sorted_g = spg[order]
         starts = np.flatnonzero(np.r_[True, sorted_g[1:] != sorted_g[:-1]])
         ends = np.r_[starts[1:], m]
-        reach = self._reach[self._spb[spg]]
-        keys = np.hstack([trel, Rrel.reshape(-1, 9) * reach[:, None]])  # (m, 12), as _keys
-        nn = np.full((m, 3), -1, dtype=np.int64)  # rows of the flat tables, per cell
+        # B's sphere centre in A's frame, and R row-major, per cell
+        P = trel + np.einsum("mij,mj->mi", Rrel, self._sc_local[sb])
+        Rf = Rrel.reshape(m, 9)
+        row = np.full(m, -1, dtype=np.int64)  # the best axis of each cell, as a flat-table row
         for st, en in zip(starts.tolist(), ends.tolist()):
             g = int(sorted_g[st])
             entry = self._axes.get(g)
             if entry is None:
                 continue
-            K = entry[0]
+            _K, _U, UT, M, n2, c, _hA = entry
             idx = order[st:en]
-            kg = keys[idx]
-            d2 = (kg * kg).sum(1)[:, None] - 2.0 * kg @ K.T + KK[g][None, :]
-            J = min(3, len(K))
-            if len(K) > J:
-                part = np.argpartition(d2, J - 1, axis=1)[:, :J]
-            else:
-                part = np.broadcast_to(np.arange(J), (len(idx), J))
-            if J < 3:  # repeat the first axis: the maximum (and the first argmax) are unchanged
-                part = np.concatenate([part, np.repeat(part[:, :1], 3 - J, axis=1)], axis=1)
-            nn[idx] = part + row0[g]
-        cells = np.flatnonzero(nn[:, 0] >= 0)
+            lip = Rf[idx] @ M
+            lip *= 2.0
+            lip += n2
+            np.maximum(lip, 0.0, out=lip)
+            np.sqrt(lip, out=lip)
+            lip *= self._sr[self._spb[g]]
+            bound = P[idx] @ UT
+            bound -= c
+            bound -= lip
+            j = bound.argmax(axis=1)
+            gap[idx] = bound[np.arange(len(idx)), j]
+            row[idx] = j + row0[g]
+        cells = np.flatnonzero(row >= 0)
         if len(cells) == 0:
             return clear, np.maximum(gap, 0.0)
-        nnc = nn[cells]
-        Rc, tc = Rrel[cells], trel[cells]
-        u = U_all[nnc]  # (mc, 3, 3) in A's frame
-        v = -np.einsum("mji,mkj->mki", Rc, u)  # -R^T u: the directions in B's frame
-        bsh = sb[cells]
-        cB = self._sc_local[bsh]  # (mc, 3) B's sphere centre in its shape frame
-        rB = self._sr[bsh]
-        dv = v - V0_all[nnc]
-        hb = np.einsum("mkj,mj->mk", v, cB) + H0_all[nnc] + rB[:, None] * np.sqrt((dv * dv).sum(-1))
-        ut = np.einsum("mkj,mj->mk", u, tc) - hA_all[nnc]
-        gj = ut - hb
-        best = gj.max(axis=1)
-        mc = marg[cells]
-        ok = best > mc
+        ok = gap[cells] > marg[cells]
         self.axis_counts[0] += len(cells)
         self.axis_counts[1] += int(ok.sum())
-        rest = np.flatnonzero(~ok)
-        if len(rest):  # exact support on the most promising axis
-            jb = gj[rest].argmax(axis=1)
-            vr = v[rest, jb]
-            ge = ut[rest, jb].copy()
-            shape_of = bsh[rest]
+        rest = cells[~ok]
+        if len(rest):  # exact support on the best axis
+            rr = row[rest]
+            u = U_all[rr]
+            v = -np.einsum("mji,mj->mi", Rrel[rest], u)  # -R^T u: the direction in B's frame
+            ge = np.einsum("mj,mj->m", u, trel[rest]) - hA_all[rr]
+            shape_of = sb[rest]
             for b in np.unique(shape_of).tolist():
                 w = np.flatnonzero(shape_of == b)
-                ge[w] -= support(self.shapes[b], vr[w])
-            better = ge > best[rest]
-            best[rest[better]] = ge[better]
-            ok[rest] = best[rest] > mc[rest]
-            self.axis_counts[2] += int(ok[rest].sum())
-        gap[cells] = best
-        clear[cells] = ok
+                ge[w] -= support(self.shapes[b], v[w])
+            np.maximum(gap[rest], ge, out=ge)
+            gap[rest] = ge
+            ok_rest = ge > marg[rest]
+            self.axis_counts[2] += int(ok_rest.sum())
+        clear[cells] = gap[cells] > marg[cells]
         return clear, np.maximum(gap, 0.0)
 
     def _flat_axes(self):
-        """The axis cache as flat tables (built once per :meth:`set_axes`), or None when empty."""
-        if self._flat is not None or not self._axes:
-            return self._flat
-        row0: dict[int, int] = {}
-        U, hA, V0, H0, KK = [], [], [], [], {}
-        r = 0
-        for g, (K, Ug, hAg, V0g, H0g) in self._axes.items():
-            row0[g] = r
-            r += len(K)
-            U.append(Ug)
-            hA.append(hAg)
-            V0.append(V0g)
-            H0.append(H0g)
-            KK[g] = (K * K).sum(1)
-        self._flat = (row0, np.vstack(U), np.concatenate(hA), np.vstack(V0), np.concatenate(H0), KK)
+        """The axis cache's axes and ``h_A`` as flat tables, and each shape pair's first row
+        (built once per :meth:`set_axes`)."""
+        if self._flat is None:
+            row0: dict[int, int] = {}
+            r = 0
+            for g, e in self._axes.items():
+                row0[g] = r
+                r += len(e[0])
+            entries = list(self._axes.values())
+            self._flat = (row0, np.vstack([e[1] for e in entries]), np.concatenate([e[6] for e in entries]))
         return self._flat
 
     def chunk_stats(self, q: np.ndarray, active: np.ndarray) -> ChunkStats:
