@@ -7,9 +7,10 @@ every (sample, pair) cell whether the pair is in collision, in four tiers:
 2. bounding spheres of every shape, all cells at once: a cell whose spheres are apart is free;
 3. an oriented-box separating-axis test (15 axes, numpy) on the cells the spheres left;
 4. cached separating axes: for each shape pair, axes the narrow phase found in earlier batches
-   (in shape A's frame, keyed by the relative pose); the three nearest keys' axes are tested
-   exactly with the shapes' support functions (numpy). This clears most cells of pairs that
-   are close by construction but never touch (a gripper finger and its palm);
+   (in shape A's frame, with the relative pose each was found at); every cached axis is bounded
+   in O(1) (two matrix products per shape pair), and the best one of a cell the bound leaves is
+   tested exactly with B's support function (numpy). This clears most cells of pairs that are
+   close by construction but never touch (a gripper finger and its palm);
 5. the backend's exact narrow phase on what is left, one call per shape pair, in sample order,
    skipping the rest of a body pair once one of its shape pairs collides.
 
@@ -34,7 +35,7 @@ import numpy as np
 from setup_assist.collision.backends import Backend
 from setup_assist.collision.fk import SoaKinematics, as_batch
 from setup_assist.collision.shapes import Shape, polytope_shape, support
-from setup_assist.collision.soa3 import mat_mat, mat_vec, matT_mat, matT_vec, obb_separated
+from setup_assist.collision.soa3 import boxes_apart32, mat_mat, mat_vec, matT_mat, matT_vec
 from setup_assist.model.kinematics import Kinematics
 
 
@@ -149,6 +150,10 @@ class Engine:
         self._Bt = np.ascontiguousarray(B[:, :3, 3])
         self._bh = np.array([s.box_half for s in shapes], dtype=np.float64).reshape(-1, 3)
         self._BRs = np.ascontiguousarray(self._BR.transpose(1, 2, 0))  # (3, 3, n_shapes)
+        # the box tier runs in float32 (soa3.boxes_apart32): box frames, centres, half extents
+        self._BRs32 = self._BRs.astype(np.float32)
+        self._Bt32 = np.ascontiguousarray(self._Bt.T, dtype=np.float32)  # (3, n_shapes)
+        self._bh32 = np.ascontiguousarray(self._bh.T, dtype=np.float32)
         self._ORs = np.ascontiguousarray(self._OR.transpose(1, 2, 0))
         # shape pairs of every body pair, in CSR order (each body's shapes in index order, A's
         # outer, B's inner); vectorised: a 2,000-link chain has 2 million body pairs
@@ -355,6 +360,7 @@ class Engine:
             # --- tier 2: bounding spheres, every cell ----------------------------------------
             # float32 halves the memory traffic of this, the widest tier; the 10 µm slack on the
             # radii covers its rounding (~1e-7 relative) for robots up to kilometres across
+            Rs32, ts32 = Rs.astype(np.float32), ts.astype(np.float32)  # the box tier's copy
             cw = (mat_vec(Rs[:, :, bu], sc_used) + ts[:, bu]).astype(np.float32)  # (3, used, ns)
             for plo in range(0, cells, step_p):
                 phi = min(cells, plo + step_p)
@@ -372,13 +378,15 @@ class Engine:
                     ki += plo
                 for blo in range(0, len(ni), self.BLOCK_CELLS):
                     bhi = blo + self.BLOCK_CELLS
-                    self._narrow(Rs, ts, ni[blo:bhi], ki[blo:bhi], tab, hs, any_only, call)
+                    self._narrow(Rs, ts, Rs32, ts32, ni[blo:bhi], ki[blo:bhi], tab, hs, any_only, call)
             yield lo, hi, hs
 
     def _narrow(
         self,
         Rs: np.ndarray,
         ts: np.ndarray,
+        Rs32: np.ndarray,
+        ts32: np.ndarray,
         ni: np.ndarray,
         ki: np.ndarray,
         tab: _CellTable,
@@ -386,38 +394,33 @@ class Engine:
         any_only: bool,
         call: _Call,
     ) -> None:
-        """Tiers 3-5 on cells ``(ni sample of the slice, ki index into tab)``, in their order."""
+        """Tiers 3-5 on cells ``(ni sample of the slice, ki index into tab)``, in their order.
+
+        ``Rs``/``ts``: the slice's link poses; ``Rs32``/``ts32`` their float32 copy (box tier).
+        """
         if len(ni) == 0:
             return
         n = Rs.shape[-1]
         marg, G = tab.marg, call.G
-        # --- tier 3: oriented boxes (separating axis theorem) ------------------------------
+        # --- tier 3: oriented boxes (separating axis theorem), float32 -----------------------
         sa, sb = tab.a[ki], tab.b[ki]
         # gathers through flat indices and np.take: 3x faster than 2-axis fancy indexing
         fa, fb = self.shape_body[sa] * n + ni, self.shape_body[sb] * n + ni
-        Rf, tf = Rs.reshape(3, 3, -1), ts.reshape(3, -1)
-        Ra_link, Rb_link = np.take(Rf, fa, axis=2), np.take(Rf, fb, axis=2)  # (3, 3, m)
-        ta_link, tb_link = np.take(tf, fa, axis=1), np.take(tf, fb, axis=1)  # (3, m)
-        RA = mat_mat(Ra_link, np.take(self._BRs, sa, axis=2))
-        RB = mat_mat(Rb_link, np.take(self._BRs, sb, axis=2))
-        cA = mat_vec(Ra_link, self._Bt[sa].T) + ta_link
-        cB = mat_vec(Rb_link, self._Bt[sb].T) + tb_link
-        m_cell = marg[ki]
-        sep = obb_separated(RA, cA, self._bh[sa].T + m_cell, RB, cB, self._bh[sb].T)
-        del RA, RB, cA, cB
+        sep = self._boxes_apart(Rs32, ts32, fa, fb, sa, sb, marg[ki])
         keep = ~sep
         self.tier_counts[2] += int(keep.sum())
         kept = np.flatnonzero(keep)
-        ni, ki, sa, sb = ni[kept], ki[kept], sa[kept], sb[kept]
+        ni, ki, sa, sb, fa, fb = ni[kept], ki[kept], sa[kept], sb[kept], fa[kept], fb[kept]
         if len(ni) == 0:
             return
-        # --- relative pose of shape b in shape a's frame ---------------------------------
-        Ra_link, Rb_link = np.take(Ra_link, kept, axis=2), np.take(Rb_link, kept, axis=2)
+        # --- relative pose of shape b in shape a's frame (float64 from here on) ------------
+        Rf, tf = Rs.reshape(3, 3, -1), ts.reshape(3, -1)
+        Ra_link, Rb_link = np.take(Rf, fa, axis=2), np.take(Rf, fb, axis=2)  # (3, 3, m)
         SaR = mat_mat(Ra_link, np.take(self._ORs, sa, axis=2))
         SbR = mat_mat(Rb_link, np.take(self._ORs, sb, axis=2))
-        Sat = mat_vec(Ra_link, self._Ot[sa].T) + np.take(ta_link, kept, axis=1)
-        Sbt = mat_vec(Rb_link, self._Ot[sb].T) + np.take(tb_link, kept, axis=1)
-        del Ra_link, Rb_link, ta_link, tb_link
+        Sat = mat_vec(Ra_link, self._Ot[sa].T) + np.take(tf, fa, axis=1)
+        Sbt = mat_vec(Rb_link, self._Ot[sb].T) + np.take(tf, fb, axis=1)
+        del Ra_link, Rb_link
         Rrel = np.ascontiguousarray(matT_mat(SaR, SbR).transpose(2, 0, 1))  # (m, 3, 3)
         trel = np.ascontiguousarray(matT_vec(SaR, Sbt - Sat).T)  # (m, 3)
         del SaR, SbR, Sat, Sbt
@@ -475,6 +478,32 @@ class Engine:
         for g, cs in pending.items():  # keys now, while this block's relative poses exist
             idx = np.array(cs, dtype=np.int64)
             call.keys.setdefault(g, []).append(self._keys(g, Rrel[idx], trel[idx]))
+
+    def _boxes_apart(
+        self,
+        Rs32: np.ndarray,
+        ts32: np.ndarray,
+        fa: np.ndarray,
+        fb: np.ndarray,
+        sa: np.ndarray,
+        sb: np.ndarray,
+        marg: np.ndarray,
+    ) -> np.ndarray:
+        """Tier 3: ``(m,) bool``, True where the boxes of shapes ``sa``/``sb`` (grown by ``marg``)
+        are proven apart; ``fa``/``fb`` index the slice's flattened float32 link poses."""
+        Rf, tf = Rs32.reshape(3, 3, -1), ts32.reshape(3, -1)
+        return boxes_apart32(
+            np.take(Rf, fa, axis=2),
+            np.take(tf, fa, axis=1),
+            np.take(self._BRs32, sa, axis=2),
+            np.take(self._Bt32, sa, axis=1),
+            np.take(self._bh32, sa, axis=1) + marg.astype(np.float32),
+            np.take(Rf, fb, axis=2),
+            np.take(tf, fb, axis=1),
+            np.take(self._BRs32, sb, axis=2),
+            np.take(self._Bt32, sb, axis=1),
+            np.take(self._bh32, sb, axis=1),
+        )
 
     def _finish(self, call: _Call) -> None:
         """The call's new axes as a table (learnt into the cache when :attr:`learn`)."""

@@ -390,7 +390,11 @@ def compute_collision_matrix(
     tune_malloc()  # per-slice arrays on the heap, not mmapped afresh (see tune_malloc)
     with _single_threaded_blas():
         cm = _compute(model, opts, on_progress)
-        if opts.falsify or (opts.decision_geometry or opts.geometry) != opts.geometry or opts.default_hide_limit is not None:
+        if (
+            opts.falsify
+            or (opts.decision_geometry or opts.geometry) != opts.geometry
+            or opts.default_hide_limit is not None
+        ):
             from setup_assist.collision.safety import refine_matrix
 
             cm = refine_matrix(model, cm, opts, on_stage)

@@ -61,7 +61,6 @@ class Rate:
         return self.collisions / self.samples if self.samples else 0.0
 
 
-
 #: Never candidates above which the targeted search is refused up front. Real robots have at
 #: most a few thousand (tiago, the largest of example-robot-data: 1,062); a search costs about
 #: 5-60 ms of CPU per candidate, so 20,000 is minutes already, and a generated 500-link chain
@@ -85,6 +84,7 @@ def check_falsify_budget(n_candidates: int, limit: int | None = None) -> None:
             f"refusing above {lim:,}. Use --no-falsify for MoveIt's plain sampling (then audit the pairs that "
             "matter), or give fewer links collision geometry"
         )
+
 
 def _interval(k: int, n: int) -> tuple[float, float]:
     """Wilson score 95 % interval of a binomial proportion ``k / n`` (pure Python: no scipy.stats import)."""
