@@ -5,7 +5,8 @@ every (sample, pair) cell whether the pair is in collision, in four tiers:
 
 1. batch forward kinematics (numpy, one Python loop over joints, none over samples);
 2. bounding spheres of every shape, all cells at once: a cell whose spheres are apart is free;
-3. an oriented-box separating-axis test (15 axes, numpy) on the cells the spheres left;
+3. an oriented-box separating-axis test (15 axes, numpy, float32 with a rounding allowance:
+   :func:`~setup_assist.collision.soa3.boxes_apart32`) on the cells the spheres left;
 4. cached separating axes: for each shape pair, axes the narrow phase found in earlier batches
    (in shape A's frame, with the relative pose each was found at); every cached axis is bounded
    in O(1) (two matrix products per shape pair), and the best one of a cell the bound leaves is
