@@ -21,6 +21,7 @@ Run::
     .venv/bin/python benchmarks/bench_scale.py                         # every case
     .venv/bin/python benchmarks/bench_scale.py --quick                 # 10x fewer samples
     .venv/bin/python benchmarks/bench_scale.py --baseline /work/main   # plus the old code, same run
+    .venv/bin/python benchmarks/bench_scale.py --reps 3                # fastest of 3 runs per case
 """
 
 from __future__ import annotations
@@ -111,6 +112,9 @@ def main() -> int:
     ap.add_argument("--quick", action="store_true", help="10x fewer samples (a smoke run)")
     ap.add_argument("--baseline", type=Path, help="another checkout to measure with the local executor too")
     ap.add_argument("--only", choices=("panda", "talos"), help="one robot only")
+    ap.add_argument(
+        "--reps", type=int, default=1, help="runs per case; the table shows the fastest (this machine may be shared)"
+    )
     ap.add_argument("--executors", default=",".join(EXECUTORS), help=f"comma-separated subset of {','.join(EXECUTORS)}")
     args = ap.parse_args()
     print(
@@ -119,15 +123,23 @@ def main() -> int:
     cases = [(r, n // 10 if args.quick else n) for r, n in CASES if not args.only or r == args.only]
     execs = [e for e in args.executors.split(",") if e in EXECUTORS] + (["baseline"] if args.baseline else [])
     rows: dict[tuple[str, int, str], dict] = {}
+    print(f"\nbest of {args.reps} run(s) per case (wall time); CPU and memory of that run")
     print(
         "\n| robot | samples | executor | wall [s] | CPU [s] (all processes) | peak RSS [MB] | JSON digest | ACM digest |"
     )
     print("|---|---:|---|---:|---:|---:|---|---|")
     for robot, n in cases:
+        for _rep in range(args.reps):  # executors interleaved: a burst of load hits each one alike
+            for ex in execs:
+                checkout = args.baseline if ex == "baseline" else REPO
+                res = run_one(robot, n, "local" if ex == "baseline" else ex, checkout)
+                best = rows.get((robot, n, ex))
+                if best is not None and res["digest"] != best["digest"]:
+                    raise RuntimeError(f"{robot} {n} {ex}: a repetition gave another result")
+                if best is None or res["wall"] < best["wall"]:
+                    rows[(robot, n, ex)] = res
         for ex in execs:
-            checkout = args.baseline if ex == "baseline" else REPO
-            res = run_one(robot, n, "local" if ex == "baseline" else ex, checkout)
-            rows[(robot, n, ex)] = res
+            res = rows[(robot, n, ex)]
             print(
                 f"| {robot} | {n:,} | {ex} | {res['wall']:.1f} | {res['cpu']:.1f} | {res['peak_kb'] / 1024:.0f} "
                 f"| {res['digest']} | {res['acm']} |",
