@@ -30,10 +30,11 @@ bodies (identity pose; a world object's pose is its shape's origin).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from itertools import combinations
 
 import numpy as np
 
-from setup_assist.collision.backends import Backend
+from setup_assist.collision.backends import CONTACT_TOLERANCE, Backend
 from setup_assist.collision.fk import SoaKinematics, as_batch
 from setup_assist.collision.shapes import Shape, polytope_shape, support
 from setup_assist.collision.soa3 import boxes_apart32, mat_mat, mat_vec, matT_mat, matT_vec
@@ -640,6 +641,27 @@ class Engine:
         assert call.G is not None
         mb = np.where(count > 0, 0.0, call.G)
         return ChunkStats(count, first, mb, self.last_new_axes)
+
+
+def engine_for_links(
+    model, shapes: list[Shape], backend: Backend, *, learn: bool = False
+) -> tuple[Engine, list[tuple[str, str]]]:
+    """The engine over every pair of the links that have shapes, and those pairs (names sorted,
+    ``(a, b)`` with ``a < b``, in sorted order), with :data:`CONTACT_TOLERANCE` as margin."""
+    kin = Kinematics.from_model(model)
+    link_idx = {n: i for i, n in enumerate(kin.link_names)}
+    pairs = list(combinations(sorted({s.body for s in shapes}), 2))
+    engine = Engine(
+        kin,
+        shapes,
+        np.array([link_idx[s.body] for s in shapes], dtype=np.int64),
+        np.array([(link_idx[a], link_idx[b]) for a, b in pairs], dtype=np.int64).reshape(-1, 2),
+        np.full(len(pairs), CONTACT_TOLERANCE),
+        backend,
+        learn=learn,
+        fk=SoaKinematics.from_model(model, kin),
+    )
+    return engine, pairs
 
 
 def _shape_pair_table(shape_body: np.ndarray, pairs: np.ndarray) -> tuple[np.ndarray, ...]:

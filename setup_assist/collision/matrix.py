@@ -34,7 +34,6 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from itertools import combinations
 from typing import Any
 
 import numpy as np
@@ -42,8 +41,7 @@ import numpy as np
 from setup_assist.collision.adjacency import adjacent_pairs
 from setup_assist.collision.backends import BACKENDS, CONTACT_TOLERANCE, make_backend
 from setup_assist.collision.budget import check_pair_budget
-from setup_assist.collision.engine import Engine, merge_axis_tables
-from setup_assist.collision.fk import SoaKinematics
+from setup_assist.collision.engine import Engine, engine_for_links, merge_axis_tables
 from setup_assist.collision.sampling import (
     PHASE_ALWAYS,
     PHASE_MAIN,
@@ -58,7 +56,6 @@ from setup_assist.collision.witness import Witness
 from setup_assist.errors import Diagnostic
 from setup_assist.executors import chunk_groups, resolve
 from setup_assist.executors import default_jobs as _default_jobs
-from setup_assist.model.kinematics import Kinematics
 from setup_assist.model.types import RobotModel
 
 log = logging.getLogger(__name__)
@@ -439,20 +436,9 @@ def _compute(
                 f"links with collision elements but no usable geometry: {', '.join(missing)}",
             )
         )
-    names = list(links)
-    pairs = list(combinations(names, 2))  # sorted: names sorted, so (a, b) with a < b in order
     adjacent = adjacent_pairs(model)
-    kin = Kinematics.from_model(model)
-    link_idx = {n: i for i, n in enumerate(kin.link_names)}
-    engine = Engine(
-        kin,
-        shapes,
-        np.array([link_idx[s.body] for s in shapes], dtype=np.int64),
-        np.array([(link_idx[a], link_idx[b]) for a, b in pairs], dtype=np.int64).reshape(-1, 2),
-        np.full(len(pairs), CONTACT_TOLERANCE),
-        make_backend(opts.backend),
-        fk=SoaKinematics.from_model(model, kin),
-    )
+    engine, pairs = engine_for_links(model, shapes, make_backend(opts.backend))
+    kin = engine.kin
     P = len(pairs)
     reason: list[str | None] = [("Adjacent" if p in adjacent else None) for p in pairs]
     collisions = np.zeros(P, np.int64)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from setup_assist.collision.backends import CONTACT_TOLERANCE, make_backend
-from setup_assist.collision.engine import Engine, merge_axis_tables
+from setup_assist.collision.engine import Engine, engine_for_links, merge_axis_tables
 from setup_assist.collision.fk import SoaKinematics
 from setup_assist.collision.sampling import uniform_samples
 from setup_assist.collision.shapes import robot_shapes, support
@@ -15,21 +15,8 @@ from setup_assist.model import Kinematics
 
 def _engine(model, geometry, learn):
     shapes, _ = robot_shapes(model, geometry)
-    kin = Kinematics.from_model(model)
-    idx = {n: i for i, n in enumerate(kin.link_names)}
-    links = sorted({s.body for s in shapes})
-    pairs = [(a, b) for i, a in enumerate(links) for b in links[i + 1 :]]
-    eng = Engine(
-        kin,
-        shapes,
-        np.array([idx[s.body] for s in shapes]),
-        np.array([(idx[a], idx[b]) for a, b in pairs]),
-        np.full(len(pairs), CONTACT_TOLERANCE),
-        make_backend("coal"),
-        learn=learn,
-        fk=SoaKinematics.from_model(model, kin),
-    )
-    return eng, shapes, kin
+    eng, _pairs = engine_for_links(model, shapes, make_backend("coal"), learn=learn)
+    return eng, shapes, eng.kin
 
 
 def _brute(eng, shapes, kin, q):

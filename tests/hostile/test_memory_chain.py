@@ -17,12 +17,10 @@ from hostile_write_helpers import assert_no_traceback, env
 
 from setup_assist.cli import main
 from setup_assist.collision import budget
-from setup_assist.collision.backends import CONTACT_TOLERANCE, make_backend
-from setup_assist.collision.engine import Engine
-from setup_assist.collision.fk import SoaKinematics
+from setup_assist.collision.backends import make_backend
+from setup_assist.collision.engine import Engine, engine_for_links
 from setup_assist.collision.sampling import uniform_samples
 from setup_assist.collision.shapes import CollisionSetupError, robot_shapes
-from setup_assist.model import Kinematics
 
 
 def _strip(d):
@@ -64,21 +62,7 @@ def test_sliced_collision_matrix_is_byte_identical(tmp_path, capsys, monkeypatch
 
 
 def _engine(model, learn=False):
-    shapes, _ = robot_shapes(model, "hull")
-    kin = Kinematics.from_model(model)
-    idx = {n: i for i, n in enumerate(kin.link_names)}
-    links = sorted({s.body for s in shapes})
-    pairs = [(a, b) for i, a in enumerate(links) for b in links[i + 1 :]]
-    return Engine(
-        kin,
-        shapes,
-        np.array([idx[s.body] for s in shapes]),
-        np.array([(idx[a], idx[b]) for a, b in pairs]),
-        np.full(len(pairs), CONTACT_TOLERANCE),
-        make_backend("coal"),
-        learn=learn,
-        fk=SoaKinematics.from_model(model, kin),
-    )
+    return engine_for_links(model, robot_shapes(model, "hull")[0], make_backend("coal"), learn=learn)[0]
 
 
 def _run(model, q, active, slice_cells, block_cells, learn):
@@ -123,7 +107,7 @@ def test_engine_slices_equal_one_whole_batch(erd_model, name, slice_cells, block
 _PEAK = textwrap.dedent(
     """
     import json, sys
-    from setup_assist.collision.engine import Engine
+    from setup_assist.collision.engine import Engine, engine_for_links
     from setup_assist.collision.matrix import CollisionOptions, compute_collision_matrix
     from setup_assist.model import load_robot
     def hwm():  # this process's peak RSS [kB]; ru_maxrss would count the forking parent
