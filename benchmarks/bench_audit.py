@@ -77,7 +77,7 @@ def main() -> None:
     from setup_assist.audit import AuditOptions
     from setup_assist.audit.checking import make_checker
     from setup_assist.audit.core import PairSearcher
-    from setup_assist.audit.search import single_threaded_blas
+    from setup_assist.executors import single_threaded_blas
 
     print(f"load average at start: {os.getloadavg()[0]:.2f} (2 cores)")
     rows = []

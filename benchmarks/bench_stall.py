@@ -94,7 +94,7 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    from setup_assist.audit.search import single_threaded_blas
+    from setup_assist.executors import single_threaded_blas
 
     with single_threaded_blas():
         sys.exit(main())

@@ -176,6 +176,23 @@ class LocalExecutor:
 _PREPARED: dict[str, Any] = {}
 
 
+def single_threaded_blas():
+    """A context limiting BLAS to one thread (``threadpoolctl``), or a no-op without it.
+
+    The collision engine's and the targeted search's matrix products are small: OpenBLAS's
+    thread pool gains nothing on them, and its spinning threads fight the worker processes for
+    the cores (threaded OpenBLAS cost about 50 % more CPU time on talos' sampling; the panda
+    audit's L-BFGS-B search, thousands of tiny calls, ran 3-10x slower on a busy 2-core machine).
+    """
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:  # pragma: no cover - optional
+        import contextlib
+
+        return contextlib.nullcontext()
+    return threadpool_limits(limits=1, user_api="blas")
+
+
 _MALLOC_TUNED: dict[str, tuple[int, int]] = {}
 
 

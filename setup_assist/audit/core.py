@@ -35,9 +35,10 @@ import numpy as np
 from setup_assist.audit.checking import make_checker
 from setup_assist.audit.judge import PairFacts, judge, needs_search
 from setup_assist.audit.kinpath import PairPath, distance_gradient, pair_path, path_forward
-from setup_assist.audit.search import minimize_signed_distance, single_threaded_blas
+from setup_assist.audit.search import minimize_signed_distance
 from setup_assist.audit.types import AuditOptions, AuditReport, Contact, EntryAudit
 from setup_assist.errors import Diagnostic
+from setup_assist.executors import single_threaded_blas
 from setup_assist.model import RobotModel
 from setup_assist.srdf import Srdf
 
@@ -675,9 +676,7 @@ def audit_srdf(
             for k, (_, _, first) in mesh_stats.items():
                 if first is not None:
                     stage1[k] = (first, "sampling")
-    tasks = [
-        Task(pos[key], key[0], key[1], *(stage1[key] if key in stage1 else (None, None))) for key in to_search
-    ]
+    tasks = [Task(pos[key], key[0], key[1], *(stage1[key] if key in stage1 else (None, None))) for key in to_search]
 
     # ---- stages 2-4 ---------------------------------------------------------------------------
     jobs = min(int(opts.jobs) if opts.jobs else default_jobs(), max(1, len(tasks)))

@@ -52,7 +52,9 @@ def find_srdf(srdf_or_package: str | Path, robot_name: str, *, package_paths: tu
         return cand
     why = next((d for d in layout.diagnostics if d.code == "srdf-missing"), None)
     if why is not None:
-        also = f" (nor config/{robot_name}.srdf, after the URDF's robot name)" if robot_name != layout.robot_name else ""
+        also = (
+            f" (nor config/{robot_name}.srdf, after the URDF's robot name)" if robot_name != layout.robot_name else ""
+        )
         raise AuditInputError(why.message + also, path=why.path, line=why.line)
     raise AuditInputError(
         f"not an SRDF and not a MoveIt config package: no .setup_assistant srdf entry and no config/{robot_name}.srdf",

@@ -55,7 +55,7 @@ def _searcher(ctx: SearchContext) -> Any:
 
 def search_tasks(ctx: SearchContext, shared: Any, tasks: tuple) -> list:
     """Worker side: the outcomes of consecutive pair tasks, in order."""
-    from setup_assist.audit.search import single_threaded_blas
+    from setup_assist.executors import single_threaded_blas
 
     s = _searcher(ctx)
     with single_threaded_blas():

@@ -235,22 +235,6 @@ def minimize_signed_distance(
     )
 
 
-def single_threaded_blas():
-    """A context limiting BLAS to one thread (``threadpoolctl``), or a no-op without it.
-
-    L-BFGS-B makes thousands of tiny BLAS calls; with OpenBLAS's thread pool on a busy 2-core
-    machine each one waits for spinning threads: measured 10x slower (0.7 s vs 3-10 s for the
-    panda audit's search).
-    """
-    try:
-        from threadpoolctl import threadpool_limits
-    except ImportError:  # pragma: no cover - optional
-        import contextlib
-
-        return contextlib.nullcontext()
-    return threadpool_limits(limits=1, user_api="blas")
-
-
 def _local(minimize, tr: _Tracker, x0: np.ndarray, bounds: np.ndarray, max_iter: int) -> None:
     """One bounded L-BFGS-B run from ``x0`` (``_Stop`` propagates)."""
     minimize(

@@ -54,7 +54,7 @@ from setup_assist.collision.sampling import (
 from setup_assist.collision.shapes import GEOMETRY_MODES, CollisionSetupError, robot_shapes
 from setup_assist.collision.witness import Witness
 from setup_assist.errors import Diagnostic
-from setup_assist.executors import chunk_groups, resolve
+from setup_assist.executors import chunk_groups, resolve, single_threaded_blas
 from setup_assist.executors import default_jobs as _default_jobs
 from setup_assist.model.types import RobotModel
 
@@ -385,7 +385,7 @@ def compute_collision_matrix(
     from setup_assist.executors import tune_malloc
 
     tune_malloc()  # per-slice arrays on the heap, not mmapped afresh (see tune_malloc)
-    with _single_threaded_blas():
+    with single_threaded_blas():
         cm = _compute(model, opts, on_progress)
         if (
             opts.falsify
@@ -396,19 +396,6 @@ def compute_collision_matrix(
 
             cm = refine_matrix(model, cm, opts, on_stage)
         return cm
-
-
-def _single_threaded_blas():
-    """One BLAS thread per process while sampling: the engine's small matrix products gain
-    nothing from threads, and worker processes already use every core (threaded OpenBLAS cost
-    about 50 % more CPU time on talos). Uses threadpoolctl when it is installed."""
-    try:
-        from threadpoolctl import threadpool_limits
-    except ImportError:  # pragma: no cover - optional
-        import contextlib
-
-        return contextlib.nullcontext()
-    return threadpool_limits(limits=1, user_api="blas")
 
 
 def _compute(
