@@ -202,10 +202,11 @@ def parse_srdf(source: str | Path, *, text: str | None = None, lenient: bool = F
     def line_of(el) -> int | None:
         return el.sourceline if keep_lines else None
 
-    def guarded(el, fn) -> None:
-        """Run ``fn()``; when lenient, an SrdfError skips ``el`` (as srdfdom's ``continue``)."""
+    def guarded(el, target: list, build) -> None:
+        """Append ``build(el)`` to ``target``; when lenient, an SrdfError skips ``el`` (as
+        srdfdom's ``continue``)."""
         try:
-            fn()
+            target.append(build(el))
         except SrdfError as e:
             if not lenient:
                 raise
@@ -213,84 +214,81 @@ def parse_srdf(source: str | Path, *, text: str | None = None, lenient: bool = F
             what = f"<{el.tag}{f' name={name!r}' if name else ''}>"
             skipped.append((what, line_of(el), e.message))
 
-    def read_group(el) -> None:
-        gname = _req(el, "name", path)
+    def name_of(el) -> str:
+        return _req(el, "name", path)
+
+    def read_chain(el) -> tuple[str, str]:
+        return _req(el, "base_link", path), _req(el, "tip_link", path)
+
+    def read_group(el) -> Group:
+        gname = name_of(el)
         chains, joints, links, subs = [], [], [], []
+        members = {
+            "chain": (chains, read_chain),
+            "joint": (joints, name_of),
+            "link": (links, name_of),
+            "group": (subs, name_of),
+        }
         for c in el:
             if not isinstance(c.tag, str):
                 continue
-            if c.tag == "chain":
-                guarded(c, lambda c=c: chains.append((_req(c, "base_link", path), _req(c, "tip_link", path))))
-            elif c.tag == "joint":
-                guarded(c, lambda c=c: joints.append(_req(c, "name", path)))
-            elif c.tag == "link":
-                guarded(c, lambda c=c: links.append(_req(c, "name", path)))
-            elif c.tag == "group":
-                guarded(c, lambda c=c: subs.append(_req(c, "name", path)))
+            if c.tag in members:
+                guarded(c, *members[c.tag])
             else:
                 unknown.append((f"group/{c.tag}", line_of(c)))
-        groups.append(Group(gname, tuple(chains), tuple(joints), tuple(links), tuple(subs), line_of(el)))
+        return Group(gname, tuple(chains), tuple(joints), tuple(links), tuple(subs), line_of(el))
 
-    def read_state(el) -> None:
-        sname, sgroup = _req(el, "name", path), _req(el, "group", path)
-        vals = []
+    def read_value(j) -> tuple[str, tuple[float, ...]]:
+        return name_of(j), _values(_req(j, "value", path), path, j.sourceline)
+
+    def read_state(el) -> GroupState:
+        sname, sgroup = name_of(el), _req(el, "group", path)
+        vals: list = []
         for j in el.findall("joint"):
-            guarded(j, lambda j=j: vals.append((_req(j, "name", path), _values(_req(j, "value", path), path, j.sourceline))))
-        states.append(GroupState(sname, sgroup, tuple(vals), line_of(el)))
+            guarded(j, vals, read_value)
+        return GroupState(sname, sgroup, tuple(vals), line_of(el))
 
+    def read_end_effector(el) -> EndEffector:
+        return EndEffector(
+            name_of(el), _req(el, "parent_link", path), _req(el, "group", path), el.get("parent_group"), line_of(el)
+        )
+
+    def read_virtual_joint(el) -> VirtualJoint:
+        return VirtualJoint(
+            name_of(el),
+            _req(el, "type", path),
+            _req(el, "parent_frame", path),
+            _req(el, "child_link", path),
+            line_of(el),
+        )
+
+    def read_pair(el) -> DisabledPair:
+        return DisabledPair(_req(el, "link1", path), _req(el, "link2", path), el.get("reason"), line_of(el))
+
+    readers = {
+        "group": (groups, read_group),
+        "group_state": (states, read_state),
+        "end_effector": (ees, read_end_effector),
+        "virtual_joint": (vjs, read_virtual_joint),
+        "passive_joint": (pjs, lambda el: PassiveJoint(name_of(el), line_of(el))),
+        "disable_collisions": (dis, read_pair),
+        "enable_collisions": (ena, read_pair),
+        "disable_default_collisions": (ddl, lambda el: _req(el, "link", path)),
+    }
     for el in root:
         if not isinstance(el.tag, str):
             continue
-        ln = line_of(el)
-        if el.tag == "group":
-            guarded(el, lambda el=el: read_group(el))
-        elif el.tag == "group_state":
-            guarded(el, lambda el=el: read_state(el))
-        elif el.tag == "end_effector":
-            guarded(
-                el,
-                lambda el=el, ln=ln: ees.append(
-                    EndEffector(
-                        _req(el, "name", path),
-                        _req(el, "parent_link", path),
-                        _req(el, "group", path),
-                        el.get("parent_group"),
-                        ln,
-                    )
-                ),
-            )
-        elif el.tag == "virtual_joint":
-            guarded(
-                el,
-                lambda el=el, ln=ln: vjs.append(
-                    VirtualJoint(
-                        _req(el, "name", path),
-                        _req(el, "type", path),
-                        _req(el, "parent_frame", path),
-                        _req(el, "child_link", path),
-                        ln,
-                    )
-                ),
-            )
-        elif el.tag == "passive_joint":
-            guarded(el, lambda el=el, ln=ln: pjs.append(PassiveJoint(_req(el, "name", path), ln)))
-        elif el.tag in ("disable_collisions", "enable_collisions"):
-            target = dis if el.tag == "disable_collisions" else ena
-            guarded(
-                el,
-                lambda el=el, ln=ln, target=target: target.append(
-                    DisabledPair(_req(el, "link1", path), _req(el, "link2", path), el.get("reason"), ln)
-                ),
-            )
-        elif el.tag == "disable_default_collisions":
-            guarded(el, lambda el=el: ddl.append(_req(el, "link", path)))
+        if el.tag in readers:
+            guarded(el, *readers[el.tag])
         elif el.tag not in KNOWN_ELEMENTS:
-            unknown.append((el.tag, ln))
+            unknown.append((el.tag, line_of(el)))
     robot_name = root.get("name")
     if not robot_name:
         if not lenient:
             raise SrdfError("<robot> has no name attribute", path=path, line=root.sourceline)
-        skipped.append(("<robot> name", line_of(root), "the robot has no name attribute (srdfdom: 'No name given for the robot')"))
+        skipped.append(
+            ("<robot> name", line_of(root), "the robot has no name attribute (srdfdom: 'No name given for the robot')")
+        )
         robot_name = ""
     return Srdf(
         robot_name=robot_name,
