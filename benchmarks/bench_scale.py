@@ -9,7 +9,9 @@ collision matrix, each in a fresh process:
 * ``baseline`` (with ``--baseline DIR``): the local executor of another checkout (e.g. the
   lead's ``/work/main`` before this change), measured in the same run so figures compare.
 
-Wall time is the matrix computation alone (model loading excluded); CPU time is that of every
+Wall time is the matrix computation alone (model loading excluded), and of it the sampling
+(until the last progress call; the rest is the post-pass: the targeted search of the Never
+candidates and the mesh re-check of Default/Always); CPU time is that of every
 process doing it (client, pool workers or Dask workers), which the machine's load hardly
 changes; peak memory is the largest process's maximum RSS (the client, a pool worker, or a
 Dask worker). It prints a
@@ -64,10 +66,14 @@ def _usage():
 worker_cpu0 = 0.0
 if executor.startswith("dask"):
     worker_cpu0 = sum(c for _, c in client.run(_usage).values())
+sampled = []
+def _progress(done, total):  # its last call marks the end of sampling (the post-pass follows)
+    sampled[:] = [time.perf_counter()]
 c0 = time.process_time()
 t = time.perf_counter()
-cm = compute_collision_matrix(model, opts)
+cm = compute_collision_matrix(model, opts, _progress)
 wall = time.perf_counter() - t
+sampling = sampled[0] - t
 cpu = time.process_time() - c0
 if executor.startswith("dask"):
     use = client.run(_usage)
@@ -82,7 +88,7 @@ kids = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
 d = cm.to_json(); d.pop("elapsed_s")
 import hashlib
 acm = sorted((p.link1, p.link2, p.reason) for p in cm.pairs)
-print("RESULT " + json.dumps({"wall": wall, "cpu": cpu, "peak_kb": max(me, kids, worker_rss), "client_kb": me,
+print("RESULT " + json.dumps({"wall": wall, "sampling": sampling, "cpu": cpu, "peak_kb": max(me, kids, worker_rss), "client_kb": me,
       "counts": cm.counts(), "digest": hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:12],
       "acm": hashlib.sha256(json.dumps(acm).encode()).hexdigest()[:12]}))
 """
@@ -125,9 +131,10 @@ def main() -> int:
     rows: dict[tuple[str, int, str], dict] = {}
     print(f"\nbest of {args.reps} run(s) per case (wall time); CPU and memory of that run")
     print(
-        "\n| robot | samples | executor | wall [s] | CPU [s] (all processes) | peak RSS [MB] | JSON digest | ACM digest |"
+        "\n| robot | samples | executor | wall [s] | of which sampling [s] | CPU [s] (all processes) | peak RSS [MB] "
+        "| JSON digest | ACM digest |"
     )
-    print("|---|---:|---|---:|---:|---:|---|---|")
+    print("|---|---:|---|---:|---:|---:|---:|---|---|")
     for robot, n in cases:
         for _rep in range(args.reps):  # executors interleaved: a burst of load hits each one alike
             for ex in execs:
@@ -141,7 +148,8 @@ def main() -> int:
         for ex in execs:
             res = rows[(robot, n, ex)]
             print(
-                f"| {robot} | {n:,} | {ex} | {res['wall']:.1f} | {res['cpu']:.1f} | {res['peak_kb'] / 1024:.0f} "
+                f"| {robot} | {n:,} | {ex} | {res['wall']:.1f} | {res['sampling']:.1f} | {res['cpu']:.1f} "
+                f"| {res['peak_kb'] / 1024:.0f} "
                 f"| {res['digest']} | {res['acm']} |",
                 flush=True,
             )
