@@ -75,21 +75,34 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _setup_logging(verbose: int, quiet: bool) -> None:
+    """Log to this call's ``sys.stderr`` at the level the flags ask for, in place of the root
+    logger's handlers (:func:`main` puts the caller's back when it returns)."""
     level = logging.ERROR if quiet else (logging.WARNING, logging.INFO, logging.DEBUG)[min(verbose, 2)]
-    logging.basicConfig(level=level, format="%(levelname)s: %(message)s", stream=sys.stderr, force=True)
+    root = logging.getLogger()
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("%(levelname)s: %(message)s"))
+    root.handlers[:] = [handler]
+    root.setLevel(level)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI with ``argv`` (default ``sys.argv[1:]``) and return the exit code.
 
-    SIGTERM and SIGHUP are handled like Ctrl-C while it runs; the caller's handlers are put
-    back afterwards (``main`` is also called in-process, by tests and scripts).
+    SIGTERM and SIGHUP are handled like Ctrl-C while it runs; the caller's signal handlers and
+    root-logger handlers are put back afterwards (``main`` is also called in-process, by tests
+    and scripts).
     """
     previous = install_handlers()
+    root = logging.getLogger()
+    handlers, level = root.handlers[:], root.level
     try:
         return _main(argv)
     finally:
         restore_handlers(previous)
+        # a handler on this call's stderr must not outlive the call: an in-process caller's
+        # stream (a test's captured stderr) may be closed by the time a later record arrives
+        root.handlers[:] = handlers
+        root.setLevel(level)
 
 
 def _main(argv: Sequence[str] | None) -> int:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import subprocess
 import sys
 
@@ -75,3 +76,18 @@ def test_missing_robot_file_is_exit_2(tmp_path, capsys, argv):
     rc = main([argv[0], missing, *argv[1:]])
     err = capsys.readouterr().err
     assert rc == 2 and "does not exist" in err and missing in err
+
+
+def test_in_process_main_leaves_the_root_logger_as_it_found_it(tmp_path, capsys):
+    # main() logs to the stderr of its call; that handler must go when it returns, or a record
+    # logged later (another thread, another test) is written to a closed captured stream
+    root = logging.getLogger()
+    marker = logging.NullHandler()
+    root.addHandler(marker)
+    handlers, level = root.handlers[:], root.level
+    try:
+        assert main(["inspect", "-v", str(tmp_path / "nope.urdf")]) == 2
+        capsys.readouterr()
+        assert root.handlers == handlers and root.level == level
+    finally:
+        root.removeHandler(marker)
