@@ -1,7 +1,8 @@
 """Where the collision matrix's sampling time goes: cells per tier and time per tier.
 
-For each robot it computes the matrix (``--jobs 1``, no falsification, hull geometry) twice in
-one process: once plainly for the wall time per sample, once under ``cProfile`` to split the time
+For each robot it computes the matrix (``--jobs 1``, no falsification, hull geometry) three times
+in one process: twice plainly for the wall time per sample (the faster of the two: the first also
+pays one-time imports), once under ``cProfile`` to split the time
 between the engine's tiers (``setup_assist.collision.engine``):
 
 * cells per sample after each tier, from :attr:`Engine.tier_counts` (sphere tier input, after
@@ -71,9 +72,11 @@ def main() -> int:
     for name in args.robots.split(","):
         r = corpus.locate(name)
         model = load_robot(str(r.urdf), LoadOptions(package_paths=r.package_paths))
-        t = time.perf_counter()
-        cm = _matrix(model, args.samples)
-        wall = time.perf_counter() - t
+        wall = float("inf")
+        for _ in range(2):  # the first call also pays one-time imports and set-up
+            t = time.perf_counter()
+            cm = _matrix(model, args.samples)
+            wall = min(wall, time.perf_counter() - t)
         drawn = args.samples + cm.always_samples
         engines: list = []
         prof = cProfile.Profile()
