@@ -110,3 +110,12 @@ def test_the_locked_versions_are_the_installed_ones():
         if have != version:
             wrong[name] = (version, have)
     assert not wrong, f"installed versions differ from requirements.txt (locked, installed): {wrong}"
+
+
+def test_pylock_holds_the_same_pins_as_requirements_txt():
+    # pylock.toml (PEP 751) is written by ./dev lock from requirements.txt's pins
+    pins = re.findall(r"^([A-Za-z0-9][A-Za-z0-9._-]*)==([^\s;\\]+)", (REPO / "requirements.txt").read_text(), re.M)
+    lock = tomllib.loads((REPO / "pylock.toml").read_text(encoding="utf-8"))
+    assert lock["lock-version"] == "1.0"
+    assert sorted((_norm(n), v) for n, v in pins) == sorted((_norm(p["name"]), p["version"]) for p in lock["packages"])
+    assert all(p.get("wheels") or p.get("sdist") for p in lock["packages"])
