@@ -362,7 +362,7 @@ class Engine:
             # --- tier 2: bounding spheres, every cell ----------------------------------------
             # float32 halves the memory traffic of this, the widest tier; the 10 µm slack on the
             # radii covers its rounding (~1e-7 relative) for robots up to kilometres across
-            Rs32, ts32 = Rs.astype(np.float32), ts.astype(np.float32)  # the box tier's copy
+            Rs32 = ts32 = None  # the box tier's float32 copy, made once a cell gets past the spheres
             cw = (mat_vec(Rs[:, :, bu], sc_used) + ts[:, bu]).astype(np.float32)  # (3, used, ns)
             for plo in range(0, cells, step_p):
                 phi = min(cells, plo + step_p)
@@ -378,6 +378,8 @@ class Engine:
                 del near
                 if plo:
                     ki += plo
+                if len(ni) and Rs32 is None:
+                    Rs32, ts32 = Rs.astype(np.float32), ts.astype(np.float32)
                 for blo in range(0, len(ni), self.BLOCK_CELLS):
                     bhi = blo + self.BLOCK_CELLS
                     self._narrow(Rs, ts, Rs32, ts32, ni[blo:bhi], ki[blo:bhi], tab, hs, any_only, call)

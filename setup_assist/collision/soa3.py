@@ -115,8 +115,9 @@ def boxes_apart32(
     operations). Each axis' right-hand side gets ``tau = BOX32_TOLERANCE * M``, where ``M`` is
     the L1 size of what the test combines (both box centres, their offsets from the link
     origins, their half extents): every compared quantity is a short sum of products of these,
-    whose float32 rounding (inputs included) stays below ~170 ulp of ``M`` (2e-5 M), so a cell
-    is cleared only where the exact test clears it by more than the rounding.
+    whose float32 rounding (inputs included) an error count bounds by ~170 ulp of ``M`` (2e-5 M;
+    ``tests/collision/test_box32.py`` still passes with an allowance of 1e-6 M), so a cell is
+    cleared only where the exact test clears it by more than the rounding.
 
     Returns:
         ``(m,) bool``: True where an axis proves the boxes apart.
@@ -130,6 +131,8 @@ def boxes_apart32(
     cA = mat_vec(Ra, Bta) + np.asarray(ta, f)
     cB = mat_vec(Rb, Btb) + np.asarray(tb, f)
     mag = np.abs(cA).sum(0)
-    for x in (cB, Bta, Btb, eA, eB):
+    for x in (cB, Bta, Btb):
         mag += np.abs(x).sum(0)
+    mag += eA.sum(0)  # half extents are >= 0
+    mag += eB.sum(0)
     return obb_separated(RA, cA, eA, RB, cB, eB, mag * f(BOX32_TOLERANCE))
