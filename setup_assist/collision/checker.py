@@ -15,7 +15,15 @@ collision engine. The same tiers as the collision matrix run underneath (see
     chk.colliding(q1)          # [(name_a, name_b), ...] pairs in collision, world objects included
 
 ``pairs=None`` checks every pair of links with collision geometry; pass the pairs the SRDF
-leaves enabled to get MoveIt's view. ``padding`` [m] inflates the robot for *world* checks
+leaves enabled to get MoveIt's view.
+
+Attached bodies (``attached=[AttachedBody("box", "panda_hand", shapes, touch_links)]``, MoveIt's
+``AttachedBody``) are extra bodies rigidly fixed to a link: the checker adds each as a link of
+its own (a fixed joint to its link), so every tier and the pinocchio path treat it like robot
+geometry. It is checked against every world object and, as MoveIt's FCL callback does, against
+every collision link not in its touch links and every other attached body unless both hang on
+the same link or one lists the other in its touch links. ``allowed`` pairs (link, world object or
+attached body names) are never checked (MoveIt's ACM entries of a planning scene). ``padding`` [m] inflates the robot for *world* checks
 only (the runtime's ``--padding``). Collision means closer than
 :data:`~setup_assist.collision.backends.CONTACT_TOLERANCE` (+ padding for world pairs).
 
@@ -128,6 +136,23 @@ class WorldObject:
 
 
 @dataclass(frozen=True, slots=True)
+class AttachedBody:
+    """A body rigidly attached to a robot link (MoveIt's ``AttachedBody``).
+
+    Attributes:
+        name: Unique name (neither a link nor a world object name).
+        link: The robot link it moves with.
+        shapes: Its shapes; each ``pose`` is in ``link``'s frame.
+        touch_links: Links (or other attached bodies) it may touch; ``link`` itself always may.
+    """
+
+    name: str
+    link: str
+    shapes: tuple[WorldObject, ...]
+    touch_links: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True, slots=True)
 class PairDistance:
     """Closest approach of a link pair.
 
@@ -159,6 +184,7 @@ class Checker:
         pairs: tuple[tuple[str, str], ...],
         world: tuple[WorldObject, ...],
         padding: float,
+        skip: frozenset[frozenset[str]] = frozenset(),
     ) -> None:
         self.model = model
         self.options = options
@@ -177,9 +203,10 @@ class Checker:
         world_shapes = [w.shape() for w in world]
         all_shapes = shapes + world_shapes
         body = [link_idx[s.body] for s in shapes] + [nl + k for k in range(len(world))]
-        self._world_pairs = tuple((ln, w.name) for ln in self.links for w in world)
+        wp = [(ln, k) for ln in self.links for k, w in enumerate(world) if frozenset((ln, w.name)) not in skip]
+        self._world_pairs = tuple((ln, world[k].name) for ln, k in wp)
         body_pairs = [(link_idx[a], link_idx[b]) for a, b in pairs]
-        body_pairs += [(link_idx[ln], nl + k) for ln in self.links for k in range(len(world))]
+        body_pairs += [(link_idx[ln], nl + k) for ln, k in wp]
         margins = [CONTACT_TOLERANCE] * len(pairs) + [CONTACT_TOLERANCE + self.padding] * len(self._world_pairs)
         self._shapes = all_shapes
         self._engine = Engine(
@@ -275,6 +302,8 @@ def build_checker(
     pairs: Iterable[tuple[str, str]] | None = None,
     world: Iterable[WorldObject] = (),
     padding: float = 0.0,
+    attached: Iterable[AttachedBody] = (),
+    allowed: Iterable[tuple[str, str]] = (),
 ) -> Checker:
     """A :class:`Checker` for ``model``.
 
@@ -283,10 +312,14 @@ def build_checker(
         options: Geometry mode and backend.
         pairs: Self pairs to check (either order); default every pair of collision links.
         world: Fixed obstacles.
-        padding: Robot inflation [m] for world checks, ``>= 0``.
+        padding: Robot inflation [m] for world checks, ``>= 0`` (attached bodies too: MoveIt
+            pads an attached body as its link).
+        attached: Bodies fixed to robot links (see the module docstring).
+        allowed: Pairs of names (links, world objects, attached bodies) never checked.
 
     Raises:
-        CollisionSetupError: unknown link in ``pairs``, duplicate world names, bad options.
+        CollisionSetupError: unknown link in ``pairs``, duplicate world names, bad options,
+            an attached body on an unknown link or with a clashing name.
     """
     options = options or CheckerOptions()
     if padding < 0:
@@ -311,7 +344,54 @@ def build_checker(
     clash = set(names) & set(model.link_names)
     if clash:
         raise CollisionSetupError(f"world object names clash with link names: {sorted(clash)}")
-    return Checker(model, options, tuple(norm), world, padding)
+    skip = frozenset(frozenset((str(a), str(b))) for a, b in allowed)
+    attached = tuple(attached)
+    if attached:
+        model, extra = _with_attached(model, attached, set(names))
+        norm = sorted(set(norm) | set(extra))
+    norm = [p for p in norm if frozenset(p) not in skip]
+    return Checker(model, options, tuple(norm), world, padding, skip)
+
+
+def _with_attached(
+    model: RobotModel, attached: tuple[AttachedBody, ...], world_names: set[str]
+) -> tuple[RobotModel, list[tuple[str, str]]]:
+    """``model`` with one extra link per attached body (fixed to its link), and the self pairs
+    the bodies add: (body, collision link not touched) and (body, body) as MoveIt's FCL callback."""
+    from dataclasses import replace
+
+    from setup_assist.model.types import CollisionElement, Joint, Link, MeshData
+
+    links, joints = list(model.links), list(model.joints)
+    seen: set[str] = set()
+    for ab in attached:
+        if not model.has_link(ab.link):
+            raise CollisionSetupError(f"attached body '{ab.name}': unknown link '{ab.link}' (robot '{model.name}')")
+        if ab.name in seen or ab.name in world_names or model.has_link(ab.name):
+            raise CollisionSetupError(f"attached body name '{ab.name}' is not unique (links, world objects, attached)")
+        if not ab.shapes:
+            raise CollisionSetupError(f"attached body '{ab.name}' has no shapes")
+        seen.add(ab.name)
+        els = []
+        for i, w in enumerate(ab.shapes):
+            w.shape()  # validates kind and size with the world object's messages
+            mesh = None
+            if w.kind == "mesh":
+                mesh = MeshData(np.asarray(w.vertices, dtype=np.float64), np.asarray(w.faces, dtype=np.int64), "", "")
+            els.append(CollisionElement(ab.name, i, w.kind, np.asarray(w.pose, dtype=np.float64), tuple(w.size), mesh=mesh))
+        links.append(Link(ab.name, tuple(els)))
+        joints.append(Joint(f"{ab.name}::attach", "fixed", ab.link, ab.name, np.eye(4), np.array([1.0, 0.0, 0.0])))
+    out = replace(model, links=tuple(links), joints=tuple(joints), _link_index={}, _joint_index={}, _parent_joint={})
+    geo = model.collision_links
+    extra: list[tuple[str, str]] = []
+    for i, ab in enumerate(attached):
+        touch = set(ab.touch_links) | {ab.link}
+        extra += [(ab.name, ln) for ln in geo if ln not in touch]
+        for other in attached[i + 1 :]:
+            if other.link == ab.link or other.name in touch or ab.name in other.touch_links:
+                continue
+            extra.append((ab.name, other.name))
+    return out, [(a, b) if a < b else (b, a) for a, b in extra]
 
 
 #: Most geometry objects / collision pairs given to pinocchio's fast path. Beyond them it costs

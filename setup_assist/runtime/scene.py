@@ -27,322 +27,217 @@ YAML::
       mesh: meshes/part.stl      # relative to the YAML file
       scale: [0.001, 0.001, 0.001]
 
+    - name: tool                 # attached to a robot link: moves with it (MoveIt's AttachedBody)
+      type: cylinder
+      size: [0.02, 0.1]
+      pose: [0, 0, 0.05, 0, 0, 0, 1]   # in the link's frame
+      attach: {link: panda_hand, touch_links: [panda_leftfinger, panda_rightfinger]}
+
 A top-level mapping with an ``objects`` (or ``collision_objects``) list is accepted too.
+``attach: LINK`` is short for ``attach: {link: LINK}``; without ``touch_links`` the object gets
+:func:`default_touch_links`. MoveIt's ``.scene`` format has no attached objects.
+
+:class:`PlanningScene` is what :class:`~setup_assist.runtime.validity.StateValidity` checks
+against: world objects, attached objects, extra allowed pairs (and 22b's octomap).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
 from setup_assist.errors import PlanningError, UsageError
+from setup_assist.runtime.scene_base import KINDS, MAX_EXTENT, SceneObject, object_id, pose_matrix
+from setup_assist.runtime.scene_parse import parse_scene_text, parse_scene_yaml
 
-KINDS = ("box", "cylinder", "sphere", "mesh")
-#: Largest coordinate or dimension accepted in a scene [m]: beyond it the numbers are a mistake
-#: (and squared distances would overflow).
-MAX_EXTENT = 1e5
+__all__ = [
+    "KINDS",
+    "MAX_EXTENT",
+    "AttachedObject",
+    "PlanningScene",
+    "SceneObject",
+    "default_touch_links",
+    "load_scene",
+    "object_id",
+    "parse_scene_text",
+    "parse_scene_yaml",
+    "pose_matrix",
+    "resolve_frames",
+]
 
 
 @dataclass(frozen=True)
-class SceneObject:
-    """One collision shape in the world.
+class AttachedObject:
+    """An object rigidly attached to a robot link (MoveIt's ``AttachedBody``).
 
     Attributes:
-        name: Object id (``id`` or ``id/<k>`` for the k-th shape of a multi-shape object).
-        kind: ``box`` | ``cylinder`` | ``sphere`` | ``mesh``.
-        size: box ``(x, y, z)``; cylinder ``(radius, length)``; sphere ``(radius,)`` [m].
-        pose: ``(4, 4)`` pose in ``frame``.
-        frame: The planning frame (``""``), or a robot link the pose is relative to.
-        vertices: ``(v, 3) float`` for meshes (scaled) [m].
-        faces: ``(f, 3) int`` for meshes.
+        name: Object id (as in the scene file).
+        link: Robot link it moves with.
+        shapes: Its shapes, each ``pose`` in ``link``'s frame (``frame == link``).
+        touch_links: Links allowed to touch it; always includes ``link``.
     """
 
     name: str
-    kind: str
-    size: tuple[float, ...] = ()
-    pose: np.ndarray = None  # type: ignore[assignment]
-    frame: str = ""
-    vertices: np.ndarray | None = None
-    faces: np.ndarray | None = None
+    link: str
+    shapes: tuple[SceneObject, ...]
+    touch_links: tuple[str, ...]
 
 
-def pose_matrix(xyz, quat_xyzw) -> np.ndarray:
-    """``(4, 4)`` from a translation and a unit quaternion ``(x, y, z, w)`` (normalised here)."""
-    x, y, z, w = (float(v) for v in quat_xyzw)
-    n = np.sqrt(x * x + y * y + z * z + w * w)
-    if not np.isfinite(n) or n < 1e-12:
-        raise ValueError(f"quaternion {tuple(quat_xyzw)} has zero length")
-    x, y, z, w = x / n, y / n, z / n, w / n
-    T = np.eye(4)
-    T[:3, :3] = [
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ]
-    t = [float(v) for v in xyz]
-    if len(t) != 3:
-        raise ValueError(f"position {tuple(xyz)} must have 3 numbers")
-    if not all(np.isfinite(t)) or max(abs(v) for v in t) > MAX_EXTENT:
-        raise ValueError(f"position {tuple(t)} is not finite or beyond {MAX_EXTENT:g} m")
-    T[:3, 3] = t
-    return T
+@dataclass(frozen=True)
+class PlanningScene:
+    """World objects, attached objects and extra allowed collision pairs (immutable).
 
-
-def _check_size(kind: str, size: tuple[float, ...], where: str, path: str, line: int | None) -> None:
-    need = {"box": 3, "cylinder": 2, "sphere": 1, "cone": 2}.get(kind)
-    if need is not None and len(size) != need:
-        raise UsageError(f"{where}: a {kind} needs {need} dimension(s), got {len(size)}", path=path, line=line)
-    if any(not np.isfinite(s) or s <= 0 for s in size):
-        raise UsageError(f"{where}: dimensions must be positive, got {size}", path=path, line=line)
-    if any(s > MAX_EXTENT for s in size):
-        raise UsageError(f"{where}: dimensions beyond {MAX_EXTENT:g} m, got {size}", path=path, line=line)
-
-
-def _check_mesh(verts: np.ndarray, where: str, path: str, line: int | None) -> None:
-    """Refuse NaN/inf vertices and meshes beyond :data:`MAX_EXTENT` (degenerate ones are fine)."""
-    if verts.size == 0:
-        raise UsageError(f"{where}: the mesh has no vertices", path=path, line=line)
-    if not np.all(np.isfinite(verts)):
-        raise UsageError(f"{where}: mesh vertices contain NaN or inf", path=path, line=line)
-    if float(np.abs(verts).max()) > MAX_EXTENT:
-        raise UsageError(
-            f"{where}: mesh reaches beyond {MAX_EXTENT:g} m (check the scale; units are metres)", path=path, line=line
-        )
-
-
-# ---------------------------------------------------------------------------------------------
-# .scene
-
-
-class _Tokens:
-    """Whitespace tokens with line numbers (the .scene reader is ``operator>>`` based)."""
-
-    def __init__(self, text: str, path: str):
-        self.path = path
-        self.lines = text.splitlines()
-        self.toks: list[tuple[str, int]] = []
-        self.i = 0
-
-    def fill_from(self, start_line: int) -> None:
-        for ln in range(start_line, len(self.lines)):
-            for t in self.lines[ln].split():
-                self.toks.append((t, ln + 1))
-
-    def next(self, what: str) -> tuple[str, int]:
-        if self.i >= len(self.toks):
-            last = self.toks[-1][1] if self.toks else len(self.lines)
-            raise UsageError(f"unexpected end of .scene file while reading {what}", path=self.path, line=last)
-        t = self.toks[self.i]
-        self.i += 1
-        return t
-
-    def num(self, what: str) -> float:
-        t, ln = self.next(what)
-        try:
-            return float(t)
-        except ValueError:
-            raise UsageError(f"expected a number for {what}, got {t!r}", path=self.path, line=ln) from None
-
-    def count(self, what: str) -> int:
-        t, ln = self.next(what)
-        if not t.isdigit():
-            raise UsageError(f"expected a count for {what}, got {t!r}", path=self.path, line=ln)
-        return int(t)
-
-    def pose(self, what: str) -> np.ndarray:
-        xyz = [self.num(f"{what} position") for _ in range(3)]
-        line = self.toks[self.i - 1][1]
-        q = [self.num(f"{what} orientation") for _ in range(4)]
-        try:
-            return pose_matrix(xyz, q)
-        except ValueError as e:
-            if "quaternion" in str(e):
-                line = self.toks[self.i - 1][1]
-            raise UsageError(f"{what}: {e}", path=self.path, line=line) from None
-
-
-def parse_scene_text(text: str, path: str = "<scene>") -> list[SceneObject]:
-    """Parse MoveIt's ``.scene`` format (old and new variants) into scene objects.
-
-    Raises:
-        UsageError: malformed file (with the line).
+    Attributes:
+        world: Objects fixed in the planning frame (frames resolved: ``frame == ""``).
+        attached: Objects attached to robot links.
+        allowed: Extra allowed pairs ``{a, b}`` (link names or object ids, ids without ``/k``):
+            never checked, whether self, world or attached (MoveIt's ACM entries of a scene).
+        octomap: ``setup_assist.runtime.octomap.Octomap`` or None.
     """
-    lines = text.splitlines()
-    if not lines:
-        raise UsageError(".scene file is empty", path=path, line=1)
-    # format detection as MoveIt does it: the line after the first '*' has a space in the new format
-    new_format = False
-    for k, ln in enumerate(lines[1:], start=1):
-        if ln.startswith("*"):
-            nxt = lines[k + 1].strip() if k + 1 < len(lines) else ""
-            new_format = " " in nxt
-            break
-    tk = _Tokens(text, path)
-    objects: list[SceneObject] = []
-    # tokens after the name line; '*' lines carry the id as the rest of the line
-    ln = 1
-    while ln < len(lines):
-        raw = lines[ln]
-        s = raw.strip()
-        if not s:
-            ln += 1
-            continue
-        if s == ".":
+
+    world: tuple[SceneObject, ...] = ()
+    attached: tuple[AttachedObject, ...] = ()
+    allowed: frozenset[frozenset[str]] = frozenset()
+    octomap: object | None = field(default=None, compare=False)
+
+    @classmethod
+    def of(cls, objects=(), pm=None) -> PlanningScene:
+        """A scene from a list of :class:`SceneObject` (or a scene, returned as is).
+
+        Objects with ``attach`` set become attached objects; their missing ``touch_links`` are
+        :func:`default_touch_links` (``pm`` given) or just the link. With ``pm``, the links are
+        checked to exist.
+        """
+        if isinstance(objects, PlanningScene):
             return objects
-        if not s.startswith("*"):
-            raise UsageError(f"expected '* object_id' or '.', got {s!r}", path=path, line=ln + 1)
-        oid = s[1:].strip()
-        if not oid:
-            raise UsageError("object without an id", path=path, line=ln + 1)
-        tk.toks, tk.i = [], 0
-        tk.fill_from(ln + 1)
-        obj_pose = tk.pose(f"object '{oid}' pose") if new_format else np.eye(4)
-        n = tk.count(f"object '{oid}' shape count")
-        for si in range(n):
-            kind, kline = tk.next(f"object '{oid}' shape type")
-            kind = kind.lower()
-            name = oid if n == 1 else f"{oid}/{si}"
-            verts = faces = None
-            if kind in ("box", "sphere", "cylinder", "cone"):
-                k = {"box": 3, "sphere": 1, "cylinder": 2, "cone": 2}[kind]
-                size = tuple(tk.num(f"{kind} dimension") for _ in range(k))
-                _check_size(kind, size, f"object '{oid}'", path, kline)
-                if kind == "cone":
-                    kind = "cylinder"  # conservative: a cone fits inside the cylinder of its base
-            elif kind == "mesh":
-                nv = tk.count("mesh vertex count")
-                nt = tk.count("mesh triangle count")
-                verts = np.array([[tk.num("mesh vertex") for _ in range(3)] for _ in range(nv)], dtype=float).reshape(
-                    -1, 3
-                )
-                tri = np.array([[tk.num("mesh triangle") for _ in range(3)] for _ in range(nt)], dtype=float).reshape(
-                    -1, 3
-                )
-                if not np.all(np.isfinite(tri)) or np.any(tri != np.round(tri)):
-                    raise UsageError(f"object '{oid}': mesh triangles must be vertex indices", path=path, line=kline)
-                faces = np.clip(tri, -1, nv).astype(np.int64)
-                _check_mesh(verts, f"object '{oid}'", path, kline)
-                if nt == 0 or faces.min(initial=0) < 0 or faces.max(initial=0) >= nv:
-                    raise UsageError(f"object '{oid}': mesh triangles index missing vertices", path=path, line=kline)
-                size = ()
-            elif kind == "plane":
-                raise UsageError(
-                    f"object '{oid}': planes are not supported by the bundled runtime", path=path, line=kline
-                )
-            else:
-                raise UsageError(f"object '{oid}': unknown shape type '{kind}'", path=path, line=kline)
-            shape_pose = tk.pose(f"object '{oid}' shape pose")
-            for _ in range(4):
-                tk.num("colour")
-            objects.append(SceneObject(name, kind, size, obj_pose @ shape_pose, "", verts, faces))
-        if new_format:
-            for _ in range(tk.count(f"object '{oid}' subframe count")):
-                tk.next("subframe name")
-                tk.pose("subframe pose")
-        # continue after the last consumed token's line
-        ln = tk.toks[tk.i - 1][1] if tk.i else ln + 1
-    raise UsageError(".scene file does not end with a '.' line", path=path, line=len(lines))
+        world, groups = [], {}
+        for o in objects or ():
+            if o.attach is None:
+                world.append(o)
+                continue
+            link, touch = o.attach
+            key = object_id(o.name)
+            if key in groups and groups[key][0] != link:
+                raise PlanningError(f"object '{key}' is attached to two links: {groups[key][0]} and {link}")
+            groups.setdefault(key, (link, touch, []))[2].append(replace(o, frame=link, attach=None))
+        attached = []
+        for key, (link, touch, shapes) in groups.items():
+            if pm is not None:
+                _need_link(pm, link, f"object '{key}' is attached to")
+                ids = {object_id(o.name) for o in objects}
+                touch = default_touch_links(pm, link) if touch is None else _touch(pm, key, link, touch, ids)
+            attached.append(AttachedObject(key, link, tuple(shapes), tuple(dict.fromkeys((link, *(touch or ()))))))
+        scene = cls(tuple(world), tuple(attached))
+        scene._check_unique()
+        return scene
+
+    def object_ids(self) -> tuple[str, ...]:
+        """Ids of the world objects (file order), then of the attached objects."""
+        return tuple(dict.fromkeys([object_id(o.name) for o in self.world] + [a.name for a in self.attached]))
+
+    def attach(self, pm, object_id_: str, link: str, q, touch_links=None) -> PlanningScene:
+        """Move world object ``object_id_`` (all its shapes) onto ``link``, poses taken at ``q``.
+
+        ``touch_links`` None: MoveIt's default when attaching through an end effector
+        (:func:`default_touch_links`). ``link`` is always a touch link.
+
+        Raises:
+            PlanningError: no such world object (already attached, or unknown: lists the
+                world's objects), no such link, unknown touch link.
+        """
+        shapes = [o for o in self.world if object_id(o.name) == object_id_]
+        if not shapes:
+            held = next((a for a in self.attached if a.name == object_id_), None)
+            if held is not None:
+                raise PlanningError(f"object '{object_id_}' is already attached to link {held.link}")
+            ids = ", ".join(dict.fromkeys(object_id(o.name) for o in self.world)) or "(none)"
+            raise PlanningError(f"no world object '{object_id_}' to attach; world objects: {ids}")
+        _need_link(pm, link, f"cannot attach '{object_id_}' to")
+        touch = (
+            default_touch_links(pm, link)
+            if touch_links is None
+            else _touch(pm, object_id_, link, touch_links, self.object_ids())
+        )
+        T = _link_poses(pm, q)
+        inv = np.linalg.inv(T[pm.model.link_index(link)])
+        moved = tuple(replace(o, pose=inv @ _world_pose(pm, T, o), frame=link) for o in shapes)
+        ab = AttachedObject(object_id_, link, moved, tuple(dict.fromkeys((link, *touch))))
+        world = tuple(o for o in self.world if object_id(o.name) != object_id_)
+        return replace(self, world=world, attached=(*self.attached, ab))
+
+    def detach(self, pm, object_id_: str, q) -> PlanningScene:
+        """Put attached object ``object_id_`` back into the world at its pose at ``q``.
+
+        Raises:
+            PlanningError: the object is not attached (lists the attached objects).
+        """
+        ab = next((a for a in self.attached if a.name == object_id_), None)
+        if ab is None:
+            where = " (it is a world object)" if object_id_ in self.object_ids() else ""
+            ids = ", ".join(a.name for a in self.attached) or "(none)"
+            raise PlanningError(f"object '{object_id_}' is not attached{where}; attached objects: {ids}")
+        T = _link_poses(pm, q)[pm.model.link_index(ab.link)]
+        back = tuple(replace(o, pose=T @ o.pose, frame="") for o in ab.shapes)
+        return replace(self, world=(*self.world, *back), attached=tuple(a for a in self.attached if a is not ab))
+
+    def allow(self, a: str, b: str) -> PlanningScene:
+        """The scene with the extra allowed pair ``{a, b}`` (links or object ids)."""
+        if a == b:
+            raise PlanningError(f"an allowed pair needs two different names, got '{a}' twice")
+        return replace(self, allowed=self.allowed | {frozenset((a, b))})
+
+    def _check_unique(self) -> None:
+        ids = [object_id(o.name) for o in self.world]
+        dup = {a.name for a in self.attached} & set(ids)
+        if dup or len({a.name for a in self.attached}) != len(self.attached):
+            raise PlanningError(f"object id(s) both in the world and attached, or attached twice: {sorted(dup)}")
 
 
-# ---------------------------------------------------------------------------------------------
-# YAML
+def default_touch_links(pm, link: str) -> tuple[str, ...]:
+    """Touch links of an object attached to ``link``: the links of every end-effector group whose
+    ``parent_link`` is ``link`` (as MoveIt's pick pipeline and the issue define it), plus ``link``;
+    just ``(link,)`` when no end effector hangs on ``link`` (MoveGroupInterface::attachObject).
+    ``link`` first, the others in the URDF's link order."""
+    out: set[str] = set()
+    for ee in getattr(pm.srdf, "end_effectors", ()):
+        g = pm.groups.get(ee.group)
+        if ee.parent_link == link and g is not None:
+            out.update(g.links)
+    out.discard(link)
+    return (link, *sorted(out, key=pm.model.link_index))
 
 
-def _yaml_pose(v, where: str, path: str, line: int | None = None) -> np.ndarray:
-    if v is None:
-        return np.eye(4)
-    try:
-        if isinstance(v, dict):
-            return pose_matrix(v.get("position", (0, 0, 0)), v.get("orientation", (0, 0, 0, 1)))
-        v = [float(x) for x in v]
-        if len(v) == 3:
-            return pose_matrix(v, (0, 0, 0, 1))
-        if len(v) == 7:
-            return pose_matrix(v[:3], v[3:])
-    except (TypeError, ValueError, OverflowError) as e:
-        raise UsageError(f"{where}: bad pose ({e})", path=path, line=line) from None
-    raise UsageError(f"{where}: pose must be [x, y, z] or [x, y, z, qx, qy, qz, qw]", path=path, line=line)
+def _need_link(pm, link: str, what: str) -> None:
+    if not pm.model.has_link(link):
+        raise PlanningError(f"{what} link '{link}': no such link in robot '{pm.model.name}'; links: {', '.join(pm.model.link_names)}")
 
 
-def _yaml_scale(v, where: str, path: str, line: int | None) -> np.ndarray:
-    """``scale: s`` or ``scale: [x, y, z]`` as 3 positive finite numbers."""
-    try:
-        vals = [float(x) for x in (v if isinstance(v, (list, tuple)) else [v])]
-    except (TypeError, ValueError, OverflowError):
-        raise UsageError(f"{where}: scale must be a number or [x, y, z], got {v!r}", path=path, line=line) from None
-    if len(vals) == 1:
-        vals *= 3
-    if len(vals) != 3 or not all(np.isfinite(vals)) or any(x == 0 for x in vals):
-        raise UsageError(f"{where}: scale must be 1 or 3 finite, non-zero numbers, got {v!r}", path=path, line=line)
-    return np.asarray(vals, dtype=float)
+def _touch(pm, oid: str, link: str, touch, ids=()) -> tuple[str, ...]:
+    """``touch`` checked: links of the robot, or ids of other objects (MoveIt lets an attached
+    object list another one)."""
+    if isinstance(touch, str):
+        touch = (touch,)
+    bad = [t for t in touch if not pm.model.has_link(t) and t not in ids]
+    if bad:
+        raise PlanningError(
+            f"touch link(s) {', '.join(bad)} of object '{oid}' (attached to {link}) are neither links of robot "
+            f"'{pm.model.name}' nor scene objects; links: {', '.join(pm.model.link_names)}"
+        )
+    return tuple(touch)
 
 
-def _yaml_mesh(f: Path, where: str, path: str, line: int | None) -> tuple[np.ndarray, np.ndarray]:
-    """Vertices and faces of the mesh file ``f`` (capped read; STL/DAE/OBJ)."""
-    from setup_assist.errors import ModelLoadError
-    from setup_assist.model.meshes import load_mesh_file
-
-    try:
-        m = load_mesh_file(f, (1.0, 1.0, 1.0), source=path, line=line, element=where)
-    except ModelLoadError as e:
-        raise UsageError(e.message, path=path, line=line) from None
-    if m is None:
-        raise UsageError(f"{where}: mesh {f} holds no triangles", path=path, line=line)
-    return np.asarray(m.vertices, dtype=float), np.asarray(m.faces, dtype=np.int64)
+def _link_poses(pm, q) -> np.ndarray:
+    """``(n_links, 4, 4)`` link poses at configuration ``q`` (full, ``active_joint_names`` order)."""
+    return pm.kin.forward(np.atleast_2d(np.asarray(q, dtype=float)))[0]
 
 
-def parse_scene_yaml(doc, path: str) -> list[SceneObject]:
-    """Scene objects from a parsed YAML document (see the module docstring)."""
-    data = doc.data
-    if isinstance(data, dict):
-        data = data.get("objects", data.get("collision_objects"))
-    if not isinstance(data, list):
-        raise UsageError("scene YAML must be a list of objects (or {objects: [...]})", path=path, line=1)
-    out: list[SceneObject] = []
-    base = Path(path).parent
-    names: set[str] = set()
-    for i, ent in enumerate(data):
-        line = doc.line(i) if hasattr(doc, "line") else None
-        if not isinstance(ent, dict):
-            raise UsageError(f"scene object #{i + 1} must be a mapping", path=path, line=line)
-        name = str(ent.get("name") or ent.get("id") or f"object{i + 1}")
-        if name in names:
-            raise UsageError(f"two scene objects are called '{name}'", path=path, line=line)
-        names.add(name)
-        kind = str(ent.get("type", ent.get("kind", ""))).lower()
-        if kind not in KINDS:
-            raise UsageError(
-                f"scene object '{name}': type must be one of {', '.join(KINDS)}, got {kind!r}", path=path, line=line
-            )
-        pose = _yaml_pose(ent.get("pose"), f"scene object '{name}'", path, line)
-        frame = str(ent.get("frame", ent.get("frame_id", "")) or "")
-        verts = faces = None
-        size: tuple[float, ...] = ()
-        if kind == "mesh":
-            mp = ent.get("mesh")
-            if not isinstance(mp, str):
-                raise UsageError(f"scene object '{name}': a mesh needs 'mesh: FILE'", path=path, line=line)
-            f = Path(mp) if Path(mp).is_absolute() else base / mp
-            where = f"scene object '{name}'"
-            scale = _yaml_scale(ent.get("scale", 1.0), where, path, line)
-            verts, faces = _yaml_mesh(f, where, path, line)
-            with np.errstate(all="ignore"):
-                verts = verts * scale
-            if np.prod(np.sign(scale)) < 0:
-                faces = faces[:, ::-1]
-            _check_mesh(verts, where, path, line)
-        else:
-            try:
-                size = tuple(float(x) for x in (ent.get("size") or ent.get("dimensions") or ()))
-            except (TypeError, ValueError, OverflowError):
-                raise UsageError(
-                    f"scene object '{name}': size must be a list of numbers", path=path, line=line
-                ) from None
-            _check_size(kind, size, f"scene object '{name}'", path, line)
-        out.append(SceneObject(name, kind, size, pose, frame, verts, faces))
-    return out
+def _world_pose(pm, T: np.ndarray, o: SceneObject) -> np.ndarray:
+    """Pose of world object ``o`` in the root frame (``frame`` a link: at the poses ``T``)."""
+    if o.frame and pm.model.has_link(o.frame):
+        return T[pm.model.link_index(o.frame)] @ o.pose
+    return np.asarray(o.pose, dtype=float)
 
 
 def load_scene(path: str | Path) -> list[SceneObject]:
@@ -372,14 +267,17 @@ def resolve_frames(
 ) -> list[SceneObject]:
     """Express every object in the root frame (``frame`` = a link: its pose at configuration ``q``).
 
+    Attached objects (``attach`` set) stay in their link's frame.
+
     Raises:
         PlanningError: an object names a frame that is neither a planning frame nor a link.
     """
-    from dataclasses import replace
-
     out = []
     T = None
     for o in objects:
+        if o.attach is not None:
+            out.append(o)
+            continue
         if not o.frame or o.frame in planning_frames:
             out.append(replace(o, frame=""))
             continue

@@ -3,6 +3,12 @@
 A thin adapter over the collision stage's checker (``setup_assist.collision.build_checker``);
 this module adds bounds, batching of full configurations and readable reasons ("links A and B
 collide", "link L is inside world object 'box'"). It does not implement collision checking.
+
+The world is a :class:`~setup_assist.runtime.scene.PlanningScene` (a plain list of scene objects
+is turned into one): attached objects become the checker's attached bodies (they move with their
+link, are checked against the world and every link not in their touch links), and the scene's
+allowed pairs are left out of every check. Everything that checks states (the planner's dense
+re-check, Cartesian paths, Pilz, the IK collision filter) goes through this class.
 """
 
 from __future__ import annotations
@@ -13,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from setup_assist.errors import PlanningError
-from setup_assist.runtime.scene import SceneObject
+from setup_assist.runtime.scene import PlanningScene, SceneObject, object_id
 
 log = logging.getLogger(__name__)
 
@@ -38,18 +44,39 @@ class ValidityOptions:
 
 
 class StateValidity:
-    """Batched validity of full configurations ``(n, n_dof)`` for one planning model."""
+    """Batched validity of full configurations ``(n, n_dof)`` for one planning model.
 
-    def __init__(self, pm, world: list[SceneObject] | tuple = (), options: ValidityOptions | None = None):
+    Args:
+        pm: The planning model.
+        world: A :class:`PlanningScene`, or scene objects (``PlanningScene.of(world, pm)``).
+        options: Geometry, backend, padding.
+        constraints: Path constraints (``.satisfied(pm, Q)``/``.explain(pm, q)``), kept as
+            :attr:`constraints` for the path-constraints hook.
+
+    Attributes:
+        scene: The :class:`PlanningScene` checked against.
+        world: ``scene.world``.
+    """
+
+    def __init__(
+        self,
+        pm,
+        world: PlanningScene | list[SceneObject] | tuple = (),
+        options: ValidityOptions | None = None,
+        constraints=None,
+    ):
         self.pm = pm
         self.options = options or ValidityOptions()
-        self.world = tuple(world)
+        self.scene = PlanningScene.of(world, pm)
+        self.world = self.scene.world
+        self.constraints = constraints
         self.lo = pm.limits.position[:, 0] - BOUNDS_EPS
         self.hi = pm.limits.position[:, 1] + BOUNDS_EPS
         self.n_checks = 0
         self.n_states = 0
-        self._checker = _make_checker(pm, self.world, self.options)
+        self._checker = _make_checker(pm, self.scene, self.options)
         self._world_names = {o.name for o in self.world}
+        self._attached = {a.name: a.link for a in self.scene.attached}
 
     def in_bounds(self, Q: np.ndarray) -> np.ndarray:
         """``(n,) bool``: every joint within its bounds."""
@@ -97,10 +124,18 @@ class StateValidity:
         for a, b in pairs:
             if a in self._world_names or b in self._world_names:
                 obj, link = (a, b) if a in self._world_names else (b, a)
-                world.append(f"link {link} collides with world object '{obj}'")
+                world.append(f"{self._what(link)} collides with world object '{obj}'")
+            elif a in self._attached or b in self._attached:
+                x, y = (a, b) if a in self._attached else (b, a)
+                robot.append(f"{self._what(x)} collides with {self._what(y)}")
             else:
                 robot.append(f"links {a} and {b} collide")
         return "; ".join(world + robot)
+
+    def _what(self, name: str) -> str:
+        if name in self._attached:
+            return f"attached object '{name}' (on {self._attached[name]})"
+        return f"link {name}"
 
     def world_objects_hit(self, q: np.ndarray) -> list[str]:
         """Names of world objects configuration ``q`` collides with."""
@@ -112,28 +147,33 @@ class StateValidity:
         return out
 
 
-def _make_checker(pm, world: tuple[SceneObject, ...], options: ValidityOptions):
-    from setup_assist.collision.checker import CheckerOptions, WorldObject, build_checker
+def _make_checker(pm, scene: PlanningScene, options: ValidityOptions):
+    from setup_assist.collision.checker import AttachedBody, CheckerOptions, WorldObject, build_checker
     from setup_assist.errors import SetupAssistError
 
-    objs = [
-        WorldObject(
-            name=o.name,
-            kind=o.kind,
-            size=tuple(o.size),
-            pose=np.asarray(o.pose, dtype=float),
-            vertices=o.vertices,
-            faces=o.faces,
-        )
-        for o in world
+    def obj(o: SceneObject) -> WorldObject:
+        return WorldObject(o.name, o.kind, tuple(o.size), np.asarray(o.pose, dtype=float), o.vertices, o.faces)
+
+    attached = [AttachedBody(a.name, a.link, tuple(obj(o) for o in a.shapes), a.touch_links) for a in scene.attached]
+    shapes_of: dict[str, list[str]] = {}
+    for o in scene.world:
+        shapes_of.setdefault(object_id(o.name), []).append(o.name)
+    allowed = [
+        (x, y)
+        for pair in scene.allowed
+        for a, b in [tuple(pair)]
+        for x in shapes_of.get(a, [a])
+        for y in shapes_of.get(b, [b])
     ]
     try:
         return build_checker(
             pm.model,
             CheckerOptions(geometry=options.geometry, backend=options.backend),
             pairs=list(pm.enabled_pairs),
-            world=objs,
+            world=[obj(o) for o in scene.world],
             padding=options.padding,
+            attached=attached,
+            allowed=allowed,
         )
     except SetupAssistError as e:
         raise PlanningError(f"cannot build the collision checker: {e.message}") from e

@@ -128,3 +128,47 @@ def test_bad_inputs(demo_model):
         build_checker(demo_model, padding=-0.1)
     with pytest.raises(ValueError, match="shape"):
         build_checker(demo_model).collide(np.zeros((2, 3)))
+
+
+def test_attached_bodies_move_with_their_link(erd_model):
+    """An attached sphere on panda_hand against a world sphere: the checker agrees with the
+    analytic distance of the two centres (batch and single paths), at random configurations."""
+    from setup_assist.collision.checker import AttachedBody
+    from setup_assist.model import Kinematics
+
+    m = erd_model("panda")
+    off_hand = _pose(0.0, 0.0, 0.3)  # 30 cm along the hand's axis: clear of the fingers
+    ab = AttachedBody("ball", "panda_hand", (WorldObject("ball/0", "sphere", (0.05,), off_hand),), ())
+    world = [WorldObject("target", "sphere", (0.1,), _pose(0.5, 0.0, 0.4))]
+    chk = build_checker(m, CheckerOptions(), pairs=[], world=world, attached=[ab])
+    assert ("ball", "target") in chk.world_pairs
+    # every collision link except its own is a self pair of the attached body
+    assert set(chk.pairs) == {tuple(sorted(("ball", ln))) for ln in m.collision_links if ln != "panda_hand"}
+    # allowed pairs leave only ball vs target
+    allowed = [(ln, "target") for ln in m.link_names] + [("ball", ln) for ln in m.link_names]
+    only = build_checker(m, CheckerOptions(), pairs=[], world=world, attached=[ab], allowed=allowed)
+    assert only.world_pairs == (("ball", "target"),) and only.pairs == ()
+    q = uniform_samples(m.bounds, 400, np.random.default_rng(3))
+    T = Kinematics.from_model(m).forward(q)[:, m.link_index("panda_hand")] @ off_hand
+    d = np.linalg.norm(T[:, :3, 3] - (0.5, 0.0, 0.4), axis=1) - 0.15
+    sure = np.abs(d) > 1e-5
+    batch = np.asarray(only.any_collision(q))
+    single = np.array([only.any_collision(x)[0] for x in q[:60]])
+    assert (batch[sure] == (d[sure] < 0)).all() and 0 < batch.sum() < len(q)
+    assert (single == batch[:60]).all()
+    assert only.colliding(q[np.argmin(d)]) == [("ball", "target")]
+
+
+def test_attached_body_errors(erd_model):
+    from setup_assist.collision.checker import AttachedBody
+
+    m = erd_model("panda")
+    s = (WorldObject("s", "sphere", (0.05,)),)
+    with pytest.raises(CollisionSetupError, match="unknown link 'palm'"):
+        build_checker(m, attached=[AttachedBody("x", "palm", s)])
+    with pytest.raises(CollisionSetupError, match="'panda_link1' is not unique"):
+        build_checker(m, attached=[AttachedBody("panda_link1", "panda_hand", s)])
+    with pytest.raises(CollisionSetupError, match="'w' is not unique"):
+        build_checker(m, world=[WorldObject("w", "sphere", (0.1,))], attached=[AttachedBody("w", "panda_hand", s)])
+    with pytest.raises(CollisionSetupError, match="has no shapes"):
+        build_checker(m, attached=[AttachedBody("x", "panda_hand", ())])

@@ -1,0 +1,304 @@
+"""Attached objects: PlanningScene attach/detach/allow, and StateValidity honouring them.
+
+Panda (example-robot-data, the hand-made package of conftest.py) with a box held between the
+fingers. Geometry claims are checked twice: by the runtime and by an independent check
+(yourdfpy forward kinematics, trimesh meshes, python-fcl), which shares no code with
+setup_assist's collision stage.
+"""
+
+from __future__ import annotations
+
+import io
+
+import numpy as np
+import pytest
+
+from setup_assist.errors import PlanningError
+from setup_assist.runtime import StateValidity
+from setup_assist.runtime.scene import AttachedObject, PlanningScene, SceneObject, default_touch_links, pose_matrix
+
+FINGERS = ("panda_leftfinger", "panda_rightfinger")
+#: The SRDF's hand group as MoveIt's panda_moveit_config has it (the fixture's is one joint).
+HAND_GROUP = """<group name="hand">
+        <link name="panda_hand"/>
+        <link name="panda_leftfinger"/>
+        <link name="panda_rightfinger"/>
+        <joint name="panda_finger_joint1"/>
+    </group>"""
+
+
+@pytest.fixture(scope="module")
+def hand_pm(tmp_path_factory, panda_erd):
+    """The panda package with a MoveIt-style hand group (links hand + fingers) as end effector on panda_link8."""
+    from pkgtools import edit_re, write_panda_package
+
+    from setup_assist.runtime import PackageOptions, load_planning_model
+
+    pkg = write_panda_package(tmp_path_factory.mktemp("hand"), panda_erd.srdf)
+    edit_re(pkg / "config" / "panda.srdf", r'<group name="hand">.*?</group>', HAND_GROUP)
+    return load_planning_model(pkg, PackageOptions(package_paths=panda_erd.package_paths))
+
+
+class Independent:
+    """yourdfpy FK + python-fcl on the URDF's collision geometry, plus extra boxes."""
+
+    def __init__(self, pm, panda_erd):
+        import yourdfpy
+
+        self.urdf = yourdfpy.URDF.load(
+            io.BytesIO(pm.model.urdf_xml.encode()), load_meshes=False, build_collision_scene_graph=False,
+            load_collision_meshes=False,
+        )
+        self.share = panda_erd.share / "example-robot-data"
+        self.names = pm.model.active_joint_names
+        self._geoms: dict[str, list] = {}
+
+    def link_pose(self, q, link: str) -> np.ndarray:
+        cfg = {n: float(v) for n, v in zip(self.names, q) if n in self.urdf.actuated_joint_names}
+        self.urdf.update_cfg(cfg)
+        return np.asarray(self.urdf.get_transform(link, self.urdf.base_link), dtype=float)
+
+    def _link_geoms(self, link: str) -> list:
+        import fcl
+        import trimesh
+
+        if link not in self._geoms:
+            out = []
+            for c in self.urdf.link_map[link].collisions:
+                origin = np.eye(4) if c.origin is None else np.asarray(c.origin, float)
+                geo = c.geometry
+                if geo.box is not None:
+                    g = fcl.Box(*geo.box.size)
+                elif geo.cylinder is not None:
+                    g = fcl.Cylinder(geo.cylinder.radius, geo.cylinder.length)
+                elif geo.sphere is not None:
+                    g = fcl.Sphere(geo.sphere.radius)
+                else:
+                    fn = geo.mesh.filename
+                    assert fn.startswith("package://example-robot-data/"), fn
+                    mesh = trimesh.load(str(self.share / fn[len("package://example-robot-data/"):]), force="mesh")
+                    g = fcl.BVHModel()
+                    g.beginModel(len(mesh.vertices), len(mesh.faces))
+                    g.addSubModel(np.asarray(mesh.vertices, float), np.asarray(mesh.faces, np.int64))
+                    g.endModel()
+                out.append((g, origin))
+            self._geoms[link] = out
+        return self._geoms[link]
+
+    @staticmethod
+    def _box(size, T):
+        import fcl
+
+        return fcl.CollisionObject(fcl.Box(*size), fcl.Transform(T[:3, :3], T[:3, 3]))
+
+    def box_hits_link(self, size, T_box: np.ndarray, q, link: str) -> bool:
+        import fcl
+
+        T_link = self.link_pose(q, link)
+        a = self._box(size, T_box)
+        for g, origin in self._link_geoms(link):
+            T = T_link @ origin
+            b = fcl.CollisionObject(g, fcl.Transform(T[:3, :3], T[:3, 3]))
+            if fcl.collide(a, b, fcl.CollisionRequest(), fcl.CollisionResult()) > 0:
+                return True
+        return False
+
+    def boxes_collide(self, size_a, Ta, size_b, Tb) -> bool:
+        import fcl
+
+        a, b = self._box(size_a, Ta), self._box(size_b, Tb)
+        return fcl.collide(a, b, fcl.CollisionRequest(), fcl.CollisionResult()) > 0
+
+
+@pytest.fixture(scope="module")
+def indep(panda_pm, panda_erd):
+    return Independent(panda_pm, panda_erd)
+
+
+def _ready(pm):
+    return pm.named_state("arm", "ready")
+
+
+def _box_at_hand(pm, q, size=(0.04, 0.04, 0.04), z=0.10, name="box"):
+    """A world box whose centre is ``z`` along the hand's axis at ``q`` (between the fingers)."""
+    T = pm.kin.forward(q[None])[0][pm.model.link_index("panda_hand")]
+    return SceneObject(name, "box", size, T @ pose_matrix((0, 0, z), (0, 0, 0, 1)))
+
+
+# ---------------------------------------------------------------------------------------------
+# PlanningScene
+
+
+def test_attach_moves_object_with_link_and_detach_puts_it_back(panda_pm, indep):
+    pm = panda_pm
+    q = _ready(pm)
+    box = _box_at_hand(pm, q)
+    table = SceneObject("table", "box", (1.0, 1.0, 0.02), pose_matrix((0.5, 0, 0.1), (0, 0, 0, 1)))
+    scene = PlanningScene.of([box, table])
+    assert scene.object_ids() == ("box", "table")
+    held = scene.attach(pm, "box", "panda_hand", q, touch_links=FINGERS)
+    assert [o.name for o in held.world] == ["table"]
+    (ab,) = held.attached
+    assert isinstance(ab, AttachedObject)
+    assert ab.link == "panda_hand" and ab.touch_links == ("panda_hand", *FINGERS)
+    assert ab.shapes[0].frame == "panda_hand"
+    # the pose in the link frame is what it was relative to the hand (independent FK)
+    T_hand = indep.link_pose(q, "panda_hand")
+    assert np.allclose(np.linalg.inv(T_hand) @ box.pose, ab.shapes[0].pose, atol=1e-9)
+    assert np.allclose(ab.shapes[0].pose[:3, 3], (0, 0, 0.10), atol=1e-9)
+    # detach at another configuration: back in the world where the hand has carried it
+    q2 = q.copy()
+    q2[0] = 0.7
+    back = held.detach(pm, "box", q2)
+    assert not back.attached and back.object_ids() == ("table", "box")
+    moved = back.world[-1]
+    assert moved.frame == "" and np.allclose(moved.pose, indep.link_pose(q2, "panda_hand") @ ab.shapes[0].pose, atol=1e-9)
+    # immutable: the original scene is unchanged
+    assert scene.object_ids() == ("box", "table") and not scene.attached
+
+
+def test_attach_detach_allow_errors_name_what_exists(panda_pm):
+    pm = panda_pm
+    q = _ready(pm)
+    scene = PlanningScene.of([_box_at_hand(pm, q), SceneObject("table", "box", (1, 1, 0.02), np.eye(4))])
+    with pytest.raises(PlanningError, match=r"no world object 'cup' to attach; world objects: box, table"):
+        scene.attach(pm, "cup", "panda_hand", q)
+    with pytest.raises(PlanningError, match=r"link 'panda_palm': no such link in robot 'panda'; links: .*panda_hand"):
+        scene.attach(pm, "box", "panda_palm", q)
+    with pytest.raises(PlanningError, match=r"touch link\(s\) finger of object .box. \(attached to panda_hand\) are neither links"):
+        scene.attach(pm, "box", "panda_hand", q, touch_links=("finger",))
+    held = scene.attach(pm, "box", "panda_hand", q)
+    with pytest.raises(PlanningError, match=r"'box' is already attached to link panda_hand"):
+        held.attach(pm, "box", "panda_hand", q)
+    with pytest.raises(PlanningError, match=r"'table' is not attached \(it is a world object\); attached objects: box"):
+        held.detach(pm, "table", q)
+    with pytest.raises(PlanningError, match="two different names"):
+        held.allow("box", "box")
+
+
+def test_default_touch_links_are_the_end_effector_group(hand_pm, panda_pm):
+    # end effector "end_effector" (group hand) hangs on panda_link8: its links touch the object
+    assert default_touch_links(hand_pm, "panda_link8") == ("panda_link8", "panda_hand", *FINGERS)
+    # a link no end effector hangs on: only the link itself (MoveGroupInterface::attachObject)
+    assert default_touch_links(hand_pm, "panda_hand") == ("panda_hand",)
+    # the test fixture's hand group is one joint: MoveIt's group has only its child link
+    assert default_touch_links(panda_pm, "panda_link8") == ("panda_link8", "panda_leftfinger")
+    q = _ready(hand_pm)
+    held = PlanningScene.of([_box_at_hand(hand_pm, q)]).attach(hand_pm, "box", "panda_link8", q)
+    assert held.attached[0].touch_links == ("panda_link8", "panda_hand", *FINGERS)
+
+
+def test_multi_shape_object_attaches_whole(panda_pm):
+    pm = panda_pm
+    q = _ready(pm)
+    a, b = _box_at_hand(pm, q, name="tool/0"), _box_at_hand(pm, q, z=0.3, name="tool/1")
+    scene = PlanningScene.of([a, b])
+    assert scene.object_ids() == ("tool",)
+    held = scene.attach(pm, "tool", "panda_hand", q)
+    assert [o.name for o in held.attached[0].shapes] == ["tool/0", "tool/1"] and not held.world
+
+
+# ---------------------------------------------------------------------------------------------
+# StateValidity
+
+
+def test_touch_links_allow_the_fingers_and_others_collide(panda_pm, indep):
+    pm = panda_pm
+    q = _ready(pm)  # fingers closed (start state 0): they overlap the 4 cm box
+    scene = PlanningScene.of([_box_at_hand(pm, q)])
+    T_box = scene.world[0].pose
+    # independently: the closed fingers intersect the box, the palm does not
+    assert indep.box_hits_link((0.04,) * 3, T_box, q, "panda_leftfinger")
+    assert indep.box_hits_link((0.04,) * 3, T_box, q, "panda_rightfinger")
+    assert not indep.box_hits_link((0.04,) * 3, T_box, q, "panda_hand")
+    # in the world, the box collides with the fingers
+    v = StateValidity(pm, scene)
+    assert v.scene is scene and not v.valid(q)[0]
+    assert "link panda_leftfinger collides with world object 'box'" in v.explain(q)
+    # attached with the fingers as touch links: valid
+    held = scene.attach(pm, "box", "panda_hand", q, touch_links=FINGERS)
+    v = StateValidity(pm, held)
+    assert v.valid(q)[0] and v.explain(q) is None and not v.in_collision(q[None])[0]
+    # attached with only its link: the fingers are links not in touch links
+    v = StateValidity(pm, scene.attach(pm, "box", "panda_hand", q, touch_links=()))
+    assert not v.valid(q)[0]
+    why = v.explain(q)
+    assert "attached object 'box' (on panda_hand) collides with link panda_leftfinger" in why
+    assert "panda_rightfinger" in why
+    # ... unless the scene allows the pairs (ACM entries by object id, as MTC's allowCollisions)
+    allowed = scene.attach(pm, "box", "panda_hand", q, touch_links=()).allow("box", FINGERS[0]).allow(FINGERS[1], "box")
+    assert StateValidity(pm, allowed).valid(q)[0]
+
+
+def test_link_not_in_touch_links_hitting_the_attached_object(panda_pm, indep):
+    pm = panda_pm
+    q = _ready(pm)
+    # a rod held behind the hand, reaching back along the wrist into panda_link7
+    rod = _box_at_hand(pm, q, size=(0.02, 0.02, 0.16), z=-0.06, name="rod")
+    assert indep.box_hits_link((0.02, 0.02, 0.16), rod.pose, q, "panda_link7")
+    held = PlanningScene.of([rod]).attach(pm, "rod", "panda_hand", q, touch_links=FINGERS)
+    v = StateValidity(pm, held)
+    assert not v.valid(q)[0]
+    assert "attached object 'rod' (on panda_hand) collides with link panda_link7" in v.explain(q)
+    ok = PlanningScene.of([rod]).attach(pm, "rod", "panda_hand", q, touch_links=(*FINGERS, "panda_link7", "panda_link6"))
+    assert StateValidity(pm, ok).valid(q)[0]
+
+
+def test_attached_object_against_world_and_allowed_world_pairs(panda_pm, indep):
+    pm = panda_pm
+    q = _ready(pm)
+    box = _box_at_hand(pm, q, size=(0.04, 0.04, 0.10), z=0.13)
+    bottom = box.pose[2, 3] - 0.05  # the hand points down at "ready": the box's lowest face
+    table = SceneObject("table", "box", (0.3, 0.3, 0.02), pose_matrix((box.pose[0, 3] + 0.1, 0, bottom - 0.005), (0, 0, 0, 1)))
+    # independently: the box reaches 5 mm into the table top; no robot link is that low
+    assert indep.boxes_collide((0.04, 0.04, 0.10), box.pose, (0.3, 0.3, 0.02), table.pose)
+    assert not any(indep.box_hits_link((0.3, 0.3, 0.02), table.pose, q, ln) for ln in ("panda_hand", *FINGERS))
+    assert StateValidity(pm, [table]).valid(q)[0]
+    held = PlanningScene.of([box, table]).attach(pm, "box", "panda_hand", q, touch_links=FINGERS)
+    v = StateValidity(pm, held)
+    assert not v.valid(q)[0]
+    assert v.explain(q) == "attached object 'box' (on panda_hand) collides with world object 'table'"
+    assert v.world_objects_hit(q) == ["table"]
+    assert StateValidity(pm, held.allow("table", "box")).valid(q)[0]
+    # raising the arm frees it
+    q2 = q.copy()
+    q2[3] += 0.3
+    assert StateValidity(pm, held).valid(q2)[0]
+    # a robot link vs world object pair can be allowed too (the fingers inside a world box)
+    sc = PlanningScene.of([_box_at_hand(pm, q)])
+    assert not StateValidity(pm, sc).valid(q)[0]
+    assert StateValidity(pm, sc.allow("panda_leftfinger", "box").allow("panda_rightfinger", "box")).valid(q)[0]
+
+
+def test_two_attached_objects_follow_moveit_rules(panda_pm):
+    pm = panda_pm
+    q = _ready(pm)
+    a, b = _box_at_hand(pm, q, name="a"), _box_at_hand(pm, q, name="b", z=0.11)
+    s = PlanningScene.of([a, b]).attach(pm, "a", "panda_hand", q, touch_links=FINGERS)
+    # same link: never checked against each other
+    assert StateValidity(pm, s.attach(pm, "b", "panda_hand", q, touch_links=FINGERS)).valid(q)[0]
+    # on different links: checked (unless one lists the other as a touch link)
+    s2 = s.attach(pm, "b", "panda_link7", q, touch_links=(*FINGERS, "panda_hand"))
+    v = StateValidity(pm, s2)
+    assert "attached object 'a' (on panda_hand) collides with attached object 'b' (on panda_link7)" in v.explain(q)
+    assert StateValidity(pm, s.attach(pm, "b", "panda_link7", q, touch_links=(*FINGERS, "panda_hand", "a"))).valid(q)[0]
+
+
+def test_validity_accepts_plain_lists_and_scene_file_attachments(panda_pm, tmp_path):
+    from setup_assist.runtime.scene import load_scene
+
+    pm = panda_pm
+    q = _ready(pm)
+    f = tmp_path / "s.yaml"
+    f.write_text(
+        "- name: box\n  type: box\n  size: [0.04, 0.04, 0.04]\n  pose: [0, 0, 0.1, 0, 0, 0, 1]\n"
+        "  attach: {link: panda_hand, touch_links: [panda_leftfinger, panda_rightfinger]}\n"
+        "- name: nub\n  type: sphere\n  size: [0.02]\n  pose: [0, 0, 0.1]\n  attach: panda_hand\n"
+    )
+    objs = load_scene(f)
+    assert objs[0].attach == ("panda_hand", FINGERS) and objs[0].frame == "panda_hand"
+    v = StateValidity(pm, objs)
+    assert [a.name for a in v.scene.attached] == ["box", "nub"] and not v.world
+    assert v.scene.attached[1].touch_links == ("panda_hand",)  # no end effector on panda_hand here
+    # the sphere of 2 cm between the closed fingers touches them: not a touch link -> collision
+    assert "attached object 'nub' (on panda_hand) collides with link panda_leftfinger" in v.explain(q)
