@@ -14,6 +14,7 @@ EXAMPLES = """\
   setup-assist plan panda_moveit_config --group arm --start ready --goal extended --planner RRTConnect --json plan.json
   setup-assist plan panda_moveit_config --group arm --start ready --goal-pose 0.4,0.2,0.5,1,0,0,0 --scene table.scene
   setup-assist plan panda_moveit_config --group arm --start ready --goal-pose 0.3,0,0.5,1,0,0,0 --cartesian --eef-step 0.005
+  setup-assist plan panda_moveit_config --group arm --start ready --goal left --scene pick.yaml --attach box --attach tool:panda_hand
   setup-assist plan PKG --group arm --start ready --goal extended --package-path example-robot-data=/path/to/share/example-robot-data
   setup-assist plan panda_moveit_config --group arm --start ready --goal extended --pipeline pilz --planner PTP --execute
   setup-assist plan panda_moveit_config --group arm --start ready --goal-pose 0.3,0.2,0.5,1,0,0,0 --pipeline pilz --planner LIN
@@ -89,6 +90,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     w.add_argument(
         "--padding", type=float, default=0.0, metavar="M", help="clearance [m] kept from world objects (default 0)"
     )
+    add_attach_argument(w)
     w.add_argument(
         "--geometry",
         choices=("mesh", "hull", "decomposed"),
@@ -175,12 +177,15 @@ def run(args: argparse.Namespace) -> int:
         loc = f"{pm.srdf.path}:{line}" if line else str(pm.srdf.path)
         sys.stderr.write(f"{loc}: warning: {what} is skipped: {why}\n")
     world = []
+    if args.attach and not args.scene:
+        raise UsageError("--attach needs --scene: the objects it attaches are world objects of the scene file")
     if args.scene:
         from setup_assist.runtime.request import state_from
 
         q0 = state_from(pm, args.group, start, pm.start_state())
         frames = tuple({v.parent_frame for v in pm.srdf.virtual_joints} | {pm.model.root_link, "world"})
         world = resolve_frames(load_scene(args.scene), pm.model, q0, frames)
+        world = attach_from_args(pm, args, world, q0)
     validity = StateValidity(pm, world, ValidityOptions(geometry=args.geometry, padding=args.padding))
     options = PlanOptions(
         planner=args.planner,
@@ -210,6 +215,7 @@ def run(args: argparse.Namespace) -> int:
     start_src = "--start" if args.start else ("--start-joints over " if args.start_joints else "") + getattr(pm.initial, "source", "MoveIt's default state")
     if isinstance(out, dict):
         out["start_state_source"] = start_src
+        out["attached_objects"] = attached_summary(validity.scene)
     exe_ok = True
     if args.execute:
         exe_ok, exe = _execute(pm, args.group, res)
@@ -244,6 +250,8 @@ def run(args: argparse.Namespace) -> int:
                 )
             for n in res.facts.get("notes", []):
                 sys.stdout.write(f"  note: {n}\n")
+            for a in validity.scene.attached:
+                sys.stdout.write(f"  attached: {a.name} on {a.link} (touch links: {', '.join(a.touch_links)})\n")
             if t is not None:
                 v = np.max(np.abs(t.velocities), axis=0)
                 sys.stdout.write(
@@ -254,6 +262,62 @@ def run(args: argparse.Namespace) -> int:
         if args.execute and "execution" in out:
             _print_execution(out["execution"])
     return 0 if ok else 1
+
+
+# --- attached objects (--attach) -------------------------------------------------------------
+
+
+def add_attach_argument(group) -> None:
+    """``--attach OBJECT[:LINK]`` (repeatable)."""
+    group.add_argument(
+        "--attach",
+        action="append",
+        default=[],
+        metavar="OBJECT[:LINK]",
+        help="attach this --scene object to LINK at the start state before planning (repeatable); LINK defaults "
+        "to the parent link of the group's end effector (SRDF); touch links: the end effector group's links",
+    )
+
+
+def attach_from_args(pm, args: argparse.Namespace, world, q0):
+    """The :class:`~setup_assist.runtime.scene.PlanningScene` of ``world`` with ``--attach`` applied at ``q0``."""
+    from setup_assist.errors import PlanningError, UsageError
+    from setup_assist.runtime.scene import PlanningScene, end_effector_of
+
+    scene = PlanningScene.of(world, pm)
+    for spec in args.attach:
+        obj, sep, link = spec.rpartition(":")
+        if not sep:
+            obj, link = spec, ""
+        if not obj:
+            raise UsageError(f"--attach {spec!r}: expected OBJECT or OBJECT:LINK")
+        if not link:
+            ee = end_effector_of(pm, args.group)
+            if ee is None:
+                names = ", ".join(f"{e.name} (group {e.group}, parent_link {e.parent_link})" for e in pm.srdf.end_effectors)
+                raise PlanningError(
+                    f"--attach {obj}: group '{args.group}' has no end effector in the SRDF, so there is no default link; "
+                    f"give one: --attach {obj}:LINK (end effectors: {names or 'none'})",
+                    path=pm.layout.srdf_path,
+                )
+            link = ee.parent_link
+        scene = scene.attach(pm, obj, link, q0)
+    return scene
+
+
+def attached_summary(scene) -> list[dict]:
+    """``--json``'s ``attached_objects``: name, link, touch links, shapes (pose in the link frame)."""
+    from setup_assist.runtime.scene import pose_xyzq
+
+    return [
+        {
+            "name": a.name,
+            "link": a.link,
+            "touch_links": list(a.touch_links),
+            "shapes": [{"name": o.name, "type": o.kind, "size": list(o.size), "pose": pose_xyzq(o.pose)} for o in a.shapes],
+        }
+        for a in scene.attached
+    ]
 
 
 def _aux_point(args: argparse.Namespace, UsageError):  # noqa: N803 - the error class

@@ -127,6 +127,9 @@ def cartesian_path(
         r = solve_ik(pm, group, T, qs[-1], validity=validity, options=ik_opt, tip=tj.tip)
         if not r.success:
             message = f"no collision-free IK solution for waypoint {i + 1} of {len(poses)}"
+            why = validity.explain(r.q) if validity is not None and r.rejected_in_collision else None
+            if why:
+                message += f" (the solution found collides: {why})"
             break
         # the motion between consecutive solutions must be collision-free too
         if validity is not None:

@@ -59,11 +59,13 @@ __all__ = [
     "PlanningScene",
     "SceneObject",
     "default_touch_links",
+    "end_effector_of",
     "load_scene",
     "object_id",
     "parse_scene_text",
     "parse_scene_yaml",
     "pose_matrix",
+    "pose_xyzq",
     "resolve_frames",
 ]
 
@@ -207,6 +209,44 @@ def default_touch_links(pm, link: str) -> tuple[str, ...]:
             out.update(g.links)
     out.discard(link)
     return (link, *sorted(out, key=pm.model.link_index))
+
+
+def end_effector_of(pm, group: str):
+    """The SRDF end effector of ``group`` (MoveIt's rule: ``parent_group == group``, else one
+    without a parent group whose ``parent_link`` is in the group), else the end effector whose
+    own group is ``group``; None if there is none."""
+    ees = tuple(getattr(pm.srdf, "end_effectors", ()))
+    g = pm.groups.get(group)
+    for ok in (
+        lambda e: e.parent_group == group,
+        lambda e: not e.parent_group and g is not None and e.parent_link in g.links and e.group != group,
+        lambda e: e.group == group,
+    ):
+        hit = next((e for e in ees if ok(e)), None)
+        if hit is not None:
+            return hit
+    return None
+
+
+def pose_xyzq(T) -> list[float]:
+    """``[x, y, z, qx, qy, qz, qw]`` of a ``(4, 4)`` pose (``qw >= 0``), rounded to 1e-9."""
+    T = np.asarray(T, dtype=float)
+    R = T[:3, :3]
+    tr = np.trace(R)
+    k = int(np.argmax([tr, R[0, 0], R[1, 1], R[2, 2]]))  # Shepperd: divide by the largest component
+    if k == 0:
+        s = 2.0 * np.sqrt(1.0 + tr)
+        q = [(R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s, s / 4]
+    else:
+        i = k - 1
+        j, m = (i + 1) % 3, (i + 2) % 3
+        s = 2.0 * np.sqrt(max(1e-300, 1.0 + R[i, i] - R[j, j] - R[m, m]))
+        q = [0.0, 0.0, 0.0, (R[m, j] - R[j, m]) / s]
+        q[i], q[j], q[m] = s / 4, (R[j, i] + R[i, j]) / s, (R[m, i] + R[i, m]) / s
+    q = np.asarray(q) / np.linalg.norm(q)
+    if q[3] < 0:
+        q = -q
+    return [round(float(v), 9) + 0.0 for v in (*T[:3, 3], *q)]
 
 
 def _need_link(pm, link: str, what: str) -> None:
