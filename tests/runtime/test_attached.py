@@ -220,3 +220,54 @@ def test_validity_accepts_plain_lists_and_scene_file_attachments(panda_pm, tmp_p
     assert v.scene.attached[1].touch_links == ("panda_hand",)  # no end effector on panda_hand here
     # the sphere of 2 cm between the closed fingers touches them: not a touch link -> collision
     assert "attached object 'nub' (on panda_hand) collides with link panda_leftfinger" in v.explain(q)
+
+
+def test_detached_object_is_a_world_obstacle_again(panda_pm, indep):
+    pm = panda_pm
+    q = _ready(pm)
+    held = PlanningScene.of([_box_at_hand(pm, q)]).attach(pm, "box", "panda_hand", q, touch_links=FINGERS)
+    assert StateValidity(pm, held).valid(q)[0]
+    placed = held.detach(pm, "box", q)
+    v = StateValidity(pm, placed)
+    assert not v.valid(q)[0] and v.world_objects_hit(q) == ["box"]
+    # moving the arm away frees it: the box stays where it was released
+    q2 = q.copy()
+    q2[0] = 0.8
+    assert v.valid(q2)[0]
+    assert not indep.box_hits_link((0.04,) * 3, placed.world[0].pose, q2, "panda_leftfinger")
+
+
+@pytest.mark.parametrize(
+    ("attach", "message"),
+    [
+        ("{link: panda_hand, touch: [a]}", "unknown attach key(s) touch (link, touch_links)"),
+        ("{touch_links: [a]}", "attach needs 'link: LINK'"),
+        ("{link: panda_hand, touch_links: 3}", "touch_links must be a list of link names"),
+        ("[panda_hand]", "attach must be a link name or {link: L, touch_links: [...]}"),
+    ],
+)
+def test_scene_yaml_attach_errors(tmp_path, attach, message):
+    from setup_assist.errors import UsageError
+    from setup_assist.runtime.scene import load_scene
+
+    f = tmp_path / "s.yaml"
+    f.write_text(f"- name: ok\n  type: sphere\n  size: [0.1]\n- name: box\n  type: sphere\n  size: [0.1]\n  attach: {attach}\n")
+    with pytest.raises(UsageError) as e:
+        load_scene(f)
+    assert message in e.value.message and e.value.line == 4
+
+
+def test_scene_yaml_attach_frame_and_link_checks(panda_pm, tmp_path):
+    from setup_assist.errors import UsageError
+    from setup_assist.runtime.scene import load_scene
+
+    f = tmp_path / "s.yaml"
+    f.write_text("- name: box\n  type: sphere\n  size: [0.1]\n  frame: world\n  attach: panda_hand\n")
+    with pytest.raises(UsageError, match=r"an attached object's pose is in its link's frame \(panda_hand\); drop 'frame: world'"):
+        load_scene(f)
+    f.write_text("- name: box\n  type: sphere\n  size: [0.1]\n  attach: {link: palm}\n")
+    with pytest.raises(PlanningError, match=r"object 'box' is attached to link 'palm': no such link in robot 'panda'"):
+        StateValidity(panda_pm, load_scene(f))
+    f.write_text("- name: box\n  type: sphere\n  size: [0.1]\n  attach: {link: panda_hand, touch_links: [pinky]}\n")
+    with pytest.raises(PlanningError, match=r"touch link\(s\) pinky of object 'box'"):
+        StateValidity(panda_pm, load_scene(f))
