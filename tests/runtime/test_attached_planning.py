@@ -210,3 +210,19 @@ def test_plan_attach_wrong_names_are_clear_errors(hand_pkg, panda_erd, panda_pm,
     rc = main(_args(noee, panda_erd, "--goal", "left", "--scene", str(scene), "--attach", "box"))
     err = capsys.readouterr().err
     assert rc == 1 and "group 'arm' has no end effector in the SRDF" in err and "--attach box:LINK" in err
+
+
+def test_plan_attach_on_the_demo_arm_gripper(demo_pkg, tmp_path, capsys):
+    """The bundled arm's generated package: its end effector (group gripper) hangs on tool0."""
+    scene = tmp_path / "demo.yaml"
+    # a 3 cm cube between the fingers at the default state (tool0 at (0.48, 0, 0.68), axis +x)
+    scene.write_text("- name: cube\n  type: box\n  size: [0.03, 0.03, 0.03]\n  pose: [0.545, 0, 0.68]\n")
+    base = ["plan", str(demo_pkg), "--group", "arm", "--goal-joints", "joint_1=1.0,joint_2=0.3", "--scene", str(scene)]
+    assert main([*base, "-q"]) == 1
+    assert "world object 'cube'" in capsys.readouterr().err
+    out = tmp_path / "demo.json"
+    rc = main([*base, "--attach", "cube", "--json", str(out), "-q"])
+    assert rc == 0, capsys.readouterr().err
+    (a,) = json.loads(out.read_text())["attached_objects"]
+    assert a["link"] == "tool0"
+    assert a["touch_links"] == ["tool0", "gripper_base", "finger_left_link", "finger_right_link", "tcp"]
