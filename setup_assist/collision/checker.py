@@ -377,7 +377,9 @@ def _with_attached(
             w.shape()  # validates kind and size with the world object's messages
             mesh = None
             if w.kind == "mesh":
-                mesh = MeshData(np.asarray(w.vertices, dtype=np.float64), np.asarray(w.faces, dtype=np.int64), "", "")
+                mesh = MeshData(
+                    np.asarray(w.vertices, dtype=np.float64), np.asarray(w.faces, dtype=np.int64), f"attached:{ab.name}", ""
+                )
             els.append(CollisionElement(ab.name, i, w.kind, np.asarray(w.pose, dtype=np.float64), tuple(w.size), mesh=mesh))
         links.append(Link(ab.name, tuple(els)))
         joints.append(Joint(f"{ab.name}::attach", "fixed", ab.link, ab.name, np.eye(4), np.array([1.0, 0.0, 0.0])))

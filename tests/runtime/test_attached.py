@@ -271,3 +271,26 @@ def test_scene_yaml_attach_frame_and_link_checks(panda_pm, tmp_path):
     f.write_text("- name: box\n  type: sphere\n  size: [0.1]\n  attach: {link: panda_hand, touch_links: [pinky]}\n")
     with pytest.raises(PlanningError, match=r"touch link\(s\) pinky of object 'box'"):
         StateValidity(panda_pm, load_scene(f))
+
+
+@pytest.mark.parametrize("geometry", ["mesh", "hull"])
+def test_attached_mesh_object_behaves_as_its_box(panda_pm, geometry):
+    from setup_assist.runtime import ValidityOptions
+
+    pm = panda_pm
+    q = _ready(pm)
+    h = np.array([0.02, 0.02, 0.05])
+    v = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=float) * h
+    f = np.array([[0, 1, 3], [0, 3, 2], [4, 6, 7], [4, 7, 5], [0, 4, 5], [0, 5, 1],
+                  [2, 3, 7], [2, 7, 6], [0, 2, 6], [0, 6, 4], [1, 5, 7], [1, 7, 3]], dtype=np.int64)
+    box = _box_at_hand(pm, q, size=tuple(2 * h), z=0.13)
+    mesh = SceneObject("box", "mesh", (), box.pose, "", v, f)
+    rng = np.random.default_rng(5)
+    Q = np.repeat(q[None], 40, axis=0)
+    Q[:, pm.group("arm").indices] += rng.uniform(-0.25, 0.25, (40, 7))
+    table = SceneObject("table", "box", (0.3, 0.3, 0.02), pose_matrix((0.4, 0, 0.38), (0, 0, 0, 1)))
+    opts = ValidityOptions(geometry=geometry)
+    a = StateValidity(pm, PlanningScene.of([box, table]).attach(pm, "box", "panda_hand", q, FINGERS), opts).valid(Q)
+    b = StateValidity(pm, PlanningScene.of([mesh, table]).attach(pm, "box", "panda_hand", q, FINGERS), opts).valid(Q)
+    assert a.any() and not a.all()
+    assert (a == b).all()
