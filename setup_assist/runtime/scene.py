@@ -184,6 +184,17 @@ class PlanningScene:
         back = tuple(replace(o, pose=T @ o.pose, frame="") for o in ab.shapes)
         return replace(self, world=(*self.world, *back), attached=tuple(a for a in self.attached if a is not ab))
 
+    def shapes_at(self, pm, q) -> tuple[SceneObject, ...]:
+        """Every shape in the planning frame at configuration ``q``: the world's, then the attached
+        objects' (moved with their links; ``attach`` kept as ``(link, touch_links)``)."""
+        T = _link_poses(pm, q)
+        held = tuple(
+            replace(o, pose=T[pm.model.link_index(a.link)] @ o.pose, frame="", attach=(a.link, a.touch_links))
+            for a in self.attached
+            for o in a.shapes
+        )
+        return (*self.world, *held)
+
     def allow(self, a: str, b: str) -> PlanningScene:
         """The scene with the extra allowed pair ``{a, b}`` (links or object ids)."""
         if a == b:

@@ -71,6 +71,10 @@ def test_attach_moves_object_with_link_and_detach_puts_it_back(panda_pm, indep):
     assert not back.attached and back.object_ids() == ("table", "box")
     moved = back.world[-1]
     assert moved.frame == "" and np.allclose(moved.pose, indep.link_pose(q2, "panda_hand") @ ab.shapes[0].pose, atol=1e-9)
+    # shapes_at: the attached box where the hand carries it, in the planning frame
+    table_at, box_at = held.shapes_at(pm, q2)
+    assert table_at is table and box_at.attach == ("panda_hand", ("panda_hand", *FINGERS))
+    assert np.allclose(box_at.pose, moved.pose, atol=1e-12) and box_at.frame == ""
     # immutable: the original scene is unchanged
     assert scene.object_ids() == ("box", "table") and not scene.attached
 
