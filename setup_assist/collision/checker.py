@@ -23,8 +23,10 @@ its own (a fixed joint to its link), so every tier and the pinocchio path treat 
 geometry. It is checked against every world object and, as MoveIt's FCL callback does, against
 every collision link not in its touch links and every other attached body unless both hang on
 the same link or one lists the other in its touch links. ``allowed`` pairs (link, world object or
-attached body names) are never checked (MoveIt's ACM entries of a planning scene). ``padding`` [m] inflates the robot for *world* checks
-only (the runtime's ``--padding``). Collision means closer than
+attached body names) are never checked (MoveIt's ACM entries of a planning scene).
+
+``padding`` [m] inflates the robot (attached bodies included) for *world* checks only (the
+runtime's ``--padding``). Collision means closer than
 :data:`~setup_assist.collision.backends.CONTACT_TOLERANCE` (+ padding for world pairs).
 
 Speed: batches go through the vectorized engine (a few µs per configuration on the panda);
