@@ -201,6 +201,11 @@ class PlanningScene:
             raise PlanningError(f"an allowed pair needs two different names, got '{a}' twice")
         return replace(self, allowed=self.allowed | {frozenset((a, b))})
 
+    def forbid(self, a: str, b: str) -> PlanningScene:
+        """The scene without the extra allowed pair ``{a, b}`` (as MTC's ``allowCollisions(...,
+        false)`` after a release); the SRDF's disabled pairs are not affected."""
+        return replace(self, allowed=self.allowed - {frozenset((a, b))})
+
     def _check_unique(self) -> None:
         ids = [object_id(o.name) for o in self.world]
         dup = {a.name for a in self.attached} & set(ids)

@@ -150,6 +150,10 @@ def test_touch_links_allow_the_fingers_and_others_collide(panda_pm, indep):
     # ... unless the scene allows the pairs (ACM entries by object id, as MTC's allowCollisions)
     allowed = scene.attach(pm, "box", "panda_hand", q, touch_links=()).allow("box", FINGERS[0]).allow(FINGERS[1], "box")
     assert StateValidity(pm, allowed).valid(q)[0]
+    # forbid takes a pair back out
+    again = allowed.forbid(FINGERS[0], "box")
+    assert again.allowed == {frozenset((FINGERS[1], "box"))}
+    assert "collides with link panda_leftfinger" in StateValidity(pm, again).explain(q)
 
 
 def test_link_not_in_touch_links_hitting_the_attached_object(panda_pm, indep):
