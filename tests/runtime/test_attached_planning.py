@@ -226,3 +226,24 @@ def test_plan_attach_on_the_demo_arm_gripper(demo_pkg, tmp_path, capsys):
     (a,) = json.loads(out.read_text())["attached_objects"]
     assert a["link"] == "tool0"
     assert a["touch_links"] == ["tool0", "gripper_base", "finger_left_link", "finger_right_link", "tcp"]
+
+
+def test_plan_attach_on_moveit_resources_panda(tmp_path, capsys):
+    """MoveIt's own panda config (made with the real Setup Assistant): --attach takes the hand end
+    effector's parent link and the hand group's links, as MoveIt's pick pipeline does."""
+    from pathlib import Path
+
+    real = (Path(__file__).resolve().parents[3] / "shared" / "realpkgs" / "moveit_resources").resolve()
+    if not (real / "panda_moveit_config").is_dir():
+        pytest.skip(f"{real} is absent (real MoveIt packages, see /work/shared/realpkgs/README.md)")
+    scene = tmp_path / "real.yaml"
+    # a 2 cm cube 10 cm along the hand axis at the default state (hand at (0.307, 0, 0.59), axis down)
+    scene.write_text("- name: cube\n  type: box\n  size: [0.02, 0.02, 0.02]\n  pose: [0.307, 0, 0.49]\n")
+    out = tmp_path / "real.json"
+    rc = main(["plan", str(real / "panda_moveit_config"), "--package-path", str(real), "--group", "panda_arm",
+               "--goal-joints", "panda_joint1=0.8", "--scene", str(scene), "--attach", "cube", "--json", str(out), "-q"])
+    assert rc == 0, capsys.readouterr().err
+    (a,) = json.loads(out.read_text())["attached_objects"]
+    assert a["link"] == "panda_link8"
+    assert a["touch_links"] == ["panda_link8", "panda_hand", "panda_leftfinger", "panda_rightfinger"]
+    assert np.allclose(a["shapes"][0]["pose"][:3], (0, 0, 0.1), atol=1e-3)
