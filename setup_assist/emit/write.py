@@ -13,6 +13,14 @@ Files we wrote last time and no longer generate are removed when unedited (``rem
 otherwise (``stale``). Every write is atomic (temp file + rename); the manifest, which records
 the hash of every file, is written after all of them, so an interrupted run never looks complete.
 
+**Interrupted runs.** Before the first file is written, the hash of every file this run is about
+to write goes into the journal ``.setup_assist_journal.json`` (atomically); it is deleted once the
+manifest is written. A run that finds a journal (the last run was killed, even with SIGKILL)
+counts a file whose content has one of the journal's hashes for it as ours, like the manifest's:
+it is replaced (``updated``), removed when no longer generated, and never taken for a user's
+edit. A file whose content matches neither the manifest nor the journal is still the user's.
+The new journal keeps the old one's hashes, so a run killed twice in a row is still recognised.
+
 Writing holds :func:`~setup_assist.fileio.output_lock` on the package directory (a concurrent
 run waits), first deletes the temp files a killed run left beside our files, and never writes
 or deletes outside the package: every path must resolve inside it (a ``config -> /elsewhere``
@@ -46,6 +54,9 @@ from setup_assist.names import inside, is_within, relative_path_problem
 from setup_assist.signals import deferred
 
 log = logging.getLogger(__name__)
+
+#: The journal of the run in progress (see the module docstring).
+JOURNAL_NAME = ".setup_assist_journal.json"
 
 ACTIONS = ("created", "updated", "merged", "unchanged", "kept", "overwritten", "removed", "stale")
 
@@ -201,6 +212,43 @@ def write_config(
         return _write_locked(root, files, manifest, previous, force, set(merge_paths))
 
 
+def read_journal(root: str | Path) -> dict[str, dict[str, set[str]]]:
+    """``{"files": {rel: hashes}, "pending_new": {rel: hashes}}`` an interrupted run was writing.
+
+    Untrusted like the manifest: only plain relative paths inside ``root`` with SHA-256 hashes are
+    kept; an absent, unreadable or malformed journal is empty.
+    """
+    from setup_assist.errors import SetupAssistError
+    from setup_assist.readers import read_json_file
+
+    out: dict[str, dict[str, set[str]]] = {"files": {}, "pending_new": {}}
+    p = Path(root) / JOURNAL_NAME
+    try:
+        if not p.is_file() or not is_within(p, root):
+            return out
+        data = read_json_file(p, what="journal")
+    except (OSError, SetupAssistError) as e:
+        log.warning("ignoring unreadable journal %s: %s", p, e)
+        return out
+    if not isinstance(data, dict):
+        return out
+    for key in out:
+        raw = data.get(key)
+        if not isinstance(raw, dict):
+            continue
+        for rel, hs in raw.items():
+            if not isinstance(hs, list):
+                continue
+            ok = {h for h in hs if isinstance(h, str) and _SHA_RE.match(h)}
+            if ok and _entries(root, {rel: next(iter(ok))}, key, p):
+                out[key][rel] = ok
+    return out
+
+
+def _journal_text(journal: dict[str, dict[str, set[str]]]) -> bytes:
+    return dumps_json({k: {r: sorted(h) for r, h in sorted(v.items())} for k, v in journal.items()}).encode("utf-8")
+
+
 def _write_locked(
     root: Path,
     files: Mapping[str, str],
@@ -211,10 +259,18 @@ def _write_locked(
 ) -> WriteReport:
     prev_files = _entries(root, (previous or {}).get("files"), "files", root / MANIFEST_NAME)
     prev_new = _entries(root, (previous or {}).get("pending_new"), "pending_new", root / MANIFEST_NAME)
-    for rel in [*files, MANIFEST_NAME]:  # before anything is written: every path is ours to write
+    for rel in [*files, MANIFEST_NAME, JOURNAL_NAME]:  # before anything is written: every path is ours to write
         inside(root, rel, what="generated file")
-    _clean_temps(root, [*files, *(r + ".new" for r in files), MANIFEST_NAME])
-    actions: list[FileAction] = []
+    _clean_temps(root, [*files, *(r + ".new" for r in files), MANIFEST_NAME, JOURNAL_NAME])
+    journal = read_journal(root)  # what a killed run wrote (or was about to)
+    ours_files = {rel: {h} for rel, h in prev_files.items()}
+    for rel, hs in journal["files"].items():
+        ours_files.setdefault(rel, set()).update(hs)
+    ours_new = {rel: {h} for rel, h in prev_new.items()}
+    for rel, hs in journal["pending_new"].items():
+        ours_new.setdefault(rel, set()).update(hs)
+    # decide every file first (nothing written yet), so the journal can list what will be written
+    plan: list[tuple[str, bytes, str, str]] = []  # (rel, data, hash, action)
     hashes: dict[str, str] = {}
     pending: dict[str, str] = {}
     for rel in files:
@@ -224,42 +280,57 @@ def _write_locked(
         hashes[rel] = h
         path = root / rel
         if not _regular(path):
-            write_bytes_atomic(path, data, within=root)
-            actions.append(FileAction(rel, "created"))
+            plan.append((rel, data, h, "created"))
             continue
         cur = sha256_file(path)
         if cur == h:
-            actions.append(FileAction(rel, "unchanged"))
+            action = "unchanged"
         elif rel in merge:
-            write_bytes_atomic(path, data, within=root)
-            actions.append(FileAction(rel, "merged"))
-        elif prev_files.get(rel) == cur:
-            write_bytes_atomic(path, data, within=root)
-            actions.append(FileAction(rel, "updated"))
+            action = "merged"
+        elif cur in ours_files.get(rel, ()):
+            action = "updated"
         elif force:
-            write_bytes_atomic(path, data, within=root)
-            actions.append(FileAction(rel, "overwritten"))
+            action = "overwritten"
         else:
+            action = "kept"
+            pending[rel + ".new"] = h
+        plan.append((rel, data, h, action))
+    writes = [(rel, h, action) for rel, _, h, action in plan if action not in ("unchanged",)]
+    if writes:
+        new_journal = {k: {r: set(hs) for r, hs in v.items()} for k, v in journal.items()}
+        for rel, h, action in writes:
+            if action == "kept":
+                new_journal["pending_new"].setdefault(rel + ".new", set()).add(h)
+            else:
+                new_journal["files"].setdefault(rel, set()).add(h)
+        write_bytes_atomic(root / JOURNAL_NAME, _journal_text(new_journal), within=root)
+    actions: list[FileAction] = []
+    for rel, data, h, action in plan:
+        path = root / rel
+        if action == "kept":
             new_rel = rel + ".new"
             new_path = root / new_rel
             if not _regular(new_path) or sha256_file(new_path) != h:
                 write_bytes_atomic(new_path, data, within=root)
-            pending[new_rel] = h
             actions.append(FileAction(rel, "kept", new_rel))
-    for rel, h in prev_files.items():
+            continue
+        if action != "unchanged":
+            write_bytes_atomic(path, data, within=root)
+        actions.append(FileAction(rel, action))
+    for rel, hs in sorted(ours_files.items()):
         if rel in files:
             continue
         path = root / rel
         if not path.is_file() or path.is_symlink():  # a link is never ours: we write regular files
             continue
-        if sha256_file(path) == h:
+        if sha256_file(path) in hs:
             _unlink(path)
             actions.append(FileAction(rel, "removed"))
-        else:
+        elif rel in prev_files:
             actions.append(FileAction(rel, "stale"))
-    for rel, h in prev_new.items():
+    for rel, hs in sorted(ours_new.items()):
         path = root / rel
-        if rel not in pending and path.is_file() and not path.is_symlink() and sha256_file(path) == h:
+        if rel not in pending and path.is_file() and not path.is_symlink() and sha256_file(path) in hs:
             _unlink(path)  # a FILE.new we wrote that is no longer needed
     manifest = dict(manifest)
     manifest["files"] = dict(sorted(hashes.items()))
@@ -268,6 +339,9 @@ def _write_locked(
     text = dumps_json(manifest).encode("utf-8")
     if not _regular(mpath) or mpath.stat().st_size != len(text) or mpath.read_bytes() != text:
         write_bytes_atomic(mpath, text, within=root)
+    jpath = root / JOURNAL_NAME
+    if jpath.is_file() and not jpath.is_symlink():
+        _unlink(jpath)  # the manifest now records every file: the run is complete
     return WriteReport(root, tuple(actions), manifest)
 
 
