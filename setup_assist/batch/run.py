@@ -267,6 +267,21 @@ class _RobotRun:
         self.acm_json: Path | None = None
         self.audit = None
         self.generated = False
+        self.lookup: tuple[str, ...] | None = None  # the package paths that load the package
+
+    def package_paths(self) -> tuple[str, ...]:
+        """The ``--package-path`` values that load the generated package, as generate found the
+        description: generate's own answer when it ran, else the manifest's paths plus the
+        workspace holding the description (the lookup the robot itself was loaded with)."""
+        if self.lookup is not None:
+            return self.lookup
+        from setup_assist.model.packages import enclosing_package_parent
+
+        ws = enclosing_package_parent(Path(self.e.path).resolve())
+        paths = list(self.e.package_paths)
+        if ws is not None:
+            paths.append(str(ws))
+        return tuple(dict.fromkeys(paths))
 
     def rel(self, p: Path) -> str:
         return str(p.resolve().relative_to(self.out.resolve()))
@@ -322,6 +337,7 @@ class _RobotRun:
             executor=self.opts.executor,
         )
         res = generate_package(self.model(), gopts)
+        self.lookup = tuple(res.check_package_paths)
         files = {"package": self.rel(self.pkg)}
         if res.acm.source != "reused" and res.acm.matrix is not None:
             d = res.acm.matrix.to_json()
@@ -346,7 +362,7 @@ class _RobotRun:
 
         v = self.e.validate
         opts = ValidateOptions(
-            package=PackageOptions(package_paths=self.e.package_paths, xacro_args=self.e.xacro_args),
+            package=PackageOptions(package_paths=self.package_paths(), xacro_args=self.e.xacro_args),
             dynamic=bool(v.get("dynamic", True)),
             geometry=v.get("geometry", "mesh"),
             dynamic_options=DynamicOptions(
