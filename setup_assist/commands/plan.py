@@ -283,7 +283,7 @@ def _execute(pm, group: str, res) -> tuple[bool, dict]:
 
     if pm.layout.yaml.get("controllers") is None:
         return False, {"success": False, "status": "CONTROL_FAILED", "message": "the package has no moveit_controllers.yaml"}
-    cfg = read_execution_config(pm.layout)
+    cfg = read_execution_config(pm.layout, pm.model)
     pm.group(group)
     errs = [d for d in check_execution(cfg, pm, (group,)) if d.severity == "error"]
     if errs:

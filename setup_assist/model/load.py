@@ -72,9 +72,10 @@ def load_robot(path: str | Path, options: LoadOptions | None = None) -> RobotMod
     tree = parse_xml(data, path)
     packages = build_package_map(path, options)
     display = str(path)
+    opened: list[str] = [str(path)]
     if needs_xacro(path, tree) or options.xacro_args:
         log.info("expanding xacro %s", path)
-        text = expand_xacro(path, options.xacro_args, packages)
+        text = expand_xacro(path, options.xacro_args, packages, opened=opened)
         display = f"{path} (expanded by xacro)"
         tree = parse_xml(text.encode("utf-8"), display)
     else:
@@ -93,4 +94,5 @@ def load_robot(path: str | Path, options: LoadOptions | None = None) -> RobotMod
         load_meshes=options.load_meshes,
         xacro_args=tuple(sorted(options.xacro_args.items())),
     )
+    model = replace(model, source_files=tuple(dict.fromkeys(opened)))
     return replace(model, package_paths=tuple(options.package_paths)) if options.package_paths else model

@@ -220,6 +220,8 @@ class RobotModel:
         xacro_args: The xacro arguments used (empty for plain URDF).
         package_paths: The ``--package-path`` values it was loaded with (``generate`` finds the
             same packages again when it checks its output).
+        source_files: Every file the description was read from, in reading order: the file
+            itself, then for xacro each file it included (and YAML it loaded).
     """
 
     name: str
@@ -232,6 +234,7 @@ class RobotModel:
     resolved_meshes: tuple[ResolvedMesh, ...] = ()
     xacro_args: tuple[tuple[str, str], ...] = ()
     package_paths: tuple[str, ...] = ()
+    source_files: tuple[str, ...] = ()
     _link_index: dict[str, int] = field(default_factory=dict, repr=False, compare=False)
     _joint_index: dict[str, int] = field(default_factory=dict, repr=False, compare=False)
     _parent_joint: dict[str, Joint] = field(default_factory=dict, repr=False, compare=False)

@@ -62,10 +62,11 @@ def _find_hook(packages: PackageMap, source: Path) -> Iterator[None]:
 
 
 @contextlib.contextmanager
-def _capped_open() -> Iterator[None]:
+def _capped_open(opened: list[str] | None = None) -> Iterator[None]:
     """Make xacro read every file it opens (includes, ``xacro.load_yaml``) through
     :func:`~setup_assist.readers.read_capped`: size cap first, no FIFOs or devices, and YAML
-    checked for alias bombs and depth before PyYAML sees it."""
+    checked for alias bombs and depth before PyYAML sees it. ``opened`` collects the path of
+    every file read, in reading order."""
     import xacro
 
     from setup_assist.errors import SetupAssistError
@@ -83,6 +84,8 @@ def _capped_open() -> Iterator[None]:
         except SetupAssistError as e:
             raise XacroError(e.message, path=e.path, line=e.line) from None
         text = data.decode("utf-8", errors="replace")
+        if opened is not None and str(file) not in opened:
+            opened.append(str(file))
         if str(file).endswith((".yaml", ".yml")):
             import yaml
 
@@ -108,8 +111,14 @@ def _current_file(default: Path) -> str:
     return str(stack[-1]) if stack else str(default)
 
 
-def expand_xacro(path: Path, args: Mapping[str, str], packages: PackageMap) -> str:
+def expand_xacro(
+    path: Path, args: Mapping[str, str], packages: PackageMap, *, opened: list[str] | None = None
+) -> str:
     """Run xacro on ``path`` with ``args`` and return the URDF text.
+
+    xacro keeps no source positions in its output; ``opened`` (when given) receives the path of
+    every file xacro read (the top-level file, its includes, YAML files), so a caller can find
+    where an element of the output was written (e.g. :mod:`setup_assist.runtime.ros2_control`).
 
     Raises:
         XacroError: undefined property, missing argument, bad include, ... with the file
@@ -123,7 +132,7 @@ def expand_xacro(path: Path, args: Mapping[str, str], packages: PackageMap) -> s
     try:
         with (
             _find_hook(packages, path),
-            _capped_open(),
+            _capped_open(opened),
             contextlib.redirect_stderr(stderr),
             contextlib.redirect_stdout(stderr),
         ):

@@ -3,8 +3,9 @@
 :func:`read_execution_config` builds the simulated controllers from ``moveit_controllers.yaml``
 (``moveit_simple_controller_manager``: names, type, ``action_ns``, joints; ``trajectory_execution``
 settings) and ``ros2_controllers.yaml`` (controller types, ``command_interfaces`` /
-``state_interfaces``, ``constraints``, ``update_rate``), plus the ``<ros2_control>`` joints of the
-package's ``*.ros2_control.xacro`` files and of the robot description.
+``state_interfaces``, ``constraints``, ``update_rate``), plus the hardware interfaces the
+controller manager gets: the ``<ros2_control>`` blocks of the expanded robot description, traced
+to the file and line they are written in (:mod:`setup_assist.runtime.ros2_control`).
 
 :func:`check_execution` finds what makes MoveIt's execution fail before anything moves (every id
 is an error with file and line):
@@ -18,7 +19,8 @@ is an error with file and line):
   GripperActionController), so MoveIt waits for an action server that never appears;
 - ``execution-controller-type``: the MoveIt handle type does not match the ros2 controller type;
 - ``execution-interface-missing``: a controller's command/state interface is not declared for the
-  joint in the ros2_control xacro (the controller fails to activate);
+  joint in the description's ``<ros2_control>`` blocks (the controller fails to activate); the
+  finding points at the joint in the block's own file (however deep the include);
 - ``execution-partial-goal``: MoveIt would send a controller a subset of its joints while
   ``allow_partial_joints_goal`` is false (the goal is rejected);
 - ``execution-duration-scaling``: ``allowed_execution_duration_scaling`` < 1 or a negative
@@ -34,12 +36,11 @@ allowed_goal_duration_margin``. The result reports the tracking error per joint.
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from setup_assist.errors import Diagnostic
-from setup_assist.readers import read_text_lenient
+from setup_assist.runtime.ros2_control import JointInterfaces, package_interfaces, read_ros2_control_interfaces
 
 #: MoveIt's TrajectoryExecutionManager defaults.
 DEFAULT_SCALING = 1.1
@@ -92,7 +93,7 @@ class ExecutionConfig:
     start_tolerance: float = DEFAULT_START_TOLERANCE
     monitoring: bool = True
     update_rate: float = 100.0
-    interfaces: dict[str, tuple[set, set, str, int]] = field(default_factory=dict)  # joint -> (cmd, state, file, line)
+    interfaces: dict[str, JointInterfaces] = field(default_factory=dict)  # joint -> (cmd, state, file, line, block...)
     moveit_path: str | None = None
     ros2_path: str | None = None
     manager: str | None = None
@@ -104,65 +105,13 @@ def _num(v, default):
     return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else default
 
 
-_JOINT_RE = re.compile(r"<joint\s+[^>]*?name\s*=\s*[\"']([^\"']+)[\"'][^>]*?(/>|>(.*?)</joint>)", re.S)
-_IFACE_RE = re.compile(r"<(command|state)_interface\s+[^>]*?name\s*=\s*[\"']([^\"']+)[\"']", re.S)
-_BLOCK_RE = re.compile(r"<ros2_control\b.*?</ros2_control>", re.S)
+def read_execution_config(layout, model=None) -> ExecutionConfig:
+    """The controllers MoveIt would use (see the module doc); findings for unreadable structure.
 
-
-def _parse_blocks(text: str, path) -> list[tuple[str, set, set, int]] | None:
-    """``(joint, command, state, line)`` of every ``<ros2_control>`` joint, parsed as XML (entities
-    decoded, any quoting), or None when the file is not well-formed XML."""
-    from setup_assist.errors import ModelLoadError
-    from setup_assist.model.xmlsafe import parse_xml
-
-    try:
-        root = parse_xml(text.encode("utf-8"), path, "ros2_control xacro").getroot()
-    except ModelLoadError:
-        return None
-    out = []
-    for block in root.iter("{*}ros2_control", "ros2_control"):
-        for j in block.iter("joint"):
-            name = j.get("name")
-            if not name:
-                continue
-            cmd = {x.get("name") for x in j.iter("command_interface") if x.get("name")}
-            st = {x.get("name") for x in j.iter("state_interface") if x.get("name")}
-            out.append((name, cmd, st, j.sourceline or 1))
-    return out
-
-
-def read_ros2_control_interfaces(files) -> dict[str, tuple[set, set, str, int]]:
-    """``{joint: (command interfaces, state interfaces, file, line)}`` of every ``<ros2_control>`` block."""
-    out: dict[str, tuple[set, set, str, int]] = {}
-    for f in files:
-        text = read_text_lenient(f, "xml")
-        if text is None:
-            continue
-        parsed = _parse_blocks(text, f)
-        if parsed is not None:  # read as an XML parser (and so xacro, then MoveIt) reads it
-            for name, cmd, st, line in parsed:
-                if name in out:
-                    cmd |= out[name][0]
-                    st |= out[name][1]
-                out[name] = (cmd, st, str(f), line)
-            continue
-        for b in _BLOCK_RE.finditer(text):  # not well-formed: the best guess of the regexes
-            for m in _JOINT_RE.finditer(b.group(0)):
-                name = m.group(1)
-                body = m.group(3) or ""
-                cmd = {x for k, x in _IFACE_RE.findall(body) if k == "command"}
-                st = {x for k, x in _IFACE_RE.findall(body) if k == "state"}
-                line = text.count("\n", 0, b.start() + m.start()) + 1
-                if name in out:
-                    c0, s0, _, _ = out[name]
-                    cmd |= c0
-                    st |= s0
-                out[name] = (cmd, st, str(f), line)
-    return out
-
-
-def read_execution_config(layout) -> ExecutionConfig:
-    """The controllers MoveIt would use (see the module doc); findings for unreadable structure."""
+    ``model``: the package's robot as loaded (expanded): its ``<ros2_control>`` blocks are the
+    hardware interfaces (:mod:`setup_assist.runtime.ros2_control`); None reads the package's
+    ``config/*.ros2_control.xacro`` and the description file as raw XML.
+    """
     diags: list[Diagnostic] = []
     doc = layout.yaml.get("controllers")
     rdoc = layout.yaml.get("ros2_controllers")
@@ -232,9 +181,6 @@ def read_execution_config(layout) -> ExecutionConfig:
             path_tolerance=ptol,
             goal_tolerance=gtol,
         )
-    files = sorted((layout.root / "config").glob("*.ros2_control.xacro")) if (layout.root / "config").is_dir() else []
-    if layout.urdf_path is not None:
-        files.append(layout.urdf_path)
     return ExecutionConfig(
         controllers=ctrls,
         scaling=scaling,
@@ -242,7 +188,7 @@ def read_execution_config(layout) -> ExecutionConfig:
         start_tolerance=start_tol,
         monitoring=monitoring,
         update_rate=update_rate if update_rate > 0 else 100.0,
-        interfaces=read_ros2_control_interfaces(files),
+        interfaces=package_interfaces(layout, model),
         moveit_path=mp,
         ros2_path=rp,
         manager=data.get("moveit_controller_manager")
@@ -398,24 +344,31 @@ def _interface_findings(cfg: ExecutionConfig, c: Controller, pm) -> list[Diagnos
                 Diagnostic(
                     "error",
                     "execution-interface-missing",
-                    f"controller '{c.name}' commands joint {j}, which no <ros2_control> block declares; the controller fails to activate",
+                    f"controller '{c.name}' commands joint {j}, which no <ros2_control> block of the robot description "
+                    "(after xacro) or of the package's config/*.ros2_control.xacro declares; the controller fails to activate",
                     cfg.ros2_path,
                     c.params_line or c.ros2_line,
                 )
             )
             continue
-        cmd, st, f, line = have
-        for kind, req, got in (("command", cmd_req, cmd), ("state", st_req, st)):
+        cline = c.params_line or c.ros2_line
+        cfile = Path(cfg.ros2_path).name if cfg.ros2_path else "ros2_controllers.yaml"
+        ctl = f"{cfile} line {cline}" if cline else cfile
+        where = f"{have.path}:{have.line}" if have.line else f"{have.path}, expanded"
+        block = f' of <ros2_control name="{have.block}">' if have.block else ""
+        for kind, req, got in (("command", cmd_req, have.command), ("state", st_req, have.state)):
             for iface in req:
                 if iface not in got:
                     out.append(
                         Diagnostic(
                             "error",
                             "execution-interface-missing",
-                            f"controller '{c.name}' needs the {kind} interface {j}/{iface}, but the <ros2_control> joint in "
-                            f"{Path(f).name} (line {line}) has only {', '.join(sorted(got)) or 'none'}; the controller fails to activate",
-                            cfg.ros2_path,
-                            c.params_line or c.ros2_line,
+                            f"controller '{c.name}' ({ctl}) needs the {kind} interface {j}/{iface}, but joint {j}{block} "
+                            f"({where}) declares only {', '.join(sorted(got)) or 'none'}; the controller fails to activate. "
+                            f'Add <{kind}_interface name="{iface}"/> to that joint, or drop {iface} from the '
+                            f"controller's {kind}_interfaces",
+                            have.path if have.line else cfg.ros2_path,
+                            have.line if have.line else cline,
                         )
                     )
     return out

@@ -44,7 +44,7 @@ def check_execution_static(ctx) -> None:
 
     if ctx.pm is None or ctx.layout.yaml.get("controllers") is None:
         return
-    ctx.extend(check_execution(read_execution_config(ctx.layout), ctx.pm))
+    ctx.extend(check_execution(read_execution_config(ctx.layout, ctx.pm.model), ctx.pm))
 
 
 def check_execution_dynamic(ctx) -> None:
@@ -55,7 +55,7 @@ def check_execution_dynamic(ctx) -> None:
     pm = ctx.pm
     if pm is None or ctx.layout.yaml.get("controllers") is None:
         return
-    cfg = read_execution_config(ctx.layout)
+    cfg = read_execution_config(ctx.layout, pm.model)
     if cfg.manager == "moveit_ros_control_interface/Ros2ControlManager":
         return
     chain = read_adapter_chain(ctx.layout, "ompl")

@@ -264,7 +264,12 @@ def test_controller_mutations_fail_validate(demo_copy, fname, old, new, code):
     assert d.path is not None and d.line is not None, d
     assert r.exit_code() == 1
     if code == "execution-interface-missing":
-        assert "joint_2/velocity" in d.message and d.path.endswith("ros2_controllers.yaml")
+        # the location is the joint in the package's ros2_control xacro (as the controller manager
+        # reads it through the description); the message names the controller's file and line
+        assert "joint_2/velocity" in d.message and "ros2_controllers.yaml line" in d.message
+        assert d.path.endswith("demo_arm.ros2_control.xacro")
+        assert f.read_text().splitlines()[d.line - 1].strip() == '<joint name="joint_2">'
+        assert len([x for x in r.findings if x.code == code]) == 1
 
 
 def test_simulated_tracking_honours_tolerances(demo_copy):
