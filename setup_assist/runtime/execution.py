@@ -354,8 +354,11 @@ def _interface_findings(cfg: ExecutionConfig, c: Controller, pm) -> list[Diagnos
         cline = c.params_line or c.ros2_line
         cfile = Path(cfg.ros2_path).name if cfg.ros2_path else "ros2_controllers.yaml"
         ctl = f"{cfile} line {cline}" if cline else cfile
-        where = f"{have.path}:{have.line}" if have.line else f"{have.path}, expanded"
-        block = f' of <ros2_control name="{have.block}">' if have.block else ""
+        block = f' of <ros2_control name="{have.block}">' if have.block else " of a <ros2_control> block"
+        if have.line is None:
+            block += f" (in {Path(have.path).name} after xacro; not found in the files it includes)"
+        elif have.block_line:
+            block += f" (the block is at line {have.block_line})"
         for kind, req, got in (("command", cmd_req, have.command), ("state", st_req, have.state)):
             for iface in req:
                 if iface not in got:
@@ -364,7 +367,7 @@ def _interface_findings(cfg: ExecutionConfig, c: Controller, pm) -> list[Diagnos
                             "error",
                             "execution-interface-missing",
                             f"controller '{c.name}' ({ctl}) needs the {kind} interface {j}/{iface}, but joint {j}{block} "
-                            f"({where}) declares only {', '.join(sorted(got)) or 'none'}; the controller fails to activate. "
+                            f"declares {'only ' + ', '.join(sorted(got)) if got else f'no {kind} interface'}; the controller fails to activate. "
                             f'Add <{kind}_interface name="{iface}"/> to that joint, or drop {iface} from the '
                             f"controller's {kind}_interfaces",
                             have.path if have.line else cfg.ros2_path,

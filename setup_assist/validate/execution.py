@@ -22,7 +22,7 @@ ROWS = [
     ("execution-joint-owned-twice", "error", "model", "a joint owned by two controllers (ros2_control cannot activate both)"),
     ("execution-action-ns", "error", "files", "action_ns is not the action the ros2 controller serves"),
     ("execution-controller-type", "error", "files", "the MoveIt controller type does not match the ros2 controller type"),
-    ("execution-interface-missing", "error", "model", "a controller interface the ros2_control xacro does not declare"),
+    ("execution-interface-missing", "error", "model", "a controller interface no <ros2_control> block of the expanded description declares"),
     ("execution-partial-goal", "warning", "model", "a group sends a controller only part of its joints (rejected unless allow_partial_joints_goal)"),
     ("execution-duration-scaling", "error", "files", "allowed_execution_duration_scaling < 1 or a negative goal duration margin"),
     ("execution-simulation", "error", "dynamic", "a trajectory sent to the simulated controllers fails (tolerances, MoveIt's duration monitoring)"),
