@@ -132,6 +132,7 @@ _TABLE = [
     ("dynamic-random-plan", "warning", "dynamic", "planning between random valid configurations failed for some queries"),
     ("dynamic-no-valid-samples", "error", "dynamic", "no random collision-free configuration of the group could be found"),
     ("dynamic-time-parameterization", "error", "dynamic", "time parameterization failed for the group's plans"),
+    ("dynamic-adapter-chain", "error", "dynamic", "the OMPL pipeline's adapter chain does not load: every dynamic query is refused"),
     ("dynamic-skipped", "info", "dynamic", "dynamic checks of a group were skipped"),
 ]
 

@@ -11,6 +11,13 @@ collision-free random walk from that start ends, in steps no longer than the pla
 collision-checking resolution (``longest_valid_segment_fraction`` of the space's extent). So a
 path is known to exist. Each query uses the group's own ``default_planner_config``; a query that
 fails is retried once with another seed and MoveIt's default planning time (5 s) before it counts.
+
+Every query goes through the OMPL pipeline's adapter chain as move_group runs it
+(:func:`setup_assist.runtime.adapters.read_adapter_chain`: ``request_adapters`` /
+``response_adapters`` of ``ompl_planning.yaml``, Jazzy lists or Humble's string): a chain that
+does not load (an adapter MoveIt does not have, a wrong parameter type) is an error
+(``dynamic-adapter-chain``) and nothing is planned; a request adapter that refuses a query and a
+response adapter that fails (time parameterization, smoothing) fail that query.
 """
 
 from __future__ import annotations
@@ -203,6 +210,26 @@ def _run_one(pm, group, a, b, validity, opts: PlanOptions, kind, na, nb, *, retr
     return out
 
 
+def _adapter_chain(ctx, names: list[str], out: dict[str, GroupDynamics]):
+    """The OMPL pipeline's adapter chain (None: no ompl_planning.yaml, MoveIt's defaults), and
+    whether it loads; a chain that does not load is an error and every group is skipped."""
+    from setup_assist.runtime.adapters import read_adapter_chain
+
+    pm = ctx.pm
+    if pm.layout.yaml.get("ompl_planning") is None:
+        return None, True
+    chain = read_adapter_chain(pm.layout, "ompl")
+    try:
+        chain.raise_on_errors()
+    except SetupAssistError as e:
+        why = f"the OMPL pipeline does not load ({e.message}); move_group refuses every OMPL request"
+        ctx.add("dynamic-adapter-chain", why, e.path or chain.path, e.line)
+        for gname in names:
+            out[gname] = GroupDynamics(gname, skipped=why)
+        return chain, False
+    return chain, True
+
+
 def run_dynamic(ctx, options: DynamicOptions, on_progress=None) -> dict[str, GroupDynamics]:
     """Plan for every group; add findings to ``ctx``; return the per-group results."""
     from setup_assist.runtime.planner import select_planner
@@ -212,6 +239,9 @@ def run_dynamic(ctx, options: DynamicOptions, on_progress=None) -> dict[str, Gro
     rng = np.random.default_rng(options.seed)
     names = [g for g in pm.groups if not options.groups or g in options.groups]
     total = len(names)
+    chain, loads = _adapter_chain(ctx, names, out)
+    if not loads:
+        names = []
     for gi, gname in enumerate(names):
         g = pm.groups[gname]
         if on_progress:
@@ -226,7 +256,7 @@ def run_dynamic(ctx, options: DynamicOptions, on_progress=None) -> dict[str, Gro
             out[gname] = GroupDynamics(gname, skipped=e.message)
             ctx.add("dynamic-skipped", f"group '{gname}': {e.message}", pm.layout.srdf_path, g.line)
             continue
-        popts = PlanOptions(planner=options.planner, time=options.time, seed=options.seed)
+        popts = PlanOptions(planner=options.planner, time=options.time, seed=options.seed, adapters=chain)
         results: list[QueryOutcome] = []
         poses = pm.poses_of(gname)
         # a pose in collision or out of bounds is reported by the pose checks; planning to it is left out

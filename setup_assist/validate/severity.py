@@ -146,5 +146,6 @@ CONSEQUENCE: dict[str, str] = {
     "dynamic-random-plan": "queries with a known free path fail (error when all do)",
     "dynamic-no-valid-samples": "no collision-free state: every request fails",
     "dynamic-time-parameterization": "every execution needs a timed trajectory: fails",
+    "dynamic-adapter-chain": "move_group cannot load the OMPL pipeline: every OMPL request fails",
     "dynamic-skipped": "nothing was planned for the group",
 }
