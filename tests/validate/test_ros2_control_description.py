@@ -140,3 +140,50 @@ def test_a_missing_command_interface_in_the_included_block_is_caught_there(vbot_
     assert Path(f.path).resolve() == hw.resolve()
     assert hw.read_text().splitlines()[f.line - 1].strip() == '<joint name="${prefix}joint_3">'
     assert r.exit_code() == 1
+
+
+def test_two_instances_of_one_macro_trace_to_the_same_lines(tmp_path):
+    """Two arms from one macro (``left_``/``right_``): each expanded joint points at its raw line."""
+    from setup_assist.model import LoadOptions, load_robot
+    from setup_assist.runtime.ros2_control import description_interfaces
+
+    top = _vbot(tmp_path / "src")
+    top.write_text(
+        TOP.replace('<xacro:vbot_arm prefix="$(arg prefix)"/>', '<link name="world"/>\n  <xacro:vbot_arm prefix="left_"/>\n  <xacro:vbot_arm prefix="right_"/>')
+        .replace("<robot name=\"vbot\"", "<robot name=\"twin\"")
+    )
+    arm = top.parent / "vbot_arm.xacro"
+    arm.write_text(arm.read_text().replace('name="VbotHardware"', 'name="${prefix}VbotHardware"'))
+    # two roots: tie each arm to the world
+    arm.write_text(arm.read_text().replace(
+        "    <xacro:vbot_hardware",
+        '    <joint name="${prefix}mount" type="fixed"><parent link="world"/><child link="${prefix}base_link"/></joint>\n    <xacro:vbot_hardware',
+    ))
+    model = load_robot(top, LoadOptions(package_paths=(str(tmp_path / "src"),), load_meshes=False))
+    hw = top.parent / "vbot.ros2_control.xacro"
+    assert str(hw) in model.source_files and str(arm) in model.source_files
+    ifaces = description_interfaces(model)
+    lines = hw.read_text().splitlines()
+    for side in ("left_", "right_"):
+        for i in range(1, N):
+            ji = ifaces[f"{side}joint_{i}"]
+            assert Path(ji.path) == hw and lines[ji.line - 1].strip() == f'<joint name="${{prefix}}joint_{i}">'
+            assert ji.block == f"{side}VbotHardware" and lines[ji.block_line - 1].strip().startswith("<ros2_control")
+            assert ji.command == {"position"} and ji.state == {"position", "velocity"}
+    assert f"left_joint_{N}" not in ifaces
+
+
+def test_a_plain_urdf_block_keeps_its_own_line(tmp_path):
+    from setup_assist.model import load_robot
+    from setup_assist.runtime.ros2_control import description_interfaces
+
+    urdf = tmp_path / "r.urdf"
+    urdf.write_text(
+        '<robot name="r">\n  <link name="a"/>\n  <link name="b"/>\n'
+        '  <joint name="j" type="revolute"><parent link="a"/><child link="b"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>\n'
+        '  <ros2_control name="Hw" type="system">\n    <hardware><plugin>x/Y</plugin></hardware>\n'
+        '    <joint name="j">\n      <command_interface name="velocity"/>\n    </joint>\n  </ros2_control>\n</robot>\n'
+    )
+    ji = description_interfaces(load_robot(urdf, None))["j"]
+    assert (Path(ji.path), ji.line, ji.block, ji.block_line) == (urdf, 7, "Hw", 5)
+    assert ji.command == {"velocity"} and ji.state == set()
