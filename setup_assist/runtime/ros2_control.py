@@ -65,25 +65,36 @@ class _RawBlock(NamedTuple):
     joints: tuple[tuple[re.Pattern, int, int | None], ...]  # (pattern, literal length, line)
 
 
-def _parse(path: str):
-    from setup_assist.model.xmlsafe import parse_xml
+_NAME_RE = re.compile(r"""^<ros2_control\b[^>]*?\bname\s*=\s*["']([^"']*)["']""")
 
-    text = read_text_lenient(path, "xml")
-    if text is None or "ros2_control" not in text:
-        return None
-    try:
-        return parse_xml(text.encode("utf-8"), path, "ros2_control xacro").getroot()
-    except ModelLoadError:
-        return None
+
+def _regex_blocks(path: str, text: str) -> list[_RawBlock]:
+    """The blocks of a file lxml refuses (xacro accepts, e.g., an undeclared ``xacro:`` prefix)."""
+    out = []
+    for b in _BLOCK_RE.finditer(text):
+        m = _NAME_RE.match(b.group(0))
+        joints = []
+        for j in _JOINT_RE.finditer(b.group(0)):
+            pat, n = _pattern(j.group(1))
+            joints.append((pat, n, text.count("\n", 0, b.start() + j.start()) + 1))
+        out.append(_RawBlock(path, text.count("\n", 0, b.start()) + 1, _pattern(m.group(1) if m else None), tuple(joints)))
+    return out
 
 
 def _raw_blocks(files) -> list[_RawBlock]:
+    from setup_assist.model.xmlsafe import parse_xml
+
     out: list[_RawBlock] = []
     for f in files:
         if str(f).endswith((".yaml", ".yml")):
             continue
-        root = _parse(str(f))
-        if root is None:
+        text = read_text_lenient(f, "xml")
+        if text is None or "ros2_control" not in text:
+            continue
+        try:
+            root = parse_xml(text.encode("utf-8"), f, "ros2_control xacro").getroot()
+        except ModelLoadError:
+            out += _regex_blocks(str(f), text)
             continue
         for el in root.iter():
             if _local(el.tag) != "ros2_control":

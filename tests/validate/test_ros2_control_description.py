@@ -187,3 +187,17 @@ def test_a_plain_urdf_block_keeps_its_own_line(tmp_path):
     ji = description_interfaces(load_robot(urdf, None))["j"]
     assert (Path(ji.path), ji.line, ji.block, ji.block_line) == (urdf, 7, "Hw", 5)
     assert ji.command == {"velocity"} and ji.state == set()
+
+
+def test_a_block_in_a_file_lxml_refuses_is_still_located(tmp_path):
+    """xacro accepts an undeclared ``xacro:`` prefix, lxml does not: the block is found by text."""
+    from setup_assist.runtime.ros2_control import _origin, _raw_blocks
+
+    f = tmp_path / "hw.xacro"
+    f.write_text(
+        '<robot>\n<xacro:macro name="m" params="p">\n  <ros2_control name="${p}Hw" type="system">\n'
+        '    <joint name="${p}j1">\n      <command_interface name="position"/>\n    </joint>\n  </ros2_control>\n'
+        "</xacro:macro>\n</robot>\n"
+    )
+    rb = _origin("left_Hw", ["left_j1"], _raw_blocks([f]))
+    assert rb is not None and (rb.path, rb.line, rb.joints[0][2]) == (str(f), 3, 4)
