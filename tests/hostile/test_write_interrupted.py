@@ -9,6 +9,7 @@ import subprocess
 import sys
 import textwrap
 
+import pytest
 from hostile_write_helpers import assert_no_traceback, description_package, env
 
 from setup_assist.cli import main
@@ -98,3 +99,22 @@ def test_a_killed_regeneration_then_a_user_edit_is_still_kept(tmp_path, capsys, 
     assert _news(pkg) == ["config/joint_limits.yaml.new", "config/kinematics.yaml.new"]
     assert acts[".setup_assistant"] == "updated"
     assert "generated_timestamp: 2000" in (pkg / ".setup_assistant").read_text()
+
+
+@pytest.mark.parametrize("section", ["files", "pending_new"])
+def test_a_journal_naming_files_outside_never_touches_them(tmp_path, capsys, monkeypatch, section):
+    """The journal is untrusted like the manifest: paths outside the package are ignored."""
+    from setup_assist.fileio import sha256_file
+
+    urdf = description_package(tmp_path / "src")
+    pkg = tmp_path / "ws" / "pkg"
+    _generate(urdf, pkg, capsys, monkeypatch, "1000")
+    victim = tmp_path / "outside" / "victim.txt"
+    victim.parent.mkdir()
+    victim.write_text("precious\n")
+    h = sha256_file(victim)
+    journal = {section: {"../../outside/victim.txt": [h], str(victim): [h], "config/../../../outside/victim.txt": [h]}}
+    (pkg / ".setup_assist_journal.json").write_text(json.dumps(journal))
+    _generate(urdf, pkg, capsys, monkeypatch, "1000")
+    assert victim.read_text() == "precious\n"
+    assert not (pkg / ".setup_assist_journal.json").exists()
