@@ -22,7 +22,7 @@ ROWS = [
     ("execution-joint-owned-twice", "error", "model", "a joint owned by two controllers (ros2_control cannot activate both)"),
     ("execution-action-ns", "error", "files", "action_ns is not the action the ros2 controller serves"),
     ("execution-controller-type", "error", "files", "the MoveIt controller type does not match the ros2 controller type"),
-    ("execution-interface-missing", "error", "model", "a controller interface the ros2_control xacro does not declare"),
+    ("execution-interface-missing", "error", "model", "a controller interface no <ros2_control> block of the expanded description declares"),
     ("execution-partial-goal", "warning", "model", "a group sends a controller only part of its joints (rejected unless allow_partial_joints_goal)"),
     ("execution-duration-scaling", "error", "files", "allowed_execution_duration_scaling < 1 or a negative goal duration margin"),
     ("execution-simulation", "error", "dynamic", "a trajectory sent to the simulated controllers fails (tolerances, MoveIt's duration monitoring)"),
@@ -44,7 +44,7 @@ def check_execution_static(ctx) -> None:
 
     if ctx.pm is None or ctx.layout.yaml.get("controllers") is None:
         return
-    ctx.extend(check_execution(read_execution_config(ctx.layout), ctx.pm))
+    ctx.extend(check_execution(read_execution_config(ctx.layout, ctx.pm.model), ctx.pm))
 
 
 def check_execution_dynamic(ctx) -> None:
@@ -55,7 +55,7 @@ def check_execution_dynamic(ctx) -> None:
     pm = ctx.pm
     if pm is None or ctx.layout.yaml.get("controllers") is None:
         return
-    cfg = read_execution_config(ctx.layout)
+    cfg = read_execution_config(ctx.layout, pm.model)
     if cfg.manager == "moveit_ros_control_interface/Ros2ControlManager":
         return
     chain = read_adapter_chain(ctx.layout, "ompl")
