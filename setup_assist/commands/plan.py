@@ -6,6 +6,7 @@ import argparse
 import sys
 
 from setup_assist.commands._common import emit_json, to_stdout
+from setup_assist.commands._sensing import add_pointcloud_arguments, describe_octomap, octomap_from_args
 
 NAME = "plan"
 HELP = "plan a collision-free, time-parameterized motion with a MoveIt config package (OMPL, no ROS)"
@@ -95,6 +96,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default="mesh",
         help="robot collision geometry (default mesh, as MoveIt)",
     )
+    add_pointcloud_arguments(parser)  # 22b: --pointcloud, --sensor-origin, --sensor-frame
     o = parser.add_argument_group("output")
     o.add_argument("--json", metavar="OUT", help="write the trajectory JSON here ('-' for stdout)")
     add_package_model_arguments(parser)
@@ -181,6 +183,7 @@ def run(args: argparse.Namespace) -> int:
         q0 = state_from(pm, args.group, start, pm.start_state())
         frames = tuple({v.parent_frame for v in pm.srdf.virtual_joints} | {pm.model.root_link, "world"})
         world = resolve_frames(load_scene(args.scene), pm.model, q0, frames)
+    world, octomap = _sensed_world(args, pm, start, world)  # 22b
     validity = StateValidity(pm, world, ValidityOptions(geometry=args.geometry, padding=args.padding))
     options = PlanOptions(
         planner=args.planner,
@@ -210,6 +213,10 @@ def run(args: argparse.Namespace) -> int:
     start_src = "--start" if args.start else ("--start-joints over " if args.start_joints else "") + getattr(pm.initial, "source", "MoveIt's default state")
     if isinstance(out, dict):
         out["start_state_source"] = start_src
+        if octomap is not None:  # 22b
+            out["octomap"] = octomap.to_dict()
+    if octomap is not None and not args.quiet and not to_stdout(args.json):  # 22b
+        sys.stdout.write(describe_octomap(octomap) + "\n")
     exe_ok = True
     if args.execute:
         exe_ok, exe = _execute(pm, args.group, res)
@@ -254,6 +261,19 @@ def run(args: argparse.Namespace) -> int:
         if args.execute and "execution" in out:
             _print_execution(out["execution"])
     return 0 if ok else 1
+
+
+def _sensed_world(args: argparse.Namespace, pm, start, world):
+    """22b: ``(world with the --pointcloud octomap, octomap)``; ``(world, None)`` without a cloud."""
+    if not args.pointcloud:
+        octomap_from_args(args, pm, None)  # refuses --sensor-origin/--sensor-frame alone
+        return world, None
+    from setup_assist.runtime.octomap import SensedWorld
+    from setup_assist.runtime.request import state_from
+
+    q0 = state_from(pm, args.group, start, pm.start_state())
+    om = octomap_from_args(args, pm, q0, world)
+    return SensedWorld(world, om), om
 
 
 def _aux_point(args: argparse.Namespace, UsageError):  # noqa: N803 - the error class

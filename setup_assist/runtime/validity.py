@@ -50,6 +50,7 @@ class StateValidity:
         self.n_states = 0
         self._checker = _make_checker(pm, self.world, self.options)
         self._world_names = {o.name for o in self.world}
+        self._octomap = _octomap_collider(pm, world, self.options)  # 22b: links and attached shapes vs scene.octomap
 
     def in_bounds(self, Q: np.ndarray) -> np.ndarray:
         """``(n,) bool``: every joint within its bounds."""
@@ -66,6 +67,9 @@ class StateValidity:
             idx = np.flatnonzero(ok)
             hit = np.asarray(self._checker.any_collision(Q[idx]), dtype=bool)
             ok[idx[hit]] = False
+            if self._octomap is not None and (~hit).any():  # 22b
+                rest = idx[~hit]
+                ok[rest[self._octomap.hits(Q[rest])]] = False
         return ok
 
     def in_collision(self, Q: np.ndarray) -> np.ndarray:
@@ -73,7 +77,10 @@ class StateValidity:
         Q = np.atleast_2d(np.asarray(Q, dtype=float))
         self.n_checks += 1
         self.n_states += len(Q)
-        return np.asarray(self._checker.any_collision(Q), dtype=bool)
+        hit = np.asarray(self._checker.any_collision(Q), dtype=bool)
+        if self._octomap is not None and (~hit).any():  # 22b
+            hit[~hit] = self._octomap.hits(Q[~hit])
+        return hit
 
     def first_invalid(self, Q: np.ndarray) -> int:
         """Index of the first invalid row of ``Q`` (-1 if all are valid)."""
@@ -91,7 +98,8 @@ class StateValidity:
         if out:
             return "; ".join(out)
         pairs = self._checker.colliding(q)
-        if not pairs:
+        octo = [] if self._octomap is None else self._octomap.describe(q)  # 22b
+        if not pairs and not octo:
             return None
         robot, world = [], []
         for a, b in pairs:
@@ -100,7 +108,7 @@ class StateValidity:
                 world.append(f"link {link} collides with world object '{obj}'")
             else:
                 robot.append(f"links {a} and {b} collide")
-        return "; ".join(world + robot)
+        return "; ".join(world + octo + robot)
 
     def world_objects_hit(self, q: np.ndarray) -> list[str]:
         """Names of world objects configuration ``q`` collides with."""
@@ -110,6 +118,16 @@ class StateValidity:
                 if x in self._world_names and x not in out:
                     out.append(x)
         return out
+
+
+def _octomap_collider(pm, world, options: ValidityOptions):
+    """22b: the octree collider of ``world.octomap`` (a PlanningScene's), None without a map."""
+    octomap = getattr(world, "octomap", None)
+    if octomap is None:
+        return None
+    from setup_assist.runtime.octomap import scene_collider
+
+    return scene_collider(pm, world, octomap, options.geometry, options.padding)
 
 
 def _make_checker(pm, world: tuple[SceneObject, ...], options: ValidityOptions):

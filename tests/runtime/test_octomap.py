@@ -1,0 +1,169 @@
+"""A sensed world: a point cloud becomes an octomap (MoveIt's PointCloudOctomapUpdater), self filter included."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from setup_assist.cli import main
+from setup_assist.runtime.scene import SceneObject, pose_matrix
+
+ARM = [0.6, 0.0, -1.6, 0.0, 2.2, 0.785]  # joints 2..7: the hand low, beside the table
+START = {"panda_joint1": -1.0, **{f"panda_joint{i + 2}": v for i, v in enumerate(ARM)}}
+GOAL = {"panda_joint1": 1.0, **{f"panda_joint{i + 2}": v for i, v in enumerate(ARM)}}
+#: The table top the cloud is sampled from: x 0.3..0.8, y -0.25..0.25, surface at z = 0.295.
+TABLE = SceneObject("table", "box", (0.5, 0.5, 0.02), pose_matrix((0.55, 0.0, 0.285), (0, 0, 0, 1)))
+
+
+def _joints(d):
+    return ",".join(f"{k}={v}" for k, v in d.items())
+
+
+def _q(pm, d):
+    q = pm.start_state().copy()
+    for k, v in d.items():
+        q[pm.limits.joint_names.index(k)] = v
+    return q
+
+
+def _arm_points(pm, q, rng, per_link=150):
+    """Points on the robot's own links at ``q`` (mesh vertices), as a camera sees the arm."""
+    from setup_assist.collision.shapes import robot_shapes
+
+    T = pm.kin.forward(q[None])[0]
+    out = []
+    for s in robot_shapes(pm.model, "mesh")[0]:
+        if len(s.vertices):
+            P = T[pm.kin.link_names.index(s.body)] @ s.origin
+            v = s.vertices[rng.choice(len(s.vertices), min(per_link, len(s.vertices)), replace=False)]
+            out.append(v @ P[:3, :3].T + P[:3, 3])
+    return np.concatenate(out)
+
+
+def _write_ply(path, pts):
+    head = f"ply\nformat binary_little_endian 1.0\nelement vertex {len(pts)}\nproperty float x\nproperty float y\nproperty float z\nend_header\n"
+    path.write_bytes(head.encode() + np.asarray(pts, dtype="<f4").tobytes())
+
+
+def _sensors(pkg, padding_offset):
+    (pkg / "config" / "sensors_3d.yaml").write_text(
+        "sensors:\n  - camera\n"
+        "camera:\n  sensor_plugin: occupancy_map_monitor/PointCloudOctomapUpdater\n"
+        "  point_cloud_topic: /camera/points\n  max_range: 5.0\n  point_subsample: 1\n"
+        f"  padding_offset: {padding_offset}\n  padding_scale: 1.0\n  max_update_rate: 1.0\n"
+        "  filtered_cloud_topic: filtered_cloud\n"
+        "octomap_resolution: 0.02\noctomap_frame: panda_link0\n"
+    )
+
+
+@pytest.fixture
+def sensed(tmp_path, panda_pkg, panda_pm):
+    import shutil
+
+    pkg = tmp_path / "panda_moveit_config"
+    shutil.copytree(panda_pkg, pkg)
+    rng = np.random.default_rng(7)
+    xs, ys = np.meshgrid(np.arange(0.30, 0.80, 0.01), np.arange(-0.25, 0.25, 0.01))
+    table = np.c_[xs.ravel(), ys.ravel(), np.full(xs.size, 0.295)]
+    cloud = np.concatenate([table, _arm_points(panda_pm, _q(panda_pm, START), rng)])
+    ply = tmp_path / "cloud.ply"
+    _write_ply(ply, cloud)
+    return pkg, ply
+
+
+def _plan(pkg, ply, erd, tmp_path, *extra):
+    out = tmp_path / "plan.json"
+    args = ["plan", str(pkg), "--group", "arm", "--start-joints", _joints(START), "--goal-joints", _joints(GOAL),
+            "--pointcloud", str(ply), "--json", str(out), "--time", "5", "--seed", "3", "-q", *extra]
+    for p in erd.package_paths:
+        args += ["--package-path", p]
+    rc = main(args)
+    return rc, json.loads(out.read_text()) if out.exists() else None
+
+
+def test_plan_avoids_the_sensed_table_and_filters_the_arm(sensed, panda_pm, panda_erd, tmp_path):
+    from setup_assist.runtime import StateValidity
+
+    pkg, ply = sensed
+    _sensors(pkg, 0.1)
+    table = StateValidity(panda_pm, [TABLE])  # the table as a box: a check that does not use the octomap
+    s, g = _q(panda_pm, START), _q(panda_pm, GOAL)
+    straight = s + np.linspace(0, 1, 200)[:, None] * (g - s)
+    assert table.valid(s[None])[0] and table.valid(g[None])[0]
+    assert not table.valid(straight).all()  # the direct motion goes through the table: the plan must not
+
+    rc, res = _plan(pkg, ply, panda_erd, tmp_path)
+    assert rc == 0, res.get("message")
+    om = res["octomap"]
+    assert om["points_self_filtered"] > 500 and om["cells_occupied"] > 500
+    assert om["sources"]["padding_offset"].startswith("config/sensors_3d.yaml:8 (camera)")
+    assert om["sources"]["octomap_resolution"].startswith("config/sensors_3d.yaml:12") and om["resolution"] == 0.02
+    names = res["joint_names"]
+    path = np.array([p["positions"] for p in res["points"]])
+    Q = np.repeat(panda_pm.start_state()[None], len(path), 0)
+    for k, n in enumerate(names):
+        Q[:, panda_pm.limits.joint_names.index(n)] = path[:, k]
+    dense = np.concatenate([a + np.linspace(0, 1, 20)[:, None] * (b - a) for a, b in zip(Q[:-1], Q[1:])])
+    assert table.valid(dense).all()  # the sensed table was avoided
+
+
+def test_no_padding_leaves_the_arm_in_the_map(sensed, panda_erd, tmp_path, capsys):
+    pkg, ply = sensed
+    _sensors(pkg, 0)
+    rc, _ = _plan(pkg, ply, panda_erd, tmp_path)
+    err = capsys.readouterr().err
+    assert rc == 1
+    assert "start state is invalid: link panda_link0 collides with the octomap near" in err, err
+    assert "link panda_hand collides with the octomap" in err
+
+
+def test_octomap_matches_moveit_semantics(panda_pm):
+    """Clipping at max_range, free rays carving earlier cells, the self filter's padding."""
+    from setup_assist.runtime.octomap import SensorView, build_octomap, ray_keys
+    from setup_assist.runtime.pointcloud import PointCloud
+    from setup_assist.runtime.sensors3d import OctomapParams
+
+    keys = ray_keys(np.zeros(3) + 0.05, np.array([[0.95, 0.05, 0.05]]), 0.1)
+    assert len(keys) == 9  # cells 0..8 along x; the end cell (9) is not on the ray, as octomap's computeRayKeys
+    far = np.array([[3.0, 0.0, 1.5], [0.0, 3.0, 1.5]])  # beyond a 2 m max_range from the sensor at (0,0,1.5)
+    c = lambda k: (k + 0.5) * 0.05  # noqa: E731 - a cell centre
+    wall = np.array([[c(20), c(j), c(k)] for j in range(-6, 6) for k in range(24, 36)])
+    pose = pose_matrix((0.0, 0.0, 1.5), (0, 0, 0, 1))
+    p = OctomapParams(max_range=2.0, resolution=0.05, padding_offset=0.05)
+    q = panda_pm.start_state()
+    cloud = PointCloud(np.concatenate([wall, far]) - [0, 0, 1.5], len(wall) + 2, 1, None, "t", "test")
+    om = build_octomap(panda_pm.model, q, [SensorView(cloud, pose, "test")], p)
+    assert om.stats["points_clipped"] == 2 and len(om.keys) == len(wall)
+    assert np.all(np.abs(om.centers[:, 0] - 1.025) < 1e-9)
+    # a second cloud from the same sensor sees through the wall's upper half: rays to points behind it make it free
+    behind = np.array([[c(30), c(j), c(k)] for j in range(-6, 6) for k in range(30, 36)])
+    c2 = PointCloud(behind - [0, 0, 1.5], len(behind), 1, None, "t2", "test")
+    v1 = SensorView(cloud, pose, "test")
+    om2 = build_octomap(panda_pm.model, q, [v1] + [SensorView(c2, pose, "test")] * 3, p)
+    wall_left = om2.centers[np.abs(om2.centers[:, 0] - 1.025) < 1e-9]
+    assert 0 < len(wall_left) < len(wall)  # three misses outweigh one hit on the carved cells
+    # the self filter: a point on the robot's base, kept with padding 0 only when it is outside the link
+    from setup_assist.collision.octree import contained
+
+    T = panda_pm.kin.forward(q[None])[0][panda_pm.kin.link_names.index("panda_link0")]
+    pt = (T @ [0.0, 0.0, 0.05, 1.0])[:3]
+    assert contained(panda_pm.model, q, pt[None], scale=1.0, padding=0.0)[0]
+    out = pt - [0.3, 0.0, 0.0]  # 30 cm behind the base's origin: 14.6 cm behind its hull
+    assert not contained(panda_pm.model, q, out[None], scale=1.0, padding=0.1)[0]
+    assert contained(panda_pm.model, q, out[None], scale=1.0, padding=0.2)[0]
+    assert contained(panda_pm.model, q, out[None], scale=5.0, padding=0.0)[0]  # padding_scale grows it about its centre
+
+
+def test_cli_errors(sensed, panda_erd, tmp_path):
+    pkg, ply = sensed
+    base = ["plan", str(pkg), "--group", "arm", "--goal-joints", _joints(GOAL), "-q"]
+    for p in panda_erd.package_paths:
+        base += ["--package-path", p]
+    assert main([*base, "--sensor-origin", "0,0,1"]) == 2
+    assert main([*base, "--pointcloud", str(ply), "--sensor-origin", "0,0"]) == 2
+    assert main([*base, "--pointcloud", str(ply), "--sensor-frame", "no_such_link"]) == 2
+    bad = tmp_path / "bad.pcd"
+    bad.write_text("VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 2\nDATA ascii\n0 0 0\n")
+    assert main([*base, "--pointcloud", str(bad)]) == 2
