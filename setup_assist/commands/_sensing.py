@@ -61,27 +61,9 @@ def octomap_from_args(args: argparse.Namespace, pm, q0, world=()):
         if getattr(args, "sensor_origin", None) or getattr(args, "sensor_frame", None):
             raise UsageError("--sensor-origin / --sensor-frame need --pointcloud")
         return None
-    from setup_assist.runtime.octomap import SensorView, build_octomap, exclude_shapes, frame_pose, parse_sensor_origin
-    from setup_assist.runtime.pointcloud import read_pointcloud
-    from setup_assist.runtime.sensors3d import octomap_params
+    from setup_assist.runtime.octomap import octomap_from_files
 
-    frames = tuple({v.parent_frame for v in pm.srdf.virtual_joints} | {pm.model.root_link, "world"})
-    params = octomap_params(pm.layout)
-    base = frame_pose(pm.model, q0, args.sensor_frame or "", frames, "--sensor-frame")
-    origin = parse_sensor_origin(args.sensor_origin) if args.sensor_origin else None
-    views = []
-    for f in files:
-        cloud = read_pointcloud(f)
-        if origin is not None:
-            views.append(SensorView(cloud, base @ origin, "--sensor-origin"))
-        elif cloud.viewpoint is not None:
-            views.append(SensorView(cloud, base @ cloud.viewpoint, f"{f} VIEWPOINT"))
-        else:
-            views.append(SensorView(cloud, base, args.sensor_frame or "the planning frame"))
-    mframe = frame_pose(pm.model, q0, params.frame, frames, f"octomap_frame ({params.sources.get('octomap_frame')})")
-    om = build_octomap(pm.model, q0, views, params, frame_pose=mframe, exclude=exclude_shapes(world))
-    om.stats["clouds"] = [{"file": str(v.cloud.path), "format": v.cloud.format, "sensor_pose_from": v.source} for v in views]
-    return om
+    return octomap_from_files(pm, q0, files, origin=args.sensor_origin, frame=args.sensor_frame, world=world)
 
 
 def describe_octomap(om) -> str:

@@ -49,8 +49,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default="mesh",
         help="robot collision geometry (default mesh, as MoveIt)",
     )
+    from setup_assist.commands._sensing import add_pointcloud_arguments  # 22b
     from setup_assist.commands.plan import add_package_model_arguments
 
+    add_pointcloud_arguments(parser)
     add_package_model_arguments(parser)
 
 
@@ -74,6 +76,7 @@ def run(args: argparse.Namespace) -> int:
         dynamic_options=DynamicOptions(
             queries=args.queries, seed=args.seed, time=args.time, groups=tuple(args.group), planner=args.planner
         ),
+        sensing=_sensing_options(args),  # 22b
     )
     with progress_bar("planning", enabled=show_progress(args)) as cb:
         report = validate_config(args.package, opts, on_progress=cb)
@@ -84,3 +87,15 @@ def run(args: argparse.Namespace) -> int:
     if not args.quiet and not to_stdout(args.json):
         sys.stdout.write(format_text(report, show_info=not args.no_info))
     return report.exit_code(strict=args.strict)
+
+
+def _sensing_options(args: argparse.Namespace):
+    """22b: ``--pointcloud``/``--sensor-origin``/``--sensor-frame`` as validate's SensingOptions (None without a cloud)."""
+    from setup_assist.errors import UsageError
+    from setup_assist.validate.sensing import SensingOptions
+
+    if not args.pointcloud:
+        if args.sensor_origin or args.sensor_frame:
+            raise UsageError("--sensor-origin / --sensor-frame need --pointcloud")
+        return None
+    return SensingOptions(tuple(args.pointcloud), args.sensor_origin, args.sensor_frame)

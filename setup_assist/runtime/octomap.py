@@ -303,6 +303,38 @@ def parse_sensor_origin(text: str) -> np.ndarray:
         raise UsageError(f"--sensor-origin {text!r}: {e}") from None
 
 
+def octomap_from_files(pm, q0, files, *, origin: str | None = None, frame: str | None = None, world=()) -> Octomap:
+    """The map of the cloud ``files`` for ``pm``'s package, the robot at ``q0`` (the start state).
+
+    The clouds' points are in the sensor's frame; the sensor's pose is ``origin``
+    (``x,y,z[,qx,qy,qz,qw]``) in ``frame`` (default the planning frame), else a PCD file's
+    ``VIEWPOINT`` in that frame, else the frame itself. ``world``'s objects are filtered out too.
+
+    Raises:
+        UsageError: a bad file, origin or frame.
+    """
+    from setup_assist.runtime.pointcloud import read_pointcloud
+    from setup_assist.runtime.sensors3d import octomap_params
+
+    frames = tuple({v.parent_frame for v in pm.srdf.virtual_joints} | {pm.model.root_link, "world"})
+    params = octomap_params(pm.layout)
+    base = frame_pose(pm.model, q0, frame or "", frames, "--sensor-frame")
+    sensor = parse_sensor_origin(origin) if origin else None
+    views = []
+    for f in files:
+        cloud = read_pointcloud(f)
+        if sensor is not None:
+            views.append(SensorView(cloud, base @ sensor, "--sensor-origin"))
+        elif cloud.viewpoint is not None:
+            views.append(SensorView(cloud, base @ cloud.viewpoint, f"{f} VIEWPOINT"))
+        else:
+            views.append(SensorView(cloud, base, frame or "the planning frame"))
+    mframe = frame_pose(pm.model, q0, params.frame, frames, f"octomap_frame ({params.sources.get('octomap_frame')})")
+    om = build_octomap(pm.model, q0, views, params, frame_pose=mframe, exclude=exclude_shapes(world))
+    om.stats["clouds"] = [{"file": str(v.cloud.path), "format": v.cloud.format, "sensor_pose_from": v.source} for v in views]
+    return om
+
+
 def frame_pose(model, q: np.ndarray, frame: str, planning_frames: Sequence[str], what: str) -> np.ndarray:
     """``(4, 4)`` of ``frame`` (a planning frame name or a robot link at ``q``) in the planning frame."""
     if not frame or frame in planning_frames:
@@ -317,4 +349,4 @@ def frame_pose(model, q: np.ndarray, frame: str, planning_frames: Sequence[str],
     return kin.forward(np.asarray(q, dtype=np.float64)[None])[0][kin.link_names.index(frame)]
 
 
-__all__ = ["Octomap", "SensedWorld", "SensorView", "attached_shapes", "exclude_shapes", "scene_collider", "build_octomap", "frame_pose", "parse_sensor_origin", "ray_keys"]
+__all__ = ["Octomap", "SensedWorld", "SensorView", "attached_shapes", "exclude_shapes", "octomap_from_files", "scene_collider", "build_octomap", "frame_pose", "parse_sensor_origin", "ray_keys"]

@@ -87,6 +87,7 @@ class OctomapParams:
         frame: ``octomap_frame`` ("" = the planning frame).
         sensor: Name of the sensor the updater parameters came from ("" if none).
         sources: ``{parameter: where it came from}`` (``config/sensors_3d.yaml:7``, ``default ...``).
+        locations: ``{parameter: (file, line)}`` of the parameters a package file set.
     """
 
     max_range: float = DEFAULTS["max_range"]
@@ -97,6 +98,7 @@ class OctomapParams:
     frame: str = ""
     sensor: str = ""
     sources: dict[str, str] = field(default_factory=dict)
+    locations: dict[str, tuple[str, int | None]] = field(default_factory=dict)
 
 
 def sensors_path(layout) -> Path:
@@ -257,6 +259,7 @@ def octomap_params(layout) -> OctomapParams:
     data = doc.data if doc is not None and isinstance(doc.data, dict) else {}
     vals: dict[str, object] = {}
     src: dict[str, str] = {}
+    loc: dict[str, tuple[str, int | None]] = {}
     sensor = ""
     names = data.get("sensors") if isinstance(data.get("sensors"), list) else []
     for name in names:
@@ -268,6 +271,7 @@ def octomap_params(layout) -> OctomapParams:
                 if key in body and _kind_ok(spec[key], body[key]) is None:
                     vals[key] = body[key]
                     src[key] = f"{rel}:{doc.line(name, key)} ({name})"
+                    loc[key] = (str(p), doc.line(name, key))
             break
     launch = launch_octomap_params(layout)
     for key, kind in (("octomap_resolution", "pos"), ("octomap_frame", "str")):
@@ -275,6 +279,7 @@ def octomap_params(layout) -> OctomapParams:
         if v is not None and _kind_ok(kind, v) is None:
             vals[key] = v
             src[key] = f"{rel}:{doc.line(key)}"
+            loc[key] = (str(p), doc.line(key))
         elif key in launch and _kind_ok(kind, launch[key][0]) is None:
             vals[key], src[key] = launch[key][0], f"{launch[key][1]} (move_group parameter)"
     for key in ("max_range", "point_subsample", "padding_offset", "padding_scale"):
@@ -290,6 +295,7 @@ def octomap_params(layout) -> OctomapParams:
         frame=str(vals.get("octomap_frame", "")),
         sensor=sensor,
         sources=src,
+        locations=loc,
     )
 
 

@@ -22,6 +22,7 @@ from setup_assist.validate.execution import (
     check_pilz_dynamic,
 )
 from setup_assist.validate.report import ValidationReport, format_text, sort_findings, to_junit
+from setup_assist.validate.sensing import SensingOptions, check_octomap, check_sensors
 from setup_assist.validate.static import (
     Context,
     check_controllers_file,
@@ -47,6 +48,7 @@ class ValidateOptions:
         collision: Check named poses for collisions (needs the collision checker).
         geometry: Robot collision geometry for collision checks (``mesh`` as MoveIt).
         dynamic_options: Queries, seed, time per query.
+        sensing: Point clouds (``--pointcloud``): the octomap joins the collision and dynamic checks.
     """
 
     package: PackageOptions = field(default_factory=PackageOptions)
@@ -54,6 +56,7 @@ class ValidateOptions:
     collision: bool = True
     geometry: str = "mesh"
     dynamic_options: DynamicOptions = field(default_factory=DynamicOptions)
+    sensing: SensingOptions | None = None
 
 
 def validate_config(pkg_dir: str | Path, options: ValidateOptions | None = None, on_progress=None) -> ValidationReport:
@@ -69,6 +72,7 @@ def validate_config(pkg_dir: str | Path, options: ValidateOptions | None = None,
     check_files(ctx)
     check_kinematics_file(ctx)
     check_controllers_file(ctx)
+    check_sensors(ctx)  # 22b
     # robot
     if layout.urdf_path is not None:
         from setup_assist.runtime.robot import load_robot_for_layout
@@ -120,6 +124,8 @@ def validate_config(pkg_dir: str | Path, options: ValidateOptions | None = None,
                 ctx.add("collision-check-unavailable", f"collision checks skipped: {e.message}")
         if ctx.validity is not None:
             check_pose_collisions(ctx)
+        if ctx.validity is not None and options.sensing is not None:  # 22b: the dynamic checks plan in the sensed world
+            check_octomap(ctx, options.sensing, options.geometry)
         check_execution_static(ctx)
     elif ctx.model is not None:
         from setup_assist.runtime.robot import read_limits

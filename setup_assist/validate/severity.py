@@ -141,6 +141,14 @@ CONSEQUENCE: dict[str, str] = {
     "execution-duration-scaling": "MoveIt's duration monitoring aborts executions",
     "execution-simulation": "executing a default plan fails against the simulated controllers",
     "pilz-lin-refused": "only requests that pick Pilz LIN fail",
+    # sensed world (22b)
+    "sensors3d-schema": "moveit_configs_utils raises, or the occupancy map monitor loads no sensor: obstacles go unseen",
+    "sensors3d-unknown-plugin": "pluginlib cannot load the updater: that sensor never updates the octomap, obstacles go unseen",
+    "sensors3d-missing-param": "setParams fails: the updater is not loaded, obstacles go unseen",
+    "sensors3d-invalid-param": "rclcpp refuses the parameter type, or the value drops every point (max_range <= 0): obstacles go unseen",
+    "sensors3d-unknown-param": "the updater never reads it; a misspelt parameter keeps its default",
+    "sensors3d-octomap-param": "the map is not built as intended (rclcpp refuses the type, or resolution <= 0)",
+    "octomap-start-collision": "the robot sees itself in the octomap: CheckStartStateCollision refuses every request from the current state",
     # dynamic
     "dynamic-named-pose-plan": "planning between those two poses fails; only requests for them",
     "dynamic-random-plan": "queries with a known free path fail (error when all do)",

@@ -167,3 +167,77 @@ def test_cli_errors(sensed, panda_erd, tmp_path):
     bad = tmp_path / "bad.pcd"
     bad.write_text("VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 2\nDATA ascii\n0 0 0\n")
     assert main([*base, "--pointcloud", str(bad)]) == 2
+
+
+SENSORS_BAD = """\
+sensors:
+  - kinect
+  - depth
+  - listed_only
+  - {sensor_plugin: occupancy_map_monitor/PointCloudOctomapUpdater}
+kinect:
+  sensor_plugin: occupancy_map_monitor/PointCloudOctomapUpdater
+  point_cloud_topic: /camera/points
+  max_range: -1.0
+  point_subsample: 0.5
+  padding_ofset: 0.1
+  padding_scale: 1.0
+  max_update_rate: 1.0
+  filtered_cloud_topic: filtered_cloud
+depth:
+  sensor_plugin: occupancy_map_monitor/DepthCameraUpdater
+octomap_resolution: 0
+"""
+
+
+def test_sensors_3d_findings(tmp_path):
+    from types import SimpleNamespace
+
+    from setup_assist.runtime.sensors3d import octomap_params, sensor_findings
+
+    (tmp_path / "config").mkdir()
+    (tmp_path / "config" / "sensors_3d.yaml").write_text(SENSORS_BAD)
+    lay = SimpleNamespace(root=tmp_path, launch_calls=())
+    got = {(f.code, f.line, f.severity) for f in sensor_findings(lay)}
+    assert got == {
+        ("sensors3d-octomap-param", 17, "error"),
+        ("sensors3d-schema", 4, "error"),  # listed_only has no mapping
+        ("sensors3d-schema", 5, "error"),  # the ROS 1 list-of-mappings form
+        ("sensors3d-invalid-param", 9, "error"),  # max_range -1
+        ("sensors3d-invalid-param", 10, "error"),  # point_subsample 0.5
+        ("sensors3d-missing-param", 6, "error"),  # padding_offset (misspelt)
+        ("sensors3d-unknown-param", 11, "warning"),  # padding_ofset
+        ("sensors3d-unknown-plugin", 16, "error"),
+    }
+    p = octomap_params(lay)  # invalid values fall back to the defaults, and say so
+    assert (p.max_range, p.point_subsample, p.padding_offset, p.resolution) == (5.0, 1, 0.1, 0.1)
+    assert p.sources["padding_offset"].startswith("default") and p.sensor == "kinect"
+    (tmp_path / "config" / "sensors_3d.yaml").write_text("sensors: []\n")
+    assert sensor_findings(lay) == []
+    (tmp_path / "launch").mkdir()
+    (tmp_path / "launch" / "demo.launch.py").write_text(
+        'move_group = Node(parameters=[{"octomap_frame": "world", "octomap_resolution": 0.05}])\n'
+    )
+    p = octomap_params(lay)
+    assert (p.frame, p.resolution) == ("world", 0.05)
+    assert p.sources["octomap_resolution"] == "launch/demo.launch.py:1 (move_group parameter)"
+
+
+def test_validate_reports_the_arm_in_the_octomap(sensed, panda_erd):
+    from setup_assist.runtime import PackageOptions
+    from setup_assist.validate import ValidateOptions, validate_config
+    from setup_assist.validate.sensing import SensingOptions
+
+    pkg, ply = sensed
+    opts = lambda: ValidateOptions(  # noqa: E731
+        package=PackageOptions(package_paths=panda_erd.package_paths), dynamic=False,
+        sensing=SensingOptions((str(ply),)),
+    )
+    _sensors(pkg, 0)
+    r = validate_config(pkg, opts())
+    f = [x for x in r.findings if x.code == "octomap-start-collision"]
+    assert len(f) == 1 and f[0].severity == "error" and f[0].line == 8 and f[0].path.endswith("sensors_3d.yaml")
+    assert "panda_link0 collides with the octomap" in f[0].message
+    _sensors(pkg, 0.1)
+    r = validate_config(pkg, opts())
+    assert not [x for x in r.findings if x.code.startswith(("octomap", "sensors3d"))]
