@@ -47,6 +47,7 @@ from setup_assist.emit.ctx_planning import (
     PLANNER_PARAMS,
     joint_limits_context,
     kinematics_context,
+    moveit_cpp_context,
     ompl_context,
 )
 from setup_assist.emit.inputs import (
@@ -91,6 +92,7 @@ __all__ = [
     "joint_limits_context",
     "kinematics_context",
     "moveit_controllers_context",
+    "moveit_cpp_context",
     "ompl_context",
     "ros2_control_context",
     "ros2_control_macro_name",

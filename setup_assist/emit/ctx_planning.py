@@ -290,3 +290,40 @@ def ompl_context(inp: PackageInputs) -> dict[str, Any]:
         "planner_configs": [(n, PLANNER_PARAMS[n]) for n in OMPL_PLANNERS],
         "groups": groups,
     }
+
+
+# ---------------------------------------------------------------------------------------------
+# config/moveit_cpp.yaml
+
+#: Pipelines moveit_cpp.yaml lists: the package's OMPL, and Pilz (moveit_configs_utils' default
+#: pilz_industrial_motion_planner_planning.yaml, with the package's pilz_cartesian_limits.yaml).
+MOVEIT_CPP_PIPELINES = ("ompl", "pilz_industrial_motion_planner")
+#: Planning time of the per-pipeline requests [s] (the moveit2 tutorial's order of magnitude).
+MOVEIT_CPP_PLANNING_TIME = 1.0
+
+
+def moveit_cpp_context(inp: PackageInputs) -> dict[str, Any]:
+    """``moveit_py``'s parameters: scene monitor, pipelines, the default and per-pipeline requests."""
+    spec = inp.spec
+    planner = spec.default_planner or DEFAULT_PLANNER
+    vel = yaml_float(spec.velocity_scaling or DEFAULT_VELOCITY_SCALING)
+    acc = yaml_float(spec.acceleration_scaling or DEFAULT_ACCELERATION_SCALING)
+    t = yaml_float(MOVEIT_CPP_PLANNING_TIME)
+
+    def req(ns: str, pipeline: str, planner_id: str) -> dict[str, Any]:
+        return {"namespace": ns, "pipeline": pipeline, "planner_id": planner_id, "time": t}
+
+    return {
+        "distro": inp.ros_distro,
+        "robot": inp.robot_name,
+        "pipelines": list(MOVEIT_CPP_PIPELINES),
+        "planner_id": planner,
+        "velocity_scaling": vel,
+        "acceleration_scaling": acc,
+        "planning_time": t,
+        "requests": [
+            req(f"ompl_{planner.lower()}", "ompl", planner),
+            req("pilz_ptp", "pilz_industrial_motion_planner", "PTP"),
+            req("pilz_lin", "pilz_industrial_motion_planner", "LIN"),
+        ],
+    }

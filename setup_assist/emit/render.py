@@ -75,6 +75,7 @@ def package_files(inp: PackageInputs) -> list[tuple[str, str, dict]]:
     if control:
         files.append((f"config/{r}.urdf.xacro", "config/robot.urdf.xacro.j2", ctx.urdf_xacro_context(inp)))
     files.append(("config/moveit.rviz", "config/moveit.rviz.j2", ctx.rviz_context(inp)))
+    files.append(("config/moveit_cpp.yaml", "config/moveit_cpp.yaml.j2", ctx.moveit_cpp_context(inp)))
     if inp.spec.sensors:
         files.append(("config/sensors_3d.yaml", "config/sensors_3d.yaml.j2", ctx.sensors_context(inp)))
     for stem in LAUNCH_FILES:

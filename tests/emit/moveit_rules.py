@@ -41,6 +41,7 @@ class Loaded:
     pipeline_params: dict[str, dict | None]
     sensors_3d: dict | None
     warnings: list[str] = field(default_factory=list)
+    moveit_cpp: dict | None = None  # .moveit_cpp(): load_yaml(config/moveit_cpp.yaml), raises if absent
 
 
 def _load_yaml(path: Path):
@@ -146,4 +147,5 @@ def load_package(pkg: Path, robot_name: str, share_dir: Callable[[str], Path]) -
         params,
         sensors,
         warnings,
+        _load_yaml(folder / "moveit_cpp.yaml") if (folder / "moveit_cpp.yaml").exists() else None,
     )

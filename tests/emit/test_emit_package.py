@@ -40,6 +40,7 @@ def expected_files(robot: str, sensors: bool = False, control_xacro: bool = True
         "config/moveit_controllers.yaml",
         "config/ros2_controllers.yaml",
         "config/moveit.rviz",
+        "config/moveit_cpp.yaml",
         "package.xml",
         "CMakeLists.txt",
         ".setup_assistant",
@@ -143,6 +144,20 @@ def check_package(pkg: Path, model, package_paths=()) -> None:
             assert set(ompl[g]["planner_configs"]) <= set(ompl["planner_configs"])
             inner = ompl[g]["projection_evaluator"][len("joints(") : -1].split(",")
             assert set(inner) <= joints and ompl[g]["longest_valid_segment_fraction"] == 0.005
+
+    # moveit_cpp.yaml (MoveItConfigsBuilder.moveit_cpp()): MoveItPy's pipelines and requests exist
+    cpp = loaded.moveit_cpp
+    assert set(cpp["planning_scene_monitor_options"]) >= {"name", "robot_description", "joint_state_topic"}
+    names = cpp["planning_pipelines"]["pipeline_names"]
+    assert names and set(names) <= set(loaded.pipelines)
+    requests = [cpp["plan_request_params"]] + [v["plan_request_params"] for v in cpp.values() if isinstance(v, dict) and "plan_request_params" in v]
+    for r in requests:
+        assert r["planning_pipeline"] in names and r["planning_attempts"] >= 1 and r["planning_time"] > 0
+        if r["planning_pipeline"] == "ompl":
+            assert r["planner_id"] in ompl["planner_configs"]
+        else:
+            assert r["planner_id"] in ("PTP", "LIN", "CIRC")
+        assert 0 < r["max_velocity_scaling_factor"] <= 1 and 0 < r["max_acceleration_scaling_factor"] <= 1
 
     # controllers: names consistent between MoveIt and ros2_control, joints exist and are active
     msc = loaded.trajectory_execution["moveit_simple_controller_manager"]

@@ -69,6 +69,17 @@ def test_edited_file_survives_and_new_version_is_beside_it(demo_copy, demo_model
     assert man["files"]["config/kinematics.yaml"] == sha256_file(kin) and man["pending_new"] == {}
 
 
+def test_edited_moveit_cpp_survives_a_spec_change(demo_copy, demo_model):
+    cpp = demo_copy / "config/moveit_cpp.yaml"
+    edited = cpp.read_text().replace("wait_for_initial_state_timeout: 10.0", "wait_for_initial_state_timeout: 30.0")
+    assert edited != cpp.read_text()
+    cpp.write_text(edited)
+    res = generate(demo_model, demo_copy, spec=parse_spec("planning:\n  default_planner: RRTstar\n"))
+    assert cpp.read_text() == edited and "config/moveit_cpp.yaml" in res.write.by_action("kept")
+    new = (demo_copy / "config/moveit_cpp.yaml.new").read_text()
+    assert "planner_id: RRTstar" in new and "wait_for_initial_state_timeout: 10.0" in new  # the new default, beside it
+
+
 def test_user_acm_entries_and_hand_added_group_survive(demo_copy, demo_model, demo_xacro):
     srdf = demo_copy / SRDF
     text = srdf.read_text()
