@@ -21,6 +21,7 @@ from setup_assist.validate.execution import (
     check_execution_static,
     check_pilz_dynamic,
 )
+from setup_assist.validate.moveit_cpp import check_moveit_cpp
 from setup_assist.validate.report import ValidationReport, format_text, sort_findings, to_junit
 from setup_assist.validate.sensing import SensingOptions, check_octomap, check_sensors
 from setup_assist.validate.static import (
@@ -100,6 +101,7 @@ def validate_config(pkg_dir: str | Path, options: ValidateOptions | None = None,
         except SetupAssistError as e:
             ctx.add("srdf-parse", e.message, e.path or layout.srdf_path, e.line)
     check_ompl_file(ctx)
+    check_moveit_cpp(ctx)  # 22b
     check_adapters(ctx)
     if ctx.srdf is not None:
         check_srdf_alone(ctx)

@@ -143,6 +143,10 @@ from setup_assist.validate.sensing import ROWS as _SENSING_ROWS  # noqa: E402
 
 _TABLE += _SENSING_ROWS
 
+from setup_assist.validate.moveit_cpp import ROWS as _MOVEIT_CPP_ROWS  # noqa: E402
+
+_TABLE += _MOVEIT_CPP_ROWS
+
 #: ``{id: CheckInfo}`` of every check, in documentation order.
 CHECKS: dict[str, CheckInfo] = {row[0]: CheckInfo(*row) for row in _TABLE}
 

@@ -149,6 +149,12 @@ CONSEQUENCE: dict[str, str] = {
     "sensors3d-unknown-param": "the updater never reads it; a misspelt parameter keeps its default",
     "sensors3d-octomap-param": "the map is not built as intended (rclcpp refuses the type, or resolution <= 0)",
     "octomap-start-collision": "the robot sees itself in the octomap: CheckStartStateCollision refuses every request from the current state",
+    # moveit_cpp.yaml (22b)
+    "moveit-cpp-missing": "move_group is unaffected; a moveit_py script has to bring its own MoveItPy parameters",
+    "moveit-cpp-schema": "MoveItCpp loads no pipeline (or rclcpp refuses a parameter type): MoveItPy raises at start",
+    "moveit-cpp-unknown-pipeline": "MoveItCpp cannot load the pipeline: MoveItPy raises, or requests naming it fail",
+    "moveit-cpp-unknown-planner": "OMPL logs an error and plans with the group's default planner; Pilz refuses every such request (error)",
+    "moveit-cpp-unknown-group": "the per-group settings never apply",
     # dynamic
     "dynamic-named-pose-plan": "planning between those two poses fails; only requests for them",
     "dynamic-random-plan": "queries with a known free path fail (error when all do)",

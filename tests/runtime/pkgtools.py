@@ -226,6 +226,28 @@ cartesian_limits:
   max_rot_vel: 1.57
 """
 
+MOVEIT_CPP = """# moveit_py parameters, in the shape of the moveit2 tutorials' motion_planning_python_api config
+planning_scene_monitor_options:
+  name: "planning_scene_monitor"
+  robot_description: "robot_description"
+  joint_state_topic: "/joint_states"
+  wait_for_initial_state_timeout: 10.0
+planning_pipelines:
+  pipeline_names: ["ompl", "pilz_industrial_motion_planner"]
+plan_request_params:
+  planning_attempts: 1
+  planning_pipeline: ompl
+  planner_id: "RRTConnect"
+  max_velocity_scaling_factor: 1.0
+  max_acceleration_scaling_factor: 1.0
+pilz_lin:
+  plan_request_params:
+    planning_attempts: 1
+    planning_pipeline: pilz_industrial_motion_planner
+    planner_id: "LIN"
+    planning_time: 0.8
+"""
+
 SETUP_ASSISTANT = """moveit_setup_assistant_config:
   urdf:
     package: example-robot-data
@@ -275,6 +297,7 @@ def write_panda_package(dst: Path, erd_srdf: Path) -> Path:
         "config/moveit_controllers.yaml": MOVEIT_CONTROLLERS,
         "config/ros2_controllers.yaml": ROS2_CONTROLLERS,
         "config/pilz_cartesian_limits.yaml": PILZ,
+        "config/moveit_cpp.yaml": MOVEIT_CPP,
     }
     for rel, text in files.items():
         (root / rel).write_text(text)

@@ -102,6 +102,7 @@ def test_panda_as_copied(panda_report, realpkgs):
         ("info", "controllers-ignored-file", "gripper_moveit_controllers.yaml"),
         # PyPI OMPL lacks some planners MoveIt has; none is a group default
         ("info", "ompl-planner-unsupported", "ompl_planning.yaml"),
+        ("info", "moveit-cpp-missing", "moveit_cpp.yaml"),  # moveit_resources ship no moveit_py parameters
     }, [str(f) for f in r.findings]
     # the false alarms of the issue stay gone
     gone = {"srdf-unknown-group", "kinematics-unknown-group", "ompl-unknown-group", "acm-adjacent-enabled"}
@@ -163,6 +164,7 @@ def test_panda_with_its_launch_file(realpkgs, tmp_path):
         ("warning", "srdf-unknown-element", "panda.srdf"),  # <passive_joint> inside <group> here too
         ("info", "launch-unresolved", "ros2_control_hardware_type"),  # a LaunchConfiguration: xacro default used
         ("info", "ompl-planner-unsupported", "ompl_planning.yaml"),
+        ("info", "moveit-cpp-missing", "moveit_cpp.yaml"),  # moveit_resources ship no moveit_py parameters
     }, [str(f) for f in r.findings]
 
 
@@ -170,7 +172,7 @@ def test_fanuc_is_clean(realpkgs):
     r = _validate(realpkgs / "fanuc_moveit_config", realpkgs)
     assert r.sources["start_state"].startswith("ros2_control initial_value")
     # only: PyPI OMPL lacks some planners MoveIt has (none is the group default)
-    assert _pinned(r) == {("info", "ompl-planner-unsupported", "ompl_planning.yaml")}, [str(f) for f in r.findings]
+    assert _pinned(r) == {("info", "ompl-planner-unsupported", "ompl_planning.yaml"), ("info", "moveit-cpp-missing", "moveit_cpp.yaml")}, [str(f) for f in r.findings]
     assert r.dynamic["manipulator"].success_rate == 1.0
 
 
@@ -194,6 +196,7 @@ def test_dual_arm_panda(realpkgs, tmp_path, with_launch):
         ("warning", "srdf-unknown-group", "left_hand"),
         ("warning", "srdf-unknown-group", "right_hand"),
         ("info", "ompl-planner-unsupported", "ompl_planning.yaml"),
+        ("info", "moveit-cpp-missing", "moveit_cpp.yaml"),  # moveit_resources ship no moveit_py parameters
         # no .setup_assistant: without a launch file MoveIt falls back to config/<robot>.* with a
         # warning; with one naming both files, only the Setup Assistant misses it
         ("info" if with_launch else "warning", "setup-assistant-missing", ".setup_assistant"),
