@@ -237,20 +237,6 @@ def _update(keys: np.ndarray, vals: np.ndarray, new: np.ndarray, delta: float) -
     return allk, out
 
 
-class SensedWorld(list):
-    """World objects (a list of :class:`~setup_assist.runtime.scene.SceneObject`) plus an octomap.
-
-    Accepted by :class:`~setup_assist.runtime.validity.StateValidity` like a ``PlanningScene``
-    with ``octomap`` set (``attached`` is empty).
-    """
-
-    attached: tuple = ()
-
-    def __init__(self, objects=(), octomap: Octomap | None = None):
-        super().__init__(objects)
-        self.octomap = octomap
-
-
 def _collision_shape(o, body: str | None = None):
     from setup_assist.collision.checker import WorldObject
 
@@ -349,4 +335,4 @@ def frame_pose(model, q: np.ndarray, frame: str, planning_frames: Sequence[str],
     return kin.forward(np.asarray(q, dtype=np.float64)[None])[0][kin.link_names.index(frame)]
 
 
-__all__ = ["Octomap", "SensedWorld", "SensorView", "attached_shapes", "exclude_shapes", "octomap_from_files", "scene_collider", "build_octomap", "frame_pose", "parse_sensor_origin", "ray_keys"]
+__all__ = ["Octomap", "SensorView", "attached_shapes", "exclude_shapes", "octomap_from_files", "scene_collider", "build_octomap", "frame_pose", "parse_sensor_origin", "ray_keys"]

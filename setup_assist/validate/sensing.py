@@ -47,13 +47,14 @@ def check_octomap(ctx, sensing: SensingOptions, geometry: str) -> None:
     Raises:
         UsageError: an unreadable cloud, a bad sensor origin or frame (the user's input, not the package's).
     """
-    from setup_assist.runtime.octomap import SensedWorld, octomap_from_files
+    from setup_assist.runtime.octomap import octomap_from_files
+    from setup_assist.runtime.scene import PlanningScene
     from setup_assist.runtime.validity import StateValidity, ValidityOptions
 
     pm = ctx.pm
     q0 = pm.start_state()
     om = octomap_from_files(pm, q0, sensing.pointclouds, origin=sensing.sensor_origin, frame=sensing.sensor_frame)
-    ctx.validity = StateValidity(pm, SensedWorld((), om), ValidityOptions(geometry=geometry))
+    ctx.validity = StateValidity(pm, PlanningScene(octomap=om), ValidityOptions(geometry=geometry))
     if ctx.validity.in_collision(q0[None])[0]:
         why = ctx.validity.explain(q0) or "in collision"
         path, line = om.params.locations.get("padding_offset", (None, None))

@@ -241,3 +241,38 @@ def test_validate_reports_the_arm_in_the_octomap(sensed, panda_erd):
     _sensors(pkg, 0.1)
     r = validate_config(pkg, opts())
     assert not [x for x in r.findings if x.code.startswith(("octomap", "sensors3d"))]
+
+
+def test_attached_object_against_the_octomap(panda_pm):
+    """An attached object is filtered out of the cloud (MoveIt excludes attached bodies) and checked against the map."""
+    from dataclasses import replace
+
+    from setup_assist.runtime import StateValidity
+    from setup_assist.runtime.octomap import SensorView, build_octomap, exclude_shapes
+    from setup_assist.runtime.pointcloud import PointCloud
+    from setup_assist.runtime.scene import PlanningScene
+    from setup_assist.runtime.sensors3d import OctomapParams
+
+    q = _q(panda_pm, START)
+    hand = panda_pm.kin.forward(q[None])[0][panda_pm.kin.link_names.index("panda_hand")][:3, 3]
+    touch = ("panda_hand", "panda_leftfinger", "panda_rightfinger")
+
+    def rod_scene(length):  # a 4 x 4 cm rod hanging from 6 cm under the hand
+        c = hand - [0.0, 0.0, 0.06 + length / 2]
+        rod = SceneObject("rod", "box", (0.04, 0.04, length), pose_matrix(c, (0, 0, 0, 1)))
+        return PlanningScene.of([rod], panda_pm).attach(panda_pm, "rod", "panda_hand", q, touch_links=touch), c
+
+    short, c = rod_scene(0.2)  # its end 26 cm under the hand
+    xs, ys = np.meshgrid(np.arange(-0.15, 0.15, 0.01), np.arange(-0.15, 0.15, 0.01))
+    floor = np.c_[hand[0] + xs.ravel(), hand[1] + ys.ravel(), np.full(xs.size, hand[2] - 0.30)]
+    on_rod = np.c_[np.full(20, c[0] + 0.02), np.full(20, c[1]), c[2] + np.linspace(-0.09, 0.09, 20)]
+    pts = np.concatenate([floor, on_rod])
+    params = OctomapParams(resolution=0.02, padding_offset=0.01)
+    om = build_octomap(panda_pm.model, q, [SensorView(PointCloud(pts, len(pts), 1, None, "t", "t"), np.eye(4), "t")],
+                       params, exclude=exclude_shapes(short))
+    assert om.stats["points_self_filtered"] == 20  # the rod's own points are not obstacles; the floor's stay
+    assert StateValidity(panda_pm, replace(short, octomap=om)).valid(q[None])[0]
+    long, _ = rod_scene(0.3)  # reaches 36 cm under the hand: 6 cm into the floor
+    why = StateValidity(panda_pm, replace(long, octomap=om)).explain(q)
+    assert why is not None and why.startswith("attached object 'rod' collides with the octomap near"), why
+    assert "link" not in why  # the robot itself is clear
