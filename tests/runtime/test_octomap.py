@@ -276,3 +276,35 @@ def test_attached_object_against_the_octomap(panda_pm):
     why = StateValidity(panda_pm, replace(long, octomap=om)).explain(q)
     assert why is not None and why.startswith("attached object 'rod' collides with the octomap near"), why
     assert "link" not in why  # the robot itself is clear
+
+
+def test_sensor_pose_from_viewpoint_or_origin(panda_pm, tmp_path):
+    """Points are in the sensor frame; its pose comes from --sensor-origin, else the PCD VIEWPOINT: same map."""
+    from setup_assist.runtime.octomap import octomap_from_files
+
+    q = panda_pm.start_state()
+    xs, ys = np.meshgrid(0.405 + 0.02 * np.arange(20), -0.195 + 0.02 * np.arange(20))  # off the 0.1 m cell faces
+    world = np.c_[xs.ravel(), ys.ravel(), np.full(xs.size, 0.35)]
+    w = pose_matrix((1.0, 0.5, 1.2), (0.2, 0.3, -0.1, 0.927))  # the camera, somewhere above
+    local = (world - w[:3, 3]) @ w[:3, :3]  # the same points in the camera's frame
+    ply = tmp_path / "w.ply"
+    _write_ply(ply, world)
+    x, y, z = w[:3, 3]
+    from scipy.spatial.transform import Rotation
+
+    qx, qy, qz, qw = Rotation.from_matrix(w[:3, :3]).as_quat()
+    pcd = tmp_path / "c.pcd"
+    pcd.write_text(
+        "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n"
+        f"WIDTH {len(local)}\nHEIGHT 1\nVIEWPOINT {x} {y} {z} {qw} {qx} {qy} {qz}\nPOINTS {len(local)}\nDATA ascii\n"
+        + "\n".join(" ".join(f"{v:.9g}" for v in p) for p in local) + "\n"
+    )
+    a = octomap_from_files(panda_pm, q, [str(ply)])
+    b = octomap_from_files(panda_pm, q, [str(pcd)])
+    c = octomap_from_files(panda_pm, q, [str(pcd)], origin=f"{x},{y},{z},{qx},{qy},{qz},{qw}")
+    assert len(a.keys) == len(b.keys) == 16  # 4 x 4 cells of 0.1 m (the default octomap_resolution)
+    assert {tuple(k) for k in a.keys} == {tuple(k) for k in b.keys} == {tuple(k) for k in c.keys}
+    assert b.stats["clouds"][0]["sensor_pose_from"].endswith("VIEWPOINT")
+    # a link frame: the camera on the hand, 10 cm along its z axis
+    d = octomap_from_files(panda_pm, q, [str(ply)], origin="0,0,0.1", frame="panda_hand")
+    assert d.stats["points_clipped"] == 0 and {tuple(k) for k in d.keys} != {tuple(k) for k in a.keys}
