@@ -111,6 +111,20 @@ class Octomap:
         }
 
 
+def _uniq(a: np.ndarray) -> np.ndarray:
+    """Sorted distinct values (a sort: numpy's hash-based ``unique`` is far slower on int64 keys)."""
+    a = np.sort(np.asarray(a, dtype=np.int64), kind="stable")
+    return a[np.concatenate(([True], a[1:] != a[:-1]))] if len(a) else a
+
+
+def _minus(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Sorted ``a`` without the values of sorted ``b``."""
+    if not len(a) or not len(b):
+        return a
+    i = np.clip(np.searchsorted(b, a), 0, len(b) - 1)
+    return a[b[i] != a]
+
+
 def _pack(k: np.ndarray) -> np.ndarray:
     k = np.asarray(k, dtype=np.int64) + _OFF
     return (k[:, 0] << 42) | (k[:, 1] << 21) | k[:, 2]
@@ -146,7 +160,9 @@ def ray_keys(origin: np.ndarray, ends: np.ndarray, res: float) -> np.ndarray:
     active = np.any(cur != end, axis=1)
     out = [_pack(cur[active])]
     rows = np.arange(len(e))
-    for _ in range(n_steps):
+    for it in range(n_steps):
+        if it % 32 == 31:  # keep memory to the distinct cells, not rays x steps
+            out = [_uniq(np.concatenate(out))]
         idx = rows[active]
         if not len(idx):
             break
@@ -159,7 +175,7 @@ def ray_keys(origin: np.ndarray, ends: np.ndarray, res: float) -> np.ndarray:
         keep = idx[~done]
         if len(keep):
             out.append(_pack(cur[keep]))
-    return np.unique(np.concatenate(out)) if out else np.zeros(0, dtype=np.int64)
+    return _uniq(np.concatenate(out)) if out else np.zeros(0, dtype=np.int64)
 
 
 def build_octomap(
@@ -205,18 +221,18 @@ def build_octomap(
         inside[~clip] = contained(model, q, world_pts[~clip], scale=params.padding_scale,
                                   padding=params.padding_offset, extra=exclude)
         map_pts = pts @ S[:3, :3].T + S[:3, 3]
-        occ = np.unique(_pack(np.floor(map_pts[~clip & ~inside] / res)))
-        mdl = np.unique(_pack(np.floor(map_pts[inside] / res)))
+        occ = _uniq(_pack(np.floor(map_pts[~clip & ~inside] / res)))
+        mdl = _uniq(_pack(np.floor(map_pts[inside] / res)))
         cp = pts[clip]
         cp = cp / np.linalg.norm(cp, axis=1)[:, None] * params.max_range if len(cp) else cp
-        clp = np.unique(_pack(np.floor((cp @ S[:3, :3].T + S[:3, 3]) / res)))
+        clp = _uniq(_pack(np.floor((cp @ S[:3, :3].T + S[:3, 3]) / res)))
         stats["points_used"] += int((~clip & ~inside).sum())
         stats["points_self_filtered"] += int(inside.sum())
         stats["points_clipped"] += int(clip.sum())
         targets = np.concatenate([occ, mdl, clp])
-        free = np.union1d(ray_keys(origin, (_unpack(targets) + 0.5) * res, res), clp)
-        occ = np.setdiff1d(occ, mdl)
-        free = np.setdiff1d(free, occ)
+        free = _uniq(np.concatenate([ray_keys(origin, (_unpack(targets) + 0.5) * res, res), clp]))
+        occ = _minus(occ, mdl)
+        free = _minus(free, occ)
         lo_keys, lo_vals = _update(lo_keys, lo_vals, free, LOG_MISS)
         lo_keys, lo_vals = _update(lo_keys, lo_vals, occ, LOG_HIT)
         lo_keys, lo_vals = _update(lo_keys, lo_vals, mdl, CLAMP_MIN - CLAMP_MAX)
@@ -229,7 +245,7 @@ def _update(keys: np.ndarray, vals: np.ndarray, new: np.ndarray, delta: float) -
     """``updateNode(key, delta)`` for every key of ``new`` (unknown cells start at log-odds 0), clamped."""
     if not len(new):
         return keys, vals
-    allk = np.union1d(keys, new)
+    allk = _uniq(np.concatenate([keys, new]))
     out = np.zeros(len(allk))
     out[np.searchsorted(allk, keys)] = vals
     i = np.searchsorted(allk, new)
