@@ -308,3 +308,20 @@ def test_sensor_pose_from_viewpoint_or_origin(panda_pm, tmp_path):
     # a link frame: the camera on the hand, 10 cm along its z axis
     d = octomap_from_files(panda_pm, q, [str(ply)], origin="0,0,0.1", frame="panda_hand")
     assert d.stats["points_clipped"] == 0 and {tuple(k) for k in d.keys} != {tuple(k) for k in a.keys}
+
+
+def test_ray_walk_is_octomaps_dda():
+    """Each ray visits |dx|+|dy|+|dz| cells besides the end cell, face-connected, covering every cell the segment crosses."""
+    from setup_assist.runtime.octomap import _unpack, ray_keys
+
+    rng = np.random.default_rng(1)
+    res = 0.05
+    for _ in range(60):
+        o, e = rng.uniform(-0.5, 0.5, 3), rng.uniform(-0.5, 0.5, 3)
+        cells = {tuple(c) for c in _unpack(ray_keys(o, e[None], res))}
+        start, end = tuple(np.floor(o / res).astype(int)), tuple(np.floor(e / res).astype(int))
+        assert end not in cells and (start in cells or start == end)
+        assert len(cells) == int(np.abs(np.subtract(end, start)).sum())
+        t = np.linspace(0, 1, 20000)[:, None]
+        seen = {tuple(c) for c in np.floor((o + t * (e - o)) / res).astype(int)}
+        assert seen - {end} <= cells
