@@ -254,9 +254,15 @@ def test_humble_schema(tmp_path, demo_model):
     assert "allow_nonzero_velocity_at_trajectory_end" not in ros2["arm_controller"]["ros__parameters"]
     xacro = res.files["config/demo_arm.ros2_control.xacro"]
     assert '<param name="mimic">finger_left_joint</param>' in xacro  # mock_components on Humble needs it
-    jazzy = yaml.safe_load(generate(demo_model, tmp_path / "j", samples=200).files["config/ompl_planning.yaml"])
+    cpp = yaml.safe_load(res.files["config/moveit_cpp.yaml"])  # the Humble tutorial's shape: one request block
+    assert set(cpp) == {"planning_scene_monitor_options", "planning_pipelines", "plan_request_params"}
+    jres = generate(demo_model, tmp_path / "j", samples=200)
+    jazzy = yaml.safe_load(jres.files["config/ompl_planning.yaml"])
     assert jazzy["planning_plugins"] == ["ompl_interface/OMPLPlanner"]
     assert jazzy["response_adapters"][0] == "default_planning_response_adapters/AddTimeOptimalParameterization"
+    jcpp = yaml.safe_load(jres.files["config/moveit_cpp.yaml"])  # Jazzy: one request namespace per pipeline as well
+    assert {"ompl_rrtconnect", "pilz_ptp", "pilz_lin"} <= set(jcpp)
+    assert jcpp["pilz_lin"]["plan_request_params"]["planner_id"] == "LIN"
 
 
 def test_dual_arm_package(tmp_path, dual_arm_model):
