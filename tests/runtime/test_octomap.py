@@ -167,6 +167,10 @@ def test_cli_errors(sensed, panda_erd, tmp_path):
     bad = tmp_path / "bad.pcd"
     bad.write_text("VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 2\nDATA ascii\n0 0 0\n")
     assert main([*base, "--pointcloud", str(bad)]) == 2
+    v = ["validate", str(pkg), "--no-dynamic", "-q", *[a for p in panda_erd.package_paths for a in ("--package-path", p)]]
+    assert main([*v, "--sensor-frame", "panda_hand"]) == 2  # needs --pointcloud
+    assert main([*v, "--pointcloud", str(bad)]) == 2
+    assert main([*v, "--pointcloud", str(ply)]) == 0  # the default padding filters the arm out: clean
 
 
 SENSORS_BAD = """\
