@@ -329,3 +329,23 @@ def test_ray_walk_is_octomaps_dda():
         t = np.linspace(0, 1, 20000)[:, None]
         seen = {tuple(c) for c in np.floor((o + t * (e - o)) / res).astype(int)}
         assert seen - {end} <= cells
+
+
+def test_known_world_objects_are_filtered_out(panda_pm):
+    """As MoveIt's planning scene monitor does: points on a --scene object do not become octomap cells."""
+    from setup_assist.runtime.octomap import SensorView, build_octomap, exclude_shapes
+    from setup_assist.runtime.pointcloud import PointCloud
+    from setup_assist.runtime.scene import PlanningScene
+    from setup_assist.runtime.sensors3d import OctomapParams
+
+    xs, ys = np.meshgrid(np.arange(0.32, 0.78, 0.02), np.arange(-0.23, 0.23, 0.02))
+    top = np.c_[xs.ravel(), ys.ravel(), np.full(xs.size, 0.294)]  # on TABLE's top face (z 0.275..0.295)
+    wall = np.c_[np.full(50, 1.2), np.linspace(-0.5, 0.5, 50), np.full(50, 0.5)]  # not on any object
+    pts = np.concatenate([top, wall])
+    view = SensorView(PointCloud(pts, len(pts), 1, None, "t", "t"), np.eye(4), "t")
+    q = panda_pm.start_state()
+    p = OctomapParams(resolution=0.02, padding_offset=0.0)
+    with_table = build_octomap(panda_pm.model, q, [view], p, exclude=exclude_shapes(PlanningScene.of([TABLE], panda_pm)))
+    assert with_table.stats["points_self_filtered"] == len(top) and np.all(with_table.centers[:, 0] > 1.19)
+    without = build_octomap(panda_pm.model, q, [view], p)
+    assert without.stats["points_self_filtered"] == 0 and len(without.keys) > len(with_table.keys)
