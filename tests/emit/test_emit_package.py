@@ -40,6 +40,7 @@ def expected_files(robot: str, sensors: bool = False, control_xacro: bool = True
         "config/moveit_controllers.yaml",
         "config/ros2_controllers.yaml",
         "config/moveit.rviz",
+        "config/moveit_cpp.yaml",
         "package.xml",
         "CMakeLists.txt",
         ".setup_assistant",
@@ -144,6 +145,20 @@ def check_package(pkg: Path, model, package_paths=()) -> None:
             inner = ompl[g]["projection_evaluator"][len("joints(") : -1].split(",")
             assert set(inner) <= joints and ompl[g]["longest_valid_segment_fraction"] == 0.005
 
+    # moveit_cpp.yaml (MoveItConfigsBuilder.moveit_cpp()): MoveItPy's pipelines and requests exist
+    cpp = loaded.moveit_cpp
+    assert set(cpp["planning_scene_monitor_options"]) >= {"name", "robot_description", "joint_state_topic"}
+    names = cpp["planning_pipelines"]["pipeline_names"]
+    assert names and set(names) <= set(loaded.pipelines)
+    requests = [cpp["plan_request_params"]] + [v["plan_request_params"] for v in cpp.values() if isinstance(v, dict) and "plan_request_params" in v]
+    for r in requests:
+        assert r["planning_pipeline"] in names and r["planning_attempts"] >= 1 and r["planning_time"] > 0
+        if r["planning_pipeline"] == "ompl":
+            assert r["planner_id"] in ompl["planner_configs"]
+        else:
+            assert r["planner_id"] in ("PTP", "LIN", "CIRC")
+        assert 0 < r["max_velocity_scaling_factor"] <= 1 and 0 < r["max_acceleration_scaling_factor"] <= 1
+
     # controllers: names consistent between MoveIt and ros2_control, joints exist and are active
     msc = loaded.trajectory_execution["moveit_simple_controller_manager"]
     ros2 = yaml.safe_load((pkg / "config/ros2_controllers.yaml").read_text())
@@ -239,9 +254,15 @@ def test_humble_schema(tmp_path, demo_model):
     assert "allow_nonzero_velocity_at_trajectory_end" not in ros2["arm_controller"]["ros__parameters"]
     xacro = res.files["config/demo_arm.ros2_control.xacro"]
     assert '<param name="mimic">finger_left_joint</param>' in xacro  # mock_components on Humble needs it
-    jazzy = yaml.safe_load(generate(demo_model, tmp_path / "j", samples=200).files["config/ompl_planning.yaml"])
+    cpp = yaml.safe_load(res.files["config/moveit_cpp.yaml"])  # the Humble tutorial's shape: one request block
+    assert set(cpp) == {"planning_scene_monitor_options", "planning_pipelines", "plan_request_params"}
+    jres = generate(demo_model, tmp_path / "j", samples=200)
+    jazzy = yaml.safe_load(jres.files["config/ompl_planning.yaml"])
     assert jazzy["planning_plugins"] == ["ompl_interface/OMPLPlanner"]
     assert jazzy["response_adapters"][0] == "default_planning_response_adapters/AddTimeOptimalParameterization"
+    jcpp = yaml.safe_load(jres.files["config/moveit_cpp.yaml"])  # Jazzy: one request namespace per pipeline as well
+    assert {"ompl_rrtconnect", "pilz_ptp", "pilz_lin"} <= set(jcpp)
+    assert jcpp["pilz_lin"]["plan_request_params"]["planner_id"] == "LIN"
 
 
 def test_dual_arm_package(tmp_path, dual_arm_model):
