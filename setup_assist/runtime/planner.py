@@ -242,6 +242,11 @@ class _Problem:
             )
         if goal is not None:  # absurd ranges (±1e5 rad): search near the start and goal only
             lo, hi = planning_bounds(lo, hi, self.base[self.idx], np.asarray(goal, dtype=float))
+        if getattr(validity, "constraints", None):  # joint path constraints: sample inside their intervals
+            from setup_assist.runtime.constrained_ompl import narrow_bounds
+
+            lo, hi = narrow_bounds(pm, validity.constraints, self.idx, lo, hi)
+        self.lo, self.hi = lo, hi
         space = ob.RealVectorStateSpace(self.n)
         b = ob.RealVectorBounds(self.n)
         for i in range(self.n):
@@ -381,10 +386,15 @@ def plan(
     _seed_ompl(options.seed)
     checks0 = (validity.n_checks, validity.n_states)
     prob = _Problem(pm, group, start, validity, lvsf, goal=goal_full[g.indices])
+    from setup_assist.runtime.constrained_ompl import ProjectedProblem, constraint_mode
+
+    cmode = constraint_mode(pm, group, getattr(validity, "constraints", None))
+    if cmode == "projected":  # position/orientation path constraints: OMPL's ProjectedStateSpace
+        prob = ProjectedProblem(pm, group, start, validity, lvsf, prob.lo, prob.hi)
     planner = make_planner(prob.si, name, config)
     pe = _projection(
         prob.space, g.variables, (gs.projection_evaluator if gs else None) or config.get("projection_evaluator")
-    )
+    ) if cmode != "projected" else None
     if pe is not None and hasattr(planner, "setProjectionEvaluator"):
         planner.setProjectionEvaluator(pe)
     prob.ss.setPlanner(planner)
@@ -430,10 +440,12 @@ def plan(
             ps = og.PathSimplifier(prob.si)
             budget = max(0.05, min(1.0, options.time - timings["solve"]))
             ps.simplify(path, budget, True)
+    if W is None and hasattr(prob, "densify_path"):
+        prob.densify_path(path)  # constrained space: the states along its geodesics, not chords
     timings["simplify"] = time.perf_counter() - t1
     t_plan = timings["solve"] + timings["simplify"]
     if W is None:
-        W = np.array([path.getState(i)[0 : prob.n] for i in range(path.getStateCount())], dtype=float)
+        W = np.array([prob.values(path.getState(i)) for i in range(path.getStateCount())], dtype=float)
     W[0], W[-1] = start[g.indices], goal_full[g.indices]
     if pre is not None and pre.prefix is not None:
         W = np.concatenate([pre.prefix[g.indices][None], W])  # FixStartStateCollision: the real start first
@@ -481,7 +493,8 @@ def plan(
     dense_n = len(D)
     if bad >= 0:
         why = validity.explain(Q[bad]) or "invalid"
-        r = fail("dense-check", f"the path collides at a finer resolution than the planner checked ({why})", W, t_plan)
+        verb = "violates the path constraints" if why.startswith(_CONSTRAINT_WORDS) else "collides"
+        r = fail("dense-check", f"the path {verb} at a finer resolution than the planner checked ({why})", W, t_plan)
         return _with(r, dense_states=dense_n)
     return PlanResult(
         True,
@@ -498,8 +511,15 @@ def plan(
         {"state_batches": validity.n_checks - checks0[0], "states": validity.n_states - checks0[1]},
         dense_n,
         adapters=chain.names if chain is not None else (),
-        facts={"time_parameterization": list(steps), **({"notes": notes} if notes else {})},
+        facts={
+            "time_parameterization": list(steps),
+            **({"notes": notes} if notes else {}),
+            **({"path_constraints": cmode} if cmode else {}),
+        },
     )
+
+
+_CONSTRAINT_WORDS = ("joint constraint", "position constraint", "orientation constraint")
 
 
 def _with(r: PlanResult, **kw) -> PlanResult:

@@ -40,8 +40,9 @@ class ValidityOptions:
 class StateValidity:
     """Batched validity of full configurations ``(n, n_dof)`` for one planning model."""
 
-    def __init__(self, pm, world: list[SceneObject] | tuple = (), options: ValidityOptions | None = None):
+    def __init__(self, pm, world: list[SceneObject] | tuple = (), options: ValidityOptions | None = None, constraints=None):
         self.pm = pm
+        self.constraints = constraints  # runtime.constraints.PathConstraints: valid() also requires them
         self.options = options or ValidityOptions()
         self.world = tuple(world)
         self.lo = pm.limits.position[:, 0] - BOUNDS_EPS
@@ -66,7 +67,18 @@ class StateValidity:
             idx = np.flatnonzero(ok)
             hit = np.asarray(self._checker.any_collision(Q[idx]), dtype=bool)
             ok[idx[hit]] = False
+        if self.constraints and ok.any():
+            idx = np.flatnonzero(ok)
+            ok[idx] = self.constraints.satisfied(self.pm, Q[idx])
         return ok
+
+    def with_constraints(self, constraints) -> StateValidity:
+        """The same checker (shared, not rebuilt) that also requires ``constraints`` (None: none)."""
+        import copy
+
+        v = copy.copy(self)
+        v.constraints = constraints
+        return v
 
     def in_collision(self, Q: np.ndarray) -> np.ndarray:
         """``(n,) bool``: in collision (bounds not considered), as MoveIt's ``isStateColliding``."""
@@ -92,7 +104,7 @@ class StateValidity:
             return "; ".join(out)
         pairs = self._checker.colliding(q)
         if not pairs:
-            return None
+            return self.constraints.explain(self.pm, q) if self.constraints else None
         robot, world = [], []
         for a, b in pairs:
             if a in self._world_names or b in self._world_names:
