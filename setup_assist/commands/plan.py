@@ -26,7 +26,7 @@ EXAMPLES = """\
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Register ``plan``'s options."""
     parser.add_argument("package", metavar="PKG", help="MoveIt config package directory")
-    parser.add_argument("--group", "-g", required=True, help="planning group (SRDF)")
+    parser.add_argument("--group", "-g", help="planning group (SRDF); required unless --request gives it")
     s = parser.add_mutually_exclusive_group()
     s.add_argument(
         "--start",
@@ -35,7 +35,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "(ros2_control initial_value / initial_positions.yaml), else MoveIt's default state",
     )
     s.add_argument("--start-joints", metavar="J=V,...", help="start joint values (others: the default start state)")
-    gl = parser.add_mutually_exclusive_group(required=True)
+    gl = parser.add_mutually_exclusive_group()
     gl.add_argument("--goal", metavar="POSE", help="goal named pose")
     gl.add_argument("--goal-joints", metavar="J=V,...", help="goal joint values (others: as in the start)")
     gl.add_argument(
@@ -95,9 +95,66 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default="mesh",
         help="robot collision geometry (default mesh, as MoveIt)",
     )
+    add_request_arguments(parser)
     o = parser.add_argument_group("output")
     o.add_argument("--json", metavar="OUT", help="write the trajectory JSON here ('-' for stdout)")
     add_package_model_arguments(parser)
+
+
+# --- request files (--request) ------------------------------------------------------------------
+
+
+def add_request_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--request FILE.yaml``: a moveit_msgs/MotionPlanRequest as ``ros2 action send_goal`` takes it."""
+    r = parser.add_argument_group("request file")
+    r.add_argument(
+        "--request",
+        metavar="FILE.yaml",
+        help="plan a moveit_msgs/MotionPlanRequest (or a MoveGroup goal {request: ...}) in ros2 action send_goal's "
+        "YAML form: its group, start state, goal and path constraints, pipeline, planner, time and scaling factors "
+        "(instead of --group/--start/--goal/--planner/--pipeline/--time/--*-scaling)",
+    )
+
+
+def _check_goal_arguments(args: argparse.Namespace, UsageError) -> None:  # noqa: N803 - the error class
+    """Without --request: --group and one goal are required; with it, the file gives them."""
+    goal_given = bool(args.goal or args.goal_joints or args.goal_pose)
+    if not getattr(args, "request", None):
+        if not args.group:
+            raise UsageError("the following arguments are required: --group/-g (or give --request FILE.yaml)")
+        if not goal_given:
+            raise UsageError("one of the arguments --goal --goal-joints --goal-pose is required (or give --request FILE.yaml)")
+        return
+    clash = [f for f, v in (("--start", args.start), ("--start-joints", args.start_joints), ("--goal", args.goal),
+                            ("--goal-joints", args.goal_joints), ("--goal-pose", args.goal_pose), ("--planner", args.planner),
+                            ("--via-pose", args.via_pose), ("--center-pose", args.center_pose)) if v]
+    if clash:
+        raise UsageError(f"--request gives the start, goal and planner: leave out {', '.join(clash)}")
+    if args.pipeline != "ompl" or args.velocity_scaling is not None or args.acceleration_scaling is not None or args.time != 5.0:
+        raise UsageError("--request gives the pipeline, planning time and scaling factors: leave out --pipeline, --time, --velocity-scaling, --acceleration-scaling")
+
+
+def _request_spec(args: argparse.Namespace, pm):
+    """The request file resolved against the package (group checked against --group)."""
+    from dataclasses import replace
+
+    from setup_assist.errors import UsageError
+    from setup_assist.runtime.request_msg import read_request_file, to_plan_spec
+
+    spec = to_plan_spec(pm, read_request_file(args.request))
+    req = spec.request
+    if args.group and args.group != req.group:
+        raise UsageError(f"--group {args.group} but the request file plans group_name '{req.group}'")
+    if args.ik_link:
+        req = replace(req, ik_link=args.ik_link)
+    if args.cartesian:
+        if req.goal_pose is None:
+            raise UsageError("--cartesian with --request needs a pose goal (a position and an orientation constraint)")
+        if spec.pipeline != "ompl":
+            raise UsageError("--cartesian plans a Cartesian path: the request's pipeline_id must be empty or ompl")
+        req = replace(req, cartesian=True, eef_step=args.eef_step, jump_threshold=args.jump_threshold)
+    args.group = req.group
+    return replace(spec, request=req)
 
 
 def add_package_model_arguments(parser: argparse.ArgumentParser) -> None:
@@ -164,7 +221,8 @@ def run(args: argparse.Namespace) -> int:
 
     if args.padding < 0:
         raise UsageError(f"--padding must be >= 0, got {args.padding}")
-    if args.cartesian and not args.goal_pose:
+    _check_goal_arguments(args, UsageError)
+    if args.cartesian and not args.goal_pose and not args.request:
         raise UsageError("--cartesian needs --goal-pose")
     aux, aux_kind = _aux_point(args, UsageError)
     start = parse_joint_values(args.start_joints, "--start-joints") if args.start_joints else args.start
@@ -174,6 +232,9 @@ def run(args: argparse.Namespace) -> int:
     for what, line, why in getattr(pm.srdf, "skipped", ()):  # srdfdom skips these too; plan with the rest
         loc = f"{pm.srdf.path}:{line}" if line else str(pm.srdf.path)
         sys.stderr.write(f"{loc}: warning: {what} is skipped: {why}\n")
+    spec = _request_spec(args, pm) if args.request else None
+    if spec is not None:
+        start = spec.request.start
     world = []
     if args.scene:
         from setup_assist.runtime.request import state_from
@@ -190,7 +251,7 @@ def run(args: argparse.Namespace) -> int:
         acceleration_scaling=args.acceleration_scaling,
         parameterize=not args.no_time_parameterization,
         time_parameterization=args.time_parameterization,
-        adapters=read_adapter_chain(pm.layout, "ompl" if args.pipeline == "ompl" else "pilz_industrial_motion_planner"),
+        adapters=read_adapter_chain(pm.layout, "ompl" if (spec.pipeline if spec else args.pipeline) == "ompl" else "pilz_industrial_motion_planner"),
         pipeline=args.pipeline,
     )
     req = PlanRequest(
@@ -205,9 +266,18 @@ def run(args: argparse.Namespace) -> int:
         aux_point=aux,
         aux_kind=aux_kind,
     )
-    res = run_request(pm, req, validity, options)
+    if spec is not None:
+        from setup_assist.runtime.request import plan_spec
+
+        res = plan_spec(pm, spec, validity, options)
+    else:
+        res = run_request(pm, req, validity, options)
     out = res.to_dict()
-    start_src = "--start" if args.start else ("--start-joints over " if args.start_joints else "") + getattr(pm.initial, "source", "MoveIt's default state")
+    initial = getattr(pm.initial, "source", "MoveIt's default state")
+    if spec is not None:
+        start_src = f"--request {args.request} over {initial}"
+    else:
+        start_src = "--start" if args.start else ("--start-joints over " if args.start_joints else "") + initial
     if isinstance(out, dict):
         out["start_state_source"] = start_src
     exe_ok = True
@@ -242,6 +312,10 @@ def run(args: argparse.Namespace) -> int:
                 sys.stdout.write(
                     f"  adapters: {', '.join(res.adapters) or '(none)'}; timing: {', '.join(steps) if steps else 'untimed' if res.pipeline == 'ompl' else 'pilz'}\n"
                 )
+            pcm = res.facts.get("path_constraints")
+            if pcm:
+                how = "OMPL's ProjectedStateSpace" if pcm == "projected" else "rejection in joint space"
+                sys.stdout.write(f"  path constraints: met by every dense re-check state ({how})\n")
             for n in res.facts.get("notes", []):
                 sys.stdout.write(f"  note: {n}\n")
             if t is not None:

@@ -126,7 +126,8 @@ def cartesian_path(
     for i, T in enumerate(poses):
         r = solve_ik(pm, group, T, qs[-1], validity=validity, options=ik_opt, tip=tj.tip)
         if not r.success:
-            message = f"no collision-free IK solution for waypoint {i + 1} of {len(poses)}"
+            what = "collision-free IK solution meeting the path constraints" if getattr(validity, "constraints", None) else "collision-free IK solution"
+            message = f"no {what} for waypoint {i + 1} of {len(poses)}"
             break
         # the motion between consecutive solutions must be collision-free too
         if validity is not None:

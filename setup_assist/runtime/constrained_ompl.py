@@ -33,6 +33,8 @@ import numpy as np
 
 #: Projection targets ``tolerance × (1 - MARGIN)`` so that blends and chords stay inside.
 MARGIN = 0.15
+#: Newton's stopping residual of the projection (OMPL's default 1e-4; the margin leaves room).
+PROJECTION_TOLERANCE = 1e-3
 #: Finite-difference step of the constraint Jacobian [rad]/[m].
 FD_STEP = 1e-6
 
@@ -123,6 +125,16 @@ class LinkPoses:
         self._where = [(k, joint_of[names[k]], in_joint[names[k]]) for k in self.links]
         self._pin, self._pmod, self._pdata = pin, pmod, pmod.createData()
 
+    def single(self, q: np.ndarray) -> dict[int, np.ndarray]:
+        """``{link index: (4, 4)}`` of the requested links for one configuration."""
+        if self._pin is None:
+            T = self.pm.kin.forward(q[None])[0]
+            return {k: T[k] for k in self.links}
+        jv = self.pm.kin.joint_values(q[None])[0, self._perm]
+        self._pin.forwardKinematics(self._pmod, self._pdata, jv)
+        oMi = self._pdata.oMi
+        return {k: oMi[jid].homogeneous @ off for k, jid, off in self._where}
+
     def forward(self, Q: np.ndarray) -> np.ndarray:
         """``(n, n_links, 4, 4)``; only the requested links are filled (unless pinocchio is absent)."""
         if self._pin is None:
@@ -172,7 +184,24 @@ class ConstraintPenalty:
             k += 3
         return out
 
+    def one(self, x: np.ndarray) -> np.ndarray:
+        """:meth:`__call__` for one configuration (the same values, without batch overhead)."""
+        q = self.base.copy()
+        q[self.idx] = x
+        if self.c.position:  # rare in the hot loop: the batched path
+            return self(np.asarray(x)[None])[0]
+        P = self.fk.single(q)
+        out = np.empty(self.m)
+        for k, c in enumerate(self.c.orientation):
+            Rf = None if c.frame_index is None else P[c.frame_index][:3, :3]
+            e = c.errors_one(P[c.link_index][:3, :3], Rf)
+            for a in range(3):
+                t = min(c.tolerance[a], math.pi) * (1.0 - MARGIN)
+                out[3 * k + a] = e[a] - t if e[a] > t else 0.0
+        return out
+
     def jacobian(self, x: np.ndarray) -> np.ndarray:
+        """Forward differences, the ``n + 1`` configurations in one batch."""
         n = len(x)
         X = np.repeat(np.asarray(x, dtype=float)[None], n + 1, axis=0)
         X[1:] += FD_STEP * np.eye(n)
@@ -219,7 +248,7 @@ def make_ompl_constraint(penalty: ConstraintPenalty, n: int):
             self.penalty = penalty
 
         def function(self, x, out):
-            out[:] = self.penalty(np.asarray(x))[0]
+            out[:] = self.penalty.one(np.asarray(x))
 
         def jacobian(self, x, out):
             out[:, :] = self.penalty.jacobian(np.asarray(x))
@@ -249,6 +278,8 @@ class ProjectedProblem:
         amb.setBounds(b)
         self.ambient = amb
         self.constraint = make_ompl_constraint(ConstraintPenalty(pm, validity.constraints, base, self.idx), self.n)
+        # Newton stops within PROJECTION_TOLERANCE of the margin: still inside the real tolerance
+        self.constraint.setTolerance(PROJECTION_TOLERANCE)
         self.space = ob.ProjectedStateSpace(amb, self.constraint)
         self.space.setLongestValidSegmentFraction(min(max(lvsf, 1e-9), 0.999))
         self.si = ob.ConstrainedSpaceInformation(self.space)

@@ -148,6 +148,29 @@ class OrientationConstraint:
         e = self.errors_fk(T)
         return np.all(e < np.asarray(self.tolerance) + EPS, axis=1)
 
+    def errors_one(self, R: np.ndarray, R_frame: np.ndarray | None = None) -> tuple[float, float, float]:
+        """:meth:`errors_fk` for one state from the link's (and a mobile frame's) rotation: the
+        projection calls it per state, where numpy's per-call overhead dominates."""
+        Rd = self.desired if R_frame is None else R_frame @ self.desired
+        D = Rd.T @ R
+        if self.parameterization == ROTATION_VECTOR:
+            v = self.desired @ _rotvec(D[None])[0]
+            return abs(float(v[0])), abs(float(v[1])), abs(float(v[2]))
+        d = D.tolist()
+        rsum = math.sqrt((d[0][0] ** 2 + d[0][1] ** 2 + d[1][2] ** 2 + d[2][2] ** 2) / 2)
+        b = math.atan2(d[0][2], rsum)
+        if rsum > 4 * EPS:
+            a, c = math.atan2(-d[1][2], d[2][2]), math.atan2(-d[0][1], d[0][0])
+        else:
+            if d[0][2] > 0:
+                a = math.atan2(d[1][0] + d[2][1], d[1][1] - d[2][0])
+            else:
+                a = math.atan2(d[2][1] - d[1][0], d[1][1] + d[2][0])
+            c = 0.0
+            if _abs_angle1(a) > self.tolerance[2] + EPS:
+                a, c = 0.0, a
+        return _abs_angle1(a), _abs_angle1(b), _abs_angle1(c)
+
 
 @dataclass(frozen=True)
 class PathConstraints:
@@ -245,7 +268,7 @@ def planning_frames(pm) -> set[str]:
     return out
 
 
-def _frame(pm, frame_id: str, where: str) -> tuple[int | None, str]:
+def resolve_frame(pm, frame_id: str, where: str) -> tuple[int | None, str]:
     f = frame_id.lstrip("/")
     if f in planning_frames(pm):
         return None, ""
@@ -316,7 +339,7 @@ def configure_constraints(pm, msg: dict, where: str) -> PathConstraints:
         li = _link(pm, pc["link_name"], w)
         if not pc["header"]["frame_id"]:
             raise PlanningError(f"{w}.header.frame_id: no frame specified for the position constraint on link '{pc['link_name']}' (MoveIt refuses it)")
-        fi, fname = _frame(pm, pc["header"]["frame_id"], w)
+        fi, fname = resolve_frame(pm, pc["header"]["frame_id"], w)
         cr = pc["constraint_region"]
         if cr.get("meshes"):
             raise PlanningError(f"{w}.constraint_region.meshes: mesh regions are not supported by the bundled runtime (use primitives)")
@@ -344,7 +367,7 @@ def configure_constraints(pm, msg: dict, where: str) -> PathConstraints:
         from scipy.spatial.transform import Rotation
 
         Rd = Rotation.from_quat(quat / np.linalg.norm(quat)).as_matrix()
-        fi, fname = _frame(pm, oc["header"]["frame_id"], w) if oc["header"]["frame_id"] else (None, "")
+        fi, fname = resolve_frame(pm, oc["header"]["frame_id"], w) if oc["header"]["frame_id"] else (None, "")
         tol = tuple(abs(float(oc[f"absolute_{a}_axis_tolerance"])) for a in "xyz")
         for a, t in zip("xyz", tol):
             if t < EPS:
@@ -391,6 +414,11 @@ def _abs_angle(a: np.ndarray) -> np.ndarray:
     """MoveIt's ``normalizeAbsoluteAngle``: |a| folded into [0, π]."""
     v = np.fmod(np.abs(a), 2 * math.pi)
     return np.minimum(2 * math.pi - v, v)
+
+
+def _abs_angle1(a: float) -> float:
+    v = math.fmod(abs(a), 2 * math.pi)
+    return min(2 * math.pi - v, v)
 
 
 def _euler_xyz(R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

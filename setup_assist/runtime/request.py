@@ -84,6 +84,11 @@ class PlanRequest:
         jump_threshold: Cartesian relative jump threshold (0 is refused).
         aux_point: Pilz CIRC's interim or center point ``(3,)`` in the planning frame.
         aux_kind: ``interim`` or ``center``.
+        path_constraints: A :class:`~setup_assist.runtime.constraints.PathConstraints` every state
+            of the path must satisfy (OMPL, Cartesian paths; Pilz plans without them and the
+            result is then validated against them, as MoveIt's ValidateSolution does).
+        goal_constraints: The goal's constraints (a request file's): the path's last state must
+            satisfy them.
     """
 
     group: str
@@ -96,6 +101,8 @@ class PlanRequest:
     jump_threshold: float = 2.0
     aux_point: np.ndarray | None = None
     aux_kind: str = "interim"
+    path_constraints: object = None
+    goal_constraints: object = None
 
 
 def run_request(pm, req: PlanRequest, validity, options: PlanOptions | None = None) -> PlanResult | CartesianResult:
@@ -112,6 +119,8 @@ def run_request(pm, req: PlanRequest, validity, options: PlanOptions | None = No
         raise PlanningError("give exactly one goal: a named pose / joint values, or a tip pose")
     if options.pipeline == "pilz":
         return _run_pilz(pm, req, start, validity, options)
+    if req.path_constraints:  # every state checked from here on must satisfy them
+        validity = validity.with_constraints(req.path_constraints)
     # refuse an invalid start before any IK search (a start inside an obstacle says so at once)
     check_endpoint(pm, validity, start, "start")
     if req.cartesian:
@@ -159,7 +168,72 @@ def run_request(pm, req: PlanRequest, validity, options: PlanOptions | None = No
     else:
         goal = state_from(pm, req.group, req.goal, start)
     del g
-    return plan(pm, req.group, start, goal, validity, options)
+    return check_goal_constraints(pm, req, start, plan(pm, req.group, start, goal, validity, options))
+
+
+def check_goal_constraints(pm, req: PlanRequest, start: np.ndarray, res):
+    """``res`` failed (``goal-constraints``) when its last state does not satisfy ``req.goal_constraints``."""
+    if not req.goal_constraints or not getattr(res, "success", False) or res.path is None:
+        return res
+    from dataclasses import replace
+
+    q = np.array(start, dtype=float)
+    q[pm.group(req.group).indices] = res.path[-1]
+    if bool(req.goal_constraints.satisfied(pm, q[None])[0]):
+        return res
+    why = req.goal_constraints.explain(pm, q)
+    return replace(res, success=False, status="goal-constraints", message=f"the final state does not satisfy the goal constraints: {why}")
+
+
+def check_path_constraints(pm, req: PlanRequest, start: np.ndarray, res):
+    """MoveIt's ValidateSolution for a planner that ignores path constraints (Pilz): every
+    waypoint of the trajectory must satisfy ``req.path_constraints``."""
+    pc = req.path_constraints
+    if not pc or not getattr(res, "success", False):
+        return res
+    from dataclasses import replace
+
+    P = res.trajectory.positions if res.trajectory is not None else res.path
+    Q = np.repeat(np.asarray(start, dtype=float)[None], len(P), axis=0)
+    Q[:, pm.group(req.group).indices] = P
+    bad = np.flatnonzero(~pc.satisfied(pm, Q))
+    if not len(bad):
+        return res
+    idx = " ".join(str(int(i)) for i in bad[:20]) + (" ..." if len(bad) > 20 else "")
+    return replace(
+        res,
+        success=False,
+        status="invalid-motion-plan",
+        message=(
+            f"Computed path is not valid. Invalid states at index locations: [ {idx} ] out of {len(P)} "
+            f"(Pilz plans without path constraints; MoveIt's ValidateSolution rejects the result): {pc.explain(pm, Q[bad[0]])}"
+        ),
+    )
+
+
+def plan_spec(pm, spec, validity, options: PlanOptions | None = None):
+    """Plan what a request file asks (:class:`~setup_assist.runtime.request_msg.PlanSpec`):
+    its pipeline, planner, time and scaling over ``options``; ``num_planning_attempts`` runs with
+    seeds ``seed, seed + 1, ...`` until one succeeds (MoveIt runs them in parallel and keeps the
+    shortest)."""
+    from dataclasses import replace
+
+    options = replace(
+        options or PlanOptions(),
+        planner=spec.planner,
+        time=spec.time,
+        pipeline=spec.pipeline,
+        velocity_scaling=spec.velocity_scaling,
+        acceleration_scaling=spec.acceleration_scaling,
+    )
+    res = None
+    for k in range(spec.attempts if spec.pipeline == "ompl" and not spec.request.cartesian else 1):
+        res = run_request(pm, spec.request, validity, replace(options, seed=options.seed + k))
+        if getattr(res, "success", True):
+            break
+    if spec.notes and hasattr(res, "facts"):
+        res = replace(res, facts={**res.facts, "notes": [*res.facts.get("notes", []), *spec.notes]})
+    return res
 
 
 def _run_pilz(pm, req: PlanRequest, start: np.ndarray, validity, options: PlanOptions) -> PlanResult:
@@ -197,4 +271,5 @@ def _run_pilz(pm, req: PlanRequest, start: np.ndarray, validity, options: PlanOp
     facts = dict(res.facts)
     if notes:
         facts["notes"] = notes
-    return replace(res, adapters=chain.names if chain is not None else (), facts=facts)
+    res = replace(res, adapters=chain.names if chain is not None else (), facts=facts)
+    return check_goal_constraints(pm, req, start, check_path_constraints(pm, req, start, res))
