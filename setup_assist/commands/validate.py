@@ -14,6 +14,7 @@ EXAMPLES = """\
   setup-assist validate panda_moveit_config --package-path /path/to/share --junit validate.xml --json validate.json
   setup-assist validate PKG --strict --queries 20 --seed 1
   setup-assist validate PKG --no-dynamic            # static checks only (seconds)
+  setup-assist validate PKG --requests requests/    # also plan every MotionPlanRequest file in requests/
   setup-assist validate dual_arm_panda_moveit_config --urdf config/panda.urdf.xacro --srdf config/panda.srdf
 exit codes: 0 no errors (and no warnings with --strict), 1 findings, 2 usage error or unreadable package
 """
@@ -44,6 +45,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     d.add_argument("--group", action="append", default=[], metavar="G", help="plan only for this group (repeatable)")
     d.add_argument("--planner", metavar="NAME", help="planner config for every group (default: each group's default)")
     d.add_argument(
+        "--requests",
+        metavar="DIR",
+        help="plan every request file (*.yaml: moveit_msgs/MotionPlanRequest, as plan --request reads it) under DIR "
+        "as a dynamic check; each failure names the file, line and field",
+    )
+    d.add_argument(
         "--geometry",
         choices=("mesh", "hull", "decomposed"),
         default="mesh",
@@ -67,7 +74,15 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"--queries must be >= 0, got {args.queries}")
     if args.time <= 0:
         raise UsageError(f"--time must be > 0, got {args.time}")
+    if args.requests is not None:
+        from pathlib import Path
+
+        if not Path(args.requests).is_dir():
+            raise UsageError(f"--requests {args.requests}: not a directory")
+        if not args.dynamic:
+            raise UsageError("--requests plans request files as dynamic checks: leave out --no-dynamic")
     opts = ValidateOptions(
+        requests=args.requests,
         package=package_options_from_args(args),
         dynamic=args.dynamic,
         geometry=args.geometry,

@@ -20,8 +20,10 @@ Meanings (what each does here; in brackets MoveIt's class):
 - ``FixWorkspaceBounds`` / ``ValidateWorkspaceBounds``: MoveIt sets a 10 m workspace cube when the
   request has none; joint-space planning here never uses the workspace: no-op.
 - ``ResolveConstraintFrames``: resolves subframes of goal constraints; the requests here have
-  none: no-op. ``FixStartStatePathConstraints`` [Humble] and ``CheckForStackedConstraints``
-  [Jazzy] act on path constraints, which the requests here never have: no-ops.
+  none (constraint frames are the planning frame or robot links): no-op.
+  ``FixStartStatePathConstraints`` [Humble] (plans to a start that meets the path constraints
+  first) is not implemented: a start that violates them is refused. ``CheckForStackedConstraints``
+  [Jazzy] only warns: no-op.
 - ``CheckStartStateBounds`` / ``CheckStartStateCollision`` [Jazzy]: refuse a start out of bounds
   (continuous joints wrapped first) or in collision.
 - ``ValidateSolution``: the trajectory is checked densely for collisions.

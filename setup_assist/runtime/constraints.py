@@ -32,6 +32,12 @@ import numpy as np
 from setup_assist.errors import PlanningError
 
 EPS = float(np.finfo(float).eps)
+
+
+class UnsupportedRequest(PlanningError):
+    """Part of a request MoveIt handles and the bundled runtime does not (not a defect of the package)."""
+
+
 XYZ_EULER_ANGLES = 0
 ROTATION_VECTOR = 1
 #: shape_msgs/SolidPrimitive types
@@ -308,7 +314,7 @@ def configure_constraints(pm, msg: dict, where: str) -> PathConstraints:
     """
     notes: list[str] = []
     if msg.get("visibility_constraints"):
-        raise PlanningError(f"{where}.visibility_constraints: visibility constraints are not supported by the bundled runtime")
+        raise UnsupportedRequest(f"{where}.visibility_constraints: visibility constraints are not supported by the bundled runtime")
     names = pm.model.active_joint_names
     joints = []
     for i, jc in enumerate(msg.get("joint_constraints", [])):
@@ -342,7 +348,7 @@ def configure_constraints(pm, msg: dict, where: str) -> PathConstraints:
         fi, fname = resolve_frame(pm, pc["header"]["frame_id"], w)
         cr = pc["constraint_region"]
         if cr.get("meshes"):
-            raise PlanningError(f"{w}.constraint_region.meshes: mesh regions are not supported by the bundled runtime (use primitives)")
+            raise UnsupportedRequest(f"{w}.constraint_region.meshes: mesh regions are not supported by the bundled runtime (use primitives)")
         regions = []
         for k, prim in enumerate(cr["primitives"]):
             pw = f"{w}.constraint_region.primitives[{k}]"
@@ -391,7 +397,7 @@ def _dims(prim: dict, where: str) -> tuple[float, ...]:
     t, d = prim["type"], tuple(float(x) for x in prim["dimensions"])
     need = {BOX: 3, SPHERE: 1, CYLINDER: 2}
     if t in (CONE, PRISM):
-        raise PlanningError(f"{where}.type: {_PRIMITIVE_NAMES[t]} regions are not supported by the bundled runtime (use BOX 1, SPHERE 2 or CYLINDER 3)")
+        raise UnsupportedRequest(f"{where}.type: {_PRIMITIVE_NAMES[t]} regions are not supported by the bundled runtime (use BOX 1, SPHERE 2 or CYLINDER 3)")
     if t not in need:
         raise PlanningError(f"{where}.type: {t} is not a shape_msgs/SolidPrimitive type (BOX 1, SPHERE 2, CYLINDER 3, CONE 4, PRISM 5)")
     if len(d) < need[t]:

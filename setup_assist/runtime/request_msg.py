@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from setup_assist.errors import PlanningError, SetupAssistError
+from setup_assist.runtime.constraints import UnsupportedRequest
 
 F, I32, U8, U32, S, B, F32 = "float64", "int32", "uint8", "uint32", "string", "bool", "float32"
 ANY = "any"  # a mapping whose content is not checked (messages the runtime ignores or refuses whole)
@@ -158,16 +159,18 @@ class RequestFile:
                 return ln
         return None
 
-    def error(self, path: tuple | str, message: str) -> PlanningError:
+    def error(self, path: tuple | str, message: str, unsupported: bool = False) -> PlanningError:
         p = _path_of(path) if isinstance(path, str) else tuple(path)
-        return PlanningError(f"{field_name(self.prefix + p)}: {message}", path=self.path, line=self.line(p))
+        cls = UnsupportedRequest if unsupported else PlanningError
+        return cls(f"{field_name(self.prefix + p)}: {message}", path=self.path, line=self.line(p))
 
     def located(self, e: SetupAssistError) -> PlanningError:
         """``e`` (whose message starts with a field path) with this file and that field's line."""
         head = e.message.split(":", 1)[0]
         p = _path_of(head) if re.fullmatch(r"[A-Za-z0-9_.\[\]]+", head) else ()
         msg = f"{field_name(self.prefix)}.{e.message}" if self.prefix and p else e.message
-        return PlanningError(msg, path=self.path, line=self.line(p) if p else None)
+        cls = UnsupportedRequest if isinstance(e, UnsupportedRequest) else PlanningError
+        return cls(msg, path=self.path, line=self.line(p) if p else None)
 
 
 def _check(doc, value, schema, path: tuple, rf: RequestFile):
@@ -346,6 +349,7 @@ def _to_plan_spec(pm, rf: RequestFile) -> PlanSpec:
         raise rf.error(
             "pipeline_id",
             f"'{pid}': the bundled runtime plans with 'ompl' and 'pilz_industrial_motion_planner' only",
+            unsupported=True,
         )
     pipeline = PIPELINES[pid]
     planner = m["planner_id"] or None
@@ -367,7 +371,7 @@ def _to_plan_spec(pm, rf: RequestFile) -> PlanSpec:
             v = 1.0
         scal.append(v)
     if m["trajectory_constraints"]["constraints"]:
-        raise rf.error("trajectory_constraints", "trajectory constraints are not supported by the bundled runtime (OMPL ignores them; only CHOMP/STOMP read them)")
+        raise rf.error("trajectory_constraints", "trajectory constraints are not supported by the bundled runtime (OMPL ignores them; only CHOMP/STOMP read them)", unsupported=True)
     if m["max_cartesian_speed"] > 0:
         notes.append("max_cartesian_speed is applied only by the LimitMaxCartesianLinkSpeed adapter: ignored here")
     start = _start_state(pm, rf, group)
@@ -406,9 +410,9 @@ def _start_state(pm, rf: RequestFile, group: str) -> dict:
     st = rf.msg["start_state"]
     js = st["joint_state"]
     if st["attached_collision_objects"]:
-        raise rf.error("start_state.attached_collision_objects", "attached objects in a request file are not supported (use --scene)")
+        raise rf.error("start_state.attached_collision_objects", "attached objects in a request file are not supported (use --scene)", unsupported=True)
     if st["multi_dof_joint_state"]["joint_names"]:
-        raise rf.error("start_state.multi_dof_joint_state", "multi-DOF joint states are not supported by the bundled runtime")
+        raise rf.error("start_state.multi_dof_joint_state", "multi-DOF joint states are not supported by the bundled runtime", unsupported=True)
     names, pos = js["name"], js["position"]
     if len(names) != len(pos):
         raise rf.error("start_state.joint_state.position", f"{len(pos)} positions for {len(names)} names (MoveIt refuses the state)")
@@ -436,12 +440,13 @@ def _goal(pm, rf: RequestFile, group: str, gc: dict, start: dict):
             out[c["joint_name"]] = c["position"]
         return out, None, None
     if jc:
-        raise rf.error("goal_constraints[0]", "joint constraints together with position/orientation constraints in one goal are not supported by the bundled runtime")
+        raise rf.error("goal_constraints[0]", "joint constraints together with position/orientation constraints in one goal are not supported by the bundled runtime", unsupported=True)
     if len(pc) != 1 or len(oc) != 1 or pc[0]["link_name"] != oc[0]["link_name"]:
         raise rf.error(
             "goal_constraints[0]",
             "a pose goal needs one position and one orientation constraint on the same link (the bundled runtime's IK "
             "places a full pose; MoveIt also samples position-only or orientation-only goals)",
+            unsupported=True,
         )
     p, o = pc[0], oc[0]
     link = p["link_name"]

@@ -119,3 +119,30 @@ def test_pose_goal_from_position_and_orientation(panda_pm):
     assert np.allclose(T[:3, 3], [0.4, 0.1, 0.5]) and np.allclose(T[:3, 2], [0, 0, -1])
     e = _err(text.replace("    orientation_constraints:", "    orientation_constraintz:"), panda_pm)
     assert "orientation_constraintz: unknown field (did you mean 'orientation_constraints'?)" in e.message
+
+
+def test_plan_request_cli(panda_pkg, panda_erd, tmp_path, capsys):
+    import json
+
+    from setup_assist.cli import main
+
+    req = tmp_path / "req.yaml"
+    req.write_text(GOOD + "max_velocity_scaling_factor: 0.5\nmax_acceleration_scaling_factor: 0.5\n")
+    out = tmp_path / "plan.json"
+    base = ["plan", str(panda_pkg), "--package-path", str(panda_erd.share)]
+    assert main([*base, "--request", str(req), "--seed", "2", "--json", str(out)]) == 0
+    assert "start state: --request" in capsys.readouterr().out
+    d = json.loads(out.read_text())
+    assert d["success"] and d["group"] == "arm"
+    assert d["points"][-1]["positions"][:2] == [0.5, 0.2]
+    # the file gives the goal: goal flags are refused; without a file the flags are required
+    assert main([*base, "--request", str(req), "--goal", "ready"]) == 2
+    assert "--request gives the start, goal and planner: leave out --goal" in capsys.readouterr().err
+    assert main([*base, "--goal", "ready"]) == 2
+    assert "--group" in capsys.readouterr().err
+    assert main([*base, "--group", "arm"]) == 2
+    assert "one of the arguments --goal --goal-joints --goal-pose is required" in capsys.readouterr().err
+    # a bad file: exit 1 with file:line: field
+    req.write_text(GOOD.replace("position: 0.2", "position: high"))
+    assert main([*base, "--request", str(req)]) == 1
+    assert f"{req}:11: goal_constraints[0].joint_constraints[1].position: expected a number" in capsys.readouterr().err
