@@ -291,3 +291,39 @@ def test_single_state_errors_equal_the_batched_ones(panda_pm):
         batch = c.errors_fk(T)
         one = np.array([c.errors_one(r) for r in R])
         assert np.allclose(batch, one, atol=1e-12)
+
+
+def test_joint_path_constraint_narrows_sampling_and_holds(panda_pm, panda_validity):
+    from setup_assist.runtime.constrained_ompl import constraint_mode
+
+    hold = """path_constraints:
+  joint_constraints:
+    - {joint_name: panda_joint4, position: -1.5, tolerance_above: 1.2, tolerance_below: 1.0, weight: 1.0}
+"""
+    text = _request(goal=[0.0, 0.3, 0.0, -0.5, 0.0, 1.0, 0.785], path=hold).replace(f"position: {START}", "position: [0, -0.785, 0, -2.356, 0, 1.571, 0.785]")
+    spec, res = _plan(panda_pm, panda_validity, text)
+    assert constraint_mode(panda_pm, "arm", spec.request.path_constraints) == "rejection"
+    assert res.success and res.facts["path_constraints"] == "rejection", res.message
+    k = list(res.trajectory.joint_names).index("panda_joint4")
+    P = sample_positions(res.trajectory, 0.005)
+    assert P[:, k].min() >= -2.5 - 1e-9 and P[:, k].max() <= -0.3 + 1e-9
+    # a goal outside the allowed interval is refused before planning
+    with pytest.raises(PlanningError, match=r"goal state is invalid: joint constraint path_constraints.joint_constraints\[0\]: panda_joint4 = -0.1"):
+        _plan(panda_pm, panda_validity, text.replace("position: -0.5, tolerance_above: 0.001", "position: -0.1, tolerance_above: 0.001"))
+
+
+def test_constrained_planning_leaks_no_ompl_objects(panda_pkg, panda_erd, tmp_path):
+    import subprocess
+    import sys
+
+    req = tmp_path / "up.yaml"
+    req.write_text(_request())
+    scene = tmp_path / "box.yaml"
+    scene.write_text("- {name: box, type: box, size: [0.3, 0.06, 0.5], pose: [0.5, 0, 0.25, 0, 0, 0, 1]}\n")
+    code = f"""
+from setup_assist.cli import main
+assert main(["plan", {str(panda_pkg)!r}, "--package-path", {str(panda_erd.share)!r}, "--request", {str(req)!r}, "--scene", {str(scene)!r}, "--seed", "3", "-q"]) == 0
+"""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert "leaked" not in out.stderr, out.stderr[-2000:]
