@@ -16,7 +16,8 @@ model_based_planning_context.cpp, ompl_constraints.cpp) and what this module doe
   group has an IK solver (interpolating tip poses and solving IK), else in joint space with
   rejection (``enforce_joint_model_state_space: true`` forces that). Here: the ProjectedStateSpace
   of OMPL's Python bindings in both cases when the group has a kinematics.yaml entry (unless
-  ``enforce_joint_model_state_space``), else joint-space rejection. The projection's function is
+  ``enforce_joint_model_state_space``, or the group has no more joints than 3 per constraint),
+  else joint-space rejection. The projection's function is
   the real constraint (MoveIt's own constraint function, used only under
   ``enforce_constrained_state_space``, approximates an orientation constraint by the rotation
   vector within twice each tolerance and supports box regions only, then rejects what violates
@@ -47,6 +48,8 @@ def constraint_mode(pm, group: str, constraints) -> str | None:
         return "rejection"
     gs = pm.group_planners.get(group)
     extra = gs.extra if gs is not None else {}
+    if 3 * (len(constraints.position) + len(constraints.orientation)) >= len(pm.group(group).variables):
+        return "rejection"  # OMPL's projected space needs a manifold of positive dimension
     if _flag(extra.get("enforce_constrained_state_space")):
         return "projected"
     if _flag(extra.get("enforce_joint_model_state_space")):
@@ -74,81 +77,6 @@ def narrow_bounds(pm, constraints, idx, lo: np.ndarray, hi: np.ndarray) -> tuple
     return lo, hi
 
 
-class LinkPoses:
-    """Poses of a few links for a few configurations, by pinocchio's C++ forward kinematics.
-
-    The projection evaluates the constraints one configuration at a time (OMPL calls back per
-    state), where the batched numpy FK costs its fixed overhead every call. The pinocchio model is
-    built from our :class:`~setup_assist.model.types.RobotModel` as the collision checker's fast
-    path builds it (one joint per single-DOF joint, fixed joints folded into placements), so it poses
-    links as :class:`~setup_assist.model.Kinematics` does; without pinocchio, that FK is used.
-    """
-
-    def __init__(self, pm, links):
-        self.pm = pm
-        self.links = sorted(set(int(x) for x in links))
-        self.n_links = len(pm.model.link_names)
-        try:
-            self._build()
-        except Exception:  # noqa: BLE001 - pinocchio missing or the model unsupported: numpy FK
-            self._pin = None
-
-    def _build(self) -> None:
-        import pinocchio as pin
-
-        model, kin = self.pm.model, self.pm.kin
-        pmod = pin.Model()
-        joint_of: dict[str, int] = {model.root_link: 0}
-        in_joint: dict[str, np.ndarray] = {model.root_link: np.eye(4)}
-        order: list[str] = []
-        children: dict[str, list] = {}
-        for j in model.joints:
-            children.setdefault(j.parent, []).append(j)
-        stack = [model.root_link]
-        while stack:
-            ln = stack.pop()
-            for j in reversed(children.get(ln, [])):
-                place = in_joint[ln] @ j.origin
-                if j.is_single_dof:
-                    ax = np.asarray(j.axis, dtype=np.float64)
-                    jm = pin.JointModelPrismaticUnaligned(ax) if j.type == "prismatic" else pin.JointModelRevoluteUnaligned(ax)
-                    joint_of[j.child] = pmod.addJoint(joint_of[ln], jm, pin.SE3(place), j.name)
-                    in_joint[j.child] = np.eye(4)
-                    order.append(j.name)
-                else:
-                    joint_of[j.child] = joint_of[ln]
-                    in_joint[j.child] = place
-                stack.append(j.child)
-        cols = {n: i for i, n in enumerate(kin.joint_names)}
-        self._perm = np.array([cols[n] for n in order], dtype=np.int64)
-        names = kin.link_names
-        self._where = [(k, joint_of[names[k]], in_joint[names[k]]) for k in self.links]
-        self._pin, self._pmod, self._pdata = pin, pmod, pmod.createData()
-
-    def single(self, q: np.ndarray) -> dict[int, np.ndarray]:
-        """``{link index: (4, 4)}`` of the requested links for one configuration."""
-        if self._pin is None:
-            T = self.pm.kin.forward(q[None])[0]
-            return {k: T[k] for k in self.links}
-        jv = self.pm.kin.joint_values(q[None])[0, self._perm]
-        self._pin.forwardKinematics(self._pmod, self._pdata, jv)
-        oMi = self._pdata.oMi
-        return {k: oMi[jid].homogeneous @ off for k, jid, off in self._where}
-
-    def forward(self, Q: np.ndarray) -> np.ndarray:
-        """``(n, n_links, 4, 4)``; only the requested links are filled (unless pinocchio is absent)."""
-        if self._pin is None:
-            return self.pm.kin.forward(Q)
-        jv = self.pm.kin.joint_values(Q)[:, self._perm]
-        T = np.empty((len(Q), self.n_links, 4, 4))
-        fk, pmod, data = self._pin.forwardKinematics, self._pmod, self._pdata
-        for i in range(len(Q)):
-            fk(pmod, data, jv[i])
-            for k, jid, off in self._where:
-                T[i, k] = data.oMi[jid].homogeneous @ off
-        return T
-
-
 class ConstraintPenalty:
     """Penalties (3 per position / orientation constraint) ≥ 0, zero where the constraint holds
     with the margin; batched over configurations of the group's variables."""
@@ -161,6 +89,8 @@ class ConstraintPenalty:
         self.m = 3 * (len(constraints.position) + len(constraints.orientation))
         links = [c.link_index for c in (*constraints.position, *constraints.orientation)]
         links += [c.frame_index for c in (*constraints.position, *constraints.orientation) if c.frame_index is not None]
+        from setup_assist.runtime.constraints import LinkPoses
+
         self.fk = LinkPoses(pm, links)
 
     def __call__(self, X: np.ndarray) -> np.ndarray:
@@ -188,16 +118,29 @@ class ConstraintPenalty:
         """:meth:`__call__` for one configuration (the same values, without batch overhead)."""
         q = self.base.copy()
         q[self.idx] = x
-        if self.c.position:  # rare in the hot loop: the batched path
-            return self(np.asarray(x)[None])[0]
         P = self.fk.single(q)
         out = np.empty(self.m)
-        for k, c in enumerate(self.c.orientation):
+        k = 0
+        for c in self.c.position:
+            T = P[c.link_index]
+            p = T[:3, :3] @ c.offset + T[:3, 3]
+            if c.frame_index is not None:
+                F = P[c.frame_index]
+                p = F[:3, :3].T @ (p - F[:3, 3])
+            best = None
+            for r in c.regions:
+                e = _region_excess(r, p[None])[0]
+                if best is None or e.sum() < best.sum():
+                    best = e
+            out[k : k + 3] = best
+            k += 3
+        for c in self.c.orientation:
             Rf = None if c.frame_index is None else P[c.frame_index][:3, :3]
             e = c.errors_one(P[c.link_index][:3, :3], Rf)
             for a in range(3):
                 t = min(c.tolerance[a], math.pi) * (1.0 - MARGIN)
-                out[3 * k + a] = e[a] - t if e[a] > t else 0.0
+                out[k + a] = e[a] - t if e[a] > t else 0.0
+            k += 3
         return out
 
     def jacobian(self, x: np.ndarray) -> np.ndarray:

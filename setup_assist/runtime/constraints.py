@@ -32,6 +32,9 @@ import numpy as np
 from setup_assist.errors import PlanningError
 
 EPS = float(np.finfo(float).eps)
+#: Up to this many states, :meth:`PathConstraints.satisfied` uses pinocchio's per-state FK of the
+#: constrained links instead of the batched numpy FK of every link.
+SMALL_BATCH = 8
 
 
 class UnsupportedRequest(PlanningError):
@@ -194,6 +197,7 @@ class PathConstraints:
     position: tuple[PositionConstraint, ...] = ()
     orientation: tuple[OrientationConstraint, ...] = ()
     notes: tuple[str, ...] = field(default=(), compare=False)
+    _poses: object = field(default=None, compare=False, repr=False)
 
     @property
     def empty(self) -> bool:
@@ -213,7 +217,7 @@ class PathConstraints:
             ok &= c.satisfied(Q)
         if (self.position or self.orientation) and ok.any():
             idx = np.flatnonzero(ok)
-            T = pm.kin.forward(Q[idx])
+            T = self._link_poses(pm).forward(Q[idx]) if len(idx) <= SMALL_BATCH else pm.kin.forward(Q[idx])
             sub = np.ones(len(idx), dtype=bool)
             for c in self.position:
                 sub &= c.satisfied_fk(T)
@@ -221,6 +225,16 @@ class PathConstraints:
                 sub &= c.satisfied_fk(T)
             ok[idx] = sub
         return ok
+
+    def _link_poses(self, pm) -> LinkPoses:
+        """Pinocchio FK of the constrained links (built once per model): planners check one state at a time."""
+        lp = self._poses
+        if lp is None or lp.pm is not pm:
+            cs = (*self.position, *self.orientation)
+            links = [c.link_index for c in cs] + [c.frame_index for c in cs if c.frame_index is not None]
+            lp = LinkPoses(pm, links)
+            object.__setattr__(self, "_poses", lp)
+        return lp
 
     def explain(self, pm, q: np.ndarray) -> str | None:
         """Which constraints configuration ``q`` violates, with values (None if all hold)."""
@@ -259,6 +273,81 @@ class PathConstraints:
             "position_constraints": [c.link for c in self.position],
             "orientation_constraints": [c.link for c in self.orientation],
         }
+
+
+class LinkPoses:
+    """Poses of a few links for a few configurations, by pinocchio's C++ forward kinematics.
+
+    The projection evaluates the constraints one configuration at a time (OMPL calls back per
+    state), where the batched numpy FK costs its fixed overhead every call. The pinocchio model is
+    built from our :class:`~setup_assist.model.types.RobotModel` as the collision checker's fast
+    path builds it (one joint per single-DOF joint, fixed joints folded into placements), so it poses
+    links as :class:`~setup_assist.model.Kinematics` does; without pinocchio, that FK is used.
+    """
+
+    def __init__(self, pm, links):
+        self.pm = pm
+        self.links = sorted(set(int(x) for x in links))
+        self.n_links = len(pm.model.link_names)
+        try:
+            self._build()
+        except Exception:  # noqa: BLE001 - pinocchio missing or the model unsupported: numpy FK
+            self._pin = None
+
+    def _build(self) -> None:
+        import pinocchio as pin
+
+        model, kin = self.pm.model, self.pm.kin
+        pmod = pin.Model()
+        joint_of: dict[str, int] = {model.root_link: 0}
+        in_joint: dict[str, np.ndarray] = {model.root_link: np.eye(4)}
+        order: list[str] = []
+        children: dict[str, list] = {}
+        for j in model.joints:
+            children.setdefault(j.parent, []).append(j)
+        stack = [model.root_link]
+        while stack:
+            ln = stack.pop()
+            for j in reversed(children.get(ln, [])):
+                place = in_joint[ln] @ j.origin
+                if j.is_single_dof:
+                    ax = np.asarray(j.axis, dtype=np.float64)
+                    jm = pin.JointModelPrismaticUnaligned(ax) if j.type == "prismatic" else pin.JointModelRevoluteUnaligned(ax)
+                    joint_of[j.child] = pmod.addJoint(joint_of[ln], jm, pin.SE3(place), j.name)
+                    in_joint[j.child] = np.eye(4)
+                    order.append(j.name)
+                else:
+                    joint_of[j.child] = joint_of[ln]
+                    in_joint[j.child] = place
+                stack.append(j.child)
+        cols = {n: i for i, n in enumerate(kin.joint_names)}
+        self._perm = np.array([cols[n] for n in order], dtype=np.int64)
+        names = kin.link_names
+        self._where = [(k, joint_of[names[k]], in_joint[names[k]]) for k in self.links]
+        self._pin, self._pmod, self._pdata = pin, pmod, pmod.createData()
+
+    def single(self, q: np.ndarray) -> dict[int, np.ndarray]:
+        """``{link index: (4, 4)}`` of the requested links for one configuration."""
+        if self._pin is None:
+            T = self.pm.kin.forward(q[None])[0]
+            return {k: T[k] for k in self.links}
+        jv = self.pm.kin.joint_values(q[None])[0, self._perm]
+        self._pin.forwardKinematics(self._pmod, self._pdata, jv)
+        oMi = self._pdata.oMi
+        return {k: oMi[jid].homogeneous @ off for k, jid, off in self._where}
+
+    def forward(self, Q: np.ndarray) -> np.ndarray:
+        """``(n, n_links, 4, 4)``; only the requested links are filled (unless pinocchio is absent)."""
+        if self._pin is None:
+            return self.pm.kin.forward(Q)
+        jv = self.pm.kin.joint_values(Q)[:, self._perm]
+        T = np.empty((len(Q), self.n_links, 4, 4))
+        fk, pmod, data = self._pin.forwardKinematics, self._pmod, self._pdata
+        for i in range(len(Q)):
+            fk(pmod, data, jv[i])
+            for k, jid, off in self._where:
+                T[i, k] = data.oMi[jid].homogeneous @ off
+        return T
 
 
 # ---------------------------------------------------------------------------------------------

@@ -327,3 +327,28 @@ assert main(["plan", {str(panda_pkg)!r}, "--package-path", {str(panda_erd.share)
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr[-2000:]
     assert "leaked" not in out.stderr, out.stderr[-2000:]
+
+
+def test_projection_penalty_one_state_equals_the_batch(panda_pm):
+    """The per-state path the projection calls equals the batched one (mobile frame, every region kind)."""
+    from setup_assist.runtime.constrained_ompl import ConstraintPenalty
+
+    region = {
+        "primitives": [{"type": 1, "dimensions": [0.05, 0.1, 0.04]}, {"type": 2, "dimensions": [0.03]}, {"type": 3, "dimensions": [0.03, 0.05]}],
+        "primitive_poses": [{"position": {"x": 0.0, "y": 0.0, "z": 0.1}, "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}}] * 3,
+        "meshes": [],
+        "mesh_poses": [],
+    }
+    pos = {"header": {"frame_id": "panda_link5"}, "link_name": "panda_link8", "target_point_offset": {"x": 0.01, "y": 0.02, "z": 0.03}, "constraint_region": region, "weight": 1.0}
+    pc = configure_constraints(panda_pm, _c(position_constraints=[pos], orientation_constraints=[_oc(frame="panda_link3", par=1), _oc(q=(1.0, 0, 0, 0))]), "c")
+    g = panda_pm.group("arm")
+    pen = ConstraintPenalty(panda_pm, pc, panda_pm.start_state(), g.indices)
+    lo, hi = panda_pm.limits.position[g.indices].T
+    X = np.random.default_rng(2).uniform(lo, hi, size=(200, len(lo)))
+    batch = pen(X)
+    assert (batch > 0).any() and (batch == 0).any()
+    assert np.allclose(batch, [pen.one(x) for x in X], atol=1e-12)
+    # and the small-batch (pinocchio) FK decides as the batched numpy FK
+    Q = np.repeat(panda_pm.start_state()[None], len(X), axis=0)
+    Q[:, g.indices] = X
+    assert (pc.satisfied(panda_pm, Q) == np.concatenate([pc.satisfied(panda_pm, Q[i : i + 4]) for i in range(0, len(Q), 4)])).all()
