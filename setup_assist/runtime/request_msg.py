@@ -390,7 +390,7 @@ def _to_plan_spec(pm, rf: RequestFile) -> PlanSpec:
         goal = {c.joint: c.position for c in goal_c.joint}
     aux, aux_kind = None, "interim"
     if pipeline == "pilz" and (planner or "").upper() == "CIRC":
-        aux, aux_kind = _circ_aux(rf, m["path_constraints"])
+        aux, aux_kind = _circ_aux(pm, rf, m["path_constraints"], start)
         path_c = None  # CIRC reads its interim/center point from the path constraints
     req = PlanRequest(
         group=group,
@@ -477,7 +477,10 @@ def _goal(pm, rf: RequestFile, group: str, gc: dict, start: dict):
     return None, T, link
 
 
-def _circ_aux(rf: RequestFile, pc: dict):
+def _circ_aux(pm, rf: RequestFile, pc: dict, start: dict):
+    """Pilz CIRC's interim or center point from ``path_constraints`` (in the planning frame)."""
+    from setup_assist.runtime.constraints import resolve_frame
+
     name = pc["name"]
     if name not in ("interim", "center"):
         raise rf.error(
@@ -490,4 +493,14 @@ def _circ_aux(rf: RequestFile, pc: dict):
     if len(prims) != 1:
         raise rf.error("path_constraints.position_constraints[0].constraint_region.primitive_poses", "Exactly one primitive pose required (Pilz CIRC)")
     p = prims[0]["position"]
-    return np.array([p["x"], p["y"], p["z"]]), name
+    point = np.array([p["x"], p["y"], p["z"]])
+    frame = pc["position_constraints"][0]["header"]["frame_id"]
+    fi, _ = resolve_frame(pm, frame, "path_constraints.position_constraints[0]") if frame else (None, "")
+    if fi is not None:  # a robot link: its pose at the start state
+        q = pm.start_state()
+        names = pm.model.active_joint_names
+        for j, v in start.items():
+            q[names.index(j)] = v
+        T = pm.kin.forward(q[None])[0, fi]
+        point = T[:3, :3] @ point + T[:3, 3]
+    return point, name

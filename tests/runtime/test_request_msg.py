@@ -146,3 +146,67 @@ def test_plan_request_cli(panda_pkg, panda_erd, tmp_path, capsys):
     req.write_text(GOOD.replace("position: 0.2", "position: high"))
     assert main([*base, "--request", str(req)]) == 1
     assert f"{req}:11: goal_constraints[0].joint_constraints[1].position: expected a number" in capsys.readouterr().err
+
+
+def test_pilz_circ_request_reads_the_interim_point(panda_pm, panda_validity):
+    import numpy as np
+    from scipy.spatial.transform import Rotation
+
+    from setup_assist.runtime import PlanOptions
+    from setup_assist.runtime.ik import TipJacobian
+    from setup_assist.runtime.request import plan_spec
+
+    q0 = panda_pm.named_state("arm", "ready")
+    tj = TipJacobian(panda_pm, "arm")
+    T0 = tj.pose_and_jacobian(q0[None])[0][0]
+    goal, via = T0[:3, 3] + [0.0, 0.2, -0.05], T0[:3, 3] + [0.0, 0.1, 0.03]
+    qx, qy, qz, qw = Rotation.from_matrix(T0[:3, :3]).as_quat()
+
+    def point(p):
+        return f"{{position: {{x: {p[0]}, y: {p[1]}, z: {p[2]}}}, orientation: {{w: 1.0}}}}"
+
+    text = f"""group_name: arm
+pipeline_id: pilz_industrial_motion_planner
+planner_id: CIRC
+allowed_planning_time: 5.0
+max_velocity_scaling_factor: 0.3
+max_acceleration_scaling_factor: 0.3
+start_state:
+  joint_state: {{name: [{", ".join(f"panda_joint{i}" for i in range(1, 8))}], position: {[round(float(v), 6) for v in q0[panda_pm.group("arm").indices]]}}}
+goal_constraints:
+  - position_constraints:
+      - header: {{frame_id: world}}
+        link_name: {tj.tip}
+        constraint_region: {{primitives: [{{type: 2, dimensions: [0.001]}}], primitive_poses: [{point(goal)}]}}
+        weight: 1.0
+    orientation_constraints:
+      - header: {{frame_id: world}}
+        link_name: {tj.tip}
+        orientation: {{x: {qx}, y: {qy}, z: {qz}, w: {qw}}}
+        absolute_x_axis_tolerance: 0.01
+        absolute_y_axis_tolerance: 0.01
+        absolute_z_axis_tolerance: 0.01
+        weight: 1.0
+path_constraints:
+  name: interim
+  position_constraints:
+    - header: {{frame_id: world}}
+      link_name: {tj.tip}
+      constraint_region: {{primitives: [{{type: 2, dimensions: [0.001]}}], primitive_poses: [{point(via)}]}}
+      weight: 1.0
+"""
+    spec = to_plan_spec(panda_pm, parse_request_text(text, "circ.yaml"))
+    assert spec.pipeline == "pilz" and spec.request.aux_kind == "interim" and np.allclose(spec.request.aux_point, via)
+    assert spec.request.path_constraints is None  # CIRC's point, not a constraint on the path
+    res = plan_spec(panda_pm, spec, panda_validity, PlanOptions())
+    assert res.success, res.message
+    Q = np.repeat(q0[None], len(res.trajectory.positions), axis=0)
+    Q[:, panda_pm.group("arm").indices] = res.trajectory.positions
+    tips = tj.pose_and_jacobian(Q)[0][:, :3, 3]
+    # every sample on the circle through the start, the interim point and the goal
+    a, b = T0[:3, 3] - via, goal - via
+    axb = np.cross(a, b)
+    center = via + np.cross(a @ a * b - b @ b * a, axb) / (2 * axb @ axb)
+    radius = np.linalg.norm(via - center)
+    assert np.abs(np.linalg.norm(tips - center, axis=1) - radius).max() < 1e-3
+    assert np.abs((tips - via) @ (axb / np.linalg.norm(axb))).max() < 1e-3
