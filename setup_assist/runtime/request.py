@@ -159,10 +159,11 @@ def run_request(pm, req: PlanRequest, validity, options: PlanOptions | None = No
             tip=req.ik_link,
         )
         if not ik.success:
+            what = "collision-free IK solution meeting the path constraints" if req.path_constraints else "collision-free IK solution"
             raise PlanningError(
-                f"no collision-free IK solution for the goal pose within {ik.time_s:.3g} s "
+                f"no {what} for the goal pose within {ik.time_s:.3g} s "
                 f"({attempts} attempts of kinematics_solver_timeout {ks.timeout:g} s); best: {ik.position_error * 1000:.2f} mm, "
-                f"{np.degrees(ik.orientation_error):.2f} deg off, {ik.rejected_in_collision} solutions in collision"
+                f"{np.degrees(ik.orientation_error):.2f} deg off, {ik.rejected_in_collision} solutions in collision{' or violating the path constraints' if req.path_constraints else ''}"
             )
         goal = ik.q
     else:
