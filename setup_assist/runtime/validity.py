@@ -97,7 +97,18 @@ class StateValidity:
             if self._octomap is not None and (~hit).any():  # 22b
                 rest = idx[~hit]
                 ok[rest[self._octomap.hits(Q[rest])]] = False
+        if self.constraints and ok.any():
+            idx = np.flatnonzero(ok)
+            ok[idx] = self.constraints.satisfied(self.pm, Q[idx])
         return ok
+
+    def with_constraints(self, constraints) -> StateValidity:
+        """The same checker (shared, not rebuilt) that also requires ``constraints`` (None: none)."""
+        import copy
+
+        v = copy.copy(self)
+        v.constraints = constraints
+        return v
 
     def in_collision(self, Q: np.ndarray) -> np.ndarray:
         """``(n,) bool``: in collision (bounds not considered), as MoveIt's ``isStateColliding``."""
@@ -127,7 +138,7 @@ class StateValidity:
         pairs = self._checker.colliding(q)
         octo = [] if self._octomap is None else self._octomap.describe(q)  # 22b
         if not pairs and not octo:
-            return None
+            return self.constraints.explain(self.pm, q) if self.constraints else None
         robot, world = [], []
         for a, b in pairs:
             if a in self._world_names or b in self._world_names:

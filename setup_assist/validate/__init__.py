@@ -50,6 +50,7 @@ class ValidateOptions:
         geometry: Robot collision geometry for collision checks (``mesh`` as MoveIt).
         dynamic_options: Queries, seed, time per query.
         sensing: Point clouds (``--pointcloud``): the octomap joins the collision and dynamic checks.
+        requests: A folder of request files (``--requests``) planned in the dynamic stage.
     """
 
     package: PackageOptions = field(default_factory=PackageOptions)
@@ -58,6 +59,7 @@ class ValidateOptions:
     geometry: str = "mesh"
     dynamic_options: DynamicOptions = field(default_factory=DynamicOptions)
     sensing: SensingOptions | None = None
+    requests: str | None = None
 
 
 def validate_config(pkg_dir: str | Path, options: ValidateOptions | None = None, on_progress=None) -> ValidationReport:
@@ -139,6 +141,10 @@ def validate_config(pkg_dir: str | Path, options: ValidateOptions | None = None,
         dyn = run_dynamic(ctx, options.dynamic_options, on_progress=on_progress)
         check_execution_dynamic(ctx)
         check_pilz_dynamic(ctx)
+        if options.requests is not None:
+            from setup_assist.validate.requests import check_requests
+
+            check_requests(ctx, options.requests, seed=options.dynamic_options.seed)
     files = {k: str(v) for k, v in layout.paths.items() if v is not None and Path(v).is_file()}
     if layout.urdf_path is not None:
         files["urdf"] = str(layout.urdf_path)
