@@ -162,4 +162,10 @@ CONSEQUENCE: dict[str, str] = {
     "dynamic-time-parameterization": "every execution needs a timed trajectory: fails",
     "dynamic-adapter-chain": "move_group cannot load the OMPL pipeline: every OMPL request fails",
     "dynamic-skipped": "nothing was planned for the group",
+    # request files (--requests)
+    "request-invalid": "`ros2 action send_goal` refuses the field, or move_group refuses the request (unknown group, joint, link, frame; no planning time)",
+    "request-unsupported": "MoveIt may plan it; the bundled runtime cannot check it (CHOMP/STOMP, visibility constraints, mesh regions, attached objects)",
+    "request-failed": "the request the users send fails on the real robot's move_group too (start or goal refused, no plan, a violated constraint)",
+    "request-planned": "planner, planning time and trajectory duration of the request",
+    "request-none": "nothing was checked (a wrong folder?)",
 }
