@@ -2,7 +2,7 @@
 
 For rare self-collisions (pairs an SRDF wrongly calls Never), count how many configurations
 uniform sampling checks before it first sees the pair collide, and how many distance
-evaluations the audit's targeted search (:class:`setup_assist.audit.core.PairSearcher`)
+evaluations the audit's targeted search (:class:`setup_assist.collision.search.searcher.PairSearcher`)
 needs, over several seeds. Uniform sampling uses the collision stage's batch checker (the
 cheapest query there is); the targeted search uses the pair's signed distance over the
 joints on its kinematic path. Both run on hull geometry, one process, BLAS single-threaded.
@@ -74,9 +74,9 @@ def main() -> None:
     ap.add_argument("--uniform-cap", type=int, default=200_000, help="uniform samples per seed at most")
     args = ap.parse_args()
 
-    from setup_assist.audit import AuditOptions
-    from setup_assist.audit.checking import make_checker
-    from setup_assist.audit.core import PairSearcher
+    from setup_assist.collision.search import SearchOptions
+    from setup_assist.collision.search.checking import make_checker
+    from setup_assist.collision.search.searcher import PairSearcher
     from setup_assist.executors import single_threaded_blas
 
     print(f"load average at start: {os.getloadavg()[0]:.2f} (2 cores)")
@@ -98,7 +98,7 @@ def main() -> None:
             u_found = [x for x in u if x is not None]
             n_u = sum(x if x is not None else args.uniform_cap for x in u)
 
-            searcher = PairSearcher(m, pair, chk, chk, AuditOptions(), "hull")
+            searcher = PairSearcher(m, pair, chk, chk, SearchOptions(), "hull")
             t0 = time.perf_counter()
             tgt, n_t = [], 0
             for s in range(args.seeds):

@@ -1,6 +1,6 @@
 """The targeted search's stall rule: the same collisions found, for fewer evaluations?
 
-A restart of the search (:func:`setup_assist.audit.search.minimize_signed_distance`) that sits
+A restart of the search (:func:`setup_assist.collision.search.minimize.minimize_signed_distance`) that sits
 in a local minimum, collision-free, used to spend every one of its ``max_iter`` iterations on
 sub-millimetre changes. The stall rule ends it after ``stall`` iterations without a gain of
 ``stall_tol``. This benchmark checks that the rule costs no safety, on the data it is for:
@@ -41,8 +41,8 @@ def candidates(model, samples: int) -> list[tuple[str, str]]:
 def main() -> int:
     import corpus_never
 
-    from setup_assist.audit import search
-    from setup_assist.audit.falsify import falsify_pairs
+    from setup_assist.collision.search import minimize as search
+    from setup_assist.collision.search.falsify import falsify_pairs
     from setup_assist.model import LoadOptions, load_robot
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])

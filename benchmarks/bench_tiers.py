@@ -8,7 +8,7 @@ between the engine's tiers (``setup_assist.collision.engine``):
 * cells per sample after each tier, from :attr:`Engine.tier_counts` (sphere tier input, after
   spheres, after boxes, narrow phase) over every sample the matrix drew (Always batches included);
 * the profile's share of each tier: forward kinematics (``SoaKinematics.forward``), the box
-  test (``obb_separated``), the axis cache (``Engine._axis_test``), the narrow phase
+  test (``obb_separated``), the axis cache (``AxisCache.test``), the narrow phase
   (``collide_rel`` calls), and the rest of ``Engine._slices``/``_narrow`` (spheres, the pose
   gathers and products of the box and relative-pose steps, the Python loop of the narrow phase).
 
@@ -34,7 +34,7 @@ from setup_assist.model import LoadOptions, load_robot
 _PARTS = (
     ("FK", ("fk.py", "forward")),
     ("boxes (SAT)", ("soa3.py", "obb_separated")),
-    ("axis cache", ("engine.py", "_axis_test")),
+    ("axis cache", ("axiscache.py", "test")),
     ("narrow phase", ("backends.py", "collide_rel")),
 )
 

@@ -7,7 +7,11 @@ meshes, and the bundled demo arm), in a fresh process each, at the defaults corp
 - ``collisions ROBOT --json``: the per-pair JSON (witnesses included), ``elapsed_s`` dropped;
 
 and for panda and tiago (``--audit``) ``audit ROBOT PKG/config/ROBOT.srdf --json``, its
-``timing`` dropped and the temporary directory in ``srdf`` replaced by ``<tmp>``.
+``timing`` dropped and the temporary directory in ``srdf`` replaced by ``<tmp>``. The audit runs
+with ``--budget-s 100000``: at its default 60 s budget the targeted search has a per-pair time
+cap too (about 0.5 s for tiago's 1,044 entries), which a loaded machine hits on a few pairs, so
+those pairs' results depend on the load (the report then says so, ``audit-budget``); without a
+cap that binds, the audit is a function of its inputs.
 
 Run it before and after a change that must not change outputs; the lines must be identical::
 
@@ -27,6 +31,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from corpus_never import REPO, robots, run  # noqa: E402
 
 AUDITED = ("panda", "tiago")
+#: [s] the audit's time cap: never reached, so the search is bounded by restarts and iterations only
+AUDIT_BUDGET_S = 100_000
 
 
 def _canon(doc: dict, tmp: Path) -> bytes:
@@ -71,7 +77,10 @@ def main() -> int:
         emit(f"{name} collisions.json", _canon(json.loads(cj.read_text()), tmp) if cj.is_file() else None)
         if name in audited and srdfs:
             aj = tmp / f"{name}_audit.json"
-            run(["audit", str(urdf), *pp, str(srdfs[0]), "--jobs", str(args.jobs), "-q", "--json", str(aj)])
+            run(
+                ["audit", str(urdf), *pp, str(srdfs[0]), "--jobs", str(args.jobs), "--budget-s", str(AUDIT_BUDGET_S)]
+                + ["-q", "--json", str(aj)]
+            )
             emit(f"{name} audit.json", _canon(json.loads(aj.read_text()), tmp) if aj.is_file() else None)
     print(f"{'overall':40s} {_sha(chr(10).join(lines).encode())}")
     return 0 if all("MISSING" not in ln for ln in lines) else 1

@@ -9,36 +9,36 @@ Pipeline (each step reuses the collision stage; there is no second collision eng
    classifies every pair now (Adjacent / Default / Always / Never / colliding sometimes) on the
    search geometry, with one colliding sample per pair seen colliding. All audited pairs share
    these samples. The default state is also checked on the mesh geometry (MoveIt's Default).
-3. **Stage 2, targeted search** (:mod:`.search`) for the searched entries (see
-   :mod:`.judge`) that stage 1 never saw colliding: minimise the pair's signed distance over
-   only the joints on the kinematic path between the two links (:mod:`.kinpath`), with random
-   restarts and L-BFGS-B on the analytic gradient, within joint bounds. One generator per pair,
-   derived from the seed and the pair's names, so results do not depend on ``jobs``.
-4. **Verification on the mesh geometry** (the URDF's collision geometry, what MoveIt checks):
-   every witness is re-checked there; a witness that only collides on hulls starts a short
-   search on the mesh geometry from it; if that finds nothing the entry is ``hull_only``.
-   Closest approaches below the margin are re-measured (and refined) on the mesh geometry too.
+3. **Stage 2, targeted search** for the searched entries (see :mod:`.judge`) that stage 1
+   never saw colliding: the collision layer's search (:mod:`setup_assist.collision.search`,
+   shared with the matrix's falsification of Never) minimises the pair's signed distance over
+   only the joints on the kinematic path between the two links, with random restarts, within
+   joint bounds. One generator per pair, derived from the seed and the pair's names, so
+   results do not depend on ``jobs``.
+4. **Verification on the mesh geometry** (the URDF's collision geometry, what MoveIt checks),
+   done by the same search: every witness is re-checked there; a witness that only collides on
+   hulls starts a short search on the mesh geometry from it; if that finds nothing the entry is
+   ``hull_only``. Closest approaches below the margin are re-measured there too.
 5. **Verdicts** (:func:`.judge.judge`).
 """
 
 from __future__ import annotations
 
-import hashlib
 import logging
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, replace
-from typing import Any
+from dataclasses import replace
 
 import numpy as np
 
-from setup_assist.audit.checking import make_checker
-from setup_assist.audit.judge import PairFacts, judge, needs_search
-from setup_assist.audit.kinpath import PairPath, distance_gradient, pair_path, path_forward
-from setup_assist.audit.search import minimize_signed_distance
-from setup_assist.audit.types import AuditOptions, AuditReport, Contact, EntryAudit
+from setup_assist.audit.judge import PairFacts, effective_reason, judge, justification, needs_search
+from setup_assist.audit.types import AuditOptions, AuditReport, EntryAudit
+from setup_assist.collision import CollisionOptions, adjacent_pairs, compute_collision_matrix
+from setup_assist.collision.safety import mesh_collision_rates
+from setup_assist.collision.sampling import sample_batch
+from setup_assist.collision.search import PairSearcher, SearchOptions, Task, make_checker, pair_rng, run_searches
 from setup_assist.errors import Diagnostic
-from setup_assist.executors import single_threaded_blas
+from setup_assist.executors import default_jobs
 from setup_assist.model import RobotModel
 from setup_assist.srdf import Srdf
 
@@ -46,406 +46,7 @@ log = logging.getLogger(__name__)
 
 ProgressCallback = Callable[[int, int], None]
 
-#: Pairs with at most this many shape pairs are searched one shape pair per restart.
-MAX_PIECES = 8
-#: ``spawn_key`` prefix of the per-pair generators (distinct from the collision stage's phases).
-_SEARCH_PHASE = 7
-
-
-@dataclass(frozen=True, slots=True)
-class Task:
-    """One pair to search: its index in the checkers and, if stage 1 has one, a colliding sample."""
-
-    index: int  # pair index in the checkers
-    link1: str
-    link2: str
-    stage1_witness: tuple[float, ...] | None  # a colliding sample of stage 1 (search geometry)
-    stage1_by: str | None  # sampling / default_state
-
-
-@dataclass(frozen=True, slots=True)
-class _Outcome:
-    witness: tuple[float, ...] | None = None
-    contact: Contact | None = None
-    found_by: str | None = None
-    hull_witness: tuple[float, ...] | None = None
-    hull_contact: Contact | None = None
-    min_distance: float | None = None
-    closest: tuple[float, ...] | None = None
-    evaluations: int = 0
-    exhausted: bool = False
-
-
-def pair_rng(seed: int, link1: str, link2: str) -> np.random.Generator:
-    """The generator of one pair's targeted search (independent of order and process count)."""
-    a, b = sorted((link1, link2))
-    h = int.from_bytes(hashlib.sha256(f"{a}\0{b}".encode()).digest()[:8], "little")
-    return np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(_SEARCH_PHASE, h)))
-
-
-# ---------------------------------------------------------------------------------------------
-# the per-pair search (runs in worker processes; state in module globals set before forking)
-
-_W: dict[str, Any] = {}
-
-
-class PairSearcher:
-    """Targeted search and mesh verification for pairs of two checkers (search and mesh geometry).
-
-    Args:
-        model: The robot.
-        pairs: Link pairs, in the checkers' order.
-        search: Checker on the search geometry.
-        mesh: Checker on the mesh geometry (may be ``search`` itself).
-        options: Audit options.
-        geometry: Name of the search geometry.
-    """
-
-    def __init__(
-        self,
-        model: RobotModel,
-        pairs: list[tuple[str, str]],
-        search: Any,
-        mesh: Any,
-        options: AuditOptions,
-        geometry: str,
-    ):
-        from setup_assist.collision import CONTACT_TOLERANCE
-        from setup_assist.model import Kinematics
-
-        self.model = model
-        self.kin = Kinematics.from_model(model)
-        self.pairs = pairs
-        self.search = search
-        self.mesh = mesh
-        self.options = options
-        self.geometry = geometry
-        self.tol = CONTACT_TOLERANCE
-        self.base = model.default_configuration()
-        self.bounds = model.bounds
-        self.paths: dict[int, PairPath] = {}
-        self._fcl_mesh: Any = None
-
-    def path(self, k: int) -> PairPath:
-        if k not in self.paths:
-            self.paths[k] = pair_path(self.model, *self.pairs[k])
-        return self.paths[k]
-
-    def _objective(self, checker: Any, k: int, element: tuple[int, int] | None = None):
-        """``f(x) -> (signed distance, gradient)`` over the path columns of pair ``k``.
-
-        With ``element=(i, j)``: the distance of that one shape pair (see ``element_pairs``).
-        """
-        path = self.path(k)
-        cols = np.array(path.columns, dtype=np.int64)
-        base = self.base
-        by_poses = getattr(checker, "distance_link_poses", None)
-        anc = self.model.link_index(path.ancestor)
-
-        def f(x: np.ndarray):
-            q = base.copy()
-            q[cols] = x
-            pose = path_forward(path, q)
-            if element is not None:
-                pd = by_poses(pose.T1, pose.T2, k, element)
-                p1, p2 = pd.point1, pd.point2
-            elif by_poses is not None:  # only the path's FK, in the ancestor's frame
-                pd = by_poses(pose.T1, pose.T2, k)
-                p1, p2 = pd.point1, pd.point2
-            else:  # the checker's own FK (root frame): bring the points into the ancestor's frame
-                pd = checker.distance(q, k)
-                Ta = self.kin.forward(q)[anc]
-                R, t = Ta[:3, :3], Ta[:3, 3]
-                p1, p2 = R.T @ (np.asarray(pd.point1) - t), R.T @ (np.asarray(pd.point2) - t)
-            return float(pd.distance), distance_gradient(path, pose, p1, p2, float(pd.distance))
-
-        if by_poses is not None:
-
-            def value_only(x: np.ndarray) -> float:
-                """``f(x)[0]`` without the gradient (the restarts' uniform probes need no slope)."""
-                q = base.copy()
-                q[cols] = x
-                pose = path_forward(path, q, frames=False)
-                pd = by_poses(pose.T1, pose.T2, k) if element is None else by_poses(pose.T1, pose.T2, k, element)
-                return float(pd.distance)
-
-            f.value_only = value_only  # type: ignore[attr-defined]
-
-        return f, cols
-
-    def full(self, k: int, x: np.ndarray) -> np.ndarray:
-        q = self.base.copy()
-        q[np.array(self.path(k).columns, dtype=np.int64)] = x
-        return q
-
-    def collides_mesh(self, k: int, q: np.ndarray) -> bool:
-        return bool(self.mesh.collide(np.asarray(q, float)[None, :])[0, k])
-
-    def contact(self, k: int, q: np.ndarray) -> Contact:
-        """Elements and depth of a mesh-verified witness, the depth measured on the meshes too.
-
-        coal reports overlapping triangle meshes at distance 0 (no depth); python-fcl's contact
-        query gives the deepest triangle contact, so that is asked then. The hull's depth in the
-        same configuration is *not* used: it measures another geometry.
-        """
-        pm = self.mesh.distance(np.asarray(q, float), k)
-        depth: float | None = -float(pm.distance) if pm.distance < 0 else None
-        if depth is None:
-            depth = self._fcl_mesh_depth(k, q)
-        return Contact(depth, str(pm.element1), str(pm.element2), "mesh", "mesh" if depth is not None else "")
-
-    def _fcl_mesh_depth(self, k: int, q: np.ndarray) -> float | None:
-        """Penetration depth of pair ``k`` on the meshes from python-fcl's triangle contacts (None if unavailable)."""
-        if self.options.backend == "fcl":
-            return None  # the mesh checker is fcl already: it found no depth
-        if self._fcl_mesh is None:
-            try:
-                self._fcl_mesh = make_checker(self.model, "mesh", "fcl", list(self.pairs))
-            except Exception as e:  # noqa: BLE001 - python-fcl missing: depth not measurable
-                log.debug("no python-fcl for mesh depths (%s)", e)
-                self._fcl_mesh = False
-        if self._fcl_mesh is False:
-            return None
-        d = float(self._fcl_mesh.distance(np.asarray(q, float), k).distance)
-        return -d if d < 0 else None
-
-    def search_contact(self, k: int, q: np.ndarray) -> Contact:
-        ps = self.search.distance(np.asarray(q, float), k)
-        depth = -float(ps.distance) if ps.distance < 0 else None
-        return Contact(
-            depth, str(ps.element1), str(ps.element2), self.geometry, self.geometry if depth is not None else ""
-        )
-
-    def _minimize(
-        self, checker: Any, k: int, rng, *, restarts: int, starts=None, min_depth: float, deadline, pieces: bool = True
-    ) -> tuple:
-        """Targeted search of pair ``k`` on ``checker``; the result's value is the pair's distance at its ``x``.
-
-        With ``pieces`` (and 2..:data:`MAX_PIECES` shape pairs), restarts cycle over the shape
-        pairs, each followed on its own (see :func:`minimize_signed_distance`).
-        """
-        f, cols = self._objective(checker, k)
-        fun: Any = f
-        elems = checker.element_pairs(k) if pieces and hasattr(checker, "element_pairs") else []
-        if 1 < len(elems) <= MAX_PIECES:
-            fun = [self._objective(checker, k, e)[0] for e in elems]
-        res = minimize_signed_distance(
-            fun,
-            self.bounds[cols],
-            rng,
-            restarts=restarts,
-            max_iter=self.options.max_iter,
-            min_depth=min_depth,
-            starts=starts,
-            deadline=deadline,
-            hit_below=self.tol,
-            patience=self.options.patience,
-        )
-        if fun is not f and not res.hit:  # a piece's value bounds the pair's distance from above
-            res = replace(res, value=min(res.value, f(res.x)[0]), evaluations=res.evaluations + 1)
-        return res, cols
-
-    def push_in(self, k: int, x_hit: np.ndarray, x_prev: np.ndarray | None) -> np.ndarray:
-        """Move a just-touching mesh witness into the overlap (triangle meshes have no depth to minimise).
-
-        Steps from ``x_hit`` away from ``x_prev`` (doubling from 0.002 rad or m) while the mesh
-        geometry still collides, then takes the step nearest the middle of that interval, so the
-        witness survives small numerical differences between collision checkers.
-        """
-        if x_prev is None or len(x_hit) == 0:
-            return x_hit
-        d = np.asarray(x_hit, float) - np.asarray(x_prev, float)
-        n = float(np.linalg.norm(d))
-        if n == 0.0:
-            return x_hit
-        d /= n
-        cols = np.array(self.path(k).columns, dtype=np.int64)
-        lo, hi = self.bounds[cols, 0], self.bounds[cols, 1]
-        inside, s = [0.0], 0.002
-        while s <= 0.128:
-            if not self.collides_mesh(k, self.full(k, np.clip(x_hit + s * d, lo, hi))):
-                break
-            inside.append(s)
-            s *= 2.0
-        best = max(v for v in inside if v <= s / 2.0) if s <= 0.128 else inside[-1]
-        return np.clip(x_hit + best * d, lo, hi)
-
-    def _targeted_witness(self, k, q, evals: int, exhausted: bool) -> _Outcome:
-        """Outcome for a configuration ``q`` the targeted search found colliding on the mesh geometry."""
-        return _Outcome(
-            witness=tuple(q), contact=self.contact(k, q), found_by="targeted", evaluations=evals, exhausted=exhausted
-        )
-
-    def refine_on_mesh(
-        self, k: int, q_start: np.ndarray, rng, deadline
-    ) -> tuple[np.ndarray | None, float, np.ndarray, int, bool]:
-        """Search the mesh geometry from ``q_start``: ``(witness q or None, best value, best q, evaluations, exhausted)``."""
-        cols = np.array(self.path(k).columns, dtype=np.int64)
-        res, _ = self._minimize(
-            self.mesh,
-            k,
-            rng,
-            restarts=2,
-            starts=np.asarray(q_start, float)[cols][None, :],
-            min_depth=0.0,
-            deadline=deadline,
-            pieces=False,
-        )
-        q = self.full(k, res.x)
-        if res.hit and self.collides_mesh(k, q):
-            q = self.full(k, self.push_in(k, res.x, res.x_before_hit))
-            return q, res.value, q, res.evaluations, res.exhausted
-        return None, res.value, q, res.evaluations, res.exhausted
-
-    def run(self, task: Task, deadline: float | None) -> _Outcome:
-        """Everything stages 2-4 do for one pair."""
-        k = task.index
-        rng = pair_rng(self.options.seed, task.link1, task.link2)
-        same = self.search is self.mesh
-        evals = 0
-        exhausted = False
-        hull_q = None
-        if task.stage1_witness is not None:
-            q = np.array(task.stage1_witness, dtype=float)
-            if self.collides_mesh(k, q):
-                return _Outcome(witness=tuple(q), contact=self.contact(k, q), found_by=task.stage1_by)
-            hull_q, found_by = q, task.stage1_by
-        else:
-            res, cols = self._minimize(
-                self.search, k, rng, restarts=self.options.restarts, min_depth=self.options.min_depth, deadline=deadline
-            )
-            evals += res.evaluations
-            exhausted |= res.exhausted
-            q = self.full(k, res.x)
-            found_by = "targeted"
-            if res.hit:
-                if same and self.collides_mesh(k, q):
-                    q = self.full(k, self.push_in(k, res.x, res.x_before_hit))
-                if self.collides_mesh(k, q):
-                    return self._targeted_witness(k, q, evals, exhausted)
-                if same:  # distance says touching but the collision query disagrees (at the tolerance)
-                    return _Outcome(
-                        min_distance=max(res.value, 0.0), closest=tuple(q), evaluations=evals, exhausted=exhausted
-                    )
-                hull_q = q
-            elif same or res.value >= self.options.margin:
-                return _Outcome(min_distance=res.value, closest=tuple(q), evaluations=evals, exhausted=exhausted)
-            else:  # a near miss on the search geometry: measure it on the mesh geometry
-                hull_q = None
-                wq, v, bq, n, ex = self.refine_on_mesh(k, q, rng, deadline)
-                evals += n
-                exhausted |= ex
-                if wq is not None:
-                    return self._targeted_witness(k, wq, evals, exhausted)
-                return _Outcome(min_distance=v, closest=tuple(bq), evaluations=evals, exhausted=exhausted)
-        # a witness on the search geometry that the mesh geometry does not confirm
-        hull_contact = self.search_contact(k, hull_q)
-        wq, v, bq, n, ex = self.refine_on_mesh(k, hull_q, rng, deadline)
-        evals += n
-        exhausted |= ex
-        if wq is not None:
-            return self._targeted_witness(k, wq, evals, exhausted)
-        return _Outcome(
-            hull_witness=tuple(hull_q),
-            hull_contact=hull_contact,
-            found_by=found_by,
-            min_distance=max(v, 0.0),
-            closest=tuple(bq),
-            evaluations=evals,
-            exhausted=exhausted,
-        )
-
-
-def _worker_run(task: Task) -> _Outcome:
-    searcher: PairSearcher = _W["searcher"]
-    deadline = _W["deadline"]
-    cap = _W["per_pair_s"]
-    if cap is not None:
-        own = time.monotonic() + cap
-        deadline = own if deadline is None else min(deadline, own)
-    return searcher.run(task, deadline)
-
-
-def _worker_init() -> None:
-    """Pool initializer: one BLAS thread for the worker's lifetime (see :func:`single_threaded_blas`)."""
-    _W["blas_limit"] = single_threaded_blas()
-    _W["blas_limit"].__enter__()
-
-
-def run_searches(
-    searcher: PairSearcher,
-    tasks: list[Task],
-    *,
-    jobs: int = 1,
-    on_progress: ProgressCallback | None = None,
-    deadline: float | None = None,
-    per_pair_s: float | None = None,
-    executor: Any = None,
-) -> list[_Outcome]:
-    """Stages 2-4 for every task (in forked workers when there are enough), in task order.
-
-    The one entry point of the targeted search: the audit and the collision stage's
-    falsification (:mod:`.falsify`) both call it. With a remote ``executor`` (Dask) and no time
-    limit, the searches run on its workers (:mod:`.remote`); a time budget stays local (the
-    workers' clocks are not this process's).
-    """
-    if (
-        executor is not None
-        and getattr(executor, "name", "local") != "local"
-        and deadline is None
-        and per_pair_s is None
-    ):
-        from setup_assist.audit.remote import run_on_executor
-
-        return run_on_executor(executor, searcher, tasks, on_progress)
-    _W.update(searcher=searcher, deadline=deadline, per_pair_s=per_pair_s)
-    try:
-        return _run_tasks(tasks, jobs, on_progress)
-    finally:
-        _W.clear()
-
-
-def _run_tasks(tasks: list[Task], jobs: int, on_progress: ProgressCallback | None) -> list[_Outcome]:
-    if jobs <= 1 or len(tasks) < 4 * jobs:  # forking costs more than a few searches
-        with single_threaded_blas():
-            return _run_inline(tasks, on_progress)
-    return _run_pool(tasks, jobs, on_progress)
-
-
-def _run_inline(tasks: list[Task], on_progress: ProgressCallback | None) -> list[_Outcome]:
-    if on_progress:
-        on_progress(0, len(tasks))
-    out = []
-    for i, t in enumerate(tasks):
-        out.append(_worker_run(t))
-        if on_progress:
-            on_progress(i + 1, len(tasks))
-    return out
-
-
-def _run_pool(tasks: list[Task], jobs: int, on_progress: ProgressCallback | None) -> list[_Outcome]:
-    import multiprocessing as mp
-    import os
-
-    if on_progress:
-        on_progress(0, len(tasks))
-    from setup_assist.signals import forking, pool_initializer
-
-    with forking():  # workers ignore Ctrl-C, die on terminate() and with this process
-        pool = mp.get_context("fork").Pool(jobs, initializer=pool_initializer, initargs=(os.getpid(), _worker_init))
-    try:
-        out = []
-        for i, r in enumerate(pool.imap(_worker_run, tasks, chunksize=1)):
-            out.append(r)
-            if on_progress:
-                on_progress(i + 1, len(tasks))
-        return out
-    finally:
-        pool.terminate()
-        pool.join()
-
-
-# ---------------------------------------------------------------------------------------------
+__all__ = ["audit_srdf", "pair_rng"]
 
 #: ``phase`` of the stage-1b mesh samples (the collision stage uses 0 and 1).
 _MESH_PHASE = 8
@@ -464,8 +65,6 @@ def _mesh_sampling(
     Returns:
         ``{pair: (collisions, samples, first colliding configuration or None)}``.
     """
-    from setup_assist.collision.sampling import sample_batch
-
     n_total = max(int(opts.samples), 200)
     chk = make_checker(model, "mesh", opts.backend, pairs)
     out: dict[tuple[str, str], tuple[int, int, tuple[float, ...] | None]] = {}
@@ -488,6 +87,20 @@ def _mesh_sampling(
     for k in active:
         out[pairs[k]] = (0, done, None)
     return out
+
+
+def search_options(opts: AuditOptions) -> SearchOptions:
+    """The targeted search's share of the audit's options."""
+    return SearchOptions(
+        seed=opts.seed,
+        backend=opts.backend,
+        restarts=opts.restarts,
+        max_iter=opts.max_iter,
+        patience=opts.patience,
+        min_depth=opts.min_depth,
+        margin=opts.margin,
+        decomposition=opts.decomposition,
+    )
 
 
 def _structural(model: RobotModel, srdf: Srdf, geo_links: set[str]) -> list[EntryAudit | None]:
@@ -546,9 +159,6 @@ def audit_srdf(
     Returns:
         One :class:`EntryAudit` per entry, in file order.
     """
-    from setup_assist.collision import CollisionOptions, adjacent_pairs, compute_collision_matrix
-    from setup_assist.collision.matrix import default_jobs
-
     opts = options or AuditOptions()
     t0 = time.perf_counter()
     timing: dict[str, float] = {}
@@ -630,9 +240,6 @@ def audit_srdf(
             samples=pr.samples,
         )
     # the collisions a Default / Always / User entry hides: uniform samples on the meshes
-    from setup_assist.audit.judge import effective_reason, justification
-    from setup_assist.collision.safety import mesh_collision_rates
-
     rate_keys = sorted(
         {
             entries[i].key
@@ -680,7 +287,7 @@ def audit_srdf(
 
     # ---- stages 2-4 ---------------------------------------------------------------------------
     jobs = min(int(opts.jobs) if opts.jobs else default_jobs(), max(1, len(tasks)))
-    searcher = PairSearcher(model, keys, search, mesh, opts, opts.geometry)
+    searcher = PairSearcher(model, keys, search, mesh, search_options(opts), opts.geometry)
     n_targeted = sum(1 for t in tasks if t.stage1_witness is None)
     deadline = per_pair = None
     if opts.budget_s is not None:

@@ -10,6 +10,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
+from setup_assist.collision.search.types import Contact
+
 Geometry = Literal["mesh", "hull", "decomposed"]
 
 #: Every verdict, most severe first (the table and JSON are sorted in this order).
@@ -88,7 +90,7 @@ class AuditOptions:
         decomposition: For ``geometry="decomposed"``: the convex decomposition (``.pieces``).
         patience: The search gives up on a pair after this many restarts in a row without
             improvement while it stays more than 5 cm apart (see
-            :func:`~setup_assist.audit.search.minimize_signed_distance`).
+            :func:`~setup_assist.collision.search.minimize.minimize_signed_distance`).
         executor: Where stage 1's sampling runs (:mod:`setup_assist.executors`; None = local, ``jobs``).
     """
 
@@ -125,44 +127,6 @@ class AuditOptions:
             raise ValueError(f"jobs must be >= 1, got {self.jobs}")
         if not 0.0 < self.min_collision_fraction <= 1.0:
             raise ValueError(f"min_collision_fraction must be in (0, 1], got {self.min_collision_fraction}")
-
-
-@dataclass(frozen=True, slots=True)
-class Contact:
-    """Where a witness collides.
-
-    Attributes:
-        depth: [m] penetration depth (>= 0), or None when not measurable (overlapping triangle
-            meshes without a penetrating convex counterpart).
-        element1: Label of the colliding collision element of ``link1`` (e.g. ``link3[0]``).
-        element2: Label of the colliding collision element of ``link2``.
-        geometry: Geometry the elements were found colliding on (``mesh`` for an unsafe verdict).
-        depth_geometry: Geometry the depth was measured on: triangle meshes have no
-            penetration depth, so for mesh contacts it comes from the search geometry (hulls)
-            in the same configuration when that penetrates.
-    """
-
-    depth: float | None
-    element1: str
-    element2: str
-    geometry: str
-    depth_geometry: str = ""
-
-    def describe(self) -> str:
-        """``a x b, 1.23 mm deep (hull)`` or ``a x b, overlapping``."""
-        if self.depth is None:
-            return f"{self.element1} x {self.element2}, overlapping"
-        return f"{self.element1} x {self.element2}, {self.depth * 1000:.2f} mm deep ({self.depth_geometry or self.geometry})"
-
-    def to_dict(self) -> dict:
-        """JSON form."""
-        return {
-            "depth": self.depth,
-            "element1": self.element1,
-            "element2": self.element2,
-            "geometry": self.geometry,
-            "depth_geometry": (self.depth_geometry or self.geometry) if self.depth is not None else None,
-        }
 
 
 @dataclass(frozen=True, slots=True)

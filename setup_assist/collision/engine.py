@@ -7,7 +7,7 @@ every (sample, pair) cell whether the pair is in collision, in four tiers:
 2. bounding spheres of every shape, all cells at once: a cell whose spheres are apart is free;
 3. an oriented-box separating-axis test (15 axes, numpy, float32 with a rounding allowance:
    :func:`~setup_assist.collision.soa3.boxes_apart32`) on the cells the spheres left;
-4. cached separating axes: for each shape pair, axes the narrow phase found in earlier batches
+4. cached separating axes (:mod:`.axiscache`): for each shape pair, axes the narrow phase found in earlier batches
    (in shape A's frame, with the relative pose each was found at); every cached axis is bounded
    in O(1) (two matrix products per shape pair), and the best one of a cell the bound leaves is
    tested exactly with B's support function (numpy). This clears most cells of pairs that are
@@ -34,9 +34,10 @@ from itertools import combinations
 
 import numpy as np
 
-from setup_assist.collision.backends import CONTACT_TOLERANCE, Backend
+from setup_assist.collision.axiscache import AxisCache, merge_axis_tables
+from setup_assist.collision.backends import CONTACT_TOLERANCE, Backend, make_backend
 from setup_assist.collision.fk import SoaKinematics, as_batch
-from setup_assist.collision.shapes import Shape, polytope_shape, support
+from setup_assist.collision.shapes import Shape, polytope_shape
 from setup_assist.collision.soa3 import boxes_apart32, mat_mat, mat_vec, matT_mat, matT_vec
 from setup_assist.model.kinematics import Kinematics
 
@@ -169,10 +170,14 @@ class Engine:
         self.last_new_axes: dict = {}
         #: cells seen by each tier so far: [all, after spheres, after boxes, after axes (narrow phase)]
         self.tier_counts = np.zeros(4, dtype=np.int64)
-        self.axis_counts = np.zeros(3, dtype=np.int64)  # [tested, cleared by the O(1) bound, by exact support]
-        self._axes: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
-        self._flat = None
-        self._sc_local = np.array([s.sphere_center for s in shapes], dtype=np.float64).reshape(-1, 3)
+        self._cache = AxisCache(
+            self.shapes,
+            self._spa,
+            self._spb,
+            self._reach,
+            self._sr,
+            np.array([s.sphere_center for s in shapes], dtype=np.float64).reshape(-1, 3),
+        )
         self._axis_ok = np.array([s.kind not in ("sphere",) for s in shapes], dtype=bool)
         self._mesh_ids = frozenset(i for i, s in enumerate(shapes) if s.kind == "mesh")
 
@@ -183,55 +188,26 @@ class Engine:
 
     # ------------------------------------------------------------------------------------
     def axes(self) -> dict[int, tuple[np.ndarray, np.ndarray]]:
-        """The axis cache: ``{shape pair: (keys (k, 12), axes (k, 3))}``."""
-        return {g: (e[0], e[1]) for g, e in self._axes.items()}
+        """The axis cache: ``{shape pair: (keys (k, 12), axes (k, 3))}`` (see :mod:`.axiscache`)."""
+        return self._cache.axes()
 
     def set_axes(self, table: dict[int, tuple[np.ndarray, np.ndarray]]) -> None:
-        """Replace the separating-axis cache (shape-pair index → keys and unit axes in A's frame).
-
-        Per entry it precomputes ``h_A(u)`` and, for the relative rotation ``R0`` the entry was
-        found at, ``v0 = -R0^T u`` with ``h_B(v0) - v0·c_B``: the support function is
-        ``r_B``-Lipschitz about B's sphere centre ``c_B``, so for any rotation
-        ``h_B(v) <= v·c_B + h_B(v0) - v0·c_B + r_B |v - v0|`` costs O(1) per cell.
-        """
-        self._axes = self._prepare_axes(table)
-        self._flat = None
-
-    def _prepare_axes(self, table: dict[int, tuple[np.ndarray, np.ndarray]]) -> dict:
-        """:meth:`set_axes`'s per-entry precomputation of ``table`` (empty entries dropped).
-
-        Per shape pair: ``(K, U, UT (3, k), M (9, k), n2 (k,), c (k,), hA (k,))`` where, for a
-        cell of relative pose ``(R, t)``, ``P @ UT - c - r_B sqrt(n2 + 2 R.ravel() @ M)`` is
-        the O(1) lower bound on the gap along every entry's axis (see :meth:`_axis_test`).
-        """
-        out = {}
-        for g, (K, U) in table.items():
-            if len(K):
-                a, b = int(self._spa[g]), int(self._spb[g])
-                K = np.asarray(K, float)
-                U = np.asarray(U, float)
-                R0 = K[:, 3:].reshape(-1, 3, 3) / self._reach[b]
-                V0 = -np.einsum("kji,kj->ki", R0, U)
-                sb = self.shapes[b]
-                H0 = support(sb, V0) - V0 @ sb.sphere_center
-                hA = support(self.shapes[a], U)
-                M = np.ascontiguousarray(np.einsum("ki,kj->ijk", U, V0).reshape(9, -1))
-                n2 = (U * U).sum(1) + (V0 * V0).sum(1)
-                out[int(g)] = (K, U, np.ascontiguousarray(U.T), M, n2, hA + H0, hA)
-        return out
+        """Replace the separating-axis cache (shape-pair index → keys and unit axes in A's frame)."""
+        self._cache.set_axes(table)
 
     def merge_axes(self, new: dict[int, tuple[np.ndarray, np.ndarray]]) -> None:
-        """Add entries to the cache while there is room (:attr:`AXES_PER_PAIR` per shape pair).
+        """Add entries to the cache while there is room (:attr:`AXES_PER_PAIR` per shape pair)."""
+        self._cache.merge_axes(new, self.AXES_PER_PAIR)
 
-        Equal to ``set_axes(merge_axis_tables(axes(), new, AXES_PER_PAIR))``, but only the shape
-        pairs in ``new`` are prepared again (a learning checker merges after every call: redoing
-        the whole cache each time made long runs quadratic).
-        """
-        merged = merge_axis_tables(self.axes(), new, self.AXES_PER_PAIR)
-        out = dict(self._axes)
-        out.update(self._prepare_axes({g: merged[g] for g in new}))
-        self._axes = out
-        self._flat = None
+    @property
+    def _axes(self) -> dict:
+        """The cache's prepared entries by shape pair (read-only view for tests)."""
+        return self._cache._axes
+
+    @property
+    def axis_counts(self) -> np.ndarray:
+        """``[tested, cleared by the O(1) bound, by exact support]`` cells of the axis tier so far."""
+        return self._cache.axis_counts
 
     # ------------------------------------------------------------------------------------
     @property
@@ -430,8 +406,8 @@ class Engine:
         del SaR, SbR, Sat, Sbt
         spg = tab.sp[ki]  # global shape-pair index of each cell
         # --- tier 4: cached separating axes ------------------------------------------------
-        if self._axes:
-            clear, _ = self._axis_test(spg, sb, Rrel, trel, marg[ki])
+        if self._cache:
+            clear, _ = self._cache.test(spg, sb, Rrel, trel, marg[ki])
             if clear.any():
                 keep = ~clear
                 ni, ki, sa, sb, spg = ni[keep], ki[keep], sa[keep], sb[keep], spg[keep]
@@ -481,7 +457,7 @@ class Engine:
                         pending.setdefault(spg_l[c], []).append(c)
         for g, cs in pending.items():  # keys now, while this block's relative poses exist
             idx = np.array(cs, dtype=np.int64)
-            call.keys.setdefault(g, []).append(self._keys(g, Rrel[idx], trel[idx]))
+            call.keys.setdefault(g, []).append(self._cache.keys(g, Rrel[idx], trel[idx]))
 
     def _boxes_apart(
         self,
@@ -534,93 +510,6 @@ class Engine:
             )
             self._hull_geoms[i] = g
         return g
-
-    def _keys(self, g: int, Rrel: np.ndarray, trel: np.ndarray) -> np.ndarray:
-        """``(m, 12)`` relative-pose features of cells of shape pair ``g``."""
-        r = self._reach[self._spb[g]]
-        return np.hstack([trel, Rrel.reshape(-1, 9) * r])
-
-    def _axis_test(
-        self, spg: np.ndarray, sb: np.ndarray, Rrel: np.ndarray, trel: np.ndarray, marg: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Tier 4 on ``m`` cells: ``(cleared (m,) bool, gap (m,) float lower bound on distance)``.
-
-        Every cached axis ``u`` of the cell's shape pair is bounded in O(1): with ``v = -R^T u``
-        (the direction in B's frame) and the entry's ``v0``, ``h_B(v) <= v.c_B + H0 + r_B |v - v0|``
-        (see :meth:`set_axes`), so the gap along ``u`` is at least
-        ``u.(t + R c_B) - h_A(u) - H0 - r_B |v - v0|``, where ``|v - v0|^2 = |u|^2 + |v0|^2 +
-        2 u^T R v0``. Per shape pair that is two matrix products over all its entries (no
-        nearest-key search); the best axis of a cell the bound leaves is then checked exactly
-        with B's support function.
-        """
-        m = len(spg)
-        clear = np.zeros(m, bool)
-        gap = np.full(m, -np.inf)
-        if m == 0 or not self._axes:
-            return clear, np.maximum(gap, 0.0)
-        row0, U_all, hA_all = self._flat_axes()
-        order = np.argsort(spg, kind="stable")
-        sorted_g = spg[order]
-        starts = np.flatnonzero(np.r_[True, sorted_g[1:] != sorted_g[:-1]])
-        ends = np.r_[starts[1:], m]
-        # B's sphere centre in A's frame, and R row-major, per cell
-        P = trel + np.einsum("mij,mj->mi", Rrel, self._sc_local[sb])
-        Rf = Rrel.reshape(m, 9)
-        row = np.full(m, -1, dtype=np.int64)  # the best axis of each cell, as a flat-table row
-        for st, en in zip(starts.tolist(), ends.tolist()):
-            g = int(sorted_g[st])
-            entry = self._axes.get(g)
-            if entry is None:
-                continue
-            _K, _U, UT, M, n2, c, _hA = entry
-            idx = order[st:en]
-            lip = Rf[idx] @ M
-            lip *= 2.0
-            lip += n2
-            np.maximum(lip, 0.0, out=lip)
-            np.sqrt(lip, out=lip)
-            lip *= self._sr[self._spb[g]]
-            bound = P[idx] @ UT
-            bound -= c
-            bound -= lip
-            j = bound.argmax(axis=1)
-            gap[idx] = bound[np.arange(len(idx)), j]
-            row[idx] = j + row0[g]
-        cells = np.flatnonzero(row >= 0)
-        if len(cells) == 0:
-            return clear, np.maximum(gap, 0.0)
-        ok = gap[cells] > marg[cells]
-        self.axis_counts[0] += len(cells)
-        self.axis_counts[1] += int(ok.sum())
-        rest = cells[~ok]
-        if len(rest):  # exact support on the best axis
-            rr = row[rest]
-            u = U_all[rr]
-            v = -np.einsum("mji,mj->mi", Rrel[rest], u)  # -R^T u: the direction in B's frame
-            ge = np.einsum("mj,mj->m", u, trel[rest]) - hA_all[rr]
-            shape_of = sb[rest]
-            for b in np.unique(shape_of).tolist():
-                w = np.flatnonzero(shape_of == b)
-                ge[w] -= support(self.shapes[b], v[w])
-            np.maximum(gap[rest], ge, out=ge)
-            gap[rest] = ge
-            ok_rest = ge > marg[rest]
-            self.axis_counts[2] += int(ok_rest.sum())
-        clear[cells] = gap[cells] > marg[cells]
-        return clear, np.maximum(gap, 0.0)
-
-    def _flat_axes(self):
-        """The axis cache's axes and ``h_A`` as flat tables, and each shape pair's first row
-        (built once per :meth:`set_axes`)."""
-        if self._flat is None:
-            row0: dict[int, int] = {}
-            r = 0
-            for g, e in self._axes.items():
-                row0[g] = r
-                r += len(e[0])
-            entries = list(self._axes.values())
-            self._flat = (row0, np.vstack([e[1] for e in entries]), np.concatenate([e[6] for e in entries]))
-        return self._flat
 
     def chunk_stats(self, q: np.ndarray, active: np.ndarray) -> ChunkStats:
         """Counts, first hit and closest-approach bound per active pair over the batch ``q``.
@@ -684,26 +573,7 @@ def _shape_pair_table(shape_body: np.ndarray, pairs: np.ndarray) -> tuple[np.nda
 
 
 def _rebuild_engine(kin, shapes, shape_body, pairs, margins, backend, n_world, learn, fk) -> Engine:
-    from setup_assist.collision.backends import make_backend
-
     return Engine(kin, shapes, shape_body, pairs, margins, make_backend(backend), n_world, learn=learn, fk=fk)
 
 
-def merge_axis_tables(
-    old: dict[int, tuple[np.ndarray, np.ndarray]], new: dict[int, tuple[np.ndarray, np.ndarray]], cap: int
-) -> dict[int, tuple[np.ndarray, np.ndarray]]:
-    """Append ``new`` entries to ``old`` per shape pair while there is room (at most ``cap``).
-
-    New entries come from cells the cache could not clear, so they fill its gaps; old entries
-    are never evicted (evicting the first, broad entries for later corner cases loses coverage).
-    """
-    out = dict(old)
-    for g, (K, U) in new.items():
-        if g in out:
-            room = cap - len(out[g][0])
-            if room <= 0:
-                continue
-            K = np.vstack([out[g][0], K[:room]])
-            U = np.vstack([out[g][1], U[:room]])
-        out[g] = (K[:cap], U[:cap])
-    return out
+__all__ = ["ChunkStats", "Engine", "engine_for_links", "merge_axis_tables"]

@@ -69,12 +69,11 @@ ALWAYS_SLICES = 2
 #: Tasks per worker per round (load balance; chunks are grouped into tasks, results do not change).
 TASKS_PER_WORKER = 8
 REASONS = ("Adjacent", "Default", "Always", "Never")
-#: Restarts of the targeted search per Never candidate and its patience: exactly the audit's
+#: Restarts of the targeted search per Never candidate (its patience: ``safety.FALSIFY_PATIENCE``): exactly the audit's
 #: defaults, so an audit of the SRDF repeats this search (same generator per pair) and cannot
 #: find a collision through it on a Never we wrote (measured on tiago: with 8 restarts and
 #: patience 2, the audit found 2 of our Never pairs colliding). Costs in docs/collisions.md.
 FALSIFY_RESTARTS = 32
-FALSIFY_PATIENCE = 4
 #: Why a pair the sampling would have disabled stays enabled (``PairResult.note``).
 NOTES = ("falsified", "default_hides_collisions", "hull_default_only", "hull_always_only")
 

@@ -6,7 +6,7 @@ primitives), so this pass re-decides:
 
 * **Never** must hold on an *outer bound* of that geometry (hulls, or convex pieces that cover
   the meshes): a pair whose outer bounds never touch cannot collide. Every Never candidate is
-  also *falsified*: the audit's targeted search (:mod:`setup_assist.audit.falsify`) looks for
+  also *falsified*: the targeted search (:mod:`setup_assist.collision.search`) looks for
   a collision on the outer bound; a pair it finds colliding stays enabled, with its witness.
 * **Default** and **Always** must hold on the *mesh* geometry itself: an over-approximation
   (a hull bridging a concave link) overlapping in the default state, or in most samples, must
@@ -27,7 +27,14 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 from setup_assist.collision.sampling import PHASE_ALWAYS, sample_batch
+from setup_assist.collision.search import LazyChecker, falsify_pairs, make_checker
+from setup_assist.collision.shapes import CollisionSetupError
+from setup_assist.errors import Diagnostic
+from setup_assist.executors import default_jobs
 
+#: Restarts without improvement after which the falsification leaves a far-apart pair (see
+#: :func:`~setup_assist.collision.search.minimize.minimize_signed_distance`).
+FALSIFY_PATIENCE = 4
 #: Sampling phase of the mesh collision rates (0 and 1 are the matrix's, 7 and 8 the audit's).
 PHASE_RATES = 3
 #: Samples per chunk of :func:`mesh_collision_rates`, and the cap per pair.
@@ -74,8 +81,6 @@ def check_falsify_budget(n_candidates: int, limit: int | None = None) -> None:
     Raises:
         CollisionSetupError: with the count and the ways out.
     """
-    from setup_assist.collision.shapes import CollisionSetupError
-
     lim = MAX_FALSIFY_CANDIDATES if limit is None else int(limit)
     if n_candidates > lim:
         raise CollisionSetupError(
@@ -112,8 +117,6 @@ def mesh_collision_rates(
     its rate contains none of ``thresholds`` (so the decision against them is settled), or
     ``max_samples``. Chunk ``c`` always holds the same samples: the result depends on the seed only.
     """
-    from setup_assist.audit.checking import make_checker
-
     if not pairs:
         return {}
     chk = checker or make_checker(model, "mesh", backend, list(pairs))
@@ -154,10 +157,6 @@ def refine_matrix(
         on_stage: ``callback(stage, done, total)`` for progress (``falsify``).
     """
     import time
-
-    from setup_assist.audit.checking import make_checker
-    from setup_assist.audit.falsify import LazyChecker
-    from setup_assist.errors import Diagnostic
 
     t0 = time.perf_counter()
     pairs = {(p.link1, p.link2): p for p in cm.pairs}
@@ -246,9 +245,6 @@ def refine_matrix(
     # ---- falsify Never ----------------------------------------------------------------------
     n_eval = 0
     if never and opts.falsify:
-        from setup_assist.audit.falsify import falsify_pairs
-        from setup_assist.collision.matrix import FALSIFY_PATIENCE, default_jobs
-
         check_falsify_budget(len(never))
 
         jobs = int(opts.jobs) if opts.jobs else default_jobs()

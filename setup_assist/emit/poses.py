@@ -140,7 +140,7 @@ class _Search:
     def pair_columns(self, k: int) -> tuple[int, ...]:
         """Movable columns of ``q`` on the kinematic path between the links of pair ``k``."""
         if k not in self._columns:
-            from setup_assist.audit.kinpath import pair_path
+            from setup_assist.collision.search.kinpath import pair_path
 
             a, b = self.checker.pairs[k]
             self._columns[k] = tuple(c for c in pair_path(self.model, a, b).columns if self.span[c] > 0)

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from setup_assist.audit import AuditOptions
-from setup_assist.audit.checking import make_checker
-from setup_assist.audit.core import PairSearcher
-from setup_assist.audit.kinpath import pair_path, path_forward
+from setup_assist.collision.search import SearchOptions
+from setup_assist.collision.search.checking import make_checker
+from setup_assist.collision.search.kinpath import pair_path, path_forward
+from setup_assist.collision.search.searcher import PairSearcher
 from setup_assist.model import Kinematics
 
 
@@ -80,7 +80,7 @@ def test_distance_gradient_matches_finite_differences(robot, pairs, demo_model, 
     """
     m = demo_model if robot == "demo" else erd_model("panda")
     ch = make_checker(m, "hull", "coal", pairs)
-    s = PairSearcher(m, pairs, ch, ch, AuditOptions(), "hull")
+    s = PairSearcher(m, pairs, ch, ch, SearchOptions(), "hull")
     Q = _random_q(m, 400, 1)
     hits = ch.collide(Q)
     checked = 0

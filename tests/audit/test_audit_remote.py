@@ -15,8 +15,8 @@ PAIRS = [
 
 @pytest.mark.slow
 def test_falsification_on_dask_equals_local_and_runs_on_the_workers(demo_model, dask_client, monkeypatch):
-    from setup_assist.audit import core
-    from setup_assist.audit.falsify import falsify_pairs
+    from setup_assist.collision.search import run
+    from setup_assist.collision.search.falsify import falsify_pairs
     from setup_assist.executors import DaskExecutor
 
     local = falsify_pairs(demo_model, PAIRS, jobs=2)
@@ -24,7 +24,7 @@ def test_falsification_on_dask_equals_local_and_runs_on_the_workers(demo_model, 
     def no_local_search(*a, **k):
         raise AssertionError("the search ran in this process, not on the cluster")
 
-    monkeypatch.setattr(core, "_run_tasks", no_local_search)
+    monkeypatch.setattr(run, "_run_tasks", no_local_search)
     remote = falsify_pairs(demo_model, PAIRS, executor=DaskExecutor(dask_client))
     assert remote == local
     assert sum(f.evaluations for f in remote) > 0
@@ -33,10 +33,7 @@ def test_falsification_on_dask_equals_local_and_runs_on_the_workers(demo_model, 
 @pytest.mark.slow
 def test_audit_with_a_time_budget_keeps_its_search_local(demo_model, dask_client, monkeypatch):
     """Deadlines are this process's clock: with ``budget_s`` the search does not go remote."""
-    from setup_assist.audit import remote
-    from setup_assist.audit.checking import make_checker
-    from setup_assist.audit.core import PairSearcher, Task, run_searches
-    from setup_assist.audit.types import AuditOptions
+    from setup_assist.collision.search import PairSearcher, SearchOptions, Task, make_checker, remote, run_searches
     from setup_assist.executors import DaskExecutor
 
     def no_remote(*a, **k):
@@ -44,8 +41,7 @@ def test_audit_with_a_time_budget_keeps_its_search_local(demo_model, dask_client
 
     monkeypatch.setattr(remote, "run_on_executor", no_remote)
     chk = make_checker(demo_model, "hull", "coal", PAIRS)
-    opts = AuditOptions(executor=DaskExecutor(dask_client))
-    searcher = PairSearcher(demo_model, PAIRS, chk, chk, opts, "hull")
+    searcher = PairSearcher(demo_model, PAIRS, chk, chk, SearchOptions(), "hull")
     tasks = [Task(i, a, b, None, None) for i, (a, b) in enumerate(PAIRS)]
-    out = run_searches(searcher, tasks, jobs=1, deadline=1e18, executor=opts.executor)
+    out = run_searches(searcher, tasks, jobs=1, deadline=1e18, executor=DaskExecutor(dask_client))
     assert len(out) == len(PAIRS)

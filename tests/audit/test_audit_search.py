@@ -7,7 +7,7 @@ import time
 import numpy as np
 import pytest
 
-from setup_assist.audit.search import minimize_signed_distance
+from setup_assist.collision.search.minimize import minimize_signed_distance
 
 TARGET, RADIUS = np.array([1.2, 0.9]), 0.03
 BOUNDS = np.array([[-np.pi, np.pi]] * 3)
@@ -100,7 +100,7 @@ def test_no_free_variable_is_one_evaluation():
 
 def test_no_variables_with_a_start_point():
     """A pair no joint moves (k = 0) can still get a start point (the mesh refinement passes one)."""
-    from setup_assist.audit.search import minimize_signed_distance
+    from setup_assist.collision.search.minimize import minimize_signed_distance
 
     res = minimize_signed_distance(lambda x: (0.5, None), np.zeros((0, 2)), np.random.default_rng(0), starts=np.zeros((1, 0)))
     assert not res.hit and res.value == 0.5 and res.evaluations >= 1

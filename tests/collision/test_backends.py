@@ -80,7 +80,7 @@ from setup_assist.collision import backends
 if sys.argv[1] == "unsettled":
     backends._COAL_SETTLED = True  # skip the fixed first query (to show what it is for)
 from setup_assist.model import LoadOptions, load_robot
-from setup_assist.audit.falsify import falsify_pairs
+from setup_assist.collision.search.falsify import falsify_pairs
 m = load_robot(sys.argv[2], LoadOptions())
 before = [("forearm_link", "wrist_2_link")] if sys.argv[3] == "after" else []
 for p in before:

@@ -3,7 +3,7 @@
 A worker on another machine cannot use the forked state the local pool inherits, so it gets a
 :class:`SearchContext` through the cluster, once per session: the loaded model (meshes
 included), the pairs, the geometry and the options. On first use each worker builds its own
-checkers and :class:`~setup_assist.audit.core.PairSearcher` from it and keeps them for the
+checkers and :class:`~setup_assist.collision.search.searcher.PairSearcher` from it and keeps them for the
 session's later tasks. Each task is a run of consecutive pairs; results come back in task
 order.
 
@@ -18,9 +18,11 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Any
 
+from setup_assist.collision.search.searcher import make_searcher
+from setup_assist.executors import chunk_groups, single_threaded_blas
 from setup_assist.model import RobotModel
 
 #: Tasks per worker (pairs differ a lot in cost: more, smaller tasks balance the load).
@@ -34,7 +36,7 @@ class SearchContext:
     model: RobotModel
     pairs: list[tuple[str, str]]
     geometry: str
-    options: Any  # AuditOptions without its executor
+    options: Any  # SearchOptions
     token: int = field(default_factory=lambda: int.from_bytes(os.urandom(8), "little"))
 
 
@@ -45,8 +47,6 @@ def _searcher(ctx: SearchContext) -> Any:
     """This worker's searcher for ``ctx`` (built on first use, kept for the session)."""
     s = _SEARCHERS.get(ctx.token)
     if s is None:
-        from setup_assist.audit.falsify import make_searcher
-
         _SEARCHERS.clear()  # one session at a time per worker
         s = make_searcher(ctx.model, ctx.pairs, ctx.geometry, ctx.options)
         _SEARCHERS[ctx.token] = s
@@ -55,8 +55,6 @@ def _searcher(ctx: SearchContext) -> Any:
 
 def search_tasks(ctx: SearchContext, shared: Any, tasks: tuple) -> list:
     """Worker side: the outcomes of consecutive pair tasks, in order."""
-    from setup_assist.executors import single_threaded_blas
-
     s = _searcher(ctx)
     with single_threaded_blas():
         return [s.run(t, None) for t in tasks]
@@ -66,15 +64,11 @@ def run_on_executor(
     executor: Any, searcher: Any, tasks: list, on_progress: Callable[[int, int], None] | None = None
 ) -> list:
     """Every task's outcome (task order), the searches run on ``executor``'s workers."""
-    from setup_assist.executors import chunk_groups
-
     if on_progress:
         on_progress(0, len(tasks))
     if not tasks:
         return []
-    ctx = SearchContext(
-        searcher.model, list(searcher.pairs), searcher.geometry, replace(searcher.options, executor=None)
-    )
+    ctx = SearchContext(searcher.model, list(searcher.pairs), searcher.geometry, searcher.options)
     out: list = []
     with executor.session(ctx, max_tasks=len(tasks)) as session:
         groups = chunk_groups(range(len(tasks)), TASKS_PER_WORKER * session.workers)

@@ -1,10 +1,10 @@
-"""Falsify Never candidates with the audit's targeted search (one implementation for both stages).
+"""Falsify Never candidates with the targeted search (one implementation for the matrix and the audit).
 
 The collision stage writes ``Never`` only after uniform sampling *and* this search failed to
 find a collision. It is the very search ``setup-assist audit`` runs on a Never entry
-(:class:`~setup_assist.audit.core.PairSearcher`: the joints on the kinematic path between the
+(:class:`~setup_assist.collision.search.searcher.PairSearcher`: the joints on the kinematic path between the
 two links, random restarts, a projected-gradient optimiser on the signed distance, the same
-per-pair generator :func:`~setup_assist.audit.core.pair_rng`), so with the same seed and
+per-pair generator :func:`~setup_assist.collision.search.searcher.pair_rng`), so with the same seed and
 restarts an audit of the generated SRDF repeats the falsification exactly, and cannot call a
 Never we wrote unsafe unless it spends more restarts, more samples or another geometry.
 
@@ -25,6 +25,9 @@ from typing import Any
 
 import numpy as np
 
+from setup_assist.collision.search.run import run_searches
+from setup_assist.collision.search.searcher import make_searcher
+from setup_assist.collision.search.types import SearchOptions, Task
 from setup_assist.model import RobotModel
 
 
@@ -57,36 +60,6 @@ class Falsification:
     evaluations: int
 
 
-class LazyChecker:
-    """A checker built on first use (the mesh BVHs cost more than a search that finds nothing)."""
-
-    def __init__(self, build: Callable[[], Any]) -> None:
-        self._build = build
-        self._chk: Any = None
-
-    def __getattr__(self, name: str) -> Any:
-        if name.startswith("_"):
-            raise AttributeError(name)
-        if self._chk is None:
-            self._chk = self._build()
-        return getattr(self._chk, name)
-
-
-def make_searcher(model: RobotModel, pairs: list[tuple[str, str]], geometry: str, options: Any, mesh: Any = None):
-    """The :class:`~setup_assist.audit.core.PairSearcher` for ``pairs`` on ``geometry``.
-
-    ``mesh``: a checker on the meshes for ``pairs`` to reuse (default: one built on first use).
-    The local falsification and the remote workers (:mod:`.remote`) both build theirs here.
-    """
-    from setup_assist.audit.checking import make_checker
-    from setup_assist.audit.core import PairSearcher
-
-    o = options
-    mesh = mesh or LazyChecker(lambda: make_checker(model, "mesh", o.backend, pairs))
-    search = mesh if geometry == "mesh" else make_checker(model, geometry, o.backend, pairs, o.decomposition)
-    return PairSearcher(model, pairs, search, mesh, o, geometry)
-
-
 def falsify_pairs(
     model: RobotModel,
     pairs: list[tuple[str, str]],
@@ -104,7 +77,7 @@ def falsify_pairs(
     mesh_checker: Any = None,
     executor: Any = None,
 ) -> list[Falsification]:
-    """Run the audit's targeted search on every pair of ``pairs`` (one result each, same order).
+    """Run the targeted search on every pair of ``pairs`` (one result each, same order).
 
     Args:
         model: The robot (meshes loaded).
@@ -119,32 +92,26 @@ def falsify_pairs(
         jobs: Worker processes.
         on_progress: ``callback(done_pairs, total_pairs)``.
         universe: The pairs of ``mesh_checker`` (a superset of ``pairs``; default ``pairs``).
-        mesh_checker: An :class:`~setup_assist.audit.checking.AuditChecker` on the meshes for
+        mesh_checker: A :class:`~setup_assist.collision.search.checking.PairChecker` on the meshes for
             ``universe`` to reuse (default: one built on first use).
         executor: A remote executor (Dask) to run the searches on (None or local: ``jobs``
             forked processes); the results are the same.
     """
-    from setup_assist.audit import core
-    from setup_assist.audit.types import AuditOptions
-
     if not pairs:
         return []
-    opts = AuditOptions(
+    opts = SearchOptions(
         seed=int(seed),
-        geometry=geometry,  # type: ignore[arg-type]
         backend=backend,
         restarts=int(restarts),
         max_iter=int(max_iter),
         patience=int(patience),
-        budget_s=None,
-        jobs=jobs,
         decomposition=decomposition,
     )
     universe = list(universe or pairs)
     index = {p: i for i, p in enumerate(universe)}
     searcher = make_searcher(model, universe, geometry, opts, mesh=mesh_checker)
-    tasks = [core.Task(index[(a, b)], a, b, None, None) for a, b in pairs]
-    outcomes = core.run_searches(searcher, tasks, jobs=jobs, on_progress=on_progress, executor=executor)
+    tasks = [Task(index[(a, b)], a, b, None, None) for a, b in pairs]
+    outcomes = run_searches(searcher, tasks, jobs=jobs, on_progress=on_progress, executor=executor)
     out = []
     for (a, b), o in zip(pairs, outcomes):
         # a witness confirmed on the meshes, else one on the search geometry only, else none

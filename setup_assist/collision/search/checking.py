@@ -1,6 +1,6 @@
-"""The audit's view of the collision stage: batch collisions and one pair's distance.
+"""The targeted search's view of the collision stage: batch collisions and one pair's distance.
 
-The audit asks two questions about a fixed list of link pairs on one geometry:
+The search (and the audit) asks two questions about a fixed list of link pairs on one geometry:
 
 * ``collide(q (n, n_dof)) -> (n, n_pairs) bool``: answered by the collision stage's
   :class:`~setup_assist.collision.checker.Checker` (:func:`~setup_assist.collision.checker.build_checker`);
@@ -17,11 +17,13 @@ Pairs keep the caller's order and orientation here (the stage's checker sorts th
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from setup_assist.collision.checker import CheckerOptions, build_checker
 from setup_assist.model import RobotModel
 
 
@@ -35,7 +37,7 @@ class PairDistance:
         element1, element2: Labels of the closest (or colliding) shapes of ``link1`` /
             ``link2``, e.g. ``link3[0]:hull``.
         point1, point2: ``(3,)`` closest points on ``link1`` / ``link2`` [m], in the frame
-            of the poses given (the root frame for :meth:`AuditChecker.distance`).
+            of the poses given (the root frame for :meth:`PairChecker.distance`).
     """
 
     distance: float
@@ -79,7 +81,7 @@ class _PoseDistance:
         return best
 
 
-class AuditChecker:
+class PairChecker:
     """Collision and distance queries on ``pairs`` (caller's order) on one geometry.
 
     Args:
@@ -93,8 +95,6 @@ class AuditChecker:
     def __init__(
         self, model: RobotModel, geometry: str, backend: str, pairs: list[tuple[str, str]], decomposition: Any = None
     ):
-        from setup_assist.collision.checker import CheckerOptions, build_checker
-
         self.pairs = tuple((str(a), str(b)) for a, b in pairs)
         self.geometry = geometry
         self._chk = build_checker(model, CheckerOptions(geometry, backend, decomposition), pairs=list(self.pairs))
@@ -143,6 +143,21 @@ class AuditChecker:
 
 def make_checker(
     model: RobotModel, geometry: str, backend: str, pairs: list[tuple[str, str]], decomposition: Any = None
-) -> AuditChecker:
-    """An :class:`AuditChecker` for ``pairs`` on ``geometry``."""
-    return AuditChecker(model, geometry, backend, pairs, decomposition)
+) -> PairChecker:
+    """An :class:`PairChecker` for ``pairs`` on ``geometry``."""
+    return PairChecker(model, geometry, backend, pairs, decomposition)
+
+
+class LazyChecker:
+    """A checker built on first use (the mesh BVHs cost more than a search that finds nothing)."""
+
+    def __init__(self, build: Callable[[], Any]) -> None:
+        self._build = build
+        self._chk: Any = None
+
+    def __getattr__(self, name: str) -> Any:
+        if name.startswith("_"):
+            raise AttributeError(name)
+        if self._chk is None:
+            self._chk = self._build()
+        return getattr(self._chk, name)
