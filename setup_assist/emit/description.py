@@ -19,20 +19,20 @@ names the input file) and any remaining absolute path of a package it came from 
 from __future__ import annotations
 
 import logging
-import re
-from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+from setup_assist.emit.descref import VENDOR_DIR, DescriptionRef, _valid_package_name, find_enclosing_package
 from setup_assist.emit.inputs import UrdfRef
+from setup_assist.emit.vendor import vendor_description
 from setup_assist.errors import Diagnostic, UsageError
 from setup_assist.model import PackageMap, RobotModel
 from setup_assist.readers import read_text_lenient
 
 log = logging.getLogger(__name__)
 
-_NAME_RE = re.compile(r"<name>\s*([^<\s]+)\s*</name>")
-VENDOR_DIR = "description"
+__all__ = ["VENDOR_DIR", "DescriptionOptions", "DescriptionRef", "find_enclosing_package", "urdf_reference"]
+
 
 
 @dataclass(frozen=True)
@@ -69,36 +69,6 @@ class DescriptionOptions:
         if not d or not p.is_dir():
             raise UsageError(f"--description-package {spec!r}: {d} is not a directory")
         return cls(package=name, package_dir=p.resolve(), vendor=vendor)
-
-
-@dataclass(frozen=True)
-class DescriptionRef:
-    """The outcome of :func:`urdf_reference`: the reference, files to add, findings."""
-
-    urdf: UrdfRef
-    files: Mapping[str, str | bytes]
-    diagnostics: tuple[Diagnostic, ...] = ()
-
-    @property
-    def vendored(self) -> bool:
-        """Whether the description was copied into the package."""
-        return bool(self.files)
-
-
-def _valid_package_name(name: str) -> bool:
-    return re.fullmatch(r"[A-Za-z][A-Za-z0-9_-]*", name) is not None
-
-
-def find_enclosing_package(path: str | Path) -> tuple[str, Path] | None:
-    """``(package.xml name, package dir)`` of the ROS package holding ``path``, or None."""
-    p = Path(path).resolve()
-    for d in p.parents:
-        pxml = d / "package.xml"
-        if pxml.is_file():
-            m = _NAME_RE.search(read_text_lenient(pxml, "xml") or "")
-            if m:
-                return m.group(1), d
-    return None
 
 
 def _check_args(model: RobotModel) -> tuple[tuple[str, str], ...]:
@@ -142,8 +112,6 @@ def urdf_reference(
         rel = src.relative_to(Path(package_root).resolve()).as_posix()
         if rel.split("/")[0] in ("config", VENDOR_DIR):  # installed by CMakeLists.txt
             return DescriptionRef(UrdfRef(package_name, rel, args), {}, ())
-    from setup_assist.emit.vendor import vendor_description
-
     if options.vendor:
         return vendor_description(model, package_name, packages)
     if options.package:

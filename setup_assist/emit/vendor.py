@@ -14,7 +14,7 @@ import hashlib
 import re
 from pathlib import Path, PurePosixPath
 
-from setup_assist.emit.description import VENDOR_DIR, DescriptionRef, find_enclosing_package
+from setup_assist.emit.descref import VENDOR_DIR, DescriptionRef, find_enclosing_package
 from setup_assist.emit.inputs import UrdfRef
 from setup_assist.errors import Diagnostic, UsageError
 from setup_assist.model import PackageMap, RobotModel

@@ -194,7 +194,7 @@ def _parse_collision(ctx: _Ctx, link: str, index: int, el: etree._Element) -> Co
 
 def _warn_degenerate(ctx: _Ctx, g: etree._Element, what: str, uri: str, vertices: np.ndarray) -> None:
     """A warning for a flat, colinear or single-point mesh: its hull becomes a thin box."""
-    from setup_assist.geometry.hull import SLAB_MIN, SLAB_RATIO, degeneracy
+    from setup_assist.model.degenerate import SLAB_MIN, SLAB_RATIO, degeneracy
 
     why = degeneracy(vertices)
     if why is not None:

@@ -10,12 +10,10 @@ allowed_execution_duration_scaling + allowed_goal_duration_margin``.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
-if TYPE_CHECKING:
-    from setup_assist.runtime.execution import ExecutionConfig
+from setup_assist.runtime.execution_types import ExecutionConfig
 
 #: Time constant of the first-order joint model [s].
 DEFAULT_TAU = 0.02

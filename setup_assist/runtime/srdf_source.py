@@ -10,7 +10,7 @@ from collections.abc import Mapping
 from pathlib import Path
 
 from setup_assist.errors import ConfigPackageError, SetupAssistError
-from setup_assist.runtime.package import PackageLayout, discover_package
+from setup_assist.runtime.layout import PackageLayout, discover_package
 
 
 def srdf_text(

@@ -7,7 +7,7 @@ from pathlib import Path
 
 from setup_assist.errors import SetupAssistError
 from setup_assist.runtime.discovery import rel as _rel
-from setup_assist.runtime.package import PackageLayout
+from setup_assist.runtime.layout import PackageLayout
 from setup_assist.runtime.yamlsrc import read_yaml
 
 
