@@ -19,12 +19,11 @@ from __future__ import annotations
 
 import argparse
 import os
-import statistics
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
+from _timing import median_of
 
 
 def _arm(tmp: Path):
@@ -55,15 +54,6 @@ def _spheres(n: int, seed: int = 0) -> list[np.ndarray]:
     return out
 
 
-def _timed(f, repeat: int) -> float:
-    ts = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        f()
-        ts.append(time.perf_counter() - t)
-    return statistics.median(ts)
-
-
 def bench_checker(model, sizes, repeat: int) -> None:
     from setup_assist.collision import checker as C
 
@@ -84,8 +74,8 @@ def bench_checker(model, sizes, repeat: int) -> None:
             finally:
                 C.PIN_MAX_GEOMETRIES, C.PIN_MAX_PAIRS = old
 
-        t_pin = _timed(lambda: run(10**9), repeat)
-        t_eng = _timed(lambda: run(0), repeat)
+        t_pin = median_of(lambda: run(10**9), repeat)
+        t_eng = median_of(lambda: run(0), repeat)
         print(f"{n:>6} {t_pin:>10.3f} {t_eng:>10.3f} {t_pin / t_eng:>6.1f}x")
 
 
@@ -101,8 +91,8 @@ def bench_yaml(sizes, repeat: int) -> None:
             f"- {{name: s{i}, type: sphere, size: [0.02], pose: [{p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}]}}\n"
             for i, p in enumerate(_spheres(n))
         )
-        t_py = _timed(lambda text=text: yaml.safe_load(text), repeat)
-        t_ours = _timed(lambda text=text: load_yaml(text), repeat)
+        t_py = median_of(lambda text=text: yaml.safe_load(text), repeat)
+        t_ours = median_of(lambda text=text: load_yaml(text), repeat)
         print(f"{n:>6} {t_py:>10.3f} {t_ours:>10.3f} {t_py / t_ours:>6.1f}x")
 
 
@@ -134,8 +124,8 @@ def bench_bomb(repeat: int) -> None:
         )
 
     small = bomb(6)  # 9**6 = 531,441 strings once expanded
-    t_ref = _timed(refuse, repeat)
-    t_small = _timed(lambda: walk(yaml.safe_load(small)), 1)
+    t_ref = median_of(refuse, repeat)
+    t_small = median_of(lambda: walk(yaml.safe_load(small)), 1)
     print("\n3. alias bomb (9 levels of 9, 1 KB)")
     print(f"   load_yaml refuses it in {t_ref * 1e3:.2f} ms;")
     print(f"   safe_load + one walk of a 6-level one (9**6 leaves) takes {t_small:.2f} s ({t_small / t_ref:,.0f}x);")

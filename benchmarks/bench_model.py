@@ -7,10 +7,10 @@ from __future__ import annotations
 
 import argparse
 import io
-import time
 from pathlib import Path
 
 import numpy as np
+from _timing import best_of
 
 from setup_assist import corpus
 from setup_assist.model import Kinematics, LoadOptions, load_robot
@@ -18,22 +18,13 @@ from setup_assist.model import Kinematics, LoadOptions, load_robot
 REPO = Path(__file__).resolve().parents[1]
 
 
-def _time(fn, repeat: int = 3) -> float:
-    best = float("inf")
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t)
-    return best
-
-
 def bench(name: str, path: Path, opts: LoadOptions, n: int) -> dict:
-    load_s = _time(lambda: load_robot(path, opts), repeat=2)
+    load_s = best_of(lambda: load_robot(path, opts), repeat=2)
     model = load_robot(path, opts)
     kin = Kinematics.from_model(model)
     b = model.bounds
     q = np.random.default_rng(0).uniform(b[:, 0], b[:, 1], size=(n, len(b)))
-    fk_s = _time(lambda: kin.forward(q))
+    fk_s = best_of(lambda: kin.forward(q), 3)
     import yourdfpy
 
     u = yourdfpy.URDF.load(io.BytesIO(model.urdf_xml.encode()), load_meshes=False, build_collision_scene_graph=False)
@@ -46,7 +37,7 @@ def bench(name: str, path: Path, opts: LoadOptions, n: int) -> dict:
             for ln in model.link_names:
                 u.get_transform(ln, model.root_link)
 
-    ydp_s = _time(ydp, repeat=1)
+    ydp_s = best_of(ydp, repeat=1)
     return {
         "robot": name,
         "links": len(model.links),

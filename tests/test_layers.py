@@ -99,3 +99,13 @@ def test_lint_imports_passes_on_the_package_and_fails_on_a_restored_cycle(tmp_pa
 def test_design_md_draws_the_contract():
     text = (REPO / "docs" / "design.md").read_text(encoding="utf-8")
     assert layers.docs_block(text) == layers.picture(layers.contracts()), "run: python scripts/layers.py --write-docs"
+
+
+def test_no_module_over_600_lines():
+    """Rooms you can read in one sitting: split a module along its seam before it grows past 600."""
+    long = {
+        str(p.relative_to(REPO)): n
+        for p in sorted((REPO / "setup_assist").rglob("*.py"))
+        if (n := len(p.read_text(encoding="utf-8").splitlines())) > 600
+    }
+    assert long == {}

@@ -10,6 +10,7 @@ package loads only with ``--package-path <share>`` — as a package outside a RO
 from __future__ import annotations
 
 import re
+import shutil
 from pathlib import Path
 
 PANDA_ACC = {
@@ -35,43 +36,25 @@ PANDA_VEL = {
     "panda_finger_joint2": 0.2,
 }
 
-_EXTRA_STATES = """
-    <group_state name="ready" group="arm">
-        <joint name="panda_joint1" value="0"/>
-        <joint name="panda_joint2" value="-0.785"/>
-        <joint name="panda_joint3" value="0"/>
-        <joint name="panda_joint4" value="-2.356"/>
-        <joint name="panda_joint5" value="0"/>
-        <joint name="panda_joint6" value="1.571"/>
-        <joint name="panda_joint7" value="0.785"/>
-    </group_state>
-    <group_state name="extended" group="arm">
-        <joint name="panda_joint1" value="0"/>
-        <joint name="panda_joint2" value="0.3"/>
-        <joint name="panda_joint3" value="0"/>
-        <joint name="panda_joint4" value="-0.5"/>
-        <joint name="panda_joint5" value="0"/>
-        <joint name="panda_joint6" value="1.0"/>
-        <joint name="panda_joint7" value="0.785"/>
-    </group_state>
-    <group_state name="left" group="arm">
-        <joint name="panda_joint1" value="1.5"/>
-        <joint name="panda_joint2" value="-0.3"/>
-        <joint name="panda_joint3" value="0"/>
-        <joint name="panda_joint4" value="-2.0"/>
-        <joint name="panda_joint5" value="0"/>
-        <joint name="panda_joint6" value="1.8"/>
-        <joint name="panda_joint7" value="0.785"/>
-    </group_state>
-    <group_state name="open" group="hand">
-        <joint name="panda_finger_joint1" value="0.01"/>
-    </group_state>
-    <group_state name="close" group="hand">
-        <joint name="panda_finger_joint1" value="0"/>
-    </group_state>
-    <virtual_joint name="virtual_joint" type="fixed" parent_frame="world" child_link="panda_link0"/>
-    <passive_joint name="panda_finger_joint2"/>
-"""
+#: Named states of the fixture's SRDF: ``(name, group, {joint: value})``.
+_ARM = [f"panda_joint{i}" for i in range(1, 8)]
+_STATES = (
+    ("ready", "arm", dict(zip(_ARM, (0, -0.785, 0, -2.356, 0, 1.571, 0.785)))),
+    ("extended", "arm", dict(zip(_ARM, (0, 0.3, 0, -0.5, 0, 1.0, 0.785)))),
+    ("left", "arm", dict(zip(_ARM, (1.5, -0.3, 0, -2.0, 0, 1.8, 0.785)))),
+    ("open", "hand", {"panda_finger_joint1": 0.01}),
+    ("close", "hand", {"panda_finger_joint1": 0}),
+)
+_EXTRA_STATES = (
+    "".join(
+        f'    <group_state name="{name}" group="{group}">\n'
+        + "".join(f'        <joint name="{j}" value="{v}"/>\n' for j, v in joints.items())
+        + "    </group_state>\n"
+        for name, group, joints in _STATES
+    )
+    + '    <virtual_joint name="virtual_joint" type="fixed" parent_frame="world" child_link="panda_link0"/>\n'
+    + '    <passive_joint name="panda_finger_joint2"/>\n'
+)
 
 
 def panda_srdf_text(erd_srdf: Path) -> str:
@@ -107,9 +90,8 @@ KINEMATICS = """arm:
   kinematics_solver_timeout: 0.05
 """
 
-OMPL = """planning_plugins:
-  - ompl_interface/OMPLPlanner
-request_adapters:
+#: The adapter chain of a Jazzy ``ompl_planning.yaml`` (the fixture's own).
+JAZZY_OMPL_ADAPTERS = """request_adapters:
   - default_planning_request_adapters/ResolveConstraintFrames
   - default_planning_request_adapters/ValidateWorkspaceBounds
   - default_planning_request_adapters/CheckStartStateBounds
@@ -118,7 +100,12 @@ response_adapters:
   - default_planning_response_adapters/AddTimeOptimalParameterization
   - default_planning_response_adapters/ValidateSolution
   - default_planning_response_adapters/DisplayMotionPath
-planner_configs:
+"""
+
+OMPL = (
+    "planning_plugins:\n  - ompl_interface/OMPLPlanner\n"
+    + JAZZY_OMPL_ADAPTERS
+    + """planner_configs:
   RRTConnect:
     type: geometric::RRTConnect
     range: 0.0
@@ -154,6 +141,7 @@ arm_and_hand:
   planner_configs:
     - RRTConnect
 """
+)
 
 MOVEIT_CONTROLLERS = """# MoveIt uses this configuration for controller management
 moveit_controller_manager: moveit_simple_controller_manager/MoveItSimpleControllerManager
@@ -279,6 +267,12 @@ def write_panda_package(dst: Path, erd_srdf: Path) -> Path:
     for rel, text in files.items():
         (root / rel).write_text(text)
     return root
+
+
+def copy_package(src: Path, dst: Path) -> Path:
+    """A copy of the config package ``src`` at ``dst`` (the session fixtures stay untouched)."""
+    shutil.copytree(src, dst)
+    return dst
 
 
 def edit(path: Path, old: str, new: str, count: int = 1) -> None:

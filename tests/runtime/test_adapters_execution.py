@@ -7,24 +7,13 @@ import shutil
 
 import numpy as np
 import pytest
-from pkgtools import edit
+from pkgtools import JAZZY_OMPL_ADAPTERS, copy_package, edit
 
 from setup_assist.cli import main
 from setup_assist.runtime import PackageOptions, StateValidity, load_planning_model
 from setup_assist.runtime.adapters import read_adapter_chain
 from setup_assist.runtime.planner import PlanOptions
 from setup_assist.runtime.request import PlanRequest, run_request
-
-JAZZY_OMPL_ADAPTERS = """request_adapters:
-  - default_planning_request_adapters/ResolveConstraintFrames
-  - default_planning_request_adapters/ValidateWorkspaceBounds
-  - default_planning_request_adapters/CheckStartStateBounds
-  - default_planning_request_adapters/CheckStartStateCollision
-response_adapters:
-  - default_planning_response_adapters/AddTimeOptimalParameterization
-  - default_planning_response_adapters/ValidateSolution
-  - default_planning_response_adapters/DisplayMotionPath
-"""
 
 HUMBLE_OMPL_ADAPTERS = """request_adapters: >-
   default_planner_request_adapters/AddTimeOptimalParameterization
@@ -38,8 +27,7 @@ jiggle_fraction: 0.05
 
 
 def _pkg(panda_pkg, tmp_path, adapters: str | None):
-    pkg = tmp_path / "panda_moveit_config"
-    shutil.copytree(panda_pkg, pkg)
+    pkg = copy_package(panda_pkg, tmp_path / "panda_moveit_config")
     if adapters is not None:
         ompl = pkg / "config" / "ompl_planning.yaml"
         text = ompl.read_text()

@@ -176,15 +176,12 @@ def test_lin_through_singularity_is_refused(demo_pm, demo_validity):
 
 
 def test_pilz_refuses_missing_limits(panda_pkg, panda_erd, tmp_path):
-    import shutil
-
-    from pkgtools import edit
+    from pkgtools import copy_package, edit
 
     from setup_assist.errors import PlanningError
     from setup_assist.runtime import PackageOptions, load_planning_model
 
-    pkg = tmp_path / "p"
-    shutil.copytree(panda_pkg, pkg)
+    pkg = copy_package(panda_pkg, tmp_path / "p")
     edit(pkg / "config" / "pilz_cartesian_limits.yaml", "max_rot_vel: 1.57", "max_rot_vel: fast")
     pm = load_planning_model(pkg, PackageOptions(package_paths=panda_erd.package_paths))
     start = pm.named_state("arm", "ready")
@@ -196,12 +193,12 @@ def test_pilz_refuses_missing_limits(panda_pkg, panda_erd, tmp_path):
 def test_deceleration_limit_from_joint_limits(panda_pkg, panda_erd, tmp_path):
     """has_deceleration_limits (Pilz writes it negative) shortens nothing but the braking phase."""
     import re
-    import shutil
+
+    from pkgtools import copy_package
 
     from setup_assist.runtime import PackageOptions, load_planning_model
 
-    pkg = tmp_path / "p"
-    shutil.copytree(panda_pkg, pkg)
+    pkg = copy_package(panda_pkg, tmp_path / "p")
     jl = pkg / "config" / "joint_limits.yaml"
     text = jl.read_text()
     jl.write_text(re.sub(r"(  panda_joint\d:\n)", r"\1    has_deceleration_limits: true\n    max_deceleration: -0.5\n", text))

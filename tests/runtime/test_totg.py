@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from motion_checks import assert_joint_limits
-from pkgtools import PANDA_ACC, PANDA_VEL
+from pkgtools import PANDA_ACC, PANDA_VEL, copy_package
 
 from setup_assist.errors import PlanningError
 from setup_assist.runtime.pilz.profile import Trapezoid
@@ -113,13 +113,11 @@ def test_ruckig_obeys_jerk_limits():
 
 def test_ruckig_jerk_from_joint_limits(panda_pkg, panda_erd, tmp_path):
     import re
-    import shutil
 
     from setup_assist.runtime import PackageOptions, load_planning_model
     from setup_assist.runtime.ruckig_smooth import DEFAULT_MAX_JERK, jerk_limits
 
-    pkg = tmp_path / "p"
-    shutil.copytree(panda_pkg, pkg)
+    pkg = copy_package(panda_pkg, tmp_path / "p")
     jl = pkg / "config" / "joint_limits.yaml"
     jl.write_text(re.sub(r"(  panda_joint1:\n)", r"\1    has_jerk_limits: true\n    max_jerk: 30.0\n", jl.read_text()))
     pm = load_planning_model(pkg, PackageOptions(package_paths=panda_erd.package_paths))
