@@ -14,6 +14,7 @@ EXAMPLES = """\
   setup-assist validate panda_moveit_config --package-path /path/to/share --junit validate.xml --json validate.json
   setup-assist validate PKG --strict --queries 20 --seed 1
   setup-assist validate PKG --no-dynamic            # static checks only (seconds)
+  setup-assist validate panda_moveit_config --task pick_place.yaml --queries 0   # the pick and place only
   setup-assist validate dual_arm_panda_moveit_config --urdf config/panda.urdf.xacro --srdf config/panda.srdf
 exit codes: 0 no errors (and no warnings with --strict), 1 findings, 2 usage error or unreadable package
 """
@@ -49,6 +50,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default="mesh",
         help="robot collision geometry (default mesh, as MoveIt)",
     )
+    # --- pick-and-place task (helper 22c) ---
+    d.add_argument(
+        "--task",
+        metavar="FILE",
+        help="also solve this pick-and-place task file (see 'setup-assist task'); each failure is a finding (task-*)",
+    )
+    # --- end task ---
     from setup_assist.commands.plan import add_package_model_arguments
 
     add_package_model_arguments(parser)
@@ -67,7 +75,10 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"--queries must be >= 0, got {args.queries}")
     if args.time <= 0:
         raise UsageError(f"--time must be > 0, got {args.time}")
+    if args.task and not args.dynamic:  # pick-and-place task (helper 22c)
+        raise UsageError("--task is a dynamic check: drop --no-dynamic (or --queries 0 to skip the random plans)")
     opts = ValidateOptions(
+        task=args.task,
         package=package_options_from_args(args),
         dynamic=args.dynamic,
         geometry=args.geometry,

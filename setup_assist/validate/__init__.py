@@ -47,6 +47,7 @@ class ValidateOptions:
         collision: Check named poses for collisions (needs the collision checker).
         geometry: Robot collision geometry for collision checks (``mesh`` as MoveIt).
         dynamic_options: Queries, seed, time per query.
+        task: A pick-and-place task file to solve as a dynamic check (``--task``).
     """
 
     package: PackageOptions = field(default_factory=PackageOptions)
@@ -54,6 +55,7 @@ class ValidateOptions:
     collision: bool = True
     geometry: str = "mesh"
     dynamic_options: DynamicOptions = field(default_factory=DynamicOptions)
+    task: str | None = None
 
 
 def validate_config(pkg_dir: str | Path, options: ValidateOptions | None = None, on_progress=None) -> ValidationReport:
@@ -131,6 +133,11 @@ def validate_config(pkg_dir: str | Path, options: ValidateOptions | None = None,
         dyn = run_dynamic(ctx, options.dynamic_options, on_progress=on_progress)
         check_execution_dynamic(ctx)
         check_pilz_dynamic(ctx)
+    task_solution = None
+    if options.task and options.dynamic and ctx.validity is not None:
+        from setup_assist.validate.task import check_task
+
+        task_solution = check_task(ctx, options.task, geometry=options.geometry)
     files = {k: str(v) for k, v in layout.paths.items() if v is not None and Path(v).is_file()}
     if layout.urdf_path is not None:
         files["urdf"] = str(layout.urdf_path)
@@ -145,6 +152,7 @@ def validate_config(pkg_dir: str | Path, options: ValidateOptions | None = None,
         dynamic=dyn,
         files=files,
         sources=sources,
+        task=task_solution,
     )
 
 

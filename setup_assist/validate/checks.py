@@ -139,6 +139,10 @@ from setup_assist.validate.execution import ROWS as _EXECUTION_ROWS  # noqa: E40
 
 _TABLE += _EXECUTION_ROWS
 
+from setup_assist.validate.task import ROWS as _TASK_ROWS  # noqa: E402
+
+_TABLE += _TASK_ROWS
+
 #: ``{id: CheckInfo}`` of every check, in documentation order.
 CHECKS: dict[str, CheckInfo] = {row[0]: CheckInfo(*row) for row in _TABLE}
 

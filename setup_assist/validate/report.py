@@ -26,6 +26,7 @@ class ValidationReport:
         files: ``{role: path}`` of the files MoveIt would load.
         sources: ``{role: what decided it}`` (a launch file and line, ``.setup_assistant``,
             a default, an override); ``start_state`` says where unset joints start.
+        task: The ``--task`` solution's JSON (None without ``--task``).
     """
 
     package: str
@@ -35,6 +36,7 @@ class ValidationReport:
     dynamic: dict[str, GroupDynamics] = field(default_factory=dict)
     files: dict[str, str] = field(default_factory=dict)
     sources: dict[str, str] = field(default_factory=dict)
+    task: dict | None = None
 
     def count(self, severity: str) -> int:
         """Number of findings of ``severity``."""
@@ -78,6 +80,7 @@ class ValidationReport:
                 for c in CHECKS.values()
             ],
             "dynamic": {g: d.to_dict() for g, d in sorted(self.dynamic.items())},
+            **({"task": self.task} if self.task is not None else {}),
         }
 
 
