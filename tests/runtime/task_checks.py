@@ -29,7 +29,7 @@ class IndependentRobot:
             items = []
             for c in link.collisions:
                 g = c.geometry
-                O = c.origin if c.origin is not None else np.eye(4)
+                Oc = c.origin if c.origin is not None else np.eye(4)
                 if g.box is not None:
                     m = trimesh.creation.box(extents=g.box.size)
                 elif g.cylinder is not None:
@@ -43,7 +43,7 @@ class IndependentRobot:
                         m.apply_transform(np.diag([*s, 1.0]))
                 else:
                     continue
-                items.append((m, O))
+                items.append((m, Oc))
             if items:
                 self.geoms[link.name] = items
         root = ET.parse(srdf_path).getroot()
@@ -60,8 +60,8 @@ class IndependentRobot:
         T = self.fk(cfg)
         robot = CollisionManager()
         for ln, items in self.geoms.items():
-            for k, (m, O) in enumerate(items):
-                robot.add_object(f"{ln}#{k}", m, T[ln] @ O)
+            for k, (m, Oc) in enumerate(items):
+                robot.add_object(f"{ln}#{k}", m, T[ln] @ Oc)
         out = []
         hit, names = robot.in_collision_internal(return_names=True)
         for a, b in names if hit else ():

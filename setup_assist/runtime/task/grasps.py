@@ -29,10 +29,10 @@ class Grasp:
         family: ``top`` or ``side``.
         angle: Rotation about the vertical [rad].
         frame: ``(4, 4)`` world pose of the grasp frame (z = approach, y = closing axis) at the
-            point of the object the hand's grasp point goes to.
+            object's centre.
         width: The object's extent along the closing axis [m].
-        engage: How deep [m] the fingers reach into the object from its near face, halved
-            (the object's half extent along the approach axis, capped by half the finger length).
+        engage: The object's half extent along the approach axis [m] (how deep the hand goes is
+            :meth:`~setup_assist.runtime.task.hand.Hand.grasp_frame`'s choice).
     """
 
     label: str
@@ -75,7 +75,7 @@ def _frame(origin, approach, closing) -> np.ndarray:
     return T
 
 
-def grasp_candidates(obj, finger_length: float, angle_step: float, families=("top", "side")) -> list[Grasp]:
+def grasp_candidates(obj, angle_step: float, families=("top", "side")) -> list[Grasp]:
     """Every candidate, top grasps first, each family in angle order from the object's x axis."""
     if not (angle_step > 0):
         raise ValueError("angle step must be > 0")
@@ -94,9 +94,7 @@ def grasp_candidates(obj, finger_length: float, angle_step: float, families=("to
                 a, c = -h, np.cross(UP, -h)
             c = c / np.linalg.norm(c)
             hd = half_extent(obj, a)
-            engage = min(hd, 0.5 * finger_length)
-            origin = center - a * (hd - engage)
-            out.append(Grasp(f"{fam}@{np.degrees(t):.0f}deg", fam, float(t), _frame(origin, a, c), 2 * half_extent(obj, c), float(engage)))
+            out.append(Grasp(f"{fam}@{np.degrees(t):.0f}deg", fam, float(t), _frame(center, a, c), 2 * half_extent(obj, c), float(hd)))
     return out
 
 

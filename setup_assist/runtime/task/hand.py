@@ -17,8 +17,8 @@ Here they come from the package, each with the reason it was chosen (overridable
   they have no geometry) to the fingers (the links that move), at the open pose.
 * **closing axis**: the direction between the two fingers, made normal to the approach axis.
 * **grasp point**: on the fingers' centre line; its depth along the approach axis is chosen per
-  object so the object's far face stays 1 cm short of the finger tips, and never nearer the palm than
-  the middle of the fingers.
+  object so the object's far face is 5 mm beyond the finger tips (the tips stay off the table under
+  it) and its near face at least 5 mm from the palm (a tall object is held by its near part).
 """
 
 from __future__ import annotations
@@ -31,8 +31,10 @@ from setup_assist.runtime.task.failures import TaskFailure
 
 OPEN_NAMES = ("open", "opened", "hand_open", "gripper_open", "release")
 CLOSE_NAMES = ("close", "closed", "hand_close", "gripper_close", "grasp", "grip")
-#: Clearance kept between the object's far face and the finger tips [m].
-TIP_MARGIN = 0.01
+#: How far the object's far face reaches beyond the finger tips [m].
+TIP_MARGIN = 0.005
+#: Clearance between the object's near face and where the fingers start (the palm) [m].
+PALM_CLEARANCE = 0.005
 
 
 @dataclass(frozen=True)
@@ -75,10 +77,13 @@ class Hand:
     eef_line: int | None = None
 
     def grasp_frame(self, half_depth: float) -> np.ndarray:
-        """``(4, 4)``: the grasp frame (z = approach, y = closing) in the IK link, for an object whose
-        half extent along the approach axis is ``half_depth``."""
+        """``(4, 4)``: the grasp frame (z = approach, y = closing) in the IK link, placed where the
+        object's centre goes for an object whose half extent along the approach axis is ``half_depth``:
+        its far face :data:`TIP_MARGIN` beyond the finger tips (the tips stay off what it stands on),
+        its near face at least :data:`PALM_CLEARANCE` from where the fingers start (a tall object is
+        held by its near part)."""
         a0, a1 = self.finger_span
-        depth = max(a1 - half_depth - TIP_MARGIN, 0.5 * (a0 + a1))
+        depth = max(a0 + PALM_CLEARANCE, a1 + TIP_MARGIN - 2 * half_depth) + half_depth
         T = np.eye(4)
         z = self.approach
         y = self.closing
@@ -130,8 +135,8 @@ def link_points(model, link: str) -> np.ndarray:
                 P = P[:: int(np.ceil(len(P) / 4000))]
         else:
             continue
-        O = np.asarray(el.origin, dtype=float)
-        pts.append(P @ O[:3, :3].T + O[:3, 3])
+        M = np.asarray(el.origin, dtype=float)
+        pts.append(P @ M[:3, :3].T + M[:3, 3])
     return np.vstack(pts) if pts else np.zeros((0, 3))
 
 

@@ -130,7 +130,7 @@ def _objects_named(text: str) -> list[str]:
 
 
 def _collision_reason(what: str, text: str) -> str:
-    objs = _objects_named(text)
+    objs = sorted(_objects_named(text))
     if objs:
         return f"{what} collides with {', '.join(repr(o) for o in objs)}"
     m = re.search(r"links (\S+) and (\S+) collide", text or "")
@@ -263,8 +263,7 @@ def _solve(pm, spec: TaskSpec, world, validity_options, sol: TaskSolution) -> No
     unknown = [s for s in support if s not in scene0.object_ids()]
     if unknown:
         raise TaskFailure("task-file", "current state", f"support object(s) {', '.join(unknown)} not in the scene; objects: {', '.join(scene0.object_ids())}", path=spec.source)
-    a0, a1 = hand.finger_span
-    grasps = grasp_candidates(obj, a1 - a0, np.radians(spec.angle_step))
+    grasps = grasp_candidates(obj, np.radians(spec.angle_step))
     R_now = tip_pose(pm, link, q_open)[:3, :3]
     grasps = order_by_wrist_turn(grasps, R_now @ hand.closing)
     tried: dict[str, int] = {}
