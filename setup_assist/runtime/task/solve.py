@@ -226,6 +226,7 @@ def _solve(pm, spec: TaskSpec, world, validity_options, sol: TaskSolution) -> No
         raise TaskFailure("task-file", "current state", e.message, path=spec.source) from None
     V0 = vals(scene0)
     t = time.perf_counter()
+    _check_hand_acm(pm, hand, vals(PlanningScene()), q0)
     if not bool(V0.valid(q0[None])[0]):
         raise TaskFailure("task-start-invalid", "current state", f"the start state is invalid: {V0.explain(q0)}")
     sol.stages.append(StageResult("current state", q0, q0, time_s=time.perf_counter() - t))
@@ -245,19 +246,6 @@ def _solve(pm, spec: TaskSpec, world, validity_options, sol: TaskSolution) -> No
             hint="the SRDF's disabled collisions (ACM) or the open pose's values" if robot_only else "",
         )
     sol.stages.append(st)
-    # the closed hand must not collide with itself (an ACM without an entry the hand needs)
-    Vself = vals(PlanningScene())
-    q_cl = with_values(pm, q_open, hand.close_q)
-    if not bool(Vself.valid(q_cl[None])[0]):
-        raise TaskFailure(
-            "task-hand-closed-collision",
-            "close hand",
-            f"at the hand's close pose '{hand.close_pose}' ({hand.close_reason}) the robot is in self-collision: {Vself.explain(q_cl)}; "
-            "MoveIt's close hand stage fails for every grasp",
-            path=pm.layout.srdf_path,
-            line=pm.groups[hg].line,
-            hint="the pair is missing from the SRDF's disable_collisions (regenerate the ACM, or add the pair if the links always touch when closed)",
-        )
     support = tuple(spec.support) if spec.support is not None else touching(obj, scene0.world)
     sol.support = support
     unknown = [s for s in support if s not in scene0.object_ids()]
@@ -297,6 +285,34 @@ def _solve(pm, spec: TaskSpec, world, validity_options, sol: TaskSolution) -> No
     stage = furthest[1] or "generate grasp pose"
     code = _STAGE_CODE.get(stage, "task-grasp-ik")
     raise TaskFailure(code, stage, f"{summary} (furthest: {stage}: {furthest[2]})", tried=sol.tried, **_look_at(pm, code, hand))
+
+
+def _hand_pairs(pm, hand: Hand, V, q) -> list[tuple[str, str]]:
+    """Colliding pairs of the hand's own links (and the link it hangs from) at ``q``."""
+    own = set(pm.groups[hand.hand_group].links) | {hand.ik_link}
+    why = V.explain(q) or ""
+    return [(a, b) for a, b in re.findall(r"links (\S+) and (\S+) collide", why) if a in own and b in own]
+
+
+def _check_hand_acm(pm, hand: Hand, Vself, q0) -> None:
+    """The hand must not collide with itself at its close or open pose (the ACM lacks an entry the
+    hand needs: MTC's close hand / open hand stage would fail for every grasp)."""
+    at_close = _hand_pairs(pm, hand, Vself, with_values(pm, q0, hand.close_q))
+    at_open = _hand_pairs(pm, hand, Vself, with_values(pm, q0, hand.open_q))
+    if not at_close and not at_open:
+        return
+    code, stage, pose, pairs = ("task-hand-closed-collision", "close hand", hand.close_pose, at_close) if at_close else ("task-hand-open-collides", "open hand", hand.open_pose, at_open)
+    also = " (also at the open pose)" if at_close and at_open else ""
+    names = "; ".join(f"{a} and {b}" for a, b in pairs)
+    raise TaskFailure(
+        code,
+        stage,
+        f"at the hand's {stage.split()[0]} pose '{pose}' the hand collides with itself{also}: links {names}, and the ACM does not allow it; "
+        f"MoveIt's '{stage}' stage fails for every grasp",
+        path=pm.layout.srdf_path,
+        line=pm.groups[hand.hand_group].line,
+        hint="add " + ", ".join(f'<disable_collisions link1="{a}" link2="{b}" reason="Adjacent"/>' for a, b in pairs) + " to the SRDF (or regenerate its collision matrix)",
+    )
 
 
 def _tally_text(tried: dict, nearest: dict) -> dict:
