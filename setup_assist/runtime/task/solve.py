@@ -53,6 +53,8 @@ _STAGE_CODE = {
     "move to place": "task-move-to-place",
     "return home": "task-home",
 }
+#: An IK failure whose closest solution is farther than this [m] is "out of reach" (else a solver timeout).
+OUT_OF_REACH = 0.01
 #: OMPL-stage failures tolerated before giving up (each costs up to the planning time).
 MAX_OMPL_FAILURES = 3
 
@@ -284,7 +286,7 @@ def _solve(pm, spec: TaskSpec, world, validity_options, sol: TaskSolution) -> No
     summary = f"{n} grasp poses: " + ", ".join(f"{c} {r}" + (f" at {nearest[r] * 100:.1f} cm" if r in nearest else "") for r, c in tried.items())
     stage = furthest[1] or "generate grasp pose"
     code = _STAGE_CODE.get(stage, "task-grasp-ik")
-    raise TaskFailure(code, stage, f"{summary} (furthest: {stage}: {furthest[2]})", tried=sol.tried, **_look_at(pm, code, hand))
+    raise TaskFailure(code, stage, f"{summary} (furthest: {stage}: {furthest[2]})", tried=sol.tried, **_look_at(pm, code, hand, tried))
 
 
 def _hand_pairs(pm, hand: Hand, V, q) -> list[tuple[str, str]]:
@@ -319,12 +321,14 @@ def _tally_text(tried: dict, nearest: dict) -> dict:
     return {(r + (f" at {nearest[r] * 100:.1f} cm" if r in nearest else "")): c for r, c in tried.items()}
 
 
-def _look_at(pm, code: str, hand: Hand) -> dict:
+def _look_at(pm, code: str, hand: Hand, tried: dict) -> dict:
     """The package file to look at for a failure after trying every grasp."""
     lay = pm.layout
     if code == "task-grasp-ik":
-        p = lay.paths.get("kinematics")
-        return {"path": p, "line": None, "hint": f"every grasp pose was out of the arm's reach or its IK failed: is the object within reach? else raise kinematics_solver_timeout / attempts for group '{hand.arm}'"}
+        if tried and all(r == "no IK (out of reach)" for r in tried if not r.startswith("too wide") and not r.startswith("narrower")):
+            return {"path": None, "line": None, "hint": "the object is out of the arm's reach: move it (or the robot)"}
+        kin = lay.yaml.get("kinematics")
+        return {"path": lay.paths.get("kinematics"), "line": kin.line(hand.arm) if kin is not None else None, "hint": f"IK for group '{hand.arm}' failed near the object: raise kinematics_solver_timeout / kinematics_solver_attempts"}
     if code == "task-grasp-too-wide":
         return {"path": lay.srdf_path, "line": pm.groups[hand.hand_group].line, "hint": f"the hand's open pose '{hand.open_pose}' opens {hand.open_gap * 100:.1f} cm"}
     if code in ("task-move-to-pick", "task-move-to-place", "task-home"):
@@ -366,7 +370,8 @@ class _Ctx:
         Vw = self.vals(self.scene0)
         reach = self.ik(T_ik, self.q_open, None, seed)
         if not reach.success:
-            raise _Reject("grasp pose IK", "no IK", f"{g.label}: {reach.position_error * 1000:.1f} mm off")
+            far = reach.position_error > OUT_OF_REACH
+            raise _Reject("grasp pose IK", "no IK (out of reach)" if far else "no IK within the solver's time", f"{g.label}: the closest IK solution is {reach.position_error * 1000:.1f} mm off")
         q_g = reach.q
         if not bool(Vw.valid(q_g[None])[0]):
             why = Vw.explain(q_g)
