@@ -8,106 +8,24 @@ setup_assist's collision stage.
 
 from __future__ import annotations
 
-import io
-
 import numpy as np
 import pytest
+from attached_checks import Independent, hand_package
 
 from setup_assist.errors import PlanningError
 from setup_assist.runtime import StateValidity
 from setup_assist.runtime.scene import AttachedObject, PlanningScene, SceneObject, default_touch_links, pose_matrix
 
 FINGERS = ("panda_leftfinger", "panda_rightfinger")
-#: The SRDF's hand group as MoveIt's panda_moveit_config has it (the fixture's is one joint).
-HAND_GROUP = """<group name="hand">
-        <link name="panda_hand"/>
-        <link name="panda_leftfinger"/>
-        <link name="panda_rightfinger"/>
-        <joint name="panda_finger_joint1"/>
-    </group>"""
 
 
 @pytest.fixture(scope="module")
 def hand_pm(tmp_path_factory, panda_erd):
     """The panda package with a MoveIt-style hand group (links hand + fingers) as end effector on panda_link8."""
-    from pkgtools import edit_re, write_panda_package
-
     from setup_assist.runtime import PackageOptions, load_planning_model
 
-    pkg = write_panda_package(tmp_path_factory.mktemp("hand"), panda_erd.srdf)
-    edit_re(pkg / "config" / "panda.srdf", r'<group name="hand">.*?</group>', HAND_GROUP)
+    pkg = hand_package(tmp_path_factory.mktemp("hand"), panda_erd)
     return load_planning_model(pkg, PackageOptions(package_paths=panda_erd.package_paths))
-
-
-class Independent:
-    """yourdfpy FK + python-fcl on the URDF's collision geometry, plus extra boxes."""
-
-    def __init__(self, pm, panda_erd):
-        import yourdfpy
-
-        self.urdf = yourdfpy.URDF.load(
-            io.BytesIO(pm.model.urdf_xml.encode()), load_meshes=False, build_collision_scene_graph=False,
-            load_collision_meshes=False,
-        )
-        self.share = panda_erd.share / "example-robot-data"
-        self.names = pm.model.active_joint_names
-        self._geoms: dict[str, list] = {}
-
-    def link_pose(self, q, link: str) -> np.ndarray:
-        cfg = {n: float(v) for n, v in zip(self.names, q) if n in self.urdf.actuated_joint_names}
-        self.urdf.update_cfg(cfg)
-        return np.asarray(self.urdf.get_transform(link, self.urdf.base_link), dtype=float)
-
-    def _link_geoms(self, link: str) -> list:
-        import fcl
-        import trimesh
-
-        if link not in self._geoms:
-            out = []
-            for c in self.urdf.link_map[link].collisions:
-                origin = np.eye(4) if c.origin is None else np.asarray(c.origin, float)
-                geo = c.geometry
-                if geo.box is not None:
-                    g = fcl.Box(*geo.box.size)
-                elif geo.cylinder is not None:
-                    g = fcl.Cylinder(geo.cylinder.radius, geo.cylinder.length)
-                elif geo.sphere is not None:
-                    g = fcl.Sphere(geo.sphere.radius)
-                else:
-                    fn = geo.mesh.filename
-                    assert fn.startswith("package://example-robot-data/"), fn
-                    mesh = trimesh.load(str(self.share / fn[len("package://example-robot-data/"):]), force="mesh")
-                    g = fcl.BVHModel()
-                    g.beginModel(len(mesh.vertices), len(mesh.faces))
-                    g.addSubModel(np.asarray(mesh.vertices, float), np.asarray(mesh.faces, np.int64))
-                    g.endModel()
-                out.append((g, origin))
-            self._geoms[link] = out
-        return self._geoms[link]
-
-    @staticmethod
-    def _box(size, T):
-        import fcl
-
-        return fcl.CollisionObject(fcl.Box(*size), fcl.Transform(T[:3, :3], T[:3, 3]))
-
-    def box_hits_link(self, size, T_box: np.ndarray, q, link: str) -> bool:
-        import fcl
-
-        T_link = self.link_pose(q, link)
-        a = self._box(size, T_box)
-        for g, origin in self._link_geoms(link):
-            T = T_link @ origin
-            b = fcl.CollisionObject(g, fcl.Transform(T[:3, :3], T[:3, 3]))
-            if fcl.collide(a, b, fcl.CollisionRequest(), fcl.CollisionResult()) > 0:
-                return True
-        return False
-
-    def boxes_collide(self, size_a, Ta, size_b, Tb) -> bool:
-        import fcl
-
-        a, b = self._box(size_a, Ta), self._box(size_b, Tb)
-        return fcl.collide(a, b, fcl.CollisionRequest(), fcl.CollisionResult()) > 0
 
 
 @pytest.fixture(scope="module")
@@ -302,3 +220,54 @@ def test_validity_accepts_plain_lists_and_scene_file_attachments(panda_pm, tmp_p
     assert v.scene.attached[1].touch_links == ("panda_hand",)  # no end effector on panda_hand here
     # the sphere of 2 cm between the closed fingers touches them: not a touch link -> collision
     assert "attached object 'nub' (on panda_hand) collides with link panda_leftfinger" in v.explain(q)
+
+
+def test_detached_object_is_a_world_obstacle_again(panda_pm, indep):
+    pm = panda_pm
+    q = _ready(pm)
+    held = PlanningScene.of([_box_at_hand(pm, q)]).attach(pm, "box", "panda_hand", q, touch_links=FINGERS)
+    assert StateValidity(pm, held).valid(q)[0]
+    placed = held.detach(pm, "box", q)
+    v = StateValidity(pm, placed)
+    assert not v.valid(q)[0] and v.world_objects_hit(q) == ["box"]
+    # moving the arm away frees it: the box stays where it was released
+    q2 = q.copy()
+    q2[0] = 0.8
+    assert v.valid(q2)[0]
+    assert not indep.box_hits_link((0.04,) * 3, placed.world[0].pose, q2, "panda_leftfinger")
+
+
+@pytest.mark.parametrize(
+    ("attach", "message"),
+    [
+        ("{link: panda_hand, touch: [a]}", "unknown attach key(s) touch (link, touch_links)"),
+        ("{touch_links: [a]}", "attach needs 'link: LINK'"),
+        ("{link: panda_hand, touch_links: 3}", "touch_links must be a list of link names"),
+        ("[panda_hand]", "attach must be a link name or {link: L, touch_links: [...]}"),
+    ],
+)
+def test_scene_yaml_attach_errors(tmp_path, attach, message):
+    from setup_assist.errors import UsageError
+    from setup_assist.runtime.scene import load_scene
+
+    f = tmp_path / "s.yaml"
+    f.write_text(f"- name: ok\n  type: sphere\n  size: [0.1]\n- name: box\n  type: sphere\n  size: [0.1]\n  attach: {attach}\n")
+    with pytest.raises(UsageError) as e:
+        load_scene(f)
+    assert message in e.value.message and e.value.line == 4
+
+
+def test_scene_yaml_attach_frame_and_link_checks(panda_pm, tmp_path):
+    from setup_assist.errors import UsageError
+    from setup_assist.runtime.scene import load_scene
+
+    f = tmp_path / "s.yaml"
+    f.write_text("- name: box\n  type: sphere\n  size: [0.1]\n  frame: world\n  attach: panda_hand\n")
+    with pytest.raises(UsageError, match=r"an attached object's pose is in its link's frame \(panda_hand\); drop 'frame: world'"):
+        load_scene(f)
+    f.write_text("- name: box\n  type: sphere\n  size: [0.1]\n  attach: {link: palm}\n")
+    with pytest.raises(PlanningError, match=r"object 'box' is attached to link 'palm': no such link in robot 'panda'"):
+        StateValidity(panda_pm, load_scene(f))
+    f.write_text("- name: box\n  type: sphere\n  size: [0.1]\n  attach: {link: panda_hand, touch_links: [pinky]}\n")
+    with pytest.raises(PlanningError, match=r"touch link\(s\) pinky of object 'box'"):
+        StateValidity(panda_pm, load_scene(f))
