@@ -92,8 +92,12 @@ def cartesian_path(
     parameterize: bool = True,
     velocity_scaling: float | None = None,
     acceleration_scaling: float | None = None,
+    ik_timeout: float | None = None,
 ) -> CartesianResult:
     """Follow straight lines of the tip through ``waypoints`` (poses in the planning frame).
+
+    ``ik_timeout``: seconds for each waypoint's IK (default: kinematics.yaml's
+    ``kinematics_solver_timeout``, as MoveIt).
 
     Raises:
         PlanningError: bad ``eef_step``, ``jump_threshold`` of 0 (refused) or negative, invalid start.
@@ -120,7 +124,7 @@ def cartesian_path(
         poses += _slerp_poses(cur, np.asarray(W, dtype=float), eef_step, max_rotation_step)
         cur = np.asarray(W, dtype=float)
     ks = pm.kinematics.get(group)
-    ik_opt = IKOptions(timeout=ks.timeout if ks else 0.005, attempts=1, batch=1)
+    ik_opt = IKOptions(timeout=ik_timeout or (ks.timeout if ks else 0.005), attempts=1, batch=1)
     qs = [start_q.copy()]
     message = ""
     for i, T in enumerate(poses):

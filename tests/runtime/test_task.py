@@ -221,3 +221,31 @@ def test_validate_task_solved_is_info(robot_pkg, tmp_path):
     r, found = _validate_task(pkg, write_task(tmp_path, robot)[0], extra)
     assert [f.code for f in found] == ["task-solved"], [str(f) for f in found]
     assert r.to_dict()["task"]["success"] is True
+
+
+def test_task_inputs_and_determinism(robot_pkg, tmp_path, capsys):
+    robot, pkg, extra = robot_pkg
+    if robot != "demo":
+        pytest.skip("one robot is enough")
+    task, _ = write_task(tmp_path, robot)
+    # a bad key in the task file: a usage error at its line
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(task.read_text() + "aproach: [0.05, 0.1]\n")
+    assert main(["task", str(pkg), "--task", str(bad), "-q"]) == 2
+    err = capsys.readouterr().err
+    assert f"{bad}:5" in err and "unknown key 'aproach'" in err
+    assert main(["task", str(pkg), "--pick", "box", "-q"]) == 2
+    assert "--scene, --place" in capsys.readouterr().err
+    # an object the scene does not have: the task fails at the current state, listing the objects
+    assert main(["task", str(pkg), "--task", str(task), "--pick", "cup", *extra]) == 1
+    out = capsys.readouterr().out
+    assert "[task-file]" in out and "objects: table, box" in out
+    # same inputs and seed: the same solution
+    from setup_assist.runtime.task import load_task_file, solve_task
+    from setup_assist.runtime.task.solve import task_world
+
+    pm = _pm(pkg, extra)
+    spec = load_task_file(task)
+    a, b = (solve_task(pm, spec, task_world(pm, spec)).to_dict(pm) for _ in range(2))
+    strip = lambda d: [{k: v for k, v in s.items() if k != "time_s"} for s in d["stages"]]  # noqa: E731
+    assert a["success"] and strip(a) == strip(b)

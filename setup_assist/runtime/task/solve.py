@@ -133,6 +133,10 @@ def _objects_named(text: str) -> list[str]:
 
 def _collision_reason(what: str, text: str) -> str:
     objs = sorted(_objects_named(text))
+    if (text or "").startswith("no collision-free IK solution") and not objs and "links " not in text:
+        return f"{what}: no IK along the line (out of reach or a singularity)"
+    if (text or "").startswith("joint-space jump"):
+        return f"{what}: a joint-space jump on the line"
     if objs:
         return f"{what} collides with {', '.join(repr(o) for o in objs)}"
     m = re.search(r"links (\S+) and (\S+) collide", text or "")

@@ -17,6 +17,11 @@ import numpy as np
 from setup_assist.runtime.timing import JointTrajectory, densify
 from setup_assist.runtime.totg import totg
 
+#: Least wall time [s] for each Cartesian waypoint's IK. Seeded from the previous waypoint it
+#: converges in a few iterations; kinematics.yaml's timeout (MSA writes 0.005 s) made the outcome
+#: depend on the machine's load.
+CARTESIAN_IK_TIMEOUT = 0.05
+
 #: The stages, in MTC demo order: ``(name, MTC stage type)``.
 STAGES = (
     ("current state", "CurrentState"),
@@ -176,7 +181,9 @@ def relative_move(pm, group: str, link: str, q: np.ndarray, direction: np.ndarra
     T = tip_pose(pm, link, q)
     W = T.copy()
     W[:3, 3] = T[:3, 3] + (-1 if backward else 1) * dmax * np.asarray(direction, dtype=float)
-    r = cartesian_path(pm, group, q, [W], eef_step=0.005, jump_threshold=4.0, validity=validity, tip=link, parameterize=False)
+    ks = pm.kinematics.get(group)
+    timeout = max(CARTESIAN_IK_TIMEOUT, ks.timeout if ks else 0.0)
+    r = cartesian_path(pm, group, q, [W], eef_step=0.005, jump_threshold=4.0, validity=validity, tip=link, parameterize=False, ik_timeout=timeout)
     P = r.path
     dist = r.fraction * dmax
     far = full_path(pm, group, q, P[-1:])[0]
