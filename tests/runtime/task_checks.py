@@ -58,21 +58,34 @@ class IndependentRobot:
         """Colliding pairs at ``cfg``: robot–robot not in the SRDF ACM, robot–world, minus ``allowed``.
         World entries are ``(name, mesh, pose)``; world–world pairs are not checked."""
         T = self.fk(cfg)
-        robot = CollisionManager()
+        if not hasattr(self, "_robot"):  # one manager (BVHs built once); poses updated per state
+            self._robot = CollisionManager()
+            for ln, items in self.geoms.items():
+                for k, (m, Oc) in enumerate(items):
+                    self._robot.add_object(f"{ln}#{k}", m, np.eye(4))
+            self._world = CollisionManager()
+            self._world_names: set[str] = set()
         for ln, items in self.geoms.items():
-            for k, (m, Oc) in enumerate(items):
-                robot.add_object(f"{ln}#{k}", m, T[ln] @ Oc)
+            for k, (_m, Oc) in enumerate(items):
+                self._robot.set_transform(f"{ln}#{k}", T[ln] @ Oc)
         out = []
-        hit, names = robot.in_collision_internal(return_names=True)
+        hit, names = self._robot.in_collision_internal(return_names=True)
         for a, b in names if hit else ():
             la, lb = a.split("#")[0], b.split("#")[0]
             if la != lb and frozenset((la, lb)) not in self.disabled and frozenset((la, lb)) not in allowed:
                 out.append((la, lb))
         if world:
-            wm = CollisionManager()
+            for name in list(self._world_names):
+                if name not in {w[0] for w in world}:
+                    self._world.remove_object(name)
+                    self._world_names.discard(name)
             for name, m, P in world:
-                wm.add_object(name, m, P)
-            hit, names = robot.in_collision_other(wm, return_names=True)
+                if name not in self._world_names:
+                    self._world.add_object(name, m, P)
+                    self._world_names.add(name)
+                else:
+                    self._world.set_transform(name, P)
+            hit, names = self._robot.in_collision_other(self._world, return_names=True)
             for a, b in names if hit else ():
                 la = a.split("#")[0]
                 if frozenset((la, b)) not in allowed:

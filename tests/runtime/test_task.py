@@ -144,7 +144,7 @@ def test_pick_and_place_checked_independently(robot_pkg, tmp_path):
     checked = 0
     for s in stages:
         allowed = {frozenset(p) for p in s["allowed"]}
-        for st in stage_states(s, sol["joint_names"]):
+        for st in stage_states(s, sol["joint_names"], step=0.02):
             if s["attached"]:
                 Tb = ind.fk(st)[link] @ rel
                 assert Tb[2, 3] - BOX / 2 >= top - 1e-3  # never into the table, even where it may touch it
@@ -158,6 +158,9 @@ def test_pick_and_place_checked_independently(robot_pkg, tmp_path):
             assert not bad, (s["name"], bad)
             checked += 1
     assert checked > 100
+    # the check can fail: the closed fingers are inside the box, which only the touch links allow
+    closed = dict(by["close hand"]["end_state"])
+    assert ind.collisions(closed, [table, ("box", box_mesh([BOX] * 3), box0)], set()), "the independent check sees nothing"
 
 
 def _mutated(pkg: Path, tmp: Path, old: str, new: str) -> Path:
