@@ -27,6 +27,7 @@ from setup_assist.runtime.task.hand import Hand, resolve_hand
 from setup_assist.runtime.task.spec import TaskSpec
 from setup_assist.runtime.task.stages import (
     STAGE_INDEX,
+    STAGES,
     StageResult,
     connect,
     hand_stage,
@@ -274,7 +275,7 @@ def _solve(pm, spec: TaskSpec, world, validity_options, sol: TaskSolution) -> No
                 nearest[r.reason] = min(nearest.get(r.reason, np.inf), r.dist)
             i = STAGE_INDEX[r.stage]
             if i > furthest[0]:
-                furthest = (i, r.stage, r.detail or r.reason)
+                furthest = (i, r.stage, f"{g.label}: {r.detail or r.reason}")
             if r.stage in ("move to pick", "move to place", "return home"):
                 ompl_failures += 1
                 if ompl_failures >= MAX_OMPL_FAILURES:
@@ -360,140 +361,117 @@ class _Ctx:
         attempts = max(ks.attempts if ks else 1, int(np.ceil(0.1 / timeout))) if full_budget else max(1, ks.attempts if ks else 1)
         return solve_ik(self.pm, self.hand.arm, target, seed_q, validity=validity, options=IKOptions(timeout=timeout, attempts=attempts, seed=seed), tip=self.hand.ik_link)
 
+    def line(self, name: str, q, direction, rng, V, *, backward: bool, attached=(), allowed=(), what: str) -> StageResult:
+        """A ``MoveRelative`` stage of the IK link (planned backwards from ``q`` when ``backward``);
+        :class:`_Reject` when it gets less than the minimum distance."""
+        pm, arm, link = self.pm, self.hand.arm, self.hand.ik_link
+        t = time.perf_counter()
+        dmin, dmax = rng
+        P, dist, msg, far = relative_move(pm, arm, link, q, direction, dmax, V, backward=backward)
+        if dist < dmin - 1e-6:
+            verb = {"approach object": "approach", "lift object": "lift", "lower object": "lowering", "retreat": "retreat"}[name]
+            raise _Reject(name, _collision_reason(verb, msg), f"{dist * 100:.1f} cm of {dmin * 100:.1f} cm: {msg}", dist=dist)
+        a, b = (far, q) if backward else (q, far)
+        return StageResult(
+            name, a, b, planner="cartesian", group=arm, joint_names=pm.groups[arm].variables, path=P,
+            trajectory=time_path(pm, arm, P), attached=attached, allowed=allowed, time_s=time.perf_counter() - t,
+            facts={"distance_m": round(float(dist), 6), "direction": what},
+        )
+
     def try_grasp(self, g: Grasp, k: int) -> list[StageResult]:
+        """The stages after "open hand" for grasp ``g`` (MTC order); :class:`_Reject` at the first
+        stage that fails."""
         pm, spec, hand, obj = self.pm, self.spec, self.hand, self.obj
         arm, hg, link = hand.arm, hand.hand_group, hand.ik_link
         oid = spec.pick
         seed = spec.seed * 1000 + k
+        st: dict[str, StageResult] = {}
         if g.width >= hand.open_gap - 0.002:
-            raise _Reject("generate grasp pose", "too wide for the open hand", f"{g.label}: {g.width * 100:.1f} cm wide, the open hand {hand.open_gap * 100:.1f} cm")
+            raise _Reject("generate grasp pose", "too wide for the open hand", f"{g.width * 100:.1f} cm wide, the open hand {hand.open_gap * 100:.1f} cm")
         if g.width <= hand.closed_gap + 0.001:
-            raise _Reject("generate grasp pose", "narrower than the closed hand", f"{g.label}: {g.width * 100:.1f} cm, the closed hand {hand.closed_gap * 100:.1f} cm")
+            raise _Reject("generate grasp pose", "narrower than the closed hand", f"{g.width * 100:.1f} cm, the closed hand {hand.closed_gap * 100:.1f} cm")
+        # grasp pose IK (hand open; it must not touch the object or the world)
         t = time.perf_counter()
         T_ik = g.frame @ np.linalg.inv(hand.grasp_frame(g.engage))
         Vw = self.vals(self.scene0)
         reach = self.ik(T_ik, self.q_open, None, seed)
         if not reach.success:
             far = reach.position_error > OUT_OF_REACH
-            raise _Reject("grasp pose IK", "no IK (out of reach)" if far else "no IK within the solver's time", f"{g.label}: the closest IK solution is {reach.position_error * 1000:.1f} mm off")
+            raise _Reject("grasp pose IK", "no IK (out of reach)" if far else "no IK within the solver's time", f"the closest IK solution is {reach.position_error * 1000:.1f} mm off")
         q_g = reach.q
         if not bool(Vw.valid(q_g[None])[0]):
             why = Vw.explain(q_g)
             r2 = self.ik(T_ik, q_g, Vw, seed + 1)
             if not r2.success:
-                raise _Reject("grasp pose IK", _collision_reason("hand at the grasp pose", why), f"{g.label}: {why}")
+                raise _Reject("grasp pose IK", _collision_reason("hand at the grasp pose", why), why)
             q_g = r2.q
-        t_ik = time.perf_counter() - t
-        # approach: planned backwards from the grasp
-        t = time.perf_counter()
+        st["generate grasp pose"] = StageResult("generate grasp pose", q_g, q_g, facts={"grasp": g.label, "width_m": round(g.width, 6), "object_point": [round(float(x), 6) for x in g.frame[:3, 3]]})
+        st["grasp pose IK"] = StageResult("grasp pose IK", q_g, q_g, planner="IK", group=arm, time_s=time.perf_counter() - t, facts={"ik_link": link})
         a_world = tip_pose(pm, link, q_g)[:3, :3] @ hand.approach
-        dmin, dmax = spec.approach
-        P_app, d_app, msg, q_pre = relative_move(pm, arm, link, q_g, a_world, dmax, Vw, backward=True)
-        if d_app < dmin - 1e-6:
-            raise _Reject("approach object", _collision_reason("approach", msg), f"{g.label}: {d_app * 100:.1f} cm of {dmin * 100:.1f} cm: {msg}", dist=d_app)
-        t_app = time.perf_counter() - t
-        # allow (hand, object); close
+        st["approach object"] = self.line("approach object", q_g, a_world, spec.approach, Vw, backward=True, what="along the hand's approach axis")
+        q_pre = st["approach object"].start
+        # allow (hand, object); close the hand
         allowed = tuple((ln, oid) for ln in hand.hand_links)
         sc_allow = self.scene0
         for ln in hand.hand_links:
             sc_allow = sc_allow.allow(ln, oid)
+        st["allow collision (hand,object)"] = StageResult("allow collision (hand,object)", q_g, q_g, allowed=allowed, facts={"change": f"allow {', '.join(hand.hand_links)} to touch '{oid}'"})
         Va = self.vals(sc_allow)
         q_c = with_values(pm, q_g, hand.close_q)
-        st_close, bad = hand_stage(pm, "close hand", hg, q_g, q_c, Va, (), allowed)
+        close, bad = hand_stage(pm, "close hand", hg, q_g, q_c, Va, (), allowed)
         if bad is not None:
             why = Va.explain(bad)
-            raise _Reject("close hand", _collision_reason("hand when closed", why), f"{g.label}: {why}")
-        # attach; allow (object, support)
+            raise _Reject("close hand", _collision_reason("hand when closed", why), why)
+        close.facts = {"pose": hand.close_pose, "why": hand.close_reason}
+        st["close hand"] = close
+        # attach; allow (object, support); lift
         sc_att = sc_allow.attach(pm, oid, link, q_c)
+        st["attach object"] = StageResult("attach object", q_c, q_c, attached=(oid,), allowed=allowed, facts={"change": f"attach '{oid}' to {link}"})
         sc_sup = sc_att
         for s in self.support:
             sc_sup = sc_sup.allow(oid, s)
+        sup = allowed + tuple((oid, s) for s in self.support)
+        st["allow collision (object,support)"] = StageResult("allow collision (object,support)", q_c, q_c, attached=(oid,), allowed=sup, facts={"change": f"allow '{oid}' to touch {', '.join(self.support) or '(nothing)'}"})
         Vs = self.vals(sc_sup)
-        sup_pairs = tuple((oid, s) for s in self.support)
-        t = time.perf_counter()
-        lmin, lmax = spec.lift
-        P_lift, d_lift, msg, q_lift = relative_move(pm, arm, link, q_c, UP, lmax, Vs)
-        if d_lift < lmin - 1e-6:
-            raise _Reject("lift object", _collision_reason("lift", msg), f"{g.label}: {d_lift * 100:.1f} cm of {lmin * 100:.1f} cm: {msg}", dist=d_lift)
-        t_lift = time.perf_counter() - t
-        # place pose IK with the same grasp
+        st["lift object"] = self.line("lift object", q_c, UP, spec.lift, Vs, backward=False, attached=(oid,), allowed=sup, what="world +z")
+        q_lift = st["lift object"].end
+        st["forbid collision (object,support)"] = StageResult("forbid collision (object,support)", q_lift, q_lift, attached=(oid,), allowed=allowed, facts={"change": "support collisions checked again"})
+        # place pose IK with the same grasp; the lowering planned backwards from it
         t = time.perf_counter()
         G = np.linalg.inv(np.asarray(obj.pose, dtype=float)) @ tip_pose(pm, link, q_c)
-        T_place = spec.place_pose(obj.pose) @ G
-        rp = self.ik(T_place, q_lift, Vs, seed + 2)
+        rp = self.ik(spec.place_pose(obj.pose) @ G, q_lift, Vs, seed + 2)
         if not rp.success:
-            raise _Reject("place pose IK", "no IK at the place pose", f"{g.label}: {rp.position_error * 1000:.1f} mm off, {rp.rejected_in_collision} solutions in collision")
+            raise _Reject("place pose IK", "no IK at the place pose", f"{rp.position_error * 1000:.1f} mm off, {rp.rejected_in_collision} solutions in collision")
         q_place = rp.q
-        t_pik = time.perf_counter() - t
-        t = time.perf_counter()
-        wmin, wmax = spec.lower
-        P_low, d_low, msg, q_pp = relative_move(pm, arm, link, q_place, -UP, wmax, Vs, backward=True)
-        if d_low < wmin - 1e-6:
-            raise _Reject("lower object", _collision_reason("lowering", msg), f"{g.label}: {d_low * 100:.1f} cm of {wmin * 100:.1f} cm: {msg}", dist=d_low)
-        t_low = time.perf_counter() - t
+        st["place pose IK"] = StageResult("place pose IK", q_place, q_place, planner="IK", group=arm, attached=(oid,), allowed=sup, time_s=time.perf_counter() - t)
+        st["lower object"] = self.line("lower object", q_place, -UP, spec.lower, Vs, backward=True, attached=(oid,), allowed=sup, what="world -z")
+        q_pp = st["lower object"].start
+        # release, forbid (hand, object), detach, retreat
         q_rel = with_values(pm, q_place, hand.open_q)
-        st_rel, bad = hand_stage(pm, "release object", hg, q_place, q_rel, Vs, (oid,), allowed + sup_pairs)
+        rel, bad = hand_stage(pm, "release object", hg, q_place, q_rel, Vs, (oid,), sup)
         if bad is not None:
             why = Vs.explain(bad)
-            raise _Reject("release object", _collision_reason("opening the hand", why), f"{g.label}: {why}")
+            raise _Reject("release object", _collision_reason("opening the hand", why), why)
+        rel.facts = {"pose": hand.open_pose, "why": hand.open_reason}
+        st["release object"] = rel
+        st["forbid collision (hand,object)"] = StageResult("forbid collision (hand,object)", q_rel, q_rel, attached=(oid,), facts={"change": "hand-object collisions checked again"})
         sc_det = replace(sc_att.detach(pm, oid, q_rel), allowed=self.scene0.allowed)
+        st["detach object"] = StageResult("detach object", q_rel, q_rel, facts={"change": f"detach '{oid}' at its place pose"})
         Vd = self.vals(sc_det)
-        t = time.perf_counter()
-        rmin, rmax = spec.retreat
         a_place = tip_pose(pm, link, q_rel)[:3, :3] @ hand.approach
-        P_ret, d_ret, msg, q_ret = relative_move(pm, arm, link, q_rel, -a_place, rmax, Vd)
-        if d_ret < rmin - 1e-6:
-            raise _Reject("retreat", _collision_reason("retreat", msg), f"{g.label}: {d_ret * 100:.1f} cm of {rmin * 100:.1f} cm: {msg}", dist=d_ret)
-        t_ret = time.perf_counter() - t
-        # the OMPL motions
+        st["retreat"] = self.line("retreat", q_rel, -a_place, spec.retreat, Vd, backward=False, what="against the hand's approach axis")
+        q_ret = st["retreat"].end
+        # the OMPL motions (Connect)
         Vatt = self.vals(sc_att)
         home = with_values(pm, self.q_home, {v: q_ret[pm.model.active_joint_names.index(v)] for v in pm.groups[hg].variables})
-        plans = {}
-        for name, a, b, V, s in (("move to pick", self.q_open, q_pre, Vw, seed), ("move to place", q_lift, q_pp, Vatt, seed + 3), ("return home", q_ret, home, Vd, seed + 4)):
+        for name, a, b, V, s, att, allow in (
+            ("move to pick", self.q_open, q_pre, Vw, seed, (), ()),
+            ("move to place", q_lift, q_pp, Vatt, seed + 3, (oid,), allowed),
+            ("return home", q_ret, home, Vd, seed + 4, (), ()),
+        ):
             r, why = connect(pm, arm, a, b, V, spec, s)
             if r is None:
-                raise _Reject(name, f"no OMPL path ({name})", f"{g.label}: {why}")
-            plans[name] = r
-        return self._stages(g, locals())
-
-    def _stages(self, g: Grasp, v: dict) -> list[StageResult]:
-        pm, hand, spec = self.pm, self.hand, self.spec
-        arm, oid = hand.arm, spec.pick
-        names = pm.groups[arm].variables
-        allowed, sup = v["allowed"], v["sup_pairs"]
-
-        def ompl(name, a, b, attached, allow):
-            r = v["plans"][name]
-            return StageResult(name, a, b, planner=f"OMPL {r.planner}", group=arm, joint_names=names, path=r.path, trajectory=r.trajectory, attached=attached, allowed=allow, time_s=r.planning_time_s)
-
-        def rel(name, a, b, P, dist, tt, attached, allow, direction):
-            return StageResult(name, a, b, planner="cartesian", group=arm, joint_names=names, path=P, trajectory=time_path(pm, arm, P), attached=attached, allowed=allow, time_s=tt, facts={"distance_m": round(float(dist), 6), "direction": direction})
-
-        def scene(name, q, attached, allow, what):
-            return StageResult(name, q, q, attached=attached, allowed=allow, facts={"change": what})
-
-        q_g, q_c, q_place, q_rel = v["q_g"], v["q_c"], v["q_place"], v["q_rel"]
-        st_close, st_rel = v["st_close"], v["st_rel"]
-        st_close.facts = {"pose": hand.close_pose, "why": hand.close_reason}
-        st_rel.facts = {"pose": hand.open_pose, "why": hand.open_reason}
-        frame = g.frame
-        return [
-            ompl("move to pick", self.q_open, v["q_pre"], (), ()),
-            rel("approach object", v["q_pre"], q_g, v["P_app"], v["d_app"], v["t_app"], (), (), "along the hand's approach axis"),
-            StageResult("generate grasp pose", q_g, q_g, facts={"grasp": g.label, "width_m": round(g.width, 6), "grasp_frame": [round(float(x), 6) for x in frame[:3, 3]]}),
-            StageResult("grasp pose IK", q_g, q_g, planner="IK", group=arm, time_s=v["t_ik"], facts={"ik_link": hand.ik_link}),
-            scene("allow collision (hand,object)", q_g, (), allowed, f"allow {', '.join(hand.hand_links)} to touch '{oid}'"),
-            st_close,
-            scene("attach object", q_c, (oid,), allowed, f"attach '{oid}' to {hand.ik_link}"),
-            scene("allow collision (object,support)", q_c, (oid,), allowed + sup, f"allow '{oid}' to touch {', '.join(self.support) or '(nothing)'}"),
-            rel("lift object", q_c, v["q_lift"], v["P_lift"], v["d_lift"], v["t_lift"], (oid,), allowed + sup, "world +z"),
-            scene("forbid collision (object,support)", v["q_lift"], (oid,), allowed, "support collisions checked again"),
-            ompl("move to place", v["q_lift"], v["q_pp"], (oid,), allowed),
-            rel("lower object", v["q_pp"], q_place, v["P_low"], v["d_low"], v["t_low"], (oid,), allowed + sup, "world -z"),
-            StageResult("place pose IK", q_place, q_place, planner="IK", group=arm, attached=(oid,), allowed=allowed + sup, time_s=v["t_pik"]),
-            st_rel,
-            scene("forbid collision (hand,object)", q_rel, (oid,), (), "hand-object collisions checked again"),
-            scene("detach object", q_rel, (), (), f"detach '{oid}' at its place pose"),
-            rel("retreat", q_rel, v["q_ret"], v["P_ret"], v["d_ret"], v["t_ret"], (), (), "against the hand's approach axis"),
-            ompl("return home", v["q_ret"], v["home"], (), ()),
-        ]
+                raise _Reject(name, f"no OMPL path ({name})", why)
+            st[name] = StageResult(name, a, b, planner=f"OMPL {r.planner}", group=arm, joint_names=pm.groups[arm].variables, path=r.path, trajectory=r.trajectory, attached=att, allowed=allow, time_s=r.planning_time_s)
+        order = [n for n, _ in STAGES]
+        return [st[n] for n in order[order.index("move to pick") :]]
