@@ -71,6 +71,10 @@ def test_attach_moves_object_with_link_and_detach_puts_it_back(panda_pm, indep):
     assert not back.attached and back.object_ids() == ("table", "box")
     moved = back.world[-1]
     assert moved.frame == "" and np.allclose(moved.pose, indep.link_pose(q2, "panda_hand") @ ab.shapes[0].pose, atol=1e-9)
+    # shapes_at: the attached box where the hand carries it, in the planning frame
+    table_at, box_at = held.shapes_at(pm, q2)
+    assert table_at is table and box_at.attach == ("panda_hand", ("panda_hand", *FINGERS))
+    assert np.allclose(box_at.pose, moved.pose, atol=1e-12) and box_at.frame == ""
     # immutable: the original scene is unchanged
     assert scene.object_ids() == ("box", "table") and not scene.attached
 
@@ -146,6 +150,10 @@ def test_touch_links_allow_the_fingers_and_others_collide(panda_pm, indep):
     # ... unless the scene allows the pairs (ACM entries by object id, as MTC's allowCollisions)
     allowed = scene.attach(pm, "box", "panda_hand", q, touch_links=()).allow("box", FINGERS[0]).allow(FINGERS[1], "box")
     assert StateValidity(pm, allowed).valid(q)[0]
+    # forbid takes a pair back out
+    again = allowed.forbid(FINGERS[0], "box")
+    assert again.allowed == {frozenset((FINGERS[1], "box"))}
+    assert "collides with link panda_leftfinger" in StateValidity(pm, again).explain(q)
 
 
 def test_link_not_in_touch_links_hitting_the_attached_object(panda_pm, indep):
@@ -271,3 +279,26 @@ def test_scene_yaml_attach_frame_and_link_checks(panda_pm, tmp_path):
     f.write_text("- name: box\n  type: sphere\n  size: [0.1]\n  attach: {link: panda_hand, touch_links: [pinky]}\n")
     with pytest.raises(PlanningError, match=r"touch link\(s\) pinky of object 'box'"):
         StateValidity(panda_pm, load_scene(f))
+
+
+@pytest.mark.parametrize("geometry", ["mesh", "hull"])
+def test_attached_mesh_object_behaves_as_its_box(panda_pm, geometry):
+    from setup_assist.runtime import ValidityOptions
+
+    pm = panda_pm
+    q = _ready(pm)
+    h = np.array([0.02, 0.02, 0.05])
+    v = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=float) * h
+    f = np.array([[0, 1, 3], [0, 3, 2], [4, 6, 7], [4, 7, 5], [0, 4, 5], [0, 5, 1],
+                  [2, 3, 7], [2, 7, 6], [0, 2, 6], [0, 6, 4], [1, 5, 7], [1, 7, 3]], dtype=np.int64)
+    box = _box_at_hand(pm, q, size=tuple(2 * h), z=0.13)
+    mesh = SceneObject("box", "mesh", (), box.pose, "", v, f)
+    rng = np.random.default_rng(5)
+    Q = np.repeat(q[None], 40, axis=0)
+    Q[:, pm.group("arm").indices] += rng.uniform(-0.25, 0.25, (40, 7))
+    table = SceneObject("table", "box", (0.3, 0.3, 0.02), pose_matrix((0.4, 0, 0.38), (0, 0, 0, 1)))
+    opts = ValidityOptions(geometry=geometry)
+    a = StateValidity(pm, PlanningScene.of([box, table]).attach(pm, "box", "panda_hand", q, FINGERS), opts).valid(Q)
+    b = StateValidity(pm, PlanningScene.of([mesh, table]).attach(pm, "box", "panda_hand", q, FINGERS), opts).valid(Q)
+    assert a.any() and not a.all()
+    assert (a == b).all()
