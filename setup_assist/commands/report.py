@@ -13,6 +13,7 @@ EXAMPLES = """\
   setup-assist report robots/demo_arm/urdf/demo_arm.urdf.xacro --acm-json acm.json -o report.html
   setup-assist report panda.urdf --srdf panda.srdf --audit-json audit.json -o report.html
   setup-assist report robot.urdf --package my_moveit_config --acm-json acm.json --decomposition-json decomp.json -o r.html
+  setup-assist report panda.urdf --package-path SHARE --task-json solution.json -o task.html   # after 'setup-assist task --json'
 """
 
 
@@ -26,6 +27,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--acm-json", metavar="R.json", help="JSON of 'setup-assist collisions --json'")
     g.add_argument("--audit-json", metavar="A.json", help="JSON of 'setup-assist audit --json'")
     g.add_argument("--decomposition-json", metavar="D.json", help="JSON of 'setup-assist decompose --json'")
+    # --- pick-and-place task page (helper 22c) ---
+    g.add_argument(
+        "--task-json",
+        metavar="S.json",
+        help="JSON of 'setup-assist task --json': write a page of the task's stages and pictures of its key states instead",
+    )
+    # --- end task ---
     o = parser.add_argument_group("report")
     o.add_argument("-o", "--output", required=True, metavar="report.html", help="HTML file to write")
     o.add_argument("--title", help="page title (default 'Collision report: <robot>')")
@@ -65,6 +73,8 @@ def run(args: argparse.Namespace) -> int:
     if args.examples < 0:
         raise UsageError(f"--examples must be >= 0, got {args.examples}")
     model = load_robot_from_args(args)
+    if args.task_json:  # pick-and-place task page (helper 22c)
+        return _task_page(args, model, load_json_file)
     inputs = [("robot", Path(args.robot).name, sha256_file(args.robot))]
     srdf_path = args.srdf or (_package_srdf(args, model.name, find_package_srdf) if args.package else None)
     srdf = None
@@ -99,6 +109,18 @@ def run(args: argparse.Namespace) -> int:
             options=options,
             on_progress=cb,
         )
+    if not args.quiet and not to_stdout(args.output):
+        sys.stdout.write(f"wrote {args.output} ({size} bytes)\n")
+    return 0
+
+
+def _task_page(args: argparse.Namespace, model, load_json_file) -> int:
+    """``--task-json``: the task page instead of the collision report."""
+    from setup_assist.report.task_page import check_solution, write_task_page
+
+    sol = load_json_file(args.task_json)
+    check_solution(sol, model, args.task_json)
+    size = write_task_page(args.output, model, sol, title=args.title, pictures=not args.no_pictures)
     if not args.quiet and not to_stdout(args.output):
         sys.stdout.write(f"wrote {args.output} ({size} bytes)\n")
     return 0

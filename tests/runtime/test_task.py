@@ -252,3 +252,27 @@ def test_task_inputs_and_determinism(robot_pkg, tmp_path, capsys):
     a, b = (solve_task(pm, spec, task_world(pm, spec)).to_dict(pm) for _ in range(2))
     strip = lambda d: [{k: v for k, v in s.items() if k != "time_s"} for s in d["stages"]]  # noqa: E731
     assert a["success"] and strip(a) == strip(b)
+
+
+def test_report_task_page(robot_pkg, tmp_path, capsys):
+    robot, pkg, extra = robot_pkg
+    if robot != "demo":
+        pytest.skip("one robot is enough")
+    task, _ = write_task(tmp_path, robot)
+    sol = tmp_path / "sol.json"
+    assert main(["task", str(pkg), "--task", str(task), "--json", str(sol), "-q"]) == 0
+    urdf = pkg.parent / "demo_arm" / "urdf" / "demo_arm.urdf.xacro"
+    out = tmp_path / "task.html"
+    assert main(["report", str(urdf), "--task-json", str(sol), "-o", str(out), "-q"]) == 0
+    text = out.read_text()
+    assert text.count("data:image/png;base64,") == 7 and "solved" in text and "release object" in text
+    # the same JSON gives the same page
+    out2 = tmp_path / "task2.html"
+    assert main(["report", str(urdf), "--task-json", str(sol), "-o", str(out2), "-q"]) == 0
+    assert out2.read_bytes() == out.read_bytes()
+    # a solution for another robot is refused
+    bad = json.loads(sol.read_text())
+    bad["joint_names"] = ["panda_joint1"]
+    (tmp_path / "bad.json").write_text(json.dumps(bad))
+    assert main(["report", str(urdf), "--task-json", str(tmp_path / "bad.json"), "-o", str(out), "-q"]) == 2
+    assert "another robot" in capsys.readouterr().err

@@ -109,6 +109,7 @@ class Hand:
             "open_gap_m": round(self.open_gap, 6),
             "closed_gap_m": round(self.closed_gap, 6),
             "finger_links": list(self.finger_links),
+            "hand_links": list(self.hand_links),
             "notes": list(self.notes),
         }
 

@@ -83,6 +83,8 @@ class TaskSolution:
     time_s: float = 0.0
     spec: TaskSpec | None = None
     support: tuple[str, ...] = ()
+    world: tuple = ()
+    held: np.ndarray | None = None
 
     def stage(self, name: str) -> StageResult:
         return next(s for s in self.stages if s.name == name)
@@ -97,6 +99,8 @@ class TaskSolution:
             "hand": self.hand.to_dict() if self.hand else None,
             "grasp": None if self.grasp is None else {"label": self.grasp.label, "width_m": round(self.grasp.width, 6), "engage_m": round(self.grasp.engage, 6)},
             "support": list(self.support),
+            "world": [_shape_json(o) for o in self.world],
+            "held_pose_in_link": None if self.held is None else [round(float(x), 9) for x in self.held.ravel()],
             "tried": dict(self.tried),
             "failure": self.failure.to_dict() if self.failure else None,
             "joint_names": list(names),
@@ -225,6 +229,7 @@ def _solve(pm, spec: TaskSpec, world, validity_options, sol: TaskSolution) -> No
     vals = _Validities(pm, validity_options or ValidityOptions(geometry=spec.geometry))
     hand = resolve_hand(pm, spec.group, spec.eef, open_pose=spec.open_pose, close_pose=spec.close_pose, ik_link=spec.ik_link, approach_axis=spec.approach_axis)
     sol.hand = hand
+    sol.world = tuple(scene0.world)
     arm, hg, link = hand.arm, hand.hand_group, hand.ik_link
     try:
         q0 = state_from(pm, arm, spec.start, pm.start_state())
@@ -283,6 +288,8 @@ def _solve(pm, spec: TaskSpec, world, validity_options, sol: TaskSolution) -> No
             continue
         sol.stages += stages
         sol.grasp = g
+        q_c = next(x for x in stages if x.name == "close hand").end
+        sol.held = np.linalg.inv(tip_pose(pm, link, q_c)) @ np.asarray(obj.pose, dtype=float)
         tried["solved"] = 1
         sol.tried = _tally_text(tried, nearest)
         return
@@ -320,6 +327,21 @@ def _check_hand_acm(pm, hand: Hand, Vself, q0) -> None:
         line=pm.groups[hand.hand_group].line,
         hint="add " + ", ".join(f'<disable_collisions link1="{a}" link2="{b}" reason="Adjacent"/>' for a, b in pairs) + " to the SRDF (or regenerate its collision matrix)",
     )
+
+
+def _shape_json(o) -> dict:
+    """A world shape for the JSON (what ``report --task-json`` draws): meshes as their bounding box."""
+    from setup_assist.runtime.scene import object_id
+
+    size, kind, T = list(o.size), o.kind, np.asarray(o.pose, dtype=float)
+    if kind not in ("box", "cylinder", "sphere"):
+        V = np.asarray(o.vertices if o.vertices is not None else np.zeros((1, 3)), dtype=float)
+        lo, hi = V.min(axis=0), V.max(axis=0)
+        size, kind = list(np.maximum(hi - lo, 1e-4)), "box"
+        C = np.eye(4)
+        C[:3, 3] = (lo + hi) / 2
+        T = T @ C
+    return {"id": object_id(o.name), "name": o.name, "kind": kind, "size": [round(float(x), 9) for x in size], "pose": [round(float(x), 9) for x in T.ravel()]}
 
 
 def _tally_text(tried: dict, nearest: dict) -> dict:
