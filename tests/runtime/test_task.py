@@ -276,3 +276,19 @@ def test_report_task_page(robot_pkg, tmp_path, capsys):
     (tmp_path / "bad.json").write_text(json.dumps(bad))
     assert main(["report", str(urdf), "--task-json", str(tmp_path / "bad.json"), "-o", str(out), "-q"]) == 2
     assert "another robot" in capsys.readouterr().err
+
+
+def test_task_on_moveit_resources_panda(tmp_path):
+    """MoveIt's own panda config (real Setup Assistant SRDF: end effector 'hand' on panda_link8,
+    hand states 'open' 0.035 and 'close' 0): the hand is read from it as MTC's demo is configured."""
+    real = (REPO.parent / "shared" / "realpkgs" / "moveit_resources").resolve()
+    if not (real / "panda_moveit_config").is_dir():
+        pytest.skip(f"{real} is absent (real MoveIt packages, see /work/shared/realpkgs/README.md)")
+    task, _ = write_task(tmp_path, "panda")
+    out = tmp_path / "sol.json"
+    assert main(["task", str(real / "panda_moveit_config"), "--package-path", str(real), "--task", str(task), "--json", str(out), "-q"]) == 0
+    sol = json.loads(out.read_text())
+    h = sol["hand"]
+    assert (h["arm_group"], h["end_effector"], h["hand_group"], h["ik_link"]) == ("panda_arm", "hand", "hand", "panda_link8")
+    assert (h["open_pose"], h["close_pose"]) == ("open", "close") and h["approach_axis"] == [0.0, 0.0, 1.0]
+    assert abs(h["open_gap_m"] - 0.07) < 2e-3
