@@ -37,6 +37,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     h.add_argument("--open-pose", metavar="POSE", help="hand group state used as open (default: the one named open)")
     h.add_argument("--close-pose", metavar="POSE", help="hand group state used as closed (default: the one named close)")
     h.add_argument("--ik-link", metavar="LINK", help="IK frame and attach link (default: the end effector's parent_link)")
+    h.add_argument("--grasp-link", metavar="LINK", help="the object's centre goes to this link's origin (default: from the fingers' geometry)")
     h.add_argument("--approach-axis", metavar="x,y,z", help="approach axis in the IK link's frame (default: palm to fingers)")
     h.add_argument("--angle-step", type=float, metavar="DEG", help="grasp sampling step about the vertical [deg] (default 30)")
     d = parser.add_argument_group("distances [m] as min,max (default 0.05,0.12)")
@@ -59,7 +60,7 @@ def spec_from_args(args: argparse.Namespace):
     from setup_assist.runtime.task.spec import TaskSpec, load_task_file, parse_numbers
 
     ov: dict = {}
-    for k in ("scene", "pick", "group", "start", "home", "eef", "open_pose", "close_pose", "ik_link", "time", "planner", "seed", "geometry", "angle_step"):
+    for k in ("scene", "pick", "group", "start", "home", "eef", "open_pose", "close_pose", "ik_link", "grasp_link", "time", "planner", "seed", "geometry", "angle_step"):
         v = getattr(args, k, None)
         if v is not None:
             ov[k] = v

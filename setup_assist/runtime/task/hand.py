@@ -75,6 +75,7 @@ class Hand:
     hand_links: tuple[str, ...]
     notes: tuple[str, ...] = ()
     eef_line: int | None = None
+    grasp_point: np.ndarray | None = None
 
     def grasp_frame(self, half_depth: float) -> np.ndarray:
         """``(4, 4)``: the grasp frame (z = approach, y = closing) in the IK link, placed where the
@@ -88,7 +89,7 @@ class Hand:
         z = self.approach
         y = self.closing
         T[:3, :3] = np.column_stack([np.cross(y, z), y, z])
-        T[:3, 3] = self.center + depth * z
+        T[:3, 3] = self.center + depth * z if self.grasp_point is None else self.grasp_point
         return T
 
     def to_dict(self) -> dict:
@@ -110,6 +111,7 @@ class Hand:
             "closed_gap_m": round(self.closed_gap, 6),
             "finger_links": list(self.finger_links),
             "hand_links": list(self.hand_links),
+            "grasp_point_m": None if self.grasp_point is None else r(self.grasp_point),
             "notes": list(self.notes),
         }
 
@@ -181,6 +183,7 @@ def resolve_hand(
     close_pose: str | None = None,
     ik_link: str | None = None,
     approach_axis: np.ndarray | None = None,
+    grasp_link: str | None = None,
 ) -> Hand:
     """The :class:`Hand` of the package (see the module docstring for the rules).
 
@@ -228,6 +231,13 @@ def resolve_hand(
     open_q = _state_values(pm, hg.name, op)
     close_q = _state_values(pm, hg.name, cp)
     geo = _hand_geometry(pm, hg, link, open_q, close_q, approach_axis, notes)
+    grasp_point = None
+    if grasp_link is not None:
+        if not model.has_link(grasp_link) or link not in model.ancestors(grasp_link):
+            raise TaskFailure("task-file", "generate grasp pose", f"--grasp-link '{grasp_link}' is not a link below the IK link '{link}'")
+        T = pm.kin.forward(pm.start_state()[None])[0]
+        grasp_point = (np.linalg.inv(T[model.link_index(link)]) @ T[model.link_index(grasp_link)])[:3, 3]
+        notes.append(f"grasp point: the origin of {grasp_link} (given with --grasp-link): the object's centre goes there")
     return Hand(
         arm=arm,
         eef=chosen.name,
@@ -242,6 +252,7 @@ def resolve_hand(
         hand_links=tuple(ln for ln in hg.links if model.link(ln).has_collision),
         notes=tuple(notes),
         eef_line=chosen.line,
+        grasp_point=grasp_point,
         **geo,
     )
 

@@ -227,7 +227,7 @@ def _solve(pm, spec: TaskSpec, world, validity_options, sol: TaskSolution) -> No
         raise TaskFailure("task-object-unsupported", "generate grasp pose", f"object '{spec.pick}' is {len(shapes)} shape(s) of kind {', '.join(s.kind for s in shapes)}: grasps are generated for one box, cylinder or sphere")
     obj = shapes[0]
     vals = _Validities(pm, validity_options or ValidityOptions(geometry=spec.geometry))
-    hand = resolve_hand(pm, spec.group, spec.eef, open_pose=spec.open_pose, close_pose=spec.close_pose, ik_link=spec.ik_link, approach_axis=spec.approach_axis)
+    hand = resolve_hand(pm, spec.group, spec.eef, open_pose=spec.open_pose, close_pose=spec.close_pose, ik_link=spec.ik_link, approach_axis=spec.approach_axis, grasp_link=spec.grasp_link)
     sol.hand = hand
     sol.world = tuple(scene0.world)
     arm, hg, link = hand.arm, hand.hand_group, hand.ik_link

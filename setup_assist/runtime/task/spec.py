@@ -10,6 +10,7 @@ The task file has the same content as ``setup-assist task``'s flags (one file pe
     open_pose: open              # optional: hand states (default: by name, see runtime.task.hand)
     close_pose: close
     ik_link: panda_link8         # optional: the IK frame / attach link (default: the eef's parent_link)
+    grasp_link: panda_hand_tcp   # optional: the object's centre goes to this link's origin (default: from the fingers)
     approach_axis: [0, 0, 1]     # optional: in the IK link's frame (default: from the hand geometry)
     start: ready                 # optional: named pose of the arm to start from (default: the package's start state)
     home: ready                  # optional: where to return (default: the start)
@@ -45,6 +46,7 @@ class TaskSpec:
     open_pose: str | None = None
     close_pose: str | None = None
     ik_link: str | None = None
+    grasp_link: str | None = None
     approach_axis: tuple[float, float, float] | None = None
     start: str | None = None
     home: str | None = None
@@ -100,7 +102,7 @@ class TaskSpec:
 
 
 _NUM_LISTS = {"place", "approach_axis", *DISTANCES}
-_STRINGS = {"pick", "scene", "group", "eef", "open_pose", "close_pose", "ik_link", "start", "home", "planner", "geometry"}
+_STRINGS = {"pick", "scene", "group", "eef", "open_pose", "close_pose", "ik_link", "grasp_link", "start", "home", "planner", "geometry"}
 
 
 def load_task_file(path: str | Path, **overrides) -> TaskSpec:
