@@ -182,6 +182,10 @@ def _validate_task(pkg: Path, task: Path, extra: list[str]):
     return r, [f for f in r.findings if f.code.startswith("task-")]
 
 
+#: Per robot: the end effector's parent link, a forearm link, a finger and the palm.
+MUTATION_LINKS = {"demo": ("tool0", "forearm_link", "finger_left_link", "gripper_base"), "panda": ("panda_link8", "panda_link5", "panda_leftfinger", "panda_hand")}
+
+
 @pytest.mark.parametrize(
     "mutation, code, stage, where",
     [
@@ -193,15 +197,15 @@ def _validate_task(pkg: Path, task: Path, extra: list[str]):
 )
 def test_mutations_fail_at_their_stage(robot_pkg, tmp_path, mutation, code, stage, where):
     robot, pkg, extra = robot_pkg
-    if robot != "demo":
-        pytest.skip("the mutations run on the demo arm's package")
+    parent, forearm, finger, palm = MUTATION_LINKS[robot]
     task, _ = write_task(tmp_path, robot, box_xy=(1.6, 0.0) if mutation == "out-of-reach" else None)
     if mutation == "eef-parent-forearm":
-        pkg = _mutated(pkg, tmp_path, r'(<end_effector name="gripper" parent_link=)"tool0"', r'\1"forearm_link"')
+        pkg = _mutated(pkg, tmp_path, f'(<end_effector name="gripper" parent_link=)"{parent}"', rf'\1"{forearm}"')
     elif mutation == "no-open-pose":
         pkg = _mutated(pkg, tmp_path, r'\s*<group_state name="open" group="gripper">.*?</group_state>', "")
     elif mutation == "acm-finger-palm":
-        pkg = _mutated(pkg, tmp_path, r'\s*<disable_collisions link1="finger_left_link" link2="gripper_base"[^>]*/>', "")
+        a, b = sorted((finger, palm))
+        pkg = _mutated(pkg, tmp_path, rf'\s*<disable_collisions link1="{a}" link2="{b}"[^>]*/>', "")
     r, found = _validate_task(pkg, task, extra)
     assert [f.code for f in found] == [code], [str(f) for f in found]
     f = found[0]
@@ -213,7 +217,7 @@ def test_mutations_fail_at_their_stage(robot_pkg, tmp_path, mutation, code, stag
     if mutation == "out-of-reach":
         assert re.search(r"\d+ grasp poses: \d+ no IK", f.message), f.message
     if mutation == "acm-finger-palm":
-        assert "finger_left_link and gripper_base" in f.message
+        assert f"{min(finger, palm)} and {max(finger, palm)}" in f.message, f.message
     assert r.exit_code() == 1
 
 

@@ -176,6 +176,7 @@ def relative_move(pm, group: str, link: str, q: np.ndarray, direction: np.ndarra
     Returns:
         ``(path (m, n_vars) in motion order, distance reached [m], message, end state (n_dof,))``.
     """
+    from setup_assist.errors import PlanningError
     from setup_assist.runtime.cartesian import cartesian_path
 
     T = tip_pose(pm, link, q)
@@ -183,7 +184,11 @@ def relative_move(pm, group: str, link: str, q: np.ndarray, direction: np.ndarra
     W[:3, 3] = T[:3, 3] + (-1 if backward else 1) * dmax * np.asarray(direction, dtype=float)
     ks = pm.kinematics.get(group)
     timeout = max(CARTESIAN_IK_TIMEOUT, ks.timeout if ks else 0.0)
-    r = cartesian_path(pm, group, q, [W], eef_step=0.005, jump_threshold=4.0, validity=validity, tip=link, parameterize=False, ik_timeout=timeout)
+    try:
+        r = cartesian_path(pm, group, q, [W], eef_step=0.005, jump_threshold=4.0, validity=validity, tip=link, parameterize=False, ik_timeout=timeout)
+    except PlanningError as e:  # its start state is invalid in this stage's scene
+        g = pm.group(group)
+        return np.asarray(q, dtype=float)[g.indices][None], 0.0, e.message, np.asarray(q, dtype=float)
     P = r.path
     dist = r.fraction * dmax
     far = full_path(pm, group, q, P[-1:])[0]
