@@ -171,6 +171,14 @@ def to_junit(r: ValidationReport, *, strict: bool = False) -> str:
             body += f"<failure message={quoteattr(fail[0].message[:500])} type=\"error\">{escape(chr(10).join(str(f) for f in fail))}</failure>"
         body += f"<system-out>{escape(summary)}</system-out>"
         cases.append(f"    <testcase classname={cls} name={name} time=\"{t:.3f}\">{body}</testcase>")
+    if r.task is not None or any(f.code.startswith("task-") for f in r.findings):  # --task (helper 22c)
+        fs = [f for f in r.findings if f.code.startswith("task-") and f.code != "task-solved"]
+        body = ""
+        if fs:
+            failures += 1
+            body = f"<failure message={quoteattr(fs[0].message[:500])} type=\"error\">{escape(chr(10).join(str(f) for f in fs))}</failure>"
+        body += f"<system-out>{escape(chr(10).join(str(f) for f in r.findings if f.code == 'task-solved'))}</system-out>"
+        cases.append(f"    <testcase classname=\"setup_assist.validate.dynamic\" name=\"task\" time=\"{float((r.task or {}).get('time_s', 0)):.3f}\">{body}</testcase>")
     head = (
         '<?xml version="1.0" encoding="UTF-8"?>\n'
         f'<testsuites name="setup-assist validate" tests="{len(cases)}" failures="{failures}" errors="0" skipped="{skipped}">\n'

@@ -214,6 +214,12 @@ def test_mutations_fail_at_their_stage(robot_pkg, tmp_path, mutation, code, stag
         srdf = next((pkg / "config").glob("*.srdf"))
         assert f.path == str(srdf) and f.line is not None
         assert where in srdf.read_text().splitlines()[f.line - 1], (f.line, srdf.read_text().splitlines()[f.line - 1])
+    import xml.etree.ElementTree as ET
+
+    from setup_assist.validate import to_junit
+
+    (case,) = [c for c in ET.fromstring(to_junit(r)).iter("testcase") if c.get("name") == "task"]
+    assert case.find("failure") is not None and code in case.find("failure").text
     if mutation == "out-of-reach":
         assert re.search(r"\d+ grasp poses: \d+ no IK", f.message), f.message
     if mutation == "acm-finger-palm":
@@ -228,6 +234,9 @@ def test_validate_task_solved_is_info(robot_pkg, tmp_path):
     r, found = _validate_task(pkg, write_task(tmp_path, robot)[0], extra)
     assert [f.code for f in found] == ["task-solved"], [str(f) for f in found]
     assert r.to_dict()["task"]["success"] is True
+    from setup_assist.validate import to_junit
+
+    assert '<testcase classname="setup_assist.validate.dynamic" name="task"' in to_junit(r) and "<failure" not in to_junit(r).split('name="task"')[1].split("</testcase>")[0]
 
 
 def test_task_inputs_and_determinism(robot_pkg, tmp_path, capsys):
