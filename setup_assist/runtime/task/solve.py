@@ -476,7 +476,7 @@ class _Ctx:
             raise _Reject("release object", _collision_reason("opening the hand", why), why)
         rel.facts = {"pose": hand.open_pose, "why": hand.open_reason}
         st["release object"] = rel
-        st["forbid collision (hand,object)"] = StageResult("forbid collision (hand,object)", q_rel, q_rel, attached=(oid,), facts={"change": "hand-object collisions checked again"})
+        st["forbid collision (hand,object)"] = StageResult("forbid collision (hand,object)", q_rel, q_rel, attached=(oid,), allowed=sup[len(allowed) :], facts={"change": "hand-object collisions checked again"})
         sc_det = replace(sc_att.detach(pm, oid, q_rel), allowed=self.scene0.allowed)
         st["detach object"] = StageResult("detach object", q_rel, q_rel, facts={"change": f"detach '{oid}' at its place pose"})
         Vd = self.vals(sc_det)
