@@ -26,7 +26,6 @@ from setup_assist.runtime.task.grasps import UP, Grasp, grasp_candidates, order_
 from setup_assist.runtime.task.hand import Hand, resolve_hand
 from setup_assist.runtime.task.spec import TaskSpec
 from setup_assist.runtime.task.stages import (
-    STAGE_INDEX,
     STAGES,
     StageResult,
     connect,
@@ -39,7 +38,7 @@ from setup_assist.runtime.task.stages import (
 
 log = logging.getLogger(__name__)
 
-#: Which failure id a grasp candidate's furthest failed stage maps to.
+#: Which failure id a grasp candidate's furthest failed stage maps to, in the order a candidate goes through them.
 _STAGE_CODE = {
     "generate grasp pose": "task-grasp-too-wide",
     "grasp pose IK": "task-grasp-ik",
@@ -54,6 +53,9 @@ _STAGE_CODE = {
     "move to place": "task-move-to-place",
     "return home": "task-home",
 }
+#: The order a grasp candidate goes through the stages (MTC's search order: from the grasp
+#: outwards, the Connects last); the furthest stage any candidate reached is the failure's.
+SEARCH_ORDER = {n: i for i, n in enumerate(_STAGE_CODE)}
 #: An IK failure whose closest solution is farther than this [m] is "out of reach" (else a solver timeout).
 OUT_OF_REACH = 0.01
 #: OMPL-stage failures tolerated before giving up (each costs up to the planning time).
@@ -278,7 +280,7 @@ def _solve(pm, spec: TaskSpec, world, validity_options, sol: TaskSolution) -> No
             tried[r.reason] = tried.get(r.reason, 0) + 1
             if r.dist is not None:
                 nearest[r.reason] = min(nearest.get(r.reason, np.inf), r.dist)
-            i = STAGE_INDEX[r.stage]
+            i = SEARCH_ORDER[r.stage]
             if i > furthest[0]:
                 furthest = (i, r.stage, f"{g.label}: {r.detail or r.reason}")
             if r.stage in ("move to pick", "move to place", "return home"):
