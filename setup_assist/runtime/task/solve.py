@@ -354,8 +354,11 @@ def _look_at(pm, code: str, hand: Hand, tried: dict) -> dict:
     """The package file to look at for a failure after trying every grasp."""
     lay = pm.layout
     if code == "task-grasp-ik":
-        if tried and all(r == "no IK (out of reach)" for r in tried if not r.startswith("too wide") and not r.startswith("narrower")):
-            return {"path": None, "line": None, "hint": "the object is out of the arm's reach: move it (or the robot)"}
+        ik = [r for r in tried if r.startswith("no IK")]
+        if "no IK within the solver's time" not in tried:
+            if ik and len(ik) == len([r for r in tried if not r.startswith(("too wide", "narrower"))]):
+                return {"path": None, "line": None, "hint": "the object is out of the arm's reach: move it (or the robot)"}
+            return {"path": None, "line": None, "hint": "the open hand collides at the grasp poses it can reach: the scene around the object, or the hand's open pose"}
         kin = lay.yaml.get("kinematics")
         return {"path": lay.paths.get("kinematics"), "line": kin.line(hand.arm) if kin is not None else None, "hint": f"IK for group '{hand.arm}' failed near the object: raise kinematics_solver_timeout / kinematics_solver_attempts"}
     if code == "task-grasp-too-wide":
@@ -427,7 +430,7 @@ class _Ctx:
             why = Vw.explain(q_g)
             r2 = self.ik(T_ik, q_g, Vw, seed + 1)
             if not r2.success:
-                raise _Reject("grasp pose IK", _collision_reason("hand at the grasp pose", why), why)
+                raise _Reject("grasp pose IK", _collision_reason("the grasp pose", why), why)
             q_g = r2.q
         st["generate grasp pose"] = StageResult("generate grasp pose", q_g, q_g, facts={"grasp": g.label, "width_m": round(g.width, 6), "object_point": [round(float(x), 6) for x in g.frame[:3, 3]]})
         st["grasp pose IK"] = StageResult("grasp pose IK", q_g, q_g, planner="IK", group=arm, time_s=time.perf_counter() - t, facts={"ik_link": link})
