@@ -61,7 +61,7 @@ class IndependentRobot:
         if not hasattr(self, "_robot"):  # one manager (BVHs built once); poses updated per state
             self._robot = CollisionManager()
             for ln, items in self.geoms.items():
-                for k, (m, Oc) in enumerate(items):
+                for k, (m, _oc) in enumerate(items):
                     self._robot.add_object(f"{ln}#{k}", m, np.eye(4))
             self._world = CollisionManager()
             self._world_names: set[str] = set()
