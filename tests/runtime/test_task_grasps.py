@@ -23,7 +23,7 @@ def test_widths_of_box_cylinder_sphere():
     g = grasp_candidates(box, np.radians(90))
     top = [x for x in g if x.family == "top"]
     side = [x for x in g if x.family == "side"]
-    assert len(top) == len(side) == 4
+    assert len(top) == 4 and len(side) == 8  # side grasps: the hand either way up
     assert sorted(round(x.width, 6) for x in top) == [0.04, 0.04, 0.06, 0.06]
     assert all(abs(x.engage - 0.05) < 1e-9 for x in top)  # half the height: the approach is vertical
     assert all(np.allclose(x.frame[:3, 2], [0, 0, -1]) for x in top)

@@ -5,7 +5,7 @@ MTC's demo samples grasps by rotating the hand about the object's vertical axis 
 
 * **top** grasps: approach straight down (world -z), the closing axis turned about the vertical;
 * **side** grasps: approach horizontally towards the object's vertical axis from every direction,
-  the closing axis horizontal.
+  the closing axis horizontal, the hand either way up.
 
 A candidate records the object's width between the fingers (it must be narrower than the open
 hand and wider than the closed one) and how deep the fingers engage along the approach axis.
@@ -88,13 +88,15 @@ def grasp_candidates(obj, angle_step: float, families=("top", "side")) -> list[G
         for k in range(n):
             t = k * 2 * np.pi / n
             h = np.cos(t) * b + np.sin(t) * b2
-            if fam == "top":
-                a, c = -UP, h
-            else:
-                a, c = -h, np.cross(UP, -h)
-            c = c / np.linalg.norm(c)
-            hd = half_extent(obj, a)
-            out.append(Grasp(f"{fam}@{np.degrees(t):.0f}deg", fam, float(t), _frame(center, a, c), 2 * half_extent(obj, c), float(hd)))
+            if fam == "top":  # t and t + 180 deg are the two ways round of the hand
+                variants = [(-UP, h, "")]
+            else:  # the hand either way up about its approach axis
+                c = np.cross(UP, -h)
+                variants = [(-h, c, ""), (-h, -c, "/flipped")]
+            for a, c, tag in variants:
+                c = c / np.linalg.norm(c)
+                hd = half_extent(obj, a)
+                out.append(Grasp(f"{fam}@{np.degrees(t):.0f}deg{tag}", fam, float(t), _frame(center, a, c), 2 * half_extent(obj, c), float(hd)))
     return out
 
 
