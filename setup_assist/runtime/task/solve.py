@@ -354,11 +354,12 @@ def _look_at(pm, code: str, hand: Hand, tried: dict) -> dict:
     """The package file to look at for a failure after trying every grasp."""
     lay = pm.layout
     if code == "task-grasp-ik":
-        ik = [r for r in tried if r.startswith("no IK")]
-        if "no IK within the solver's time" not in tried:
-            if ik and len(ik) == len([r for r in tried if not r.startswith(("too wide", "narrower"))]):
+        at_ik = sum(c for r, c in tried.items() if r.startswith(("no IK", "the grasp pose")))
+        timed_out = tried.get("no IK within the solver's time", 0)
+        if 2 * timed_out < at_ik:  # mostly out of reach or in collision: the package is not at fault
+            if tried.get("no IK (out of reach)", 0) + timed_out == at_ik:
                 return {"path": None, "line": None, "hint": "the object is out of the arm's reach: move it (or the robot)"}
-            return {"path": None, "line": None, "hint": "the open hand collides at the grasp poses it can reach: the scene around the object, or the hand's open pose"}
+            return {"path": None, "line": None, "hint": "the arm collides at the grasp poses it can reach: the scene around the object, or the hand's open pose"}
         kin = lay.yaml.get("kinematics")
         return {"path": lay.paths.get("kinematics"), "line": kin.line(hand.arm) if kin is not None else None, "hint": f"IK for group '{hand.arm}' failed near the object: raise kinematics_solver_timeout / kinematics_solver_attempts"}
     if code == "task-grasp-too-wide":
