@@ -15,6 +15,7 @@ EXAMPLES = """\
   setup-assist validate PKG --strict --queries 20 --seed 1
   setup-assist validate PKG --no-dynamic            # static checks only (seconds)
   setup-assist validate PKG --requests requests/    # also plan every MotionPlanRequest file in requests/
+  setup-assist validate panda_moveit_config --task pick_place.yaml --queries 0   # the pick and place only
   setup-assist validate dual_arm_panda_moveit_config --urdf config/panda.urdf.xacro --srdf config/panda.srdf
 exit codes: 0 no errors (and no warnings with --strict), 1 findings, 2 usage error or unreadable package
 """
@@ -57,6 +58,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="robot collision geometry (default mesh, as MoveIt)",
     )
     from setup_assist.commands._sensing import add_pointcloud_arguments  # 22b
+    # --- pick-and-place task (helper 22c) ---
+    d.add_argument(
+        "--task",
+        metavar="FILE",
+        help="also solve this pick-and-place task file (see 'setup-assist task'); each failure is a finding (task-*)",
+    )
+    # --- end task ---
     from setup_assist.commands.plan import add_package_model_arguments
 
     add_pointcloud_arguments(parser)
@@ -83,8 +91,11 @@ def run(args: argparse.Namespace) -> int:
             raise UsageError(f"--requests {args.requests}: not a directory")
         if not args.dynamic:
             raise UsageError("--requests plans request files as dynamic checks: leave out --no-dynamic")
+    if args.task and not args.dynamic:  # pick-and-place task (helper 22c)
+        raise UsageError("--task is a dynamic check: drop --no-dynamic (or --queries 0 to skip the random plans)")
     opts = ValidateOptions(
         requests=args.requests,
+        task=args.task,
         package=package_options_from_args(args),
         dynamic=args.dynamic,
         geometry=args.geometry,

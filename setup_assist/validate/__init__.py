@@ -51,6 +51,7 @@ class ValidateOptions:
         dynamic_options: Queries, seed, time per query.
         sensing: Point clouds (``--pointcloud``): the octomap joins the collision and dynamic checks.
         requests: A folder of request files (``--requests``) planned in the dynamic stage.
+        task: A pick-and-place task file to solve as a dynamic check (``--task``).
     """
 
     package: PackageOptions = field(default_factory=PackageOptions)
@@ -60,6 +61,7 @@ class ValidateOptions:
     dynamic_options: DynamicOptions = field(default_factory=DynamicOptions)
     sensing: SensingOptions | None = None
     requests: str | None = None
+    task: str | None = None
 
 
 def validate_config(pkg_dir: str | Path, options: ValidateOptions | None = None, on_progress=None) -> ValidationReport:
@@ -145,6 +147,11 @@ def validate_config(pkg_dir: str | Path, options: ValidateOptions | None = None,
             from setup_assist.validate.requests import check_requests
 
             check_requests(ctx, options.requests, seed=options.dynamic_options.seed)
+    task_solution = None
+    if options.task and options.dynamic and ctx.validity is not None:
+        from setup_assist.validate.task import check_task
+
+        task_solution = check_task(ctx, options.task, geometry=options.geometry)
     files = {k: str(v) for k, v in layout.paths.items() if v is not None and Path(v).is_file()}
     if layout.urdf_path is not None:
         files["urdf"] = str(layout.urdf_path)
@@ -159,6 +166,7 @@ def validate_config(pkg_dir: str | Path, options: ValidateOptions | None = None,
         dynamic=dyn,
         files=files,
         sources=sources,
+        task=task_solution,
     )
 
 

@@ -150,6 +150,9 @@ _TABLE += _MOVEIT_CPP_ROWS
 from setup_assist.validate.requests import ROWS as _REQUEST_ROWS  # noqa: E402
 
 _TABLE += _REQUEST_ROWS
+from setup_assist.validate.task import ROWS as _TASK_ROWS  # noqa: E402
+
+_TABLE += _TASK_ROWS
 
 #: ``{id: CheckInfo}`` of every check, in documentation order.
 CHECKS: dict[str, CheckInfo] = {row[0]: CheckInfo(*row) for row in _TABLE}

@@ -26,6 +26,7 @@ class ValidationReport:
         files: ``{role: path}`` of the files MoveIt would load.
         sources: ``{role: what decided it}`` (a launch file and line, ``.setup_assistant``,
             a default, an override); ``start_state`` says where unset joints start.
+        task: The ``--task`` solution's JSON (None without ``--task``).
     """
 
     package: str
@@ -35,6 +36,7 @@ class ValidationReport:
     dynamic: dict[str, GroupDynamics] = field(default_factory=dict)
     files: dict[str, str] = field(default_factory=dict)
     sources: dict[str, str] = field(default_factory=dict)
+    task: dict | None = None
 
     def count(self, severity: str) -> int:
         """Number of findings of ``severity``."""
@@ -78,6 +80,7 @@ class ValidationReport:
                 for c in CHECKS.values()
             ],
             "dynamic": {g: d.to_dict() for g, d in sorted(self.dynamic.items())},
+            **({"task": self.task} if self.task is not None else {}),
         }
 
 
@@ -168,6 +171,14 @@ def to_junit(r: ValidationReport, *, strict: bool = False) -> str:
             body += f"<failure message={quoteattr(fail[0].message[:500])} type=\"error\">{escape(chr(10).join(str(f) for f in fail))}</failure>"
         body += f"<system-out>{escape(summary)}</system-out>"
         cases.append(f"    <testcase classname={cls} name={name} time=\"{t:.3f}\">{body}</testcase>")
+    if r.task is not None or any(f.code.startswith("task-") for f in r.findings):  # --task (helper 22c)
+        fs = [f for f in r.findings if f.code.startswith("task-") and f.code != "task-solved"]
+        body = ""
+        if fs:
+            failures += 1
+            body = f"<failure message={quoteattr(fs[0].message[:500])} type=\"error\">{escape(chr(10).join(str(f) for f in fs))}</failure>"
+        body += f"<system-out>{escape(chr(10).join(str(f) for f in r.findings if f.code == 'task-solved'))}</system-out>"
+        cases.append(f"    <testcase classname=\"setup_assist.validate.dynamic\" name=\"task\" time=\"{float((r.task or {}).get('time_s', 0)):.3f}\">{body}</testcase>")
     head = (
         '<?xml version="1.0" encoding="UTF-8"?>\n'
         f'<testsuites name="setup-assist validate" tests="{len(cases)}" failures="{failures}" errors="0" skipped="{skipped}">\n'
