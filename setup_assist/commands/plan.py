@@ -20,13 +20,14 @@ EXAMPLES = """\
   setup-assist plan panda_moveit_config --group arm --start ready --goal-pose 0.3,0.2,0.5,1,0,0,0 --pipeline pilz --planner CIRC --via-pose 0.35,0.1,0.55
   setup-assist plan panda_moveit_config --group arm --start ready --goal extended --time-parameterization toppra
   setup-assist plan dual_arm_panda_moveit_config --group left_panda_arm --goal ready --urdf config/panda.urdf.xacro --srdf config/panda.srdf
+  setup-assist plan panda_moveit_config --sequence lin_corners.yaml --json sequence.json
 """
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Register ``plan``'s options."""
     parser.add_argument("package", metavar="PKG", help="MoveIt config package directory")
-    parser.add_argument("--group", "-g", required=True, help="planning group (SRDF)")
+    parser.add_argument("--group", "-g", help="planning group (SRDF); required unless --sequence")
     s = parser.add_mutually_exclusive_group()
     s.add_argument(
         "--start",
@@ -35,7 +36,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "(ros2_control initial_value / initial_positions.yaml), else MoveIt's default state",
     )
     s.add_argument("--start-joints", metavar="J=V,...", help="start joint values (others: the default start state)")
-    gl = parser.add_mutually_exclusive_group(required=True)
+    gl = parser.add_mutually_exclusive_group()
     gl.add_argument("--goal", metavar="POSE", help="goal named pose")
     gl.add_argument("--goal-joints", metavar="J=V,...", help="goal joint values (others: as in the start)")
     gl.add_argument(
@@ -95,6 +96,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default="mesh",
         help="robot collision geometry (default mesh, as MoveIt)",
     )
+    _add_sequence_arguments(parser)
     o = parser.add_argument_group("output")
     o.add_argument("--json", metavar="OUT", help="write the trajectory JSON here ('-' for stdout)")
     add_package_model_arguments(parser)
@@ -164,6 +166,12 @@ def run(args: argparse.Namespace) -> int:
 
     if args.padding < 0:
         raise UsageError(f"--padding must be >= 0, got {args.padding}")
+    if args.sequence:
+        return _run_sequence(args)
+    if not args.group:
+        raise UsageError("plan needs --group (or --sequence FILE)")
+    if not (args.goal or args.goal_joints or args.goal_pose):
+        raise UsageError("plan needs one of --goal, --goal-joints, --goal-pose (or --sequence FILE)")
     if args.cartesian and not args.goal_pose:
         raise UsageError("--cartesian needs --goal-pose")
     aux, aux_kind = _aux_point(args, UsageError)
@@ -310,3 +318,78 @@ def _print_execution(exe: dict) -> None:
         )
     else:
         sys.stdout.write(f"execution failed ({exe.get('status')}): {exe.get('message')}\n")
+
+
+# ---------------------------------------------------------------------------------------------
+# --sequence (Pilz MotionSequenceRequest)
+
+_SEQUENCE_CONFLICTS = (
+    ("goal", "--goal"), ("goal_joints", "--goal-joints"), ("goal_pose", "--goal-pose"), ("cartesian", "--cartesian"),
+    ("via_pose", "--via-pose"), ("center_pose", "--center-pose"), ("planner", "--planner"),
+)  # fmt: skip
+
+
+def _add_sequence_arguments(parser: argparse.ArgumentParser) -> None:
+    q = parser.add_argument_group("pilz sequence")
+    q.add_argument(
+        "--sequence",
+        metavar="FILE.yaml",
+        help="plan a Pilz motion sequence (MoveGroupSequenceAction): PTP/LIN/CIRC items blended by their "
+        "blend_radius, always with the Pilz pipeline (format: docs/planning.md); --start/--start-joints set the "
+        "first item's start",
+    )
+
+
+def _run_sequence(args: argparse.Namespace) -> int:
+    """``--sequence``: plan the items with Pilz, blend them, print or write the trajectories."""
+    from setup_assist.errors import UsageError
+    from setup_assist.runtime import StateValidity, ValidityOptions, load_planning_model
+    from setup_assist.runtime.pilz.sequence import plan_sequence, state_from
+    from setup_assist.runtime.pilz.sequence_file import load_sequence
+    from setup_assist.runtime.request import parse_joint_values
+    from setup_assist.runtime.scene import load_scene, resolve_frames
+
+    for attr, flag in _SEQUENCE_CONFLICTS:
+        if getattr(args, attr, None):
+            raise UsageError(f"{flag} does not go with --sequence: each item of the file has its own goal and planner")
+    if args.execute:
+        raise UsageError("--execute does not go with --sequence yet: write the trajectories with --json")
+    seq = load_sequence(args.sequence)
+    pm = load_planning_model(args.package, package_options_from_args(args))
+    if args.group and any(it.group != args.group for it in seq.items):
+        bad = next(it for it in seq.items if it.group != args.group)
+        raise UsageError(f"--group {args.group}: item {bad.index} of {args.sequence} is for group '{bad.group}'")
+    g0 = seq.items[0].group
+    base = pm.start_state()
+    if args.start_joints:
+        start = state_from(pm, g0, parse_joint_values(args.start_joints, "--start-joints"), base)
+    elif args.start:
+        start = state_from(pm, g0, args.start, base)
+    else:
+        start = state_from(pm, g0, seq.items[0].start, base)
+    world = []
+    if args.scene:
+        frames = tuple({v.parent_frame for v in pm.srdf.virtual_joints} | {pm.model.root_link, "world"})
+        world = resolve_frames(load_scene(args.scene), pm.model, start, frames)
+    validity = StateValidity(pm, world, ValidityOptions(geometry=args.geometry, padding=args.padding))
+    res = plan_sequence(
+        pm, seq, validity, start=start, velocity_scaling=args.velocity_scaling, acceleration_scaling=args.acceleration_scaling
+    )
+    out = res.to_dict()
+    if args.json:
+        emit_json(out, args.json)
+    if not args.quiet and not to_stdout(args.json):
+        if res.success:
+            sys.stdout.write(
+                f"planned a sequence of {len(seq.items)} items in {res.planning_time_s * 1000:.1f} ms: "
+                + "; ".join(f"{g}: {len(t.time_from_start)} points, {t.duration:.3f} s" for g, t in res.trajectories)
+                + "\n"
+            )
+            radii = res.facts.get("blend_radii", [])
+            if any(radii):
+                sys.stdout.write("  blended: " + ", ".join(f"item {i} r={r:g} m" for i, r in enumerate(radii) if r) + "\n")
+        else:
+            sys.stdout.write(f"sequence failed ({res.status}, {res.error_code}): {res.message}\n")
+        for n in res.notes:
+            sys.stdout.write(f"  note: {n}\n")
+    return 0 if res.success else 1
