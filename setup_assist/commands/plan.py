@@ -97,6 +97,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="robot collision geometry (default mesh, as MoveIt)",
     )
     _add_sequence_arguments(parser)
+    _add_mobile_base_arguments(parser)
     o = parser.add_argument_group("output")
     o.add_argument("--json", metavar="OUT", help="write the trajectory JSON here ('-' for stdout)")
     add_package_model_arguments(parser)
@@ -200,6 +201,7 @@ def run(args: argparse.Namespace) -> int:
         time_parameterization=args.time_parameterization,
         adapters=read_adapter_chain(pm.layout, "ompl" if args.pipeline == "ompl" else "pilz_industrial_motion_planner"),
         pipeline=args.pipeline,
+        workspace=_workspace(args),
     )
     req = PlanRequest(
         group=args.group,
@@ -393,3 +395,32 @@ def _run_sequence(args: argparse.Namespace) -> int:
         for n in res.notes:
             sys.stdout.write(f"  note: {n}\n")
     return 0 if res.success else 1
+
+
+# ---------------------------------------------------------------------------------------------
+# planar / floating joints in groups (mobile bases)
+
+
+def _add_mobile_base_arguments(parser: argparse.ArgumentParser) -> None:
+    b = parser.add_argument_group("mobile base")
+    b.add_argument(
+        "--workspace",
+        metavar="minx,miny,minz,maxx,maxy,maxz",
+        help="bounds of planar/floating joints' translations (MotionPlanRequest workspace_parameters; "
+        "default: joint_limits.yaml's, else a 2 m cube around the planning frame's origin)",
+    )
+
+
+def _workspace(args: argparse.Namespace):
+    from setup_assist.errors import UsageError
+
+    text = getattr(args, "workspace", None)
+    if text is None:
+        return None
+    try:
+        vals = tuple(float(x) for x in text.replace(" ", ",").split(",") if x)
+    except ValueError:
+        vals = ()
+    if len(vals) != 6 or any(vals[i] > vals[i + 3] for i in range(3)):
+        raise UsageError(f"--workspace {text!r}: expected minx,miny,minz,maxx,maxy,maxz with each min <= max")
+    return vals

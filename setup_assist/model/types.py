@@ -220,6 +220,8 @@ class RobotModel:
         xacro_args: The xacro arguments used (empty for plain URDF).
         package_paths: The ``--package-path`` values it was loaded with (``generate`` finds the
             same packages again when it checks its output).
+        multi_dof: Planar/floating joints expanded into single-DOF chains
+            (:func:`setup_assist.model.multidof.expand_multi_dof`; empty for a model as loaded).
     """
 
     name: str
@@ -232,6 +234,7 @@ class RobotModel:
     resolved_meshes: tuple[ResolvedMesh, ...] = ()
     xacro_args: tuple[tuple[str, str], ...] = ()
     package_paths: tuple[str, ...] = ()
+    multi_dof: tuple = ()
     _link_index: dict[str, int] = field(default_factory=dict, repr=False, compare=False)
     _joint_index: dict[str, int] = field(default_factory=dict, repr=False, compare=False)
     _parent_joint: dict[str, Joint] = field(default_factory=dict, repr=False, compare=False)

@@ -71,7 +71,12 @@ def resolve_group(model, srdf, name: str, _stack: tuple[str, ...] = ()) -> tuple
         if ch not in links:
             links.append(ch)
 
+    expanded = {mj.name: mj.variables for mj in getattr(model, "multi_dof", ())}
     for jn in g.joints:
+        if jn in expanded and not model.has_joint(jn):  # a planar/floating joint: its single-DOF variables
+            for vn in expanded[jn]:
+                add_joint(vn)
+            continue
         if not model.has_joint(jn):
             vj = {v.name for v in srdf.virtual_joints}
             if jn in vj:

@@ -52,6 +52,8 @@ class PlanOptions:
         adapters: The pipeline's adapter chain (:func:`~setup_assist.runtime.adapters.read_adapter_chain`);
             None: MoveIt's default chain (check the start, TOTG, validate the solution).
         pipeline: ``ompl`` or ``pilz`` (:func:`~setup_assist.runtime.request.run_request` dispatches).
+        workspace: ``(min x, y, z, max x, y, z)`` bounds of planar/floating translations
+            (``workspace_parameters``; :mod:`setup_assist.runtime.multidof`).
     """
 
     planner: str | None = None
@@ -66,6 +68,7 @@ class PlanOptions:
     time_parameterization: str | None = None
     adapters: object = None
     pipeline: str = "ompl"
+    workspace: tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
         if not (self.time > 0):
@@ -112,6 +115,7 @@ class PlanResult:
     pipeline: str = "ompl"
     adapters: tuple[str, ...] = ()
     facts: dict = field(default_factory=dict)
+    multi_dof: tuple = ()  # planar/floating joints of the group (multi_dof_joint_trajectory in to_dict)
 
     def to_dict(self) -> dict:
         """JSON shaped like trajectory_msgs/JointTrajectory, plus planner information."""
@@ -138,6 +142,10 @@ class PlanResult:
             out["points"] = (
                 [{"positions": [round(float(x), 9) for x in p]} for p in self.path] if self.path is not None else []
             )
+        if self.multi_dof:
+            from setup_assist.runtime.multidof import split_trajectory_dict
+
+            split_trajectory_dict(out, self.multi_dof)
         return out
 
 
@@ -375,6 +383,12 @@ def plan(
         start = pre.start
     goal_full = start.copy()
     goal_full[g.indices] = np.asarray(goal, dtype=float)[g.indices]
+    multi = ()
+    if getattr(pm.model, "multi_dof", ()):  # planar/floating joints: workspace bounds (runtime.multidof)
+        from setup_assist.runtime.multidof import group_multi_dof, prepare_workspace
+
+        multi = group_multi_dof(pm, group)
+        pm = prepare_workspace(pm, group, start, goal_full, options.workspace)
     check_endpoint(pm, validity, start, "start")
     check_endpoint(pm, validity, goal_full, "goal")
     ou.setLogLevel(ou.LogLevel.LOG_WARN if log.isEnabledFor(logging.DEBUG) else ou.LogLevel.LOG_ERROR)
@@ -499,6 +513,7 @@ def plan(
         dense_n,
         adapters=chain.names if chain is not None else (),
         facts={"time_parameterization": list(steps), **({"notes": notes} if notes else {})},
+        multi_dof=multi,
     )
 
 

@@ -169,6 +169,9 @@ def build_planning_model(layout: PackageLayout, *, model=None, srdf=None, load_m
         model = load_robot_for_layout(layout, load_meshes=load_meshes)
     if srdf is None:
         srdf = load_layout_srdf(layout)  # xacro-expanded, lenient as srdfdom
+    from setup_assist.runtime.multidof import bound_translations, expand_for_groups
+
+    model = expand_for_groups(model, srdf)  # planar/floating joints a group moves (else the same model)
     diags: list[Diagnostic] = list(layout.diagnostics)
     groups: dict[str, GroupInfo] = {}
     for g in srdf.groups:
@@ -182,6 +185,7 @@ def build_planning_model(layout: PackageLayout, *, model=None, srdf=None, load_m
     diags += d
     planned = {j for info in groups.values() for j in info.joints}
     limits, d = read_limits(model, layout.yaml.get("joint_limits"), planned)
+    limits = bound_translations(model, limits)
     diags += d
     kin, d = read_kinematics(layout.yaml.get("kinematics"))
     diags += d
