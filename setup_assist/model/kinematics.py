@@ -68,7 +68,7 @@ class Kinematics:
                 elif j.type == "prismatic":
                     kind = _PRISMATIC
                 else:
-                    kind = _FIXED  # fixed; floating/planar held at identity
+                    kind = _FIXED  # fixed; floating/planar held at identity (model.multidof expands moved ones)
                 col = jv_names.index(j.name) if j.is_single_dof else -1
                 steps.append((link_idx[j.parent], link_idx[j.child], kind, col))
                 origins.append(j.origin)

@@ -114,7 +114,7 @@ def check_model(ctx: Context) -> None:
                         1,
                     )
     # named poses
-    names = model.active_joint_names
+    names = pm.limits.joint_names  # pm.model's columns (a group's planar/floating joint adds variables)
     lim = pm.limits
     for gs in s.group_states:
         g = pm.groups.get(gs.group)
@@ -145,7 +145,7 @@ def check_model(ctx: Context) -> None:
                 gs.line,
             )
         for j, v in vals.items():
-            if j in names and model.joint(j).type != "continuous":
+            if j in names and model.has_joint(j) and model.joint(j).type != "continuous":
                 i = names.index(j)
                 lo, hi = lim.position[i]
                 if not (lo - 1e-6 <= v <= hi + 1e-6):

@@ -48,6 +48,11 @@ def plan_pilz(pm, group: str, start: np.ndarray, req: PilzRequest, validity=None
         raise PlanningError("Pilz needs exactly one goal: joint values / a named pose, or a tip pose")
     timings: dict[str, float] = {}
     t0 = time.perf_counter()
+    multi = ()
+    if getattr(pm.model, "multi_dof", ()):  # planar/floating joints: multi_dof_joint_trajectory in --json
+        from setup_assist.runtime.multidof import group_multi_dof
+
+        multi = group_multi_dof(pm, group)
 
     def result(ok, status, msg="", traj=None, path=None, facts=None):
         return PlanResult(
@@ -66,6 +71,7 @@ def plan_pilz(pm, group: str, start: np.ndarray, req: PilzRequest, validity=None
             0,
             pipeline="pilz",
             facts=facts or {},
+            multi_dof=multi,
         )
 
     try:
