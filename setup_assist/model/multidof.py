@@ -144,3 +144,18 @@ def multi_dof_poses(mj: MultiDofJoint, values: np.ndarray) -> tuple[np.ndarray, 
         t[:] = v[:, :3]
         q = Rotation.from_euler("ZYX", v[:, 3:6]).as_quat()  # yaw, pitch, roll (intrinsic)
     return t, q
+
+
+def variables_from_values(mj: MultiDofJoint, values) -> np.ndarray:
+    """The joint's variables from MoveIt's values of it (an SRDF ``group_state``: planar ``x y theta``,
+    floating ``x y z qx qy qz qw``); ValueError on a wrong count."""
+    from scipy.spatial.transform import Rotation
+
+    v = np.asarray(values, dtype=float)
+    if mj.type == "planar":
+        if len(v) != 3:
+            raise ValueError(f"planar joint '{mj.name}' takes 3 values (x y theta), got {len(v)}")
+        return v.copy()
+    if len(v) != 7:
+        raise ValueError(f"floating joint '{mj.name}' takes 7 values (x y z qx qy qz qw), got {len(v)}")
+    return np.concatenate([v[:3], Rotation.from_quat(v[3:]).as_euler("ZYX")])

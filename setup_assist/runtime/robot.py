@@ -103,7 +103,7 @@ class PlanningModel:
         cands = [s for s in self.srdf.group_states if s.name == name]
         chosen = next((s for s in cands if s.group == group), None)
         if chosen is None:
-            chosen = next((s for s in cands if set(g.variables) <= set(s.as_dict())), None)
+            chosen = next((s for s in cands if set(g.variables) <= set(s.as_dict()) | _multi_vars(self.model, s)), None)
         if chosen is None:
             names = sorted({s.name for s in self.srdf.group_states if s.group == group})
             raise PlanningError(
@@ -115,6 +115,16 @@ class PlanningModel:
         for j, v in chosen.as_dict().items():
             if j in names:
                 q[names.index(j)] = v
+        raw = dict(chosen.values)
+        for mj in getattr(self.model, "multi_dof", ()):  # planar "x y theta", floating "x y z qx qy qz qw"
+            if raw.get(mj.name):
+                from setup_assist.model.multidof import variables_from_values
+
+                try:
+                    vals = variables_from_values(mj, raw[mj.name])
+                except ValueError as e:
+                    raise PlanningError(f"group_state '{name}': {e}", path=self.layout.srdf_path, line=chosen.line) from None
+                q[[names.index(v) for v in mj.variables]] = vals
         return self.wrap_continuous(q)
 
     def wrap_continuous(self, q: np.ndarray) -> np.ndarray:
@@ -128,6 +138,12 @@ class PlanningModel:
     def poses_of(self, group: str) -> tuple[str, ...]:
         """Names of the SRDF group states defined for ``group``, in file order, unique."""
         return tuple(dict.fromkeys(s.name for s in self.srdf.group_states if s.group == group))
+
+
+def _multi_vars(model, state) -> set[str]:
+    """Variables of the planar/floating joints a group_state sets (it names the joint, not them)."""
+    named = {j for j, _ in state.values}
+    return {v for mj in getattr(model, "multi_dof", ()) if mj.name in named for v in mj.variables}
 
 
 # ---------------------------------------------------------------------------------------------

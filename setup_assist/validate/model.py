@@ -122,6 +122,8 @@ def check_model(ctx: Context) -> None:
             continue
         vals = gs.as_dict()
         for j in vals:
+            if any(mj.name == j and set(mj.variables) <= set(g.variables) for mj in getattr(pm.model, "multi_dof", ())):
+                continue  # a planar/floating joint the group moves: the values are its variables, as MoveIt reads them
             if not model.has_joint(j):
                 ctx.add(
                     "srdf-unknown-joint",
@@ -136,7 +138,9 @@ def check_model(ctx: Context) -> None:
                     p,
                     gs.line,
                 )
-        missing = [v for v in g.variables if v not in vals]
+        named = {j for j, _ in gs.values}  # a planar/floating joint's entry sets all its variables
+        multi = {v for mj in getattr(pm.model, "multi_dof", ()) if mj.name in named for v in mj.variables}
+        missing = [v for v in g.variables if v not in vals and v not in multi]
         if missing:
             ctx.add(
                 "pose-incomplete",

@@ -55,7 +55,10 @@ def tiago_pkg(tmp_path_factory, erd):
         text.replace(
             '<group name="arm">',
             '<group name="base_arm">\n        <joint name="virtual_joint"/>\n'
-            '        <chain base_link="torso_lift_link" tip_link="arm_tool_link"/>\n    </group>\n    <group name="arm">',
+            '        <chain base_link="torso_lift_link" tip_link="arm_tool_link"/>\n    </group>\n'
+            '    <group_state name="parked" group="base_arm">\n        <joint name="virtual_joint" value="-0.8 0.25 1.5"/>\n'
+            + "".join(f'        <joint name="arm_{i}_joint" value="{TUCK[f"arm_{i}_joint"]}"/>\n' for i in range(1, 8))
+            + '    </group_state>\n    <group name="arm">',
             1,
         )
     )
@@ -184,3 +187,17 @@ def test_workspace_bounds_the_base(tiago_pkg, tmp_path, capsys):
     assert "start virtual_joint/x = -0.8 is outside the workspace [-0.5, 1]" in err
     code, _ = _plan(pkg, r, tmp_path, "--workspace=1,2,3")
     assert code == 2 and "--workspace" in capsys.readouterr().err
+
+
+def test_named_base_pose(tiago_pkg):
+    """A group_state sets the planar joint as MoveIt writes it: value="x y theta"."""
+    from setup_assist.runtime import PackageOptions, load_planning_model
+
+    pkg, r = tiago_pkg
+    pm = load_planning_model(pkg, PackageOptions(package_paths=r.package_paths), load_meshes=False)
+    assert pm.model.root_link == "odom" and pm.group("arm").variables == tuple(f"arm_{i}_joint" for i in range(1, 8))
+    q = pm.named_state("base_arm", "parked")
+    names = pm.model.active_joint_names
+    assert [q[names.index(f"virtual_joint/{v}")] for v in ("x", "y", "theta")] == [-0.8, 0.25, 1.5]
+    T = pm.kin.forward(q)[pm.model.link_index("base_footprint")]
+    assert np.allclose(T[:3, 3], (-0.8, 0.25, 0)) and np.isclose(np.arctan2(T[1, 0], T[0, 0]), 1.5)
