@@ -159,3 +159,52 @@ def test_cli_sequence(panda_pkg, panda_erd, panda_pm, tmp_path, capsys):
     assert "sequence-last-blend-radius-not-zero" in capsys.readouterr().out
     assert main(["plan", str(panda_pkg), *pp, "--sequence", str(f), "--goal", "ready"]) == 2
     assert main(["plan", str(panda_pkg), *pp]) == 2  # no --group, no goal, no --sequence
+
+
+def test_mixed_planners_and_groups(panda_pm, panda_validity):
+    """PTP, LIN and CIRC blended in one group; a hand item after them starts a second trajectory
+    (a radius between groups is set to zero, as Pilz does)."""
+    from scipy.spatial.transform import Rotation
+
+    pm = panda_pm
+    T0 = _start_tip(pm)
+    p0 = T0[:3, 3]
+    quat = Rotation.from_matrix(T0[:3, :3]).as_quat().tolist()
+    # PTP to a joint goal (its tip: p1), LIN from p1, then CIRC from p2 through an interim point
+    qa = pm.named_state("arm", "ready")
+    g = pm.group("arm")
+    qa[g.indices[0]] += 0.3
+    from setup_assist.runtime.ik import TipJacobian
+
+    p1 = TipJacobian(pm, "arm").pose_and_jacobian(qa[None])[0][0][:3, 3]
+    R1 = TipJacobian(pm, "arm").pose_and_jacobian(qa[None])[0][0][:3, :3]
+    q1 = Rotation.from_matrix(R1).as_quat().tolist()
+    p2 = p1 + np.array([0.0, 0.0, -0.15])
+    p3 = p2 + np.array([0.0, -0.15, 0.0])
+    via = p2 + np.array([0.0, -0.075, -0.04])
+    joints = ", ".join(f"{n}: {qa[i]}" for n, i in zip(g.variables, g.indices))
+    text = f"""group: arm
+start: ready
+velocity_scaling: 0.1
+acceleration_scaling: 0.1
+items:
+  - {{planner_id: PTP, goal: {{{joints}}}, blend_radius: 0.03}}
+  - {{planner_id: LIN, pose: {[*p2.tolist(), *q1]}, blend_radius: 0.03}}
+  - {{planner_id: CIRC, pose: {[*p3.tolist(), *q1]}, interim: {via.tolist()}, blend_radius: 0.02}}
+  - {{planner_id: PTP, group: hand, goal: open}}
+"""
+    del p0, quat
+    res = plan_sequence(pm, _seq(text), panda_validity)
+    assert res.success, res.message
+    assert [grp for grp, _ in res.trajectories] == ["arm", "hand"]
+    assert res.facts["blend_radii"] == [0.03, 0.03, 0.0, 0.0]
+    assert any("different groups" in n for n in res.notes)
+    arm = res.trajectories[0][1]
+    P = tcp_positions(pm, "arm", arm)
+    # blended corners: the tip passes near, not through, p1 and p2 and ends at p3
+    for c in (p1, p2):
+        d = np.linalg.norm(P - c, axis=1).min()
+        assert 1e-3 < d < 0.03
+    assert np.linalg.norm(P[-1] - p3) < 1e-4
+    jl = group_joint_limits(pm, "arm")
+    assert_joint_limits(arm, jl.velocity, np.maximum(jl.acceleration, jl.deceleration))

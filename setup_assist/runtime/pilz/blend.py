@@ -13,9 +13,12 @@ Two trajectories of one group that meet at rest, A then B, are blended inside a 
    held at A's end) and of B (index ``i1 + k - align`` once past the alignment, else B's start)
    with ``alpha = 6s^5 - 15s^4 + 10s^3``, ``s = (k + 1) / n`` (position linearly, orientation
    by slerp).
-4. **Joint trajectory**: every blend pose by IK seeded with the previous solution, starting from
-   A's waypoint ``i1 - 1`` and its velocity; joint velocities and accelerations are finite
-   differences, checked against the joint limits as ``verifySampleJointLimits``.
+4. **Joint trajectory**: every blend pose by IK, after A's waypoint ``i1 - 1`` and with its
+   velocity; joint velocities and accelerations are finite differences, checked against the joint
+   limits as ``verifySampleJointLimits``. Pilz seeds each IK with the previous solution; here the
+   seed is the same blend of the two trajectories' joint values (``qA + alpha (qB - qA)``), so a
+   redundant arm (7 joints) ends the window in B's own joint solution instead of a nearby one of
+   the null space, which would jump at the first waypoint of B after the window.
 
 The result is A's waypoints before ``i1``, the blend, and B's waypoints after ``i2``.
 
@@ -124,18 +127,22 @@ def _slerp(R1: np.ndarray, R2: np.ndarray, alpha: np.ndarray) -> np.ndarray:
     return (r1 * Rotation.from_rotvec(rv * alpha[:, None])).as_matrix()
 
 
-def blend_poses(TA: np.ndarray, TB: np.ndarray, i1: int, i2: int) -> np.ndarray:
-    """The ``(n, 4, 4)`` Cartesian blend window (``blendTrajectoryCartesian``)."""
-    nA = len(TA)
+def blend_window(nA: int, i1: int, i2: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(ia, ib, alpha)`` of the window's samples (``determineTrajectoryAlignment``)."""
     align = nA - i2 - 1 if nA - i1 > i2 + 1 else i1
     n = i2 + align - i1 + 1
     k = np.arange(n)
     ia = np.minimum(i1 + k, nA - 1)
     ib = np.where(i1 + k > align, i1 + k - align, 0)
     s = (k + 1) / n
-    alpha = 6 * s**5 - 15 * s**4 + 10 * s**3
+    return ia, ib, 6 * s**5 - 15 * s**4 + 10 * s**3
+
+
+def blend_poses(TA: np.ndarray, TB: np.ndarray, i1: int, i2: int) -> np.ndarray:
+    """The ``(n, 4, 4)`` Cartesian blend window (``blendTrajectoryCartesian``)."""
+    ia, ib, alpha = blend_window(len(TA), i1, i2)
     P1, P2 = TA[ia, :3, 3], TB[ib, :3, 3]
-    out = np.repeat(np.eye(4)[None], n, axis=0)
+    out = np.repeat(np.eye(4)[None], len(ia), axis=0)
     out[:, :3, 3] = P1 + alpha[:, None] * (P2 - P1)
     out[:, :3, :3] = _slerp(TA[ia, :3, :3], TB[ib, :3, :3], alpha)
     return out
@@ -155,13 +162,15 @@ def blend(ctx: BlendContext, A: Chunk, B: Chunk, radius: float, sampling_time: f
     center = TA[-1, :3, 3]
     i1, i2 = intersection_indices(TA[:, :3, 3], TB[:, :3, 3], center, radius)
     window = blend_poses(TA, TB, i1, i2)
+    ia, ib, alpha = blend_window(len(TA), i1, i2)
+    seeds = A.q[ia] + alpha[:, None] * (B.q[ib] - A.q[ia])  # joint-space blend: IK starts there
     jl = ctx.joint_limits
     prev = ctx.full(A.q[i1 - 1 : i1])[0]
     v_last = A.qd[i1 - 1].copy()
     dt = float(sampling_time)
     rows, vels, accs = [], [], []
     for k, T in enumerate(window):
-        rq = _ik_from_seed(ctx.tj, pm, ctx.group, T, prev, ctx.validity)
+        rq = _ik_from_seed(ctx.tj, pm, ctx.group, T, ctx.full(seeds[k : k + 1])[0], ctx.validity)
         if rq is None:
             raise BlendError(
                 f"no {'collision-free ' if ctx.validity is not None else ''}IK solution for blend sample {k} at "
