@@ -201,3 +201,28 @@ def test_named_base_pose(tiago_pkg):
     assert [q[names.index(f"virtual_joint/{v}")] for v in ("x", "y", "theta")] == [-0.8, 0.25, 1.5]
     T = pm.kin.forward(q)[pm.model.link_index("base_footprint")]
     assert np.allclose(T[:3, 3], (-0.8, 0.25, 0)) and np.isclose(np.arctan2(T[1, 0], T[0, 0]), 1.5)
+
+
+def test_pilz_sequence_moves_the_base(tiago_pkg, tmp_path):
+    """Pilz PTP items of the base group: the base poses are in each planned trajectory."""
+    from setup_assist.cli import main
+
+    pkg, r = tiago_pkg
+    tuck = ", ".join(f"{k}: {v}" for k, v in TUCK.items() if k.startswith("arm_"))
+    seq = tmp_path / "seq.yaml"
+    seq.write_text(
+        "group: base_arm\nitems:\n"
+        f"  - {{planner_id: PTP, goal: {{virtual_joint/x: 0.3, {tuck}}}}}\n"
+        f"  - {{planner_id: PTP, goal: {{virtual_joint/x: 0.3, virtual_joint/y: -0.4, virtual_joint/theta: -1.0, {tuck}}}}}\n"
+    )
+    start = ",".join(f"{k}={v}" for k, v in TUCK.items())
+    out = tmp_path / "seq.json"
+    pp = [a for p in r.package_paths for a in ("--package-path", p)]
+    assert main(["plan", str(pkg), *pp, "--sequence", str(seq), "--start-joints", start, "--json", str(out), "-q"]) == 0
+    (tr,) = json.loads(out.read_text())["planned_trajectories"]
+    m = tr["multi_dof_joint_trajectory"]
+    assert m["joint_names"] == ["virtual_joint"] and "virtual_joint/x" not in tr["joint_names"]
+    first, last = m["points"][0]["transforms"][0], m["points"][-1]["transforms"][0]
+    assert first["translation"] == {"x": 0.0, "y": 0.0, "z": 0.0}
+    assert last["translation"]["x"] == pytest.approx(0.3) and last["translation"]["y"] == pytest.approx(-0.4)
+    assert 2 * np.arctan2(last["rotation"]["z"], last["rotation"]["w"]) == pytest.approx(-1.0)

@@ -62,6 +62,7 @@ class SequenceResult:
     planning_time_s: float = 0.0
     notes: tuple[str, ...] = ()
     facts: dict = field(default_factory=dict)
+    multi_dof: dict = field(default_factory=dict)  # {group: planar/floating joints} (runtime.multidof)
 
     def to_dict(self) -> dict:
         """JSON shaped like ``MotionSequenceResponse``: ``planned_trajectories`` of JointTrajectory shape."""
@@ -80,6 +81,11 @@ class SequenceResult:
             out["notes"] = list(self.notes)
         out["items"] = list(self.items)
         out["planned_trajectories"] = [{"group": g, **t.to_dict()} for g, t in self.trajectories]
+        if self.multi_dof:
+            from setup_assist.runtime.multidof import split_trajectory_dict
+
+            for d in out["planned_trajectories"]:
+                split_trajectory_dict(d, self.multi_dof.get(d["group"], ()))
         return out
 
 
@@ -237,9 +243,14 @@ def plan_sequence(pm, seq, validity=None, *, start=None, velocity_scaling=None, 
         done += [head, mid]
     done.append(tail)
     out.append((group, _join(done, pm.group(group).variables)))
+    multi = {}
+    if getattr(pm.model, "multi_dof", ()):
+        from setup_assist.runtime.multidof import group_multi_dof
+
+        multi = {grp: group_multi_dof(pm, grp) for grp, _ in out}
     return SequenceResult(
         True, "success", "SUCCESS", "", None, tuple(out), tuple(facts), time.perf_counter() - t0, tuple(notes),
-        {"blend_radii": radii},
+        {"blend_radii": radii}, multi,
     )  # fmt: skip
 
 
