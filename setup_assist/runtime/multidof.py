@@ -11,7 +11,9 @@ them from the request's ``workspace_parameters`` (``setPlanningVolume``). Here: 
 ``joint_limits.yaml`` entry for the variable (``virtual_joint/x: {has_position_limits: true,
 min_position, max_position}``) bounds it, else the workspace (``--workspace``), else
 :data:`DEFAULT_WORKSPACE` (RViz's MotionPlanning default, a 2 m cube around the planning frame's
-origin). The rotation is ``[-π, π]`` (theta, yaw, roll) and ``[-π/2, π/2]`` (pitch).
+origin). The rotation angles (theta, yaw, roll) are bounded by ±2π, so that a path can cross
+±π: the goal angle is taken 2π-nearest to the start, and the planner turns the short way, as
+MoveIt's SE(2) interpolation does; pitch is ``[-π/2, π/2]``.
 
 Velocity and acceleration limits: MoveIt's planar/floating variables have none, so TOTG refuses
 them unless ``joint_limits.yaml`` gives ``virtual_joint/x`` etc. (the same keys, read as for any
@@ -64,8 +66,18 @@ def expand_for_groups(model, srdf):
         raise PlanningError(str(e), path=srdf.path) from None
 
 
+#: Bounds of the rotation angles (theta; yaw, roll): two turns, so a path may cross ±π.
+ANGLE_BOUND = 2 * np.pi
+
+
+def angle_variables(mj) -> tuple[str, ...]:
+    """The variables of ``mj`` that turn about a full circle (planar theta; floating yaw and roll)."""
+    return mj.variables[2:3] if mj.type == "planar" else (mj.variables[3], mj.variables[5])
+
+
 def bound_translations(model, limits, workspace=None):
-    """``limits`` with the unbounded translation variables bounded by ``workspace`` (or the default)."""
+    """``limits`` with the unbounded translation variables bounded by ``workspace`` (or the default),
+    and the rotation angles by ±:data:`ANGLE_BOUND`."""
     from dataclasses import replace
 
     if not model.multi_dof:
@@ -80,6 +92,8 @@ def bound_translations(model, limits, workspace=None):
                 pos[i, 0] = ws[axis]
             if not np.isfinite(pos[i, 1]):
                 pos[i, 1] = ws[3 + axis]
+        for vn in angle_variables(mj):
+            pos[names.index(vn)] = (-ANGLE_BOUND, ANGLE_BOUND)
     return replace(limits, position=pos)
 
 
@@ -143,8 +157,16 @@ def split_trajectory_dict(out: dict, multi: tuple) -> dict:
 
 
 def prepare_workspace(pm, group: str, start: np.ndarray, goal: np.ndarray, workspace=None):
-    """``pm`` with the request's workspace on the translations (it overrides, as ``setPlanningVolume``);
-    PlanningError when the start or goal of a translation the group plans is outside its bounds."""
+    """``(pm, goal)`` for planning a group with planar/floating joints.
+
+    ``pm`` gets the request's workspace on the translations (it overrides, as ``setPlanningVolume``);
+    the goal's rotation angles (theta; yaw and roll) are moved by a multiple of 2π to the nearest
+    value from the start and their bounds widened by π around both, so the planner's straight
+    segment turns the short way (MoveIt's SE(2) interpolation) and can still search the whole circle.
+
+    Raises:
+        PlanningError: the start or goal of a translation the group plans is outside its bounds.
+    """
     from dataclasses import replace
 
     from setup_assist.errors import PlanningError
@@ -170,4 +192,17 @@ def prepare_workspace(pm, group: str, start: np.ndarray, goal: np.ndarray, works
                         f"{what} {vn} = {q[i]:g} is outside the workspace [{lo:g}, {hi:g}] of group '{g.name}': "
                         "widen it (--workspace, or joint_limits.yaml position limits for the variable)"
                     )
-    return pm
+    goal = np.array(goal, dtype=float)
+    pos = None
+    for mj in group_multi_dof(pm, group):
+        for vn in angle_variables(mj):
+            i = names.index(vn)
+            d = (goal[i] - start[i] + np.pi) % (2 * np.pi) - np.pi
+            if abs(start[i] + d) <= ANGLE_BOUND:
+                goal[i] = start[i] + d
+            pos = pm.limits.position.copy() if pos is None else pos
+            lo, hi = min(start[i], goal[i]) - np.pi, max(start[i], goal[i]) + np.pi
+            pos[i] = (max(lo, -ANGLE_BOUND), min(hi, ANGLE_BOUND))
+    if pos is not None:
+        pm = replace(pm, limits=replace(pm.limits, position=pos))
+    return pm, goal

@@ -388,7 +388,7 @@ def plan(
         from setup_assist.runtime.multidof import group_multi_dof, prepare_workspace
 
         multi = group_multi_dof(pm, group)
-        pm = prepare_workspace(pm, group, start, goal_full, options.workspace)
+        pm, goal_full = prepare_workspace(pm, group, start, goal_full, options.workspace)
     check_endpoint(pm, validity, start, "start")
     check_endpoint(pm, validity, goal_full, "goal")
     ou.setLogLevel(ou.LogLevel.LOG_WARN if log.isEnabledFor(logging.DEBUG) else ou.LogLevel.LOG_ERROR)

@@ -226,3 +226,19 @@ def test_pilz_sequence_moves_the_base(tiago_pkg, tmp_path):
     assert first["translation"] == {"x": 0.0, "y": 0.0, "z": 0.0}
     assert last["translation"]["x"] == pytest.approx(0.3) and last["translation"]["y"] == pytest.approx(-0.4)
     assert 2 * np.arctan2(last["rotation"]["z"], last["rotation"]["w"]) == pytest.approx(-1.0)
+
+
+def test_base_turns_the_short_way(tiago_pkg, tmp_path):
+    """theta 3.0 -> -3.0 turns 0.28 rad across ±π (MoveIt's SE(2) interpolation), not 6 rad back."""
+    from setup_assist.cli import main
+
+    pkg, r = tiago_pkg
+    start = ",".join(f"{k}={v}" for k, v in {"virtual_joint/theta": 3.0, **TUCK}.items())
+    out = tmp_path / "turn.json"
+    pp = [a for p in r.package_paths for a in ("--package-path", p)]
+    assert main(["plan", str(pkg), *pp, "--group", "base_arm", "--start-joints", start,
+                 "--goal-joints", "virtual_joint/theta=-3.0", "--json", str(out), "-q"]) == 0  # fmt: skip
+    B = _base_poses(json.loads(out.read_text()))
+    yaw = np.unwrap(np.arctan2(B[:, 1, 0], B[:, 0, 0]))
+    assert yaw[0] == pytest.approx(3.0) and yaw[-1] == pytest.approx(3.0 + (2 * np.pi - 6.0))
+    assert np.all(np.diff(yaw) >= -1e-9)  # straight through +π
