@@ -62,6 +62,8 @@ def tiago_pkg(tmp_path_factory, erd):
             1,
         )
     )
+    with (out / "config" / "kinematics.yaml").open("a") as f:
+        f.write("base_arm:\n  kinematics_solver: kdl_kinematics_plugin/KDLKinematicsPlugin\n  kinematics_solver_timeout: 0.05\n")
     jl = out / "config" / "joint_limits.yaml"
     jl.write_text(re.sub(r"^joint_limits:\n", "joint_limits:\n" + BASE_LIMITS, jl.read_text(), count=1, flags=re.M))
     return out, r
@@ -242,3 +244,46 @@ def test_base_turns_the_short_way(tiago_pkg, tmp_path):
     yaw = np.unwrap(np.arctan2(B[:, 1, 0], B[:, 0, 0]))
     assert yaw[0] == pytest.approx(3.0) and yaw[-1] == pytest.approx(3.0 + (2 * np.pi - 6.0))
     assert np.all(np.diff(yaw) >= -1e-9)  # straight through +π
+
+
+def test_pilz_lin_of_base_and_arm(tiago_pkg, tmp_path):
+    """LIN of the arm's tip for the base group: the straight line is kept with the base moving
+    (checked with yourdfpy below the output base poses)."""
+    import yourdfpy
+
+    from setup_assist.cli import main
+    from setup_assist.model import load_robot
+    from setup_assist.model.load import LoadOptions
+
+    pkg, r = tiago_pkg
+    model = load_robot(r.urdf, LoadOptions(package_paths=r.package_paths, load_meshes=False))
+    u = yourdfpy.URDF.load(io.BytesIO(model.urdf_xml.encode()), load_meshes=False, build_collision_scene_graph=False, load_collision_meshes=False)
+
+    def tip(T, joints):
+        u.update_cfg({k: v for k, v in joints.items() if k in u.actuated_joint_names})
+        return (T @ np.linalg.inv(u.get_transform("base_footprint", u.base_link)) @ u.get_transform("arm_tool_link", u.base_link))[:3, 3]
+
+    p0 = tip(np.eye(4), TUCK)
+    goal = [p0[0] + 0.3, p0[1], p0[2], *_tip_quat(u, TUCK)]
+    start = ",".join(f"{k}={v}" for k, v in TUCK.items())
+    out = tmp_path / "lin.json"
+    pp = [a for p in r.package_paths for a in ("--package-path", p)]
+    assert main(["plan", str(pkg), *pp, "--group", "base_arm", "--start-joints", start, "--pipeline", "pilz", "--planner", "LIN",
+                 "--goal-pose", ",".join(map(str, goal)), "--velocity-scaling", "0.2", "--acceleration-scaling", "0.2",
+                 "--json", str(out), "-q"]) == 0  # fmt: skip
+    d = json.loads(out.read_text())
+    B = _base_poses(d)
+    P = np.array([tip(T, {**TUCK, **dict(zip(d["joint_names"], p["positions"]))}) for T, p in zip(B, d["points"])])
+    assert np.linalg.norm(P[-1] - np.array(goal[:3])) < 1e-3
+    off = np.linalg.norm(np.cross(P - p0, [1.0, 0.0, 0.0]), axis=1)
+    assert off.max() < 1e-3  # on the line along x
+    assert B[-1][0, 3] > 0.05  # the base took part
+
+
+def _tip_quat(u, joints):
+    """The tip's orientation (quaternion x, y, z, w) below base_footprint at ``joints``."""
+    from scipy.spatial.transform import Rotation
+
+    u.update_cfg({k: v for k, v in joints.items() if k in u.actuated_joint_names})
+    T = np.linalg.inv(u.get_transform("base_footprint", u.base_link)) @ u.get_transform("arm_tool_link", u.base_link)
+    return Rotation.from_matrix(T[:3, :3]).as_quat().tolist()
