@@ -222,6 +222,8 @@ class RobotModel:
             same packages again when it checks its output).
         source_files: Every file the description was read from, in reading order: the file
             itself, then for xacro each file it included (and YAML it loaded).
+        multi_dof: Planar/floating joints expanded into single-DOF chains
+            (:func:`setup_assist.model.multidof.expand_multi_dof`; empty for a model as loaded).
     """
 
     name: str
@@ -235,6 +237,7 @@ class RobotModel:
     xacro_args: tuple[tuple[str, str], ...] = ()
     package_paths: tuple[str, ...] = ()
     source_files: tuple[str, ...] = ()
+    multi_dof: tuple = ()
     _link_index: dict[str, int] = field(default_factory=dict, repr=False, compare=False)
     _joint_index: dict[str, int] = field(default_factory=dict, repr=False, compare=False)
     _parent_joint: dict[str, Joint] = field(default_factory=dict, repr=False, compare=False)

@@ -114,7 +114,7 @@ def check_model(ctx: Context) -> None:
                         1,
                     )
     # named poses
-    names = model.active_joint_names
+    names = pm.limits.joint_names  # pm.model's columns (a group's planar/floating joint adds variables)
     lim = pm.limits
     for gs in s.group_states:
         g = pm.groups.get(gs.group)
@@ -122,6 +122,8 @@ def check_model(ctx: Context) -> None:
             continue
         vals = gs.as_dict()
         for j in vals:
+            if any(mj.name == j and set(mj.variables) <= set(g.variables) for mj in getattr(pm.model, "multi_dof", ())):
+                continue  # a planar/floating joint the group moves: the values are its variables, as MoveIt reads them
             if not model.has_joint(j):
                 ctx.add(
                     "srdf-unknown-joint",
@@ -136,7 +138,9 @@ def check_model(ctx: Context) -> None:
                     p,
                     gs.line,
                 )
-        missing = [v for v in g.variables if v not in vals]
+        named = {j for j, _ in gs.values}  # a planar/floating joint's entry sets all its variables
+        multi = {v for mj in getattr(pm.model, "multi_dof", ()) if mj.name in named for v in mj.variables}
+        missing = [v for v in g.variables if v not in vals and v not in multi]
         if missing:
             ctx.add(
                 "pose-incomplete",
@@ -145,7 +149,7 @@ def check_model(ctx: Context) -> None:
                 gs.line,
             )
         for j, v in vals.items():
-            if j in names and model.joint(j).type != "continuous":
+            if j in names and model.has_joint(j) and model.joint(j).type != "continuous":
                 i = names.index(j)
                 lo, hi = lim.position[i]
                 if not (lo - 1e-6 <= v <= hi + 1e-6):
