@@ -71,6 +71,8 @@ def joint_limits_context(inp: PackageInputs) -> dict[str, Any]:
     """Every single-variable joint of every group (incl. mimic, passive), sorted by name."""
     model, spec = inp.model, inp.spec
     names = sorted({j for g in inp.semantics.groups.values() for j in g.single_dof})
+    planar = _planar_variables(inp)
+    names = sorted({*names, *planar})
     acc = dict(spec.max_acceleration)
     vel = dict(spec.max_velocity)
     for kind, d in (("max_acceleration", acc), ("max_velocity", vel)):
@@ -83,13 +85,21 @@ def joint_limits_context(inp: PackageInputs) -> dict[str, Any]:
     joints = []
     any_default = any_default_velocity = False
     for n in names:
-        j = model.joint(n)
-        urdf_v = j.limit.velocity if j.limit is not None else float("inf")
+        if n in planar:  # MoveIt gives a planar joint's variables no velocity bounds
+            jtype, urdf_v = planar[n], float("inf")
+        else:
+            j = model.joint(n)
+            jtype = j.type
+            urdf_v = j.limit.velocity if j.limit is not None else float("inf")
         v = vel.get(n, urdf_v)
         v_note = ""
         if not (v == v and 0.0 < v < float("inf")):  # 0, missing (inf) or NaN
-            v = FALLBACK_VELOCITY[j.type]
-            v_note = "  # no velocity limit in the URDF: default, see above"
+            v = FALLBACK_VELOCITY[jtype]
+            v_note = (
+                "  # a planar virtual joint has no velocity limit in MoveIt: default, put your base's limit here"
+                if n in planar
+                else "  # no velocity limit in the URDF: default, see above"
+            )
             any_default_velocity = True
         if n in acc:
             a, note = acc[n], ""
@@ -118,6 +128,20 @@ def joint_limits_context(inp: PackageInputs) -> dict[str, Any]:
         "fallback_velocity": {k: yaml_float(v) for k, v in FALLBACK_VELOCITY.items()},
         "acceleration_time": yaml_float(DEFAULT_ACCELERATION_TIME),
     }
+
+
+def _planar_variables(inp: PackageInputs) -> dict[str, str]:
+    """``{variable: revolute|prismatic}`` of the planar virtual joints some group moves (a mobile
+    base): ``J/x``, ``J/y``, ``J/theta``, as MoveIt names them. MoveIt's planar joint has no
+    velocity bounds, so time parameterization (TOTG) refuses every plan of the group unless
+    joint_limits.yaml gives them; they get the fallback velocity like a URDF joint without one."""
+    planar = {v.name for v in inp.semantics.srdf.virtual_joints if v.type == "planar"}
+    out: dict[str, str] = {}
+    for g in inp.semantics.groups.values():
+        for vj in g.virtual_joints:
+            if vj in planar:
+                out.update({f"{vj}/x": "prismatic", f"{vj}/y": "prismatic", f"{vj}/theta": "revolute"})
+    return out
 
 
 # ---------------------------------------------------------------------------------------------

@@ -98,9 +98,14 @@ class GroupResolutionError(ValueError):
 
 
 def group_members(
-    model: RobotModel, groups: Mapping[str, GroupDef], name: str
+    model: RobotModel, groups: Mapping[str, GroupDef], name: str, virtual: Mapping[str, str] | None = None
 ) -> tuple[tuple[str, ...], tuple[str, ...]]:
     """``(joints, links)`` of group ``name`` in MoveIt's tree order.
+
+    ``virtual``: ``{SRDF virtual joint: its child link}``. A group may name a virtual joint
+    (srdfdom accepts a group joint that is a URDF joint or a virtual joint; MoveIt's Setup
+    Assistant offers them, a planar one makes a mobile-base group): it contributes its child
+    link. The URDF joints only are returned (see :func:`group_virtual_joints`).
 
     Raises:
         GroupResolutionError: unknown link/joint/subgroup, a chain whose tip is not below its
@@ -110,12 +115,32 @@ def group_members(
     lorder = link_order(model)
     joints: set[str] = set()
     links: set[str] = set()
-    _collect(model, groups, name, joints, links, ())
+    _collect(model, groups, name, joints, links, (), virtual or {})
     return tuple(j for j in order if j in joints), tuple(ln for ln in lorder if ln in links)
 
 
+def group_virtual_joints(groups: Mapping[str, GroupDef], name: str, virtual: Mapping[str, str]) -> tuple[str, ...]:
+    """The virtual joints group ``name`` names, through its subgroups too (``virtual``'s order)."""
+    found: set[str] = set()
+    todo, seen = [name], set()
+    while todo:
+        n = todo.pop()
+        if n in seen or n not in groups:
+            continue
+        seen.add(n)
+        found.update(j for j in groups[n].joints if j in virtual)
+        todo.extend(groups[n].subgroups)
+    return tuple(v for v in virtual if v in found)
+
+
 def _collect(
-    model: RobotModel, groups: Mapping[str, GroupDef], name: str, joints: set, links: set, stack: tuple
+    model: RobotModel,
+    groups: Mapping[str, GroupDef],
+    name: str,
+    joints: set,
+    links: set,
+    stack: tuple,
+    virtual: Mapping[str, str],
 ) -> None:
     if name in stack:
         raise GroupResolutionError(f"group '{name}' contains itself through subgroups: {' -> '.join((*stack, name))}")
@@ -133,6 +158,9 @@ def _collect(
         joints.update(j.name for j in cj)
         links.update(chain_links(model, base, tip))
     for jn in g.joints:
+        if jn in virtual and not model.has_joint(jn):
+            links.add(virtual[jn])
+            continue
         if not model.has_joint(jn):
             raise GroupResolutionError(f"group '{name}': joint '{jn}' is not in the URDF")
         joints.add(jn)
@@ -147,7 +175,7 @@ def _collect(
     for sg in g.subgroups:
         if sg not in groups:
             raise GroupResolutionError(f"group '{name}': unknown subgroup '{sg}'")
-        _collect(model, groups, sg, joints, links, (*stack, name))
+        _collect(model, groups, sg, joints, links, (*stack, name), virtual)
 
 
 def variable_joints(

@@ -22,6 +22,7 @@ from setup_assist.emit.groups import (
     GroupDef,
     GroupResolutionError,
     group_members,
+    group_virtual_joints,
     infer_arms,
     single_dof_joints,
     variable_joints,
@@ -45,8 +46,11 @@ class GroupInfo:
         links: Every link of the group.
         variables: Joints a controller drives (single-DOF, not mimic, not passive).
         single_dof: Single-variable joints (incl. mimic, passive): joint_limits.yaml entries.
-        is_chain: Defined by exactly one chain (a kinematics solver can serve it).
+        is_chain: Defined by exactly one chain (a kinematics solver can serve it). False for
+            a group moving a planar/floating virtual joint: KDL refuses joints of several DOF.
         is_end_effector: The group of some end effector (a gripper).
+        virtual_joints: The SRDF virtual joints the group names (a mobile base: planar or
+            floating); not in ``joints``, which are the URDF's.
     """
 
     name: str
@@ -56,6 +60,7 @@ class GroupInfo:
     single_dof: tuple[str, ...]
     is_chain: bool
     is_end_effector: bool
+    virtual_joints: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -164,18 +169,6 @@ def build_semantics(
                 Diagnostic("warning", "no-groups", "no movable chain found: the package has no planning groups")
             )
 
-    # 2. spec groups
-    for gs in spec.groups:
-        groups[gs.name] = Group(
-            gs.name, chains=(gs.chain,) if gs.chain else (), joints=gs.joints, links=gs.links, subgroups=gs.subgroups
-        )
-    _check_groups(model, spec, groups)
-
-    # end effectors (inferred ones whose groups a spec removed are dropped; spec ones are checked)
-    ees = {n: e for n, e in ees.items() if e.group in groups and e.parent_group in groups}
-    for es in spec.end_effectors:
-        ees[es.name] = EndEffector(es.name, es.parent_link, es.group, es.parent_group)
-
     # virtual joints
     vjs: list[VirtualJoint] = []
     if spec.virtual_joints is not None:
@@ -207,6 +200,18 @@ def build_semantics(
         else:
             vjs.append(VirtualJoint("virtual_joint", "fixed", "world", model.root_link))
 
+    # 2. spec groups
+    for gs in spec.groups:
+        groups[gs.name] = Group(
+            gs.name, chains=(gs.chain,) if gs.chain else (), joints=gs.joints, links=gs.links, subgroups=gs.subgroups
+        )
+    _check_groups(model, spec, groups, _virtual_map(vjs))
+
+    # end effectors (inferred ones whose groups a spec removed are dropped; spec ones are checked)
+    ees = {n: e for n, e in ees.items() if e.group in groups and e.parent_group in groups}
+    for es in spec.end_effectors:
+        ees[es.name] = EndEffector(es.name, es.parent_link, es.group, es.parent_group)
+
     # 3. merge with the old SRDF
     kept: list[str] = []
     old_keys: set[tuple[str, str]] = set()  # (kind, key) of elements taken from the old SRDF
@@ -234,11 +239,26 @@ def build_semantics(
         )
         recorded = set(prev.get("passive_joints", {}))
         hand_passive = [p.name for p in existing.passive_joints if p.name not in recorded]
-        groups = _drop_broken_groups(model, groups, old_keys, diags)
+        groups = _drop_broken_groups(model, groups, old_keys, diags, _virtual_map(vjs))
 
-    infos = _resolve(model, groups, ees)
+    infos = _resolve(model, groups, ees, vjs)
     ees = _check_end_effectors(model, spec, ees, infos, old_keys, diags)
-    infos = _resolve(model, groups, ees)
+    infos = _resolve(model, groups, ees, vjs)
+
+    vtypes = {v.name: v.type for v in vjs}
+    for n, g in infos.items():
+        moving = [v for v in g.virtual_joints if vtypes.get(v) in ("planar", "floating")]
+        if moving:
+            diags.append(
+                Diagnostic(
+                    "warning",
+                    "virtual-joint-in-group",
+                    f"group '{n}' moves the {' and '.join(f'{vtypes[v]} virtual joint {v!r}' for v in moving)}: MoveIt "
+                    "plans it (no kinematics solver is written: KDL refuses multi-DOF joints), but no generated "
+                    "controller can execute it (ros2_control has no such joint); a base controller that takes "
+                    "multi_dof_joint_trajectory must, and joint_limits.yaml gets default limits for its variables",
+                )
+            )
 
     # passive joints
     if spec.passive_joints is not None:
@@ -316,12 +336,17 @@ def build_semantics(
 # checks
 
 
-def _check_groups(model: RobotModel, spec: Spec, groups: Mapping[str, Group]) -> None:
+def _virtual_map(vjs) -> dict[str, str]:
+    """``{virtual joint: child link}``: the names a group may list besides the URDF's joints."""
+    return {v.name: v.child_link for v in vjs}
+
+
+def _check_groups(model: RobotModel, spec: Spec, groups: Mapping[str, Group], virtual: Mapping[str, str]) -> None:
     defs = {n: GroupDef(n, g.chains, g.joints, g.links, g.subgroups) for n, g in groups.items()}
     lines = {g.name: g.line for g in spec.groups}
     for gs in spec.groups:
         for kind, names, valid in (
-            ("joint", gs.joints, [j.name for j in model.joints]),
+            ("joint", gs.joints, [j.name for j in model.joints] + [v for v in virtual if not model.has_joint(v)]),
             ("link", gs.links, model.link_names),
             ("link", gs.chain or (), model.link_names),
         ):
@@ -333,18 +358,23 @@ def _check_groups(model: RobotModel, spec: Spec, groups: Mapping[str, Group]) ->
                 raise spec.error(f"groups.{gs.name}: {unknown_name_message('subgroup', sg, groups)}", gs.line)
     for n in groups:
         try:
-            group_members(model, defs, n)
+            group_members(model, defs, n, virtual)
         except GroupResolutionError as e:
             raise SpecError(str(e), path=spec.path, line=lines.get(n)) from None
 
 
-def _resolve(model: RobotModel, groups: Mapping[str, Group], ees: Mapping[str, EndEffector]) -> dict[str, GroupInfo]:
+def _resolve(
+    model: RobotModel, groups: Mapping[str, Group], ees: Mapping[str, EndEffector], vjs=()
+) -> dict[str, GroupInfo]:
     defs = {n: GroupDef(n, g.chains, g.joints, g.links, g.subgroups) for n, g in groups.items()}
+    virtual = _virtual_map(vjs)
+    multi = {v.name for v in vjs if v.type in ("planar", "floating")}
     eef_groups = {e.group for e in ees.values()}
     out = {}
     for n in groups:
-        joints, links = group_members(model, defs, n)  # checked before
-        is_chain = _is_serial(model, joints)
+        joints, links = group_members(model, defs, n, virtual)  # checked before
+        vnames = group_virtual_joints(defs, n, virtual)
+        is_chain = _is_serial(model, joints) and not (set(vnames) & multi)
         out[n] = GroupInfo(
             n,
             joints,
@@ -353,6 +383,7 @@ def _resolve(model: RobotModel, groups: Mapping[str, Group], ees: Mapping[str, E
             single_dof_joints(model, joints),
             is_chain,
             n in eef_groups,
+            vnames,
         )
     return out
 
@@ -476,7 +507,9 @@ def _merge(kind: str, label: str, old_items, new: dict, prev, force: bool, kept:
     return out
 
 
-def _drop_broken_groups(model: RobotModel, groups: dict, old_keys: set, diags: list[Diagnostic]) -> dict:
+def _drop_broken_groups(
+    model: RobotModel, groups: dict, old_keys: set, diags: list[Diagnostic], virtual: Mapping[str, str]
+) -> dict:
     """Remove old-SRDF groups that no longer resolve against the URDF (with a warning)."""
     groups = dict(groups)
     while True:
@@ -484,7 +517,7 @@ def _drop_broken_groups(model: RobotModel, groups: dict, old_keys: set, diags: l
         broken = None
         for n in groups:
             try:
-                group_members(model, defs, n)
+                group_members(model, defs, n, virtual)
             except GroupResolutionError as e:
                 broken = (n, str(e))
                 break

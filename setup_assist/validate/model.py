@@ -212,10 +212,20 @@ def check_model(ctx: Context) -> None:
         covered = {j for c in ctrls.values() for j in c["joints"]}
         for gname, g in pm.groups.items():
             miss = [v for v in g.variables if v not in covered]
+            # a planar/floating joint is one joint to MoveIt's execution (multi_dof_joint_trajectory)
+            base = [mj for mj in getattr(pm.model, "multi_dof", ()) if set(mj.variables) & set(miss)]
+            names = [mj.name for mj in base] + [v for v in miss if not any(v in mj.variables for mj in base)]
             if miss:
                 ctx.add(
                     "group-not-controlled",
-                    f"group '{gname}': no controller commands {', '.join(miss)}; MoveIt cannot execute its trajectories",
+                    f"group '{gname}': no controller commands {', '.join(names)}; MoveIt cannot execute its trajectories"
+                    + (
+                        f" ({', '.join(f'{mj.name} is a {mj.type} joint' for mj in base)}: only a controller that "
+                        "takes its multi_dof_joint_trajectory, such as a mobile base's, executes it; the group "
+                        "plans, and a group without it executes the other joints)"
+                        if base
+                        else ""
+                    ),
                     ctx.layout.paths.get("controllers"),
                     None,
                 )
