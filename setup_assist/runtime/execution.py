@@ -193,11 +193,30 @@ def check_execution(cfg: ExecutionConfig, pm, groups: tuple[str, ...] | None = N
     mimic = {j.name for j in pm.model.mimic_joints}
     sel = {k: v for k, v in pm.groups.items() if groups is None or k in groups}
     mine = {j for g in sel.values() for j in g.variables}
+    # a planar/floating joint is one joint (multi_dof_joint_trajectory) to MoveIt's execution
+    multi = {v: mj for mj in getattr(pm.model, "multi_dof", ()) for v in mj.variables}
     for gname, g in sel.items():
+        told: set[str] = set()
         for j in g.variables:
             if j in passive or j in mimic:
                 continue
-            own = owners.get(j, [])
+            own = owners.get(j, []) or (owners.get(multi[j].name, []) if j in multi else [])
+            if not own and j in multi:
+                mj = multi[j]
+                if mj.name not in told:
+                    told.add(mj.name)
+                    out.append(
+                        Diagnostic(
+                            "error",
+                            "execution-joint-unowned",
+                            f"group '{gname}': {mj.type} joint {mj.name} is owned by no controller in moveit_controllers.yaml; "
+                            "MoveIt cannot execute the group's trajectories (Unable to identify any set of controllers): "
+                            "only a controller that takes its multi_dof_joint_trajectory (a mobile base's) executes it",
+                            mp,
+                            cfg.names_line,
+                        )
+                    )
+                continue
             if not own:
                 out.append(
                     Diagnostic(

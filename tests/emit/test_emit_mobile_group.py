@@ -65,9 +65,24 @@ def test_mobile_group_package_loads_and_reports_only_the_execution_limit(demo_mo
     assert owned and not [j for j in owned if j.startswith("base_joint")]
     out = tmp_path / "v.json"
     rc = main(
-        ["validate", str(pkg), "--package-path", str(demo_xacro.parents[2]), "--no-dynamic", "--json", str(out), "-q"]
+        [
+            "validate",
+            str(pkg),
+            "--package-path",
+            str(demo_xacro.parents[2]),
+            "--group",
+            "mobile_arm",
+            "--queries",
+            "2",
+            "--json",
+            str(out),
+            "-q",
+        ]
     )
-    found = json.loads(out.read_text())["findings"]
+    rep = json.loads(out.read_text())
+    found = rep["findings"]
+    # the base and the arm plan together, time-parameterized within the joint_limits.yaml defaults
+    assert [q["success"] for q in rep["dynamic"]["mobile_arm"]["results"]] == [True, True]
     errors = [f for f in found if f["severity"] == "error"]
     # the only errors: MoveIt cannot execute the base (no controller takes it), named as MoveIt does
     assert rc == 1 and errors
@@ -75,3 +90,5 @@ def test_mobile_group_package_loads_and_reports_only_the_execution_limit(demo_mo
     nc = [f for f in errors if f["code"] == "group-not-controlled"]
     assert len(nc) == 1 and "commands base_joint;" in nc[0]["message"] and "planar joint" in nc[0]["message"]
     assert not [f for f in found if f["code"] in ("velocity-limit-urdf-zero", "acceleration-limits-missing")]
+    un = [f for f in errors if f["code"] == "execution-joint-unowned"]
+    assert len(un) == 1 and "planar joint base_joint is owned by no controller" in un[0]["message"]
