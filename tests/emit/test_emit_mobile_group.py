@@ -92,3 +92,26 @@ def test_mobile_group_package_loads_and_reports_only_the_execution_limit(demo_mo
     assert not [f for f in found if f["code"] in ("velocity-limit-urdf-zero", "acceleration-limits-missing")]
     un = [f for f in errors if f["code"] == "execution-joint-unowned"]
     assert len(un) == 1 and "planar joint base_joint is owned by no controller" in un[0]["message"]
+
+
+def test_regenerate_keeps_a_hand_added_mobile_group(demo_model, tmp_path):
+    """A mobile group added to the SRDF by hand (MSA allows it) survives regeneration; main dropped
+    it as 'stale' ("joint 'base_joint' is not in the URDF")."""
+    pkg = tmp_path / "demo_arm_moveit_config"
+    generate(demo_model, pkg)
+    srdf = pkg / "config" / "demo_arm.srdf"
+    text = srdf.read_text()
+    vj = '<virtual_joint name="virtual_joint" type="fixed" parent_frame="world" child_link="base_link"/>'
+    assert vj in text
+    text = text.replace(vj, vj.replace('"fixed"', '"planar"').replace('"world"', '"odom"'))
+    mobile = (
+        '    <group name="mobile">\n        <joint name="virtual_joint"/>\n        <group name="arm"/>\n    </group>\n'
+    )
+    text = text.replace("    <!--GROUP STATES", mobile + "    <!--GROUP STATES", 1)
+    srdf.write_text(text)
+    rep = generate(demo_model, pkg)
+    groups = {g.name: g for g in parse_srdf(srdf).groups}
+    assert groups["mobile"].joints == ("virtual_joint",) and groups["mobile"].subgroups == ("arm",)
+    assert not [d for d in rep.diagnostics if d.code == "stale-group"]
+    lim = yaml.safe_load((pkg / "config" / "joint_limits.yaml").read_text())["joint_limits"]
+    assert lim["virtual_joint/theta"]["max_velocity"] > 0
