@@ -6,6 +6,8 @@ collision matrix, each in a fresh process:
 * ``local``: the default executor, forked worker processes (``--jobs 2``);
 * ``dask-1`` / ``dask-2``: a ``distributed.LocalCluster`` of 1 or 2 worker processes (one thread
   each, loopback) started before the clock starts (a user's cluster is already running);
+* ``dask-2-warm``: the same cluster of 2 after one untimed run of the same computation: the
+  second ``collisions`` on a warm cluster (the workers keep the contexts, docs/scale.md);
 * ``baseline`` (with ``--baseline DIR``): the local executor of another checkout (e.g. the
   lead's ``/work/main`` before this change), measured in the same run so figures compare.
 
@@ -38,7 +40,7 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 CASES = (("panda", 1_000_000), ("panda", 10_000_000), ("talos", 100_000), ("talos", 1_000_000))
-EXECUTORS = ("local", "dask-1", "dask-2")
+EXECUTORS = ("local", "dask-1", "dask-2", "dask-2-warm")
 
 _CHILD = r"""
 import json, os, resource, sys, time
@@ -52,7 +54,7 @@ worker_rss = 0
 if executor.startswith("dask"):
     from distributed import Client, LocalCluster
     from setup_assist.executors import DaskExecutor
-    n = int(executor.split("-")[1])
+    n = int(executor.split("-")[1])  # dask-2 / dask-2-warm
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
                            dashboard_address=":0", silence_logs=40)
     client = Client(cluster)
@@ -63,6 +65,8 @@ def _usage():
     import resource
     ru = resource.getrusage(resource.RUSAGE_SELF)
     return ru.ru_maxrss, ru.ru_utime + ru.ru_stime
+if executor.endswith("-warm"):  # a first run on the same cluster (untimed): the measured one is the second
+    compute_collision_matrix(model, opts)
 worker_cpu0 = 0.0
 if executor.startswith("dask"):
     worker_cpu0 = sum(c for _, c in client.run(_usage).values())
@@ -172,6 +176,13 @@ def main() -> int:
                 print(
                     f"| {robot} {n:,}: dask-2 CPU / local CPU (overhead, load-independent) | {r['dask-2']['cpu'] / r['local']['cpu']:.2f} |"
                 )
+            if "dask-2-warm" in r and "local" in r:
+                w, loc = r["dask-2-warm"], r["local"]
+                print(f"| {robot} {n:,}: dask-2-warm wall / local wall | {w['wall'] / loc['wall']:.2f} |")
+                print(f"| {robot} {n:,}: dask-2-warm CPU / local CPU | {w['cpu'] / loc['cpu']:.2f} |")
+            if "dask-2-warm" in r and "dask-2" in r:
+                w, cold = r["dask-2-warm"], r["dask-2"]
+                print(f"| {robot} {n:,}: dask-2-warm wall / dask-2 wall (second run vs first) | {w['wall'] / cold['wall']:.2f} |")
             if "baseline" in r and "local" in r:
                 print(
                     f"| {robot} {n:,}: local wall / baseline wall | {r['local']['wall'] / r['baseline']['wall']:.2f} |"

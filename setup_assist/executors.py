@@ -10,7 +10,10 @@ Every parallel sampling stage (collisions, the ACM of ``generate``, the audit's 
   engine: kinematics, shape arrays and hulls) is scattered once to every worker, and each task
   carries only its chunk indices and the round's small shared data. A worker that dies costs a
   retry: Dask re-runs its tasks elsewhere, and since a task is a pure function of its inputs
-  the result is the same.
+  the result is the same. Workers stay *warm*: each keeps the last :data:`WARM_CONTEXTS`
+  contexts it received (unpickled: engine rebuilt, checkers built on first use), keyed by the
+  context's content fingerprint; a later session with the same context (a second
+  ``collisions`` of the same robot on the same cluster) ships nothing and builds nothing.
 
 Usage (one session per computation)::
 
@@ -26,8 +29,11 @@ only by :class:`DaskExecutor` (``pip install 'setup-assist[dask]'``).
 from __future__ import annotations
 
 import argparse
+import hashlib
 import logging
 import os
+import pickle
+from collections import OrderedDict
 from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
 from typing import Any, Protocol
@@ -261,16 +267,63 @@ def _restore_worker(dask_worker=None) -> list[str]:
     return names
 
 
-def _dask_call(context: Any, shared: Any, fn: Callable, task: Any) -> Any:
+#: Contexts a Dask worker keeps between sessions and runs (least recently used evicted first).
+WARM_CONTEXTS = 2
+#: This worker process's warm contexts: fingerprint -> the unpickled context.
+_WARM: OrderedDict[str, Any] = OrderedDict()
+
+
+def context_fingerprint(context: Any) -> str:
+    """The content fingerprint of a session context (sha256 of its pickle): equal contexts, equal keys.
+
+    A context may give its own (a ``fingerprint`` attribute) to spare the pickling.
+    """
+    own = getattr(context, "fingerprint", None)
+    if isinstance(own, str) and own:
+        return own
+    return hashlib.sha256(pickle.dumps(context, protocol=pickle.HIGHEST_PROTOCOL)).hexdigest()
+
+
+def _keep_warm(fingerprint: str, context: Any) -> Any:
+    """Remember ``context`` on this worker (bounded: the oldest goes; running tasks keep their reference)."""
+    _WARM[fingerprint] = context
+    _WARM.move_to_end(fingerprint)
+    while len(_WARM) > WARM_CONTEXTS:
+        _WARM.popitem(last=False)
+    return context
+
+
+def _warm_up(fingerprint: str, context: Any) -> bool:
+    """Task run once per worker of a cold session: keep the context warm even where no task of it runs."""
+    if _WARM.get(fingerprint) is not context:
+        _keep_warm(fingerprint, context)
+    return True
+
+
+def _has_warm(fingerprint: str) -> bool:
+    """Whether this worker keeps the context ``fingerprint`` (run through ``client.run``)."""
+    return fingerprint in _WARM
+
+
+def _dask_call(context: Any, fingerprint: str, shared: Any, fn: Callable, task: Any) -> Any:
     _prepare_worker()
+    if context is None:  # a warm session: this worker was chosen because it keeps the context
+        context = _WARM.get(fingerprint)
+        if context is None:
+            raise RuntimeError(f"context {fingerprint[:12]} is no longer warm on this worker")
+        _WARM.move_to_end(fingerprint)
+    elif _WARM.get(fingerprint) is not context:
+        context = _keep_warm(fingerprint, context)
     return fn(context, shared, task)
 
 
 class _DaskSession:
-    def __init__(self, client, context_future, workers: int) -> None:
+    def __init__(self, client, context_future, workers: int, fingerprint: str, warm: list[str] | None) -> None:
         self.client = client
         self.context = context_future
         self.workers = workers
+        self.fingerprint = fingerprint
+        self.warm = warm  # workers that keep the context (tasks go only there), or None
 
     def map(self, fn: Callable, tasks: list, shared: Any = None) -> Iterator[Any]:
         if not tasks:
@@ -278,7 +331,11 @@ class _DaskSession:
         client = self.client
         # the round's shared data goes to the cluster once, not once per task
         sh = client.scatter(shared, broadcast=True, hash=False) if shared is not None else None
-        futures = [client.submit(_dask_call, self.context, sh, fn, t, pure=False, retries=2) for t in tasks]
+        where = {"workers": self.warm, "allow_other_workers": False} if self.warm else {}
+        futures = [
+            client.submit(_dask_call, self.context, self.fingerprint, sh, fn, t, pure=False, retries=2, **where)
+            for t in tasks
+        ]
         try:
             for f in futures:
                 yield f.result()
@@ -330,16 +387,40 @@ class DaskExecutor:
         ws = info.get("workers", {})
         return max(1, sum(int(w.get("nthreads", 1)) for w in ws.values()))
 
+    def _threads(self, workers: list[str]) -> int:
+        ws = self.client().scheduler_info().get("workers", {})
+        return max(1, sum(int(ws.get(w, {}).get("nthreads", 1)) for w in workers))
+
     @contextmanager
     def session(self, context: Any, *, max_tasks: int | None = None) -> Iterator[Session]:
         client = self.client()
         if not client.scheduler_info().get("workers"):
             client.wait_for_workers(1, timeout=self.timeout)
-        fut = client.scatter(context, broadcast=True, hash=False)
+        fp = context_fingerprint(context)
         try:
-            yield _DaskSession(client, fut, self.n_workers())
+            have = client.run(_has_warm, fp)
+        except Exception as e:  # noqa: BLE001 - a worker that cannot answer is treated as cold
+            log.debug("could not ask the workers for warm contexts: %s", e)
+            have = {}
+        warm = sorted(w for w, ok in have.items() if ok)
+        if warm and len(warm) == len(have):  # every worker keeps it: ship nothing, build nothing
+            fut, threads = None, self._threads(warm)
+            log.debug("context %s warm on %d worker(s)", fp[:12], len(warm))
+        else:
+            fut, warm, threads = client.scatter(context, broadcast=True, hash=False), None, self.n_workers()
+            ups = [
+                client.submit(_warm_up, fp, fut, workers=[w], allow_other_workers=False, pure=False)
+                for w in sorted(client.scheduler_info().get("workers", {}))
+            ]
+            try:
+                client.gather(ups)
+            except Exception as e:  # noqa: BLE001 - a worker gone: it is simply not warm
+                log.debug("warming the workers: %s", e)
+        try:
+            yield _DaskSession(client, fut, threads, fp, warm)
         finally:
-            fut.release()
+            if fut is not None:
+                fut.release()
             try:
                 client.run(_restore_worker)
             except Exception as e:  # noqa: BLE001 - best effort: a worker may be gone

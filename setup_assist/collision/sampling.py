@@ -8,6 +8,8 @@ depend on how many processes run or in which order batches finish.
 
 from __future__ import annotations
 
+import functools
+import hashlib
 import os
 import pickle
 import threading
@@ -58,6 +60,13 @@ class SamplingContext:
     bounds: np.ndarray
     seed: int
     token: int = field(default_factory=lambda: int.from_bytes(os.urandom(8), "little"))
+
+    @functools.cached_property
+    def fingerprint(self) -> str:
+        """Content key of the engine, bounds and seed (not the token): a Dask worker keeps the
+        context under it between runs (:func:`setup_assist.executors.context_fingerprint`)."""
+        data = pickle.dumps((self.engine, self.bounds, self.seed), protocol=pickle.HIGHEST_PROTOCOL)
+        return hashlib.sha256(data).hexdigest()
 
 
 @dataclass(frozen=True)

@@ -3,8 +3,10 @@
 A worker on another machine cannot use the forked state the local pool inherits, so it gets a
 :class:`SearchContext` through the cluster, once per session: the loaded model (meshes
 included), the pairs, the geometry and the options. On first use each worker builds its own
-checkers and :class:`~setup_assist.collision.search.searcher.PairSearcher` from it and keeps them for the
-session's later tasks. Each task is a run of consecutive pairs; results come back in task
+checkers and :class:`~setup_assist.collision.search.searcher.PairSearcher` from it and keeps them,
+keyed by the context's content fingerprint, for the session's later tasks and for later runs
+of the same search (the last :data:`~setup_assist.executors.WARM_CONTEXTS`; the executor then
+ships nothing either). Each task is a run of consecutive pairs; results come back in task
 order.
 
 Determinism: a pair's search depends only on the seed, the pair and the geometry (its own
@@ -16,13 +18,15 @@ gives the same outcome.
 
 from __future__ import annotations
 
-import os
+import hashlib
+import pickle
+from collections import OrderedDict
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 from setup_assist.collision.search.searcher import make_searcher
-from setup_assist.executors import chunk_groups, single_threaded_blas
+from setup_assist.executors import WARM_CONTEXTS, chunk_groups, single_threaded_blas
 from setup_assist.model import RobotModel
 
 #: Tasks per worker (pairs differ a lot in cost: more, smaller tasks balance the load).
@@ -37,19 +41,28 @@ class SearchContext:
     pairs: list[tuple[str, str]]
     geometry: str
     options: Any  # SearchOptions
-    token: int = field(default_factory=lambda: int.from_bytes(os.urandom(8), "little"))
+    fingerprint: str = ""  # of the fields above (:func:`search_context`): the worker's cache key
 
 
-_SEARCHERS: dict[int, Any] = {}
+def search_context(model: RobotModel, pairs: list[tuple[str, str]], geometry: str, options: Any) -> SearchContext:
+    """The context of a search, with the content fingerprint its workers keep it under."""
+    fp = hashlib.sha256(pickle.dumps((model, pairs, geometry, options), protocol=pickle.HIGHEST_PROTOCOL)).hexdigest()
+    return SearchContext(model, pairs, geometry, options, fp)
+
+
+#: This worker's searchers by context fingerprint (least recently used evicted first).
+_SEARCHERS: OrderedDict[str, Any] = OrderedDict()
 
 
 def _searcher(ctx: SearchContext) -> Any:
-    """This worker's searcher for ``ctx`` (built on first use, kept for the session)."""
-    s = _SEARCHERS.get(ctx.token)
+    """This worker's searcher for ``ctx`` (built on first use, kept for later tasks and runs)."""
+    s = _SEARCHERS.get(ctx.fingerprint)
     if s is None:
-        _SEARCHERS.clear()  # one session at a time per worker
         s = make_searcher(ctx.model, ctx.pairs, ctx.geometry, ctx.options)
-        _SEARCHERS[ctx.token] = s
+        _SEARCHERS[ctx.fingerprint] = s
+        while len(_SEARCHERS) > WARM_CONTEXTS:
+            _SEARCHERS.popitem(last=False)
+    _SEARCHERS.move_to_end(ctx.fingerprint)
     return s
 
 
@@ -68,7 +81,7 @@ def run_on_executor(
         on_progress(0, len(tasks))
     if not tasks:
         return []
-    ctx = SearchContext(searcher.model, list(searcher.pairs), searcher.geometry, searcher.options)
+    ctx = search_context(searcher.model, list(searcher.pairs), searcher.geometry, searcher.options)
     out: list = []
     with executor.session(ctx, max_tasks=len(tasks)) as session:
         groups = chunk_groups(range(len(tasks)), TASKS_PER_WORKER * session.workers)
