@@ -26,6 +26,7 @@ Run::
     .venv/bin/python benchmarks/bench_scale.py --quick                 # 10x fewer samples
     .venv/bin/python benchmarks/bench_scale.py --baseline /work/main   # plus the old code, same run
     .venv/bin/python benchmarks/bench_scale.py --reps 3                # fastest of 3 runs per case
+    .venv/bin/python benchmarks/bench_scale.py --cases talos:100000 --executors local,dask-2,dask-2-warm
 """
 
 from __future__ import annotations
@@ -122,6 +123,7 @@ def main() -> int:
     ap.add_argument("--quick", action="store_true", help="10x fewer samples (a smoke run)")
     ap.add_argument("--baseline", type=Path, help="another checkout to measure with the local executor too")
     ap.add_argument("--only", choices=("panda", "talos"), help="one robot only")
+    ap.add_argument("--cases", help="comma-separated ROBOT:SAMPLES instead of the default cases (e.g. talos:100000)")
     ap.add_argument(
         "--reps", type=int, default=1, help="runs per case; the table shows the fastest (this machine may be shared)"
     )
@@ -130,7 +132,8 @@ def main() -> int:
     print(
         f"load: {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f} {os.getloadavg()[2]:.2f} (1, 5, 15 min); cores: {os.cpu_count()}"
     )
-    cases = [(r, n // 10 if args.quick else n) for r, n in CASES if not args.only or r == args.only]
+    chosen = [(c.split(":")[0], int(c.split(":")[1])) for c in args.cases.split(",")] if args.cases else CASES
+    cases = [(r, n // 10 if args.quick else n) for r, n in chosen if not args.only or r == args.only]
     execs = [e for e in args.executors.split(",") if e in EXECUTORS] + (["baseline"] if args.baseline else [])
     rows: dict[tuple[str, int, str], dict] = {}
     print(f"\nbest of {args.reps} run(s) per case (wall time); CPU and memory of that run")
