@@ -271,6 +271,8 @@ def _restore_worker(dask_worker=None) -> list[str]:
 WARM_CONTEXTS = 2
 #: This worker process's warm contexts: fingerprint -> the unpickled context.
 _WARM: OrderedDict[str, Any] = OrderedDict()
+#: Sessions using each warm context right now (pinned contexts are never evicted).
+_PINS: dict[str, int] = {}
 
 
 def context_fingerprint(context: Any) -> str:
@@ -285,11 +287,12 @@ def context_fingerprint(context: Any) -> str:
 
 
 def _keep_warm(fingerprint: str, context: Any) -> Any:
-    """Remember ``context`` on this worker (bounded: the oldest goes; running tasks keep their reference)."""
+    """Remember ``context`` on this worker (bounded: the least recently used unpinned one goes;
+    running tasks keep their own reference)."""
     _WARM[fingerprint] = context
     _WARM.move_to_end(fingerprint)
-    while len(_WARM) > WARM_CONTEXTS:
-        _WARM.popitem(last=False)
+    for old in [k for k in _WARM if not _PINS.get(k)][: max(0, len(_WARM) - WARM_CONTEXTS)]:
+        del _WARM[old]
     return context
 
 
@@ -303,6 +306,23 @@ def _warm_up(fingerprint: str, context: Any) -> bool:
 def _has_warm(fingerprint: str) -> bool:
     """Whether this worker keeps the context ``fingerprint`` (run through ``client.run``)."""
     return fingerprint in _WARM
+
+
+def _pin_if_warm(fingerprint: str) -> bool:
+    """Whether this worker keeps ``fingerprint``; if so it is pinned (not evicted) until :func:`_unpin`,
+    so another client's sessions cannot evict it from under this session's tasks."""
+    if fingerprint not in _WARM:
+        return False
+    _PINS[fingerprint] = _PINS.get(fingerprint, 0) + 1
+    return True
+
+
+def _unpin(fingerprint: str) -> None:
+    n = _PINS.get(fingerprint, 0) - 1
+    if n > 0:
+        _PINS[fingerprint] = n
+    else:
+        _PINS.pop(fingerprint, None)
 
 
 def _dask_call(context: Any, fingerprint: str, shared: Any, fn: Callable, task: Any) -> Any:
@@ -398,7 +418,7 @@ class DaskExecutor:
             client.wait_for_workers(1, timeout=self.timeout)
         fp = context_fingerprint(context)
         try:
-            have = client.run(_has_warm, fp)
+            have = client.run(_pin_if_warm, fp)
         except Exception as e:  # noqa: BLE001 - a worker that cannot answer is treated as cold
             log.debug("could not ask the workers for warm contexts: %s", e)
             have = {}
@@ -421,6 +441,11 @@ class DaskExecutor:
         finally:
             if fut is not None:
                 fut.release()
+            if any(have.values()):
+                try:
+                    client.run(_unpin, fp, workers=sorted(w for w, ok in have.items() if ok))
+                except Exception as e:  # noqa: BLE001 - best effort: a worker may be gone
+                    log.debug("could not unpin the warm context: %s", e)
             try:
                 client.run(_restore_worker)
             except Exception as e:  # noqa: BLE001 - best effort: a worker may be gone

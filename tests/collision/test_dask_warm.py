@@ -53,3 +53,21 @@ def test_warm_contexts_are_bounded_least_recently_used_first(monkeypatch):
     assert list(executors._WARM) == ["a", "c"][-executors.WARM_CONTEXTS :]
     with pytest.raises(RuntimeError, match="no longer warm"):
         executors._dask_call(None, "b", None, lambda c, s, t: c, None)
+
+
+def test_a_pinned_context_outlives_newer_ones(monkeypatch):
+    """A session using a warm context pins it: other clients' contexts cannot evict it mid-session."""
+    from collections import OrderedDict
+
+    from setup_assist import executors
+
+    monkeypatch.setattr(executors, "_WARM", OrderedDict())
+    monkeypatch.setattr(executors, "_PINS", {})
+    executors._keep_warm("a", object())
+    assert executors._pin_if_warm("a") and not executors._pin_if_warm("zz")
+    for k in ("b", "c", "d"):
+        executors._keep_warm(k, object())
+    assert "a" in executors._WARM and len(executors._WARM) == executors.WARM_CONTEXTS
+    executors._unpin("a")
+    executors._keep_warm("e", object())
+    assert "a" not in executors._WARM
