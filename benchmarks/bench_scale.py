@@ -6,6 +6,8 @@ collision matrix, each in a fresh process:
 * ``local``: the default executor, forked worker processes (``--jobs 2``);
 * ``dask-1`` / ``dask-2``: a ``distributed.LocalCluster`` of 1 or 2 worker processes (one thread
   each, loopback) started before the clock starts (a user's cluster is already running);
+* ``dask-2-warm``: the same cluster of 2 after one untimed run of the same computation: the
+  second ``collisions`` on a warm cluster (the workers keep the contexts, docs/scale.md);
 * ``baseline`` (with ``--baseline DIR``): the local executor of another checkout (e.g. the
   lead's ``/work/main`` before this change), measured in the same run so figures compare.
 
@@ -24,6 +26,7 @@ Run::
     .venv/bin/python benchmarks/bench_scale.py --quick                 # 10x fewer samples
     .venv/bin/python benchmarks/bench_scale.py --baseline /work/main   # plus the old code, same run
     .venv/bin/python benchmarks/bench_scale.py --reps 3                # fastest of 3 runs per case
+    .venv/bin/python benchmarks/bench_scale.py --cases talos:100000 --executors local,dask-2,dask-2-warm
 """
 
 from __future__ import annotations
@@ -38,7 +41,7 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 CASES = (("panda", 1_000_000), ("panda", 10_000_000), ("talos", 100_000), ("talos", 1_000_000))
-EXECUTORS = ("local", "dask-1", "dask-2")
+EXECUTORS = ("local", "dask-1", "dask-2", "dask-2-warm")
 
 _CHILD = r"""
 import json, os, resource, sys, time
@@ -52,7 +55,7 @@ worker_rss = 0
 if executor.startswith("dask"):
     from distributed import Client, LocalCluster
     from setup_assist.executors import DaskExecutor
-    n = int(executor.split("-")[1])
+    n = int(executor.split("-")[1])  # dask-2 / dask-2-warm
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
                            dashboard_address=":0", silence_logs=40)
     client = Client(cluster)
@@ -63,6 +66,8 @@ def _usage():
     import resource
     ru = resource.getrusage(resource.RUSAGE_SELF)
     return ru.ru_maxrss, ru.ru_utime + ru.ru_stime
+if executor.endswith("-warm"):  # a first run on the same cluster (untimed): the measured one is the second
+    compute_collision_matrix(model, opts)
 worker_cpu0 = 0.0
 if executor.startswith("dask"):
     worker_cpu0 = sum(c for _, c in client.run(_usage).values())
@@ -118,6 +123,7 @@ def main() -> int:
     ap.add_argument("--quick", action="store_true", help="10x fewer samples (a smoke run)")
     ap.add_argument("--baseline", type=Path, help="another checkout to measure with the local executor too")
     ap.add_argument("--only", choices=("panda", "talos"), help="one robot only")
+    ap.add_argument("--cases", help="comma-separated ROBOT:SAMPLES instead of the default cases (e.g. talos:100000)")
     ap.add_argument(
         "--reps", type=int, default=1, help="runs per case; the table shows the fastest (this machine may be shared)"
     )
@@ -126,7 +132,8 @@ def main() -> int:
     print(
         f"load: {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f} {os.getloadavg()[2]:.2f} (1, 5, 15 min); cores: {os.cpu_count()}"
     )
-    cases = [(r, n // 10 if args.quick else n) for r, n in CASES if not args.only or r == args.only]
+    chosen = [(c.split(":")[0], int(c.split(":")[1])) for c in args.cases.split(",")] if args.cases else CASES
+    cases = [(r, n // 10 if args.quick else n) for r, n in chosen if not args.only or r == args.only]
     execs = [e for e in args.executors.split(",") if e in EXECUTORS] + (["baseline"] if args.baseline else [])
     rows: dict[tuple[str, int, str], dict] = {}
     print(f"\nbest of {args.reps} run(s) per case (wall time); CPU and memory of that run")
@@ -172,6 +179,13 @@ def main() -> int:
                 print(
                     f"| {robot} {n:,}: dask-2 CPU / local CPU (overhead, load-independent) | {r['dask-2']['cpu'] / r['local']['cpu']:.2f} |"
                 )
+            if "dask-2-warm" in r and "local" in r:
+                w, loc = r["dask-2-warm"], r["local"]
+                print(f"| {robot} {n:,}: dask-2-warm wall / local wall | {w['wall'] / loc['wall']:.2f} |")
+                print(f"| {robot} {n:,}: dask-2-warm CPU / local CPU | {w['cpu'] / loc['cpu']:.2f} |")
+            if "dask-2-warm" in r and "dask-2" in r:
+                w, cold = r["dask-2-warm"], r["dask-2"]
+                print(f"| {robot} {n:,}: dask-2-warm wall / dask-2 wall (second run vs first) | {w['wall'] / cold['wall']:.2f} |")
             if "baseline" in r and "local" in r:
                 print(
                     f"| {robot} {n:,}: local wall / baseline wall | {r['local']['wall'] / r['baseline']['wall']:.2f} |"
