@@ -27,6 +27,7 @@ import numpy as np
 from setup_assist.errors import PlanningError
 from setup_assist.runtime.ompl_planners import MOVEIT_PLANNER_TYPES, PLANNERS, make_planner, type_name
 from setup_assist.runtime.robot import OMPL_DEFAULTS, PlanningModel
+from setup_assist.runtime.simplify import simplify_cap, simplify_path
 from setup_assist.runtime.timing import JointTrajectory, sample_positions
 from setup_assist.runtime.validity import StateValidity
 
@@ -358,7 +359,6 @@ def plan(
     Raises:
         PlanningError: the request is refused (unknown group/planner, invalid start or goal).
     """
-    import ompl.geometric as og
     import ompl.util as ou
 
     options = options or PlanOptions()
@@ -433,13 +433,12 @@ def plan(
     path = prob.ss.getSolutionPath()
     t1 = time.perf_counter()
     W = None
+    simplified = None
     if options.simplify and path.getStateCount() > 2:
         if prob.motion_valid(s0, s1):
             W = np.stack([start[g.indices], goal_full[g.indices]])  # the straight line is free: nothing to shorten
         else:
-            ps = og.PathSimplifier(prob.si)
-            budget = max(0.05, min(1.0, options.time - timings["solve"]))
-            ps.simplify(path, budget, True)
+            simplified = simplify_path(prob.si, path, simplify_cap(options.time))
     if W is None and hasattr(prob, "densify_path"):
         prob.densify_path(path)  # constrained space: the states along its geodesics, not chords
     timings["simplify"] = time.perf_counter() - t1
@@ -452,6 +451,8 @@ def plan(
     traj = None
     steps: tuple[str, ...] = ()
     notes: list[str] = list(pre.notes) if pre is not None else []
+    if simplified is not None and simplified.note():
+        notes.append(simplified.note())  # the safety net changed the path: say so
     if options.parameterize:
         from setup_assist.runtime.adapters import time_path
 

@@ -263,11 +263,12 @@ def test_task_inputs_and_determinism(robot_pkg, tmp_path, capsys):
     pm = _pm(pkg, extra)
     spec = load_task_file(task)
     a, b = (solve_task(pm, spec, task_world(pm, spec)).to_dict(pm) for _ in range(2))
-    # OMPL's path simplifier runs for a wall-clock budget (the runtime's planner), so the Connect
-    # stages are compared by their ends; every other stage entirely
-    strip = lambda d: [{k: v for k, v in s.items() if k not in ("time_s", *(("trajectory", "duration_s") if s["stage_type"] == "Connect" else ()))} for s in d["stages"]]  # noqa: E731
-    assert a["success"] and strip(a) == strip(b)
-    assert a["grasp"] == b["grasp"] and a["tried"] == b["tried"]
+    # every stage entirely, the Connect stages' OMPL trajectories too (the path simplifier is
+    # bounded by work, not by the clock: runtime/simplify.py); only the wall times differ
+    strip = lambda d: [{k: v for k, v in s.items() if k != "time_s"} for s in d["stages"]]  # noqa: E731
+    assert a["success"] and any(s["stage_type"] == "Connect" for s in a["stages"])
+    assert strip(a) == strip(b)
+    assert json.dumps({**a, "stages": strip(a), "time_s": 0}, sort_keys=True) == json.dumps({**b, "stages": strip(b), "time_s": 0}, sort_keys=True)
 
 
 def test_report_task_page(robot_pkg, tmp_path, capsys):
