@@ -163,6 +163,21 @@ PLANNERS: dict[str, tuple[str, dict[str, Param]]] = {
 }
 
 
+#: Planner types whose solve depends on the wall clock, not only on the seed: RRT* and PRM*
+#: optimize until the planning time is used up; PRM grows its roadmap in timed slices while a
+#: second thread looks for a solution. The other planners of :data:`PLANNERS` stop at their first
+#: solution (FMT/BFMT after a fixed number of samples) and never read the clock on success.
+CLOCK_BOUND_TYPES = frozenset({"RRTstar", "PRMstar", "PRM"})
+
+
+def clock_note(ptype: str, planning_time: float) -> str | None:
+    """The result note for a planner whose path depends on the machine's speed (None otherwise)."""
+    if ptype not in CLOCK_BOUND_TYPES:
+        return None
+    how = "grows its roadmap in timed slices with a solution-checking thread" if ptype == "PRM" else f"optimizes for the whole planning time ({planning_time:g} s)"
+    return f"geometric::{ptype} {how}: its path depends on the machine's speed and load, so the same seed may give another path (RRTConnect, RRT, KPIECE and FMT do not)"
+
+
 def type_name(config_type: str) -> str:
     """``geometric::RRTConnect`` → ``RRTConnect`` (``control::`` types are kept whole)."""
     return config_type.split("::", 1)[1] if config_type.startswith("geometric::") else config_type

@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from setup_assist.errors import PlanningError
-from setup_assist.runtime.ompl_planners import MOVEIT_PLANNER_TYPES, PLANNERS, make_planner, type_name
+from setup_assist.runtime.ompl_planners import MOVEIT_PLANNER_TYPES, PLANNERS, clock_note, make_planner, type_name
 from setup_assist.runtime.robot import OMPL_DEFAULTS, PlanningModel
 from setup_assist.runtime.simplify import simplify_cap, simplify_path
 from setup_assist.runtime.timing import JointTrajectory, sample_positions
@@ -453,6 +453,8 @@ def plan(
     notes: list[str] = list(pre.notes) if pre is not None else []
     if simplified is not None and simplified.note():
         notes.append(simplified.note())  # the safety net changed the path: say so
+    if clock_note(ptype, options.time):
+        notes.append(clock_note(ptype, options.time))
     if options.parameterize:
         from setup_assist.runtime.adapters import time_path
 

@@ -1,12 +1,14 @@
 """Path simplification bounded by work, not by wall-clock time.
 
-MoveIt's ``simplifySolution`` runs OMPL's ``PathSimplifier::simplify`` until the planning time
-left is used up (or until it stops improving). The loop is checked against the clock between its
-steps, so on a loaded machine the same seed stops it at a different step and gives a different
-path. Here the same OMPL steps run in the same order (shortcutting, B-spline smoothing with
-repair, vertex reduction, collapsing close vertices), each with its fixed, path-size-bound
-number of attempts, for at most :data:`MAX_ROUNDS` rounds or until a round stops improving, as
-OMPL's loop does. The same seed therefore gives the same path whatever the load.
+MoveIt's ``simplifySolution`` runs OMPL's ``PathSimplifier::simplify`` with the planning time
+left as its termination condition. OMPL runs the first round of its loop whatever the clock says
+(``atLeastOnce``) and checks the clock between the steps of every later round, so a later round
+can be cut at a different step on a loaded machine and give another path for the same seed.
+Here the same OMPL steps run in the same order (partial shortcutting, B-spline smoothing with
+repair, vertex reduction, collapsing close vertices), each with its path-size-bound number of
+attempts, for at most :data:`MAX_ROUNDS` rounds or until a round stops improving, as OMPL's
+loop does: the result is OMPL's ``simplify`` with unlimited time, and the same seed gives the
+same path whatever the load.
 
 The clock is only a safety net (:func:`simplify_cap`): when it is hit, simplification stops
 early and the outcome says so, so that the caller reports it (a note in the result facts)
@@ -19,7 +21,8 @@ import time
 from dataclasses import dataclass
 
 #: Rounds of OMPL's simplification loop at most; one round is what ``simplify`` does per pass
-#: of its outer loop. On the panda benchmark queries OMPL's loop stopped by itself after 1-3 rounds.
+#: of its outer loop. On every panda query measured (about 90, free space, a wall, random boxes,
+#: paths of 4 to 500 states) and on a 2-D zig-zag maze, OMPL's loop stopped by itself after round 1.
 MAX_ROUNDS = 6
 #: ``partialShortcutPath`` passes per round while they shorten the path (OMPL: 1 + 5).
 SHORTCUT_PASSES = 6
@@ -31,7 +34,7 @@ BSPLINE_STEPS = 3
 REPAIR_ATTEMPTS = 100
 #: The safety-net cap is this many times the planning time, at least :data:`MIN_CAP_S`.
 CAP_FACTOR = 1.0
-MIN_CAP_S = 2.0
+MIN_CAP_S = 5.0
 
 
 @dataclass(frozen=True)
