@@ -11,11 +11,17 @@ the very paths the planner returned (trajectory duration and compute time, as ra
 Pilz planners: PTP between the same start/goal pairs and LIN moves of the tip by 10 cm from the
 starts (compute time, success, duration).
 
+Last, path simplification behind a 4 cm wall (``--simplify-queries``, 0 skips it): the runtime's
+work-bounded simplifier against OMPL's ``simplify`` with a 1 s wall-clock budget (what MoveIt
+runs with the planning time left), on the same solutions (same seeds): path length and TOTG
+duration as ratios, simplification time, and how many paths came out identical.
+
 The package: ``setup-assist generate`` for example-robot-data's panda when ``--package`` is not
 given and generate works; otherwise the hand-made test fixture (tests/runtime/pkgtools.py).
 
     .venv/bin/python benchmarks/bench_runtime.py [--queries 100] [--seed 0] [--geometry mesh|hull]
         [--package PKG --package-path SHARE] [--pilz-queries 30] [--pilz-scaling 0.3]
+        [--simplify-queries 20]
 """
 
 from __future__ import annotations
@@ -59,6 +65,7 @@ def main(argv=None) -> int:
     ap.add_argument("--package-path", action="append", default=[])
     ap.add_argument("--pilz-queries", type=int, default=30)
     ap.add_argument("--pilz-scaling", type=float, default=0.3)
+    ap.add_argument("--simplify-queries", type=int, default=20)
     args = ap.parse_args(argv)
 
     from setup_assist.runtime import (
@@ -110,6 +117,7 @@ def main(argv=None) -> int:
         poly = _polylines(pm, group, 40, args.seed)
         timing_rows += _timing_rows(pm, group, poly, "random 3-8 waypoint polylines")
         pilz_rows = _pilz_rows(pm, group, val, Q, args)
+        simp_rows = _simplify_rows(pm, group, args) if args.simplify_queries > 0 else []
     pt, tt = np.array(plan_t) * 1e3, np.array(total_t) * 1e3
     print(f"package: {how}")
     print(f"robot {pm.model.name}, group {group} ({len(pm.groups[group].variables)} joints), planner {name}, geometry {args.geometry}, "
@@ -136,7 +144,76 @@ def main(argv=None) -> int:
     print("|---|---|---|---|---|---|---|")
     for row in pilz_rows:
         print(row)
+    if simp_rows:
+        print("\npath simplification behind a wall, same solutions (same seeds):\n")
+        for row in simp_rows:
+            print(row)
     return 0
+
+
+def _simplify_rows(pm, group, args) -> list[str]:
+    """Work-bounded simplifier (runtime) against OMPL's simplify with a 1 s clock budget."""
+    from setup_assist.runtime import PlanOptions, SceneObject, StateValidity, ValidityOptions, plan
+    from setup_assist.runtime import planner as planner_mod
+    from setup_assist.runtime.scene import pose_matrix
+    from setup_assist.runtime.simplify import SimplifyOutcome, simplify_path
+    from setup_assist.validate.dynamic import random_valid_configs
+
+    wall = SceneObject("wall", "box", (0.5, 0.04, 0.5), pose_matrix((0.55, 0.0, 0.45), (0, 0, 0, 1)))
+    val = StateValidity(pm, [wall], ValidityOptions(geometry=args.geometry))
+    rng = np.random.default_rng(args.seed + 2)
+    ran: list = []
+
+    def new(si, path, cap, **kw):
+        ran.append(1)
+        return simplify_path(si, path, cap, **kw)
+
+    def legacy(si, path, cap, **kw):
+        import ompl.geometric as og
+
+        ran.append(1)
+        og.PathSimplifier(si).simplify(path, 1.0, True)
+        return SimplifyOutcome(1, True, False, True, cap)
+
+    def length(W):
+        return float(np.sum(np.linalg.norm(np.diff(W, axis=0), axis=1)))
+
+    rows: dict[str, list] = {"new": [], "legacy": []}
+    saved = planner_mod.simplify_path
+    tries = 0
+    try:
+        while len(rows["new"]) < args.simplify_queries and tries < 20 * args.simplify_queries:
+            tries += 1
+            a, b = random_valid_configs(pm, group, val, 2, rng)
+            out = {}
+            for name, fn in (("new", new), ("legacy", legacy)):
+                ran.clear()
+                planner_mod.simplify_path = fn
+                r = plan(pm, group, a, b, val, PlanOptions(seed=tries))
+                out[name] = (r, bool(ran))
+            if not all(r.success and used for r, used in out.values()):
+                continue  # straight line free, or a failed plan: nothing to compare
+            for name, (r, _) in out.items():
+                rows[name].append((length(r.path), r.trajectory.duration, r.timings["simplify"], r.path))
+    finally:
+        planner_mod.simplify_path = saved
+    if not rows["new"]:
+        return ["no query needed simplification"]
+    n_, o_ = rows["new"], rows["legacy"]
+    same = sum(np.array_equal(x[3], y[3]) for x, y in zip(n_, o_))
+    lr = np.array([x[0] / y[0] for x, y in zip(n_, o_)])
+    dr = np.array([x[1] / y[1] for x, y in zip(n_, o_)])
+    tn, to = np.array([x[2] for x in n_]) * 1e3, np.array([x[2] for x in o_]) * 1e3
+    return [
+        f"{len(n_)} queries that needed simplification ({tries} drawn); identical paths: {same}/{len(n_)}",
+        "",
+        "| metric | median | min | max |",
+        "|---|---|---|---|",
+        f"| path length, work-bounded / OMPL 1 s budget | {np.median(lr):.4f} | {lr.min():.4f} | {lr.max():.4f} |",
+        f"| TOTG duration, work-bounded / OMPL 1 s budget | {np.median(dr):.4f} | {dr.min():.4f} | {dr.max():.4f} |",
+        f"| simplification time [ms], work-bounded | {np.median(tn):.1f} | {tn.min():.1f} | {tn.max():.1f} |",
+        f"| simplification time [ms], OMPL 1 s budget | {np.median(to):.1f} | {to.min():.1f} | {to.max():.1f} |",
+    ]
 
 
 def _polylines(pm, group, n, seed) -> list:
