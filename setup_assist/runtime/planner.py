@@ -8,7 +8,8 @@ Pipeline of :func:`plan` (what MoveIt's OMPL pipeline does, plus a final audit):
    :mod:`setup_assist.runtime.ompl_planners`), seed OMPL (``ou.RNG.setSeed``);
 3. solve with state validity = bounds + ACM-enabled self-collision + world, and motion
    validity = every state ``longest_valid_segment_fraction × extent`` apart (batched);
-4. simplify the path (shortcutting, smoothing);
+4. simplify the path by a fixed amount of work (:mod:`setup_assist.runtime.simplify`: OMPL's
+   shortcutting and smoothing steps, the clock only a reported safety cap);
 5. time-parameterize under joint_limits.yaml limits × scaling factors;
 6. dense re-check of the timed curve at a finer resolution (``dense_fraction`` of OMPL's
    segment length): OMPL's discrete checks can cut corners, and the timed spline deviates
