@@ -8,7 +8,8 @@ Pipeline of :func:`plan` (what MoveIt's OMPL pipeline does, plus a final audit):
    :mod:`setup_assist.runtime.ompl_planners`), seed OMPL (``ou.RNG.setSeed``);
 3. solve with state validity = bounds + ACM-enabled self-collision + world, and motion
    validity = every state ``longest_valid_segment_fraction × extent`` apart (batched);
-4. simplify the path (shortcutting, smoothing);
+4. simplify the path by a fixed amount of work (:mod:`setup_assist.runtime.simplify`: OMPL's
+   shortcutting and smoothing steps, the clock only a reported safety cap);
 5. time-parameterize under joint_limits.yaml limits × scaling factors;
 6. dense re-check of the timed curve at a finer resolution (``dense_fraction`` of OMPL's
    segment length): OMPL's discrete checks can cut corners, and the timed spline deviates
@@ -25,8 +26,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from setup_assist.errors import PlanningError
-from setup_assist.runtime.ompl_planners import MOVEIT_PLANNER_TYPES, PLANNERS, make_planner, type_name
+from setup_assist.runtime.ompl_planners import MOVEIT_PLANNER_TYPES, PLANNERS, clock_note, make_planner, type_name
 from setup_assist.runtime.robot import OMPL_DEFAULTS, PlanningModel
+from setup_assist.runtime.simplify import simplify_cap, simplify_path
 from setup_assist.runtime.timing import JointTrajectory, sample_positions
 from setup_assist.runtime.validity import StateValidity
 
@@ -366,7 +368,6 @@ def plan(
     Raises:
         PlanningError: the request is refused (unknown group/planner, invalid start or goal).
     """
-    import ompl.geometric as og
     import ompl.util as ou
 
     options = options or PlanOptions()
@@ -447,13 +448,12 @@ def plan(
     path = prob.ss.getSolutionPath()
     t1 = time.perf_counter()
     W = None
+    simplified = None
     if options.simplify and path.getStateCount() > 2:
         if prob.motion_valid(s0, s1):
             W = np.stack([start[g.indices], goal_full[g.indices]])  # the straight line is free: nothing to shorten
         else:
-            ps = og.PathSimplifier(prob.si)
-            budget = max(0.05, min(1.0, options.time - timings["solve"]))
-            ps.simplify(path, budget, True)
+            simplified = simplify_path(prob.si, path, simplify_cap(options.time))
     if W is None and hasattr(prob, "densify_path"):
         prob.densify_path(path)  # constrained space: the states along its geodesics, not chords
     timings["simplify"] = time.perf_counter() - t1
@@ -466,6 +466,10 @@ def plan(
     traj = None
     steps: tuple[str, ...] = ()
     notes: list[str] = list(pre.notes) if pre is not None else []
+    if simplified is not None and simplified.note():
+        notes.append(simplified.note())  # the safety net changed the path: say so
+    if clock_note(ptype, options.time):
+        notes.append(clock_note(ptype, options.time))
     if options.parameterize:
         from setup_assist.runtime.adapters import time_path
 
