@@ -425,7 +425,8 @@ def _joint_limits(r: _Reader, top: Mapping, kw: dict[str, Any]) -> None:
             )
 
 
-#: MoveIt Setup Assistant's defaults per sensor type (``templates/config/sensors_3d.yaml`` of MSA).
+#: MoveIt Setup Assistant's defaults per sensor type (``templates/config/sensors_3d.yaml`` of MSA),
+#: plus the depth image's two skip keys (see the comment there).
 SENSOR_DEFAULTS: dict[str, tuple[tuple[str, Any], ...]] = {
     "point_cloud": (
         ("sensor_plugin", "occupancy_map_monitor/PointCloudOctomapUpdater"),
@@ -447,6 +448,11 @@ SENSOR_DEFAULTS: dict[str, tuple[tuple[str, Any], ...]] = {
         ("padding_scale", 4.0),
         ("padding_offset", 0.03),
         ("max_update_rate", 1.0),
+        # Not in MSA's file: MoveIt's own defaults (DepthImageOctomapUpdater's constructor). Its
+        # setParams reads the keys in one a && b && ... chain that stops at the first missing key,
+        # and these two come before filtered_cloud_topic: without them it is never read.
+        ("skip_vertical_pixels", 4),
+        ("skip_horizontal_pixels", 6),
         ("filtered_cloud_topic", "filtered_cloud"),
     ),
 }

@@ -149,3 +149,73 @@ def load_package(pkg: Path, robot_name: str, share_dir: Callable[[str], Path]) -
         warnings,
         _load_yaml(folder / "moveit_cpp.yaml") if (folder / "moveit_cpp.yaml").exists() else None,
     )
+
+
+#: What occupancy_map_monitor's updaters read in ``setParams`` (moveit2 humble, jazzy and main), in
+#: that order, with the parameter type rclcpp insists on (an integer where a double is read throws
+#: InvalidParameterTypeException: the updater is not loaded).
+SENSOR_READS: dict[str, tuple[tuple[str, type], ...]] = {
+    "occupancy_map_monitor/PointCloudOctomapUpdater": (
+        ("point_cloud_topic", str),
+        ("max_range", float),
+        ("padding_offset", float),
+        ("padding_scale", float),
+        ("point_subsample", int),
+        ("max_update_rate", float),
+        ("filtered_cloud_topic", str),
+    ),
+    "occupancy_map_monitor/DepthImageOctomapUpdater": (
+        ("image_topic", str),
+        ("queue_size", int),
+        ("near_clipping_plane_distance", float),
+        ("far_clipping_plane_distance", float),
+        ("shadow_threshold", float),
+        ("padding_scale", float),
+        ("padding_offset", float),
+        ("max_update_rate", float),
+        ("skip_vertical_pixels", int),
+        ("skip_horizontal_pixels", int),
+        ("filtered_cloud_topic", str),
+        ("ns", str),
+    ),
+}
+
+
+@dataclass
+class SensorRead:
+    """What the updater makes of one ``sensors_3d.yaml`` sensor mapping."""
+
+    loaded: bool
+    read: list[str]
+    never_read: list[str]  # written, but MoveIt never reads it
+    type_errors: list[str]
+
+
+def sensor_reads(body: dict) -> SensorRead:
+    """Apply the updater's ``setParams`` to a sensor's mapping.
+
+    PointCloudOctomapUpdater requires every key (one missing: not loaded; ``ns`` is optional).
+    DepthImageOctomapUpdater reads its keys in ONE ``a && b && ...`` chain whose result it ignores:
+    the first missing key ends the reading, every later key keeps the C++ default (still loaded).
+    """
+    keys = SENSOR_READS[body["sensor_plugin"]]
+    depth = "Depth" in body["sensor_plugin"]
+    read: list[str] = []
+    errors: list[str] = []
+    loaded = True
+    for k, typ in keys:
+        if k not in body:
+            if depth:
+                break
+            loaded = False
+            continue
+        v = body[k]
+        if isinstance(v, bool) or not isinstance(v, typ):
+            errors.append(f"{k}: {type(v).__name__} {v!r}, read as {typ.__name__}")
+            loaded = False
+        read.append(k)
+    if not depth and "ns" in body:
+        read.append("ns")
+    never = [k for k in body if k != "sensor_plugin" and k not in read]
+    return SensorRead(loaded, read, never, errors)
+
