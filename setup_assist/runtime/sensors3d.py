@@ -128,6 +128,9 @@ def _kind_ok(kind: str, v) -> str | None:
         return None if isinstance(v, int) and not isinstance(v, bool) and v >= 1 else f"must be an integer >= 1, got {v!r}"
     if not num or v != v or v in (float("inf"), float("-inf")):
         return f"must be a finite number, got {v!r}"
+    if isinstance(v, int):  # rclcpp reads a double and has no int -> double conversion
+        return (f"must be a YAML float such as {v}.0, got the integer {v}: rclcpp refuses an integer where "
+                "MoveIt reads a double (InvalidParameterTypeException)")
     if kind == "pos" and v <= 0:
         return f"must be > 0, got {v!r}"
     if kind == "num" and v < 0:

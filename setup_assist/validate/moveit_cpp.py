@@ -36,9 +36,9 @@ _REQUEST_KEYS = {
     "planning_pipeline": str,
     "planner_id": str,
     "planning_attempts": int,
-    "planning_time": (int, float),
-    "max_velocity_scaling_factor": (int, float),
-    "max_acceleration_scaling_factor": (int, float),
+    "planning_time": float,  # rclcpp reads a double and refuses an integer (no int -> double conversion)
+    "max_velocity_scaling_factor": float,
+    "max_acceleration_scaling_factor": float,
 }
 
 
@@ -96,6 +96,16 @@ def check_moveit_cpp(ctx) -> None:
     psm = data.get("planning_scene_monitor_options")
     if psm is not None and not isinstance(psm, dict):
         ctx.add("moveit-cpp-schema", "planning_scene_monitor_options must be a mapping", p, doc.line("planning_scene_monitor_options"))
+    elif psm is not None:
+        w = psm.get("wait_for_initial_state_timeout")
+        if w is not None and (isinstance(w, bool) or not isinstance(w, float)):
+            ctx.add(
+                "moveit-cpp-schema",
+                f"planning_scene_monitor_options.wait_for_initial_state_timeout must be a YAML float such as 10.0, got {w!r}: "
+                "MoveItCpp reads a double and rclcpp refuses any other type (InvalidParameterTypeException)",
+                p,
+                doc.line("planning_scene_monitor_options", "wait_for_initial_state_timeout"),
+            )
     pp = data.get("planning_pipelines")
     names = pp.get("pipeline_names") if isinstance(pp, dict) else None
     have = _pipelines(lay, data)
@@ -122,8 +132,15 @@ def check_moveit_cpp(ctx) -> None:
             ctx.add("moveit-cpp-schema", f"{where} must be a mapping", p, doc.line(*keys))
             continue
         for k, typ in _REQUEST_KEYS.items():
-            if k in req and (not isinstance(req[k], typ) or isinstance(req[k], bool)):
-                ctx.add("moveit-cpp-schema", f"{where}.{k} has the wrong type ({req[k]!r})", p, doc.line(*keys, k))
+            v = req.get(k)
+            if k not in req or (isinstance(v, typ) and not isinstance(v, bool)):
+                continue
+            if typ is float and isinstance(v, int) and not isinstance(v, bool):
+                msg = (f"{where}.{k} is the integer {v}: write {v}.0. PlanRequestParameters reads a double, and rclcpp "
+                       "refuses an integer (InvalidParameterTypeException): MoveItPy raises when it loads the request")
+            else:
+                msg = f"{where}.{k} has the wrong type ({v!r})"
+            ctx.add("moveit-cpp-schema", msg, p, doc.line(*keys, k))
         pl = req.get("planning_pipeline")
         if isinstance(pl, str) and pl not in have:
             ctx.add("moveit-cpp-unknown-pipeline", f"{where}.planning_pipeline: " + _unknown_pipeline(pl, have), p, doc.line(*keys, "planning_pipeline"))

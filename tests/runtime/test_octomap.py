@@ -111,7 +111,7 @@ def test_plan_avoids_the_sensed_table_and_filters_the_arm(sensed, panda_pm, pand
 
 def test_no_padding_leaves_the_arm_in_the_map(sensed, panda_erd, tmp_path, capsys):
     pkg, ply = sensed
-    _sensors(pkg, 0)
+    _sensors(pkg, 0.0)  # a YAML float: MoveIt (rclcpp) refuses the integer 0 for a double
     rc, _ = _plan(pkg, ply, panda_erd, tmp_path)
     err = capsys.readouterr().err
     assert rc == 1
@@ -194,6 +194,28 @@ octomap_resolution: 0
 """
 
 
+def test_an_integer_where_an_updater_reads_a_double_is_an_error(tmp_path):
+    """rclcpp refuses `max_range: 5` where PointCloudOctomapUpdater reads a double; the offline map
+    then uses the default, as for any value MoveIt would not take."""
+    from types import SimpleNamespace
+
+    from setup_assist.runtime.sensors3d import octomap_params, sensor_findings
+
+    (tmp_path / "config").mkdir()
+    body = (
+        "sensors:\n  - camera\ncamera:\n  sensor_plugin: occupancy_map_monitor/PointCloudOctomapUpdater\n"
+        "  point_cloud_topic: /camera/points\n  max_range: 5\n  point_subsample: 1\n  padding_offset: 0.1\n"
+        "  padding_scale: 1.0\n  max_update_rate: 1.0\n  filtered_cloud_topic: filtered_cloud\noctomap_resolution: 1\n"
+    )
+    (tmp_path / "config" / "sensors_3d.yaml").write_text(body)
+    lay = SimpleNamespace(root=tmp_path, launch_calls=())
+    got = {(f.code, f.line) for f in sensor_findings(lay)}
+    assert got == {("sensors3d-invalid-param", 6), ("sensors3d-octomap-param", 12)}
+    assert octomap_params(lay).sources["max_range"].startswith("default")
+    (tmp_path / "config" / "sensors_3d.yaml").write_text(body.replace(": 5\n", ": 5.0\n").replace(": 1\n", ": 1.0\n", 2))
+    assert [(f.code, f.line) for f in sensor_findings(lay)] == [("sensors3d-invalid-param", 7)]  # point_subsample 1.0
+
+
 def test_sensors_3d_findings(tmp_path):
     from types import SimpleNamespace
 
@@ -237,7 +259,7 @@ def test_validate_reports_the_arm_in_the_octomap(sensed, panda_erd):
         package=PackageOptions(package_paths=panda_erd.package_paths), dynamic=False,
         sensing=SensingOptions((str(ply),)),
     )
-    _sensors(pkg, 0)
+    _sensors(pkg, 0.0)  # a YAML float: MoveIt (rclcpp) refuses the integer 0 for a double
     r = validate_config(pkg, opts())
     f = [x for x in r.findings if x.code == "octomap-start-collision"]
     assert len(f) == 1 and f[0].severity == "error" and f[0].line == 8 and f[0].path.endswith("sensors_3d.yaml")

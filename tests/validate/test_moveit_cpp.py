@@ -72,3 +72,31 @@ def test_missing_file_is_info(handmade_panda, copy_pkg):
     got, r = _findings(pkg, paths)
     assert got == {("moveit-cpp-missing", None, "info")}
     assert r.errors == 0
+
+
+INTS = """\
+planning_scene_monitor_options:
+  wait_for_initial_state_timeout: 10
+planning_pipelines:
+  pipeline_names: ["ompl"]
+plan_request_params:
+  planning_attempts: 1
+  planning_pipeline: ompl
+  planning_time: 1
+  max_velocity_scaling_factor: 1
+  max_acceleration_scaling_factor: 0.5
+"""
+
+
+def test_an_integer_where_moveit_reads_a_double_is_an_error(handmade_panda, copy_pkg):
+    """rclcpp has no int -> double conversion: `planning_time: 1` makes MoveItPy raise (the tutorials write 1.0)."""
+    root, paths = handmade_panda
+    pkg = copy_pkg(root)
+    (pkg / "config" / "moveit_cpp.yaml").write_text(INTS)
+    got, r = _findings(pkg, paths)
+    assert got == {("moveit-cpp-schema", 2, "error"), ("moveit-cpp-schema", 8, "error"), ("moveit-cpp-schema", 9, "error")}
+    msgs = [f.message for f in r.findings if f.code == "moveit-cpp-schema"]
+    assert any("plan_request_params.planning_time is the integer 1: write 1.0" in m for m in msgs), msgs
+    (pkg / "config" / "moveit_cpp.yaml").write_text(INTS.replace(": 10\n", ": 10.0\n").replace("planning_time: 1\n", "planning_time: 1.0\n"))
+    got, _ = _findings(pkg, paths)
+    assert got == {("moveit-cpp-schema", 9, "error")}  # max_velocity_scaling_factor: 1 is left
