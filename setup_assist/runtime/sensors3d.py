@@ -57,6 +57,16 @@ PLUGIN_PARAMS: dict[str, dict[str, str]] = {
         "filtered_cloud_topic": "str",
     },
 }
+#: The order DepthImageOctomapUpdater::setParams reads its keys in: ONE ``a && b && ...`` chain whose
+#: result it ignores, so the first missing key ends the reading and every later key keeps its C++
+#: default (the updater still loads). MSA's file has no skip keys: its filtered_cloud_topic is never read.
+DEPTH_READ_ORDER: tuple[tuple[str, str], ...] = (
+    *list(PLUGIN_PARAMS[DEPTH_IMAGE_PLUGIN].items())[:-1],
+    ("skip_vertical_pixels", "int"),
+    ("skip_horizontal_pixels", "int"),
+    ("filtered_cloud_topic", "str"),
+    ("ns", "str"),
+)
 #: Optional keys under a sensor (besides ``sensor_plugin``).
 OPTIONAL_PARAMS = {"ns", "skip_vertical_pixels", "skip_horizontal_pixels", "ignore_nan"}
 
@@ -204,7 +214,9 @@ def _sensor_body(doc, path: str, name: str, body: dict) -> list[Finding]:
             "sensors3d-unknown-plugin",
             f"sensor '{name}': unknown sensor_plugin '{plugin}'; MoveIt's updaters are {', '.join(PLUGIN_PARAMS)}",
             path, pl)]
-    for key, kind in spec.items():
+    if plugin == DEPTH_IMAGE_PLUGIN:
+        out += _depth_chain(doc, path, name, body)
+    for key, kind in () if plugin == DEPTH_IMAGE_PLUGIN else spec.items():
         if key not in body:
             out.append(Finding(
                 "sensors3d-missing-param",
@@ -220,6 +232,29 @@ def _sensor_body(doc, path: str, name: str, body: dict) -> list[Finding]:
                 "sensors3d-unknown-param",
                 f"{name}.{key} is not a parameter of {plugin.split('/')[-1]}; MoveIt ignores it",
                 path, doc.line(name, key), "warning"))
+    return out
+
+
+def _depth_chain(doc, path: str, name: str, body: dict) -> list[Finding]:
+    """The depth updater's reading (:data:`DEPTH_READ_ORDER`): types of the keys it reads, and a
+    warning when a missing key leaves required or later keys unread."""
+    out = []
+    for i, (key, kind) in enumerate(DEPTH_READ_ORDER):
+        if key not in body:
+            later = [k for k, _ in DEPTH_READ_ORDER[i + 1:] if k in body]
+            if later or key in PLUGIN_PARAMS[DEPTH_IMAGE_PLUGIN]:
+                unread = f"; {', '.join(later)} {'is' if len(later) == 1 else 'are'} never read" if later else ""
+                out.append(Finding(
+                    "sensors3d-missing-param",
+                    f"sensor '{name}' (DepthImageOctomapUpdater) has no '{key}': the updater reads its parameters in one "
+                    f"chain that stops at the first missing one, so '{key}' and every parameter after it keep MoveIt's "
+                    f"defaults{unread}. Add '{key}'",
+                    path, doc.line(name), "warning"))
+            break
+        why = _kind_ok(kind, body[key])
+        if why:
+            out.append(Finding("sensors3d-invalid-param", f"{name}.{key} {why}", path, doc.line(name, key)))
+            break  # the updater catches the exception: not loaded
     return out
 
 

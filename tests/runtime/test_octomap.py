@@ -216,6 +216,47 @@ def test_an_integer_where_an_updater_reads_a_double_is_an_error(tmp_path):
     assert [(f.code, f.line) for f in sensor_findings(lay)] == [("sensors3d-invalid-param", 7)]  # point_subsample 1.0
 
 
+MSA_DEPTH = """\
+sensors:
+  - kinect_depthimage
+kinect_depthimage:
+  sensor_plugin: occupancy_map_monitor/DepthImageOctomapUpdater
+  image_topic: /head_mount_kinect/depth_registered/image_raw
+  queue_size: 5
+  near_clipping_plane_distance: 0.3
+  far_clipping_plane_distance: 5.0
+  shadow_threshold: 0.2
+  padding_scale: 4.0
+  padding_offset: 0.03
+  max_update_rate: 1.0
+  filtered_cloud_topic: filtered_cloud
+"""
+
+
+def test_depth_updater_reads_its_keys_until_the_first_missing_one(tmp_path):
+    """DepthImageOctomapUpdater::setParams is one && chain whose result it ignores: MSA's file (no
+    skip_*_pixels) loads, but its filtered_cloud_topic is never read. A warning, not an error."""
+    from types import SimpleNamespace
+
+    from setup_assist.runtime.sensors3d import sensor_findings
+
+    (tmp_path / "config").mkdir()
+    f = tmp_path / "config" / "sensors_3d.yaml"
+    lay = SimpleNamespace(root=tmp_path, launch_calls=())
+    f.write_text(MSA_DEPTH)
+    (w,) = sensor_findings(lay)
+    assert (w.code, w.severity, w.line) == ("sensors3d-missing-param", "warning", 3)
+    assert "no 'skip_vertical_pixels'" in w.message and "filtered_cloud_topic is never read" in w.message
+    f.write_text(MSA_DEPTH.replace("  filtered_cloud_topic", "  skip_vertical_pixels: 4\n  skip_horizontal_pixels: 6\n  filtered_cloud_topic"))
+    assert sensor_findings(lay) == []  # what generate writes
+    # shadow_threshold missing: the integer padding_scale after it is never read, so no type error
+    f.write_text(MSA_DEPTH.replace("  shadow_threshold: 0.2\n", "").replace("padding_scale: 4.0", "padding_scale: 4"))
+    (w,) = sensor_findings(lay)
+    assert w.severity == "warning" and "padding_scale, padding_offset, max_update_rate, filtered_cloud_topic are never read" in w.message
+    f.write_text(MSA_DEPTH.replace("queue_size: 5", "queue_size: 5.0"))  # read: rclcpp refuses it, not loaded
+    assert [(x.code, x.line, x.severity) for x in sensor_findings(lay)] == [("sensors3d-invalid-param", 6, "error")]
+
+
 def test_sensors_3d_findings(tmp_path):
     from types import SimpleNamespace
 
