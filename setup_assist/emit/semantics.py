@@ -256,7 +256,17 @@ def build_semantics(
                     f"group '{n}' moves the {' and '.join(f'{vtypes[v]} virtual joint {v!r}' for v in moving)}: MoveIt "
                     "plans it (no kinematics solver is written: KDL refuses multi-DOF joints), but no generated "
                     "controller can execute it (ros2_control has no such joint); a base controller that takes "
-                    "multi_dof_joint_trajectory must, and joint_limits.yaml gets default limits for its variables",
+                    "multi_dof_joint_trajectory must"
+                    + (
+                        "; joint_limits.yaml gets default velocity/acceleration limits for x, y, theta: put the base's"
+                        if any(vtypes[v] == "planar" for v in moving)
+                        else ""
+                    )
+                    + (
+                        "; give joint_limits.yaml limits for a floating joint's variables yourself (TOTG needs them)"
+                        if any(vtypes[v] == "floating" for v in moving)
+                        else ""
+                    ),
                 )
             )
 
