@@ -133,7 +133,7 @@ def test_audit_pool_stops_on_sigterm(tmp_path):
         timeout=300,
     )
     assert r.returncode in (0, 1), r.stderr
-    p = _start("audit", str(DEMO), str(srdf), "--jobs", "2", "--samples", "20000", "--budget-s", "600")
+    p = _start("audit", str(DEMO), str(srdf), "--jobs", "2", "--samples", "5000000", "--budget-s", "600")  # long enough to be signalled mid-run (20k finished first under some loads)
     err, left = _signal(p, signal.SIGTERM)
     _assert_stopped_cleanly(p, err, left)
 
