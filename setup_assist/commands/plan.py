@@ -507,6 +507,7 @@ def _run_sequence(args: argparse.Namespace) -> int:
     from setup_assist.runtime import StateValidity, ValidityOptions, load_planning_model
     from setup_assist.runtime.pilz.sequence import plan_sequence, state_from
     from setup_assist.runtime.pilz.sequence_file import load_sequence
+    from setup_assist.runtime.pilz.sequence_req import resolve_sequence
     from setup_assist.runtime.request import parse_joint_values
     from setup_assist.runtime.scene import load_scene, resolve_frames
 
@@ -517,6 +518,7 @@ def _run_sequence(args: argparse.Namespace) -> int:
         raise UsageError("--execute does not go with --sequence yet: write the trajectories with --json")
     seq = load_sequence(args.sequence)
     pm = load_planning_model(args.package, package_options_from_args(args))
+    seq = resolve_sequence(pm, seq)
     if args.group and any(it.group != args.group for it in seq.items):
         bad = next(it for it in seq.items if it.group != args.group)
         raise UsageError(f"--group {args.group}: item {bad.index} of {args.sequence} is for group '{bad.group}'")

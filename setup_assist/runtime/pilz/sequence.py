@@ -106,8 +106,10 @@ def plan_sequence(pm, seq, validity=None, *, start=None, velocity_scaling=None, 
     from setup_assist.runtime.pilz import PilzRequest, plan_pilz
     from setup_assist.runtime.pilz.generators import SAMPLING_TIME
     from setup_assist.runtime.pilz.limits import group_joint_limits, read_cartesian_limits
+    from setup_assist.runtime.pilz.sequence_req import resolve_sequence
 
     t0 = time.perf_counter()
+    seq = resolve_sequence(pm, seq)  # req items: goal, start, CIRC point against the model
     items = seq.items
     for it in items:
         pm.group(it.group)  # unknown group: PlanningError listing the groups

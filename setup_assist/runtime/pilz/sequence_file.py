@@ -27,12 +27,13 @@ line and field.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from setup_assist.errors import UsageError
+from setup_assist.errors import SetupAssistError, UsageError
+from setup_assist.runtime.request_msg import field_name
 
 ITEM_KEYS = {
     "planner_id", "group", "group_name", "goal", "pose", "interim", "center", "blend_radius",
@@ -58,6 +59,8 @@ class SequenceItem:
         ik_link: Link the pose is for (default: the group's tip).
         start: The item's start state (only the first item of a group may have one).
         line: Line of the item in the file.
+        req: The checked ``MotionPlanRequest`` of a ``req`` item until
+            :func:`~.sequence_req.resolve_sequence` turns it into the fields above.
     """
 
     index: int
@@ -73,6 +76,7 @@ class SequenceItem:
     ik_link: str | None = None
     start: str | dict | None = None
     line: int | None = None
+    req: object | None = field(default=None, repr=False, compare=False)  # a req item before resolve_sequence
 
 
 @dataclass(frozen=True)
@@ -87,7 +91,6 @@ def load_sequence(path: str | Path) -> MotionSequence:
     Raises:
         UsageError: unreadable file, invalid YAML, unknown keys, wrong types, missing goal.
     """
-    from setup_assist.errors import SetupAssistError
     from setup_assist.readers import read_capped
     from setup_assist.runtime.yamlsrc import parse_yaml_text
 
@@ -109,13 +112,22 @@ def parse_sequence(doc) -> MotionSequence:
 
     top: dict = {}
     prefix: tuple = ()
-    if isinstance(data, dict):
+    wrapped = isinstance(data, dict) and "request" in data and set(map(str, data)) <= {"request", "planning_options"}
+    if wrapped:  # a MoveGroupSequence action goal: {request: MotionSequenceRequest, planning_options}
+        _check_planning_options(doc, data)
+        req = data["request"]
+        if not isinstance(req, dict) or set(map(str, req)) != {"items"}:
+            raise err("request: a moveit_msgs/MotionSequenceRequest has one field, 'items'", "request")
+        items, prefix = req["items"], ("request", "items")
+    elif isinstance(data, dict):
         unknown = sorted(set(map(str, data)) - TOP_KEYS)
         if unknown:
             raise err(f"unknown key '{unknown[0]}' in the sequence; keys: {', '.join(sorted(TOP_KEYS))}", unknown[0])
         top, items, prefix = data, data.get("items"), ("items",)
     else:
         items = data
+    for k, ln in doc.duplicates:
+        raise UsageError(f"'{'.'.join(map(str, k))}' is given twice (the last one would silently win)", path=doc.path, line=ln)
     if not isinstance(items, list):
         raise err("a sequence file has an 'items' list (or is a list of items)", *prefix)
     if not items:
@@ -125,8 +137,21 @@ def parse_sequence(doc) -> MotionSequence:
             raise err(f"'{k}' must be a string", k)
     out = []
     for i, it in enumerate(items):
+        if wrapped and isinstance(it, dict) and "req" not in it:
+            raise err(f"{field_name((*prefix, i))}: an item of a MoveGroupSequence goal is {{req: MotionPlanRequest, blend_radius}}", *prefix, i)
         out.append(_item(it, i, top, prefix, doc, err))
     return MotionSequence(doc.path, tuple(out))
+
+
+def _check_planning_options(doc, data) -> None:
+    from setup_assist.runtime.request_msg import PLANNING_OPTIONS, RequestFile, _check
+
+    if "planning_options" in data:
+        tmp = RequestFile(path=doc.path, msg={}, lines=dict(doc.lines))
+        try:
+            _check(doc, data["planning_options"], PLANNING_OPTIONS, ("planning_options",), tmp)
+        except SetupAssistError as e:
+            raise UsageError(e.message, path=e.path, line=e.line) from None
 
 
 def _number(v, what, err, keys, *, lo=None, hi=None, lo_open=False):
@@ -161,12 +186,12 @@ def _item(it, i, top, prefix, doc, err) -> SequenceItem:
     name = f"items[{i}]"
     if not isinstance(it, dict):
         raise err(f"{name} must be a mapping (planner_id, goal or pose, blend_radius, ...), got {it!r}", *at)
-    if "req" in it:
-        raise err(
-            f"{name}: the full MotionPlanRequest form ('req:') is not read here yet; write the item in the simple "
-            "form (planner_id, group, goal or pose, blend_radius)",
-            *at, "req",
-        )
+    if "req" in it:  # MoveIt's form: {req: MotionPlanRequest, blend_radius}
+        from setup_assist.runtime.pilz.sequence_req import read_req_item
+
+        if i == 0 and "start" in top:
+            raise err(f"{name} is a 'req' item: its start is req.start_state, not the file's 'start'", "start")
+        return SequenceItem(i, goal=None, line=doc.line(*at), **read_req_item(doc, it, i, at))
     unknown = sorted(set(map(str, it)) - ITEM_KEYS)
     if unknown:
         raise err(f"{name}: unknown key '{unknown[0]}'; keys: {', '.join(sorted(ITEM_KEYS))}", *at, unknown[0])
