@@ -496,8 +496,9 @@ def _add_sequence_arguments(parser: argparse.ArgumentParser) -> None:
         "--sequence",
         metavar="FILE.yaml",
         help="plan a Pilz motion sequence (MoveGroupSequenceAction): PTP/LIN/CIRC items blended by their "
-        "blend_radius, always with the Pilz pipeline (format: docs/planning.md); --start/--start-joints set the "
-        "first item's start",
+        "blend_radius, always with the Pilz pipeline; the file is a moveit_msgs/MotionSequenceRequest "
+        "(items: [{req: MotionPlanRequest, blend_radius}]), a whole MoveGroupSequence goal, or items in a short "
+        "form (docs/planning.md); --start/--start-joints set the first item's start",
     )
 
 
