@@ -389,7 +389,10 @@ def pose_from_msg(p: dict) -> np.ndarray:
     quat = np.array([q["x"], q["y"], q["z"], q["w"]], dtype=float)
     n = float(np.linalg.norm(quat))
     if n < 1e-9:
-        raise PlanningError("orientation quaternion is zero")
+        # an orientation left out of the YAML is the message default (0, 0, 0, 0); tf2::fromMsg's
+        # Eigen rotation of it is the identity (1 - 2(y^2 + z^2) = 1, off-diagonals 0), so MoveIt
+        # reads it as no rotation: so do we
+        quat, n = np.array([0.0, 0.0, 0.0, 1.0]), 1.0
     return pose_matrix([o["x"], o["y"], o["z"]], list(quat / n))
 
 

@@ -119,6 +119,12 @@ def test_pose_goal_from_position_and_orientation(panda_pm):
     assert np.allclose(T[:3, 3], [0.4, 0.1, 0.5]) and np.allclose(T[:3, 2], [0, 0, -1])
     e = _err(text.replace("    orientation_constraints:", "    orientation_constraintz:"), panda_pm)
     assert "orientation_constraintz: unknown field (did you mean 'orientation_constraints'?)" in e.message
+    # a primitive pose written without an orientation is the message default (0, 0, 0, 0), which
+    # MoveIt's tf2::fromMsg turns into the identity: the same goal, not an error
+    bare = text.replace("primitive_poses: [{position: {x: 0.4, y: 0.1, z: 0.4}, orientation: {w: 1.0}}]",
+                        "primitive_poses: [{position: {x: 0.4, y: 0.1, z: 0.4}}]")
+    assert bare != text
+    assert np.allclose(to_plan_spec(panda_pm, parse_request_text(bare, "pose.yaml")).request.goal_pose, T)
 
 
 def test_plan_request_cli(panda_pkg, panda_erd, tmp_path, capsys):
