@@ -235,6 +235,19 @@ def path_forward(path: PairPath, q: np.ndarray, *, frames: bool = True) -> PathP
     return PathPose(out[0], out[1], tuple(axes))
 
 
+_POSITIONS: dict[tuple[int, ...], dict[int, int]] = {}
+
+
+def _positions(cols: tuple[int, ...]) -> dict[int, int]:
+    """``{column: its index in cols}`` (cached: the gradient asks for it at every evaluation)."""
+    pos = _POSITIONS.get(cols)
+    if pos is None:
+        if len(_POSITIONS) > 4096:
+            _POSITIONS.clear()
+        pos = _POSITIONS[cols] = {c: i for i, c in enumerate(cols)}
+    return pos
+
+
 def distance_gradient(
     path: PairPath, pose: PathPose, point1: np.ndarray, point2: np.ndarray, distance: float
 ) -> np.ndarray | None:
@@ -262,8 +275,8 @@ def distance_gradient(
         # swaps them in some configurations, measured on panda), so the sign is unknown; the
         # caller falls back to finite differences for the short penetrating phase.
         return None
-    p1 = tuple(float(v) for v in point1)
-    p2 = tuple(float(v) for v in point2)
+    p1 = point1.tolist() if isinstance(point1, np.ndarray) else [float(v) for v in point1]  # exact: float64 -> float
+    p2 = point2.tolist() if isinstance(point2, np.ndarray) else [float(v) for v in point2]
     dx, dy, dz = p2[0] - p1[0], p2[1] - p1[1], p2[2] - p1[2]
     norm = math.sqrt(dx * dx + dy * dy + dz * dz)
     if norm < 1e-9 or abs(norm - distance) > 1e-4 + 1e-3 * distance:
@@ -271,7 +284,7 @@ def distance_gradient(
     nx, ny, nz = dx / distance, dy / distance, dz / distance
     cols = path.columns
     grad = [0.0] * len(cols)
-    pos = {c: i for i, c in enumerate(cols)}
+    pos = _positions(cols)
     for side, col, mult, prismatic, a, o in pose.frames:
         px, py, pz = p1 if side == 1 else p2
         ax, ay, az = a

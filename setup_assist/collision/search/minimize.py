@@ -19,7 +19,9 @@ from dataclasses import dataclass
 import numpy as np
 
 #: ``fun(x (k,)) -> (signed distance [m], gradient (k,) or None)``; a ``fun.value_only(x) -> float``
-#: attribute, when present, is used where no gradient is needed (the uniform probes).
+#: attribute, when present, is used where no gradient is needed (the uniform probes and the
+#: finite differences), and a ``fun.values(X (m, k)) -> list[float]`` attribute evaluates many
+#: points in one call, each value exactly ``value_only`` of its row (see :meth:`_Tracker.values`).
 DistanceFunction = Callable[[np.ndarray], "tuple[float, np.ndarray | None]"]
 
 
@@ -77,6 +79,7 @@ class _Tracker:
         self.exhausted = False
         self.last_free: np.ndarray | None = None
         self.before_hit: np.ndarray | None = None
+        self.batch: int | None = None  # rows per ``fun.values`` call (see :meth:`values`)
 
     def _check_limits(self) -> None:
         if self.max_evaluations is not None and self.n >= self.max_evaluations:
@@ -88,11 +91,16 @@ class _Tracker:
 
     def value(self, x: np.ndarray, need_grad: bool = True) -> tuple[float, np.ndarray | None]:
         self._check_limits()
-        x = np.clip(x, self.lo, self.hi)
+        x = _clip(x, self.lo, self.hi)
         vo = None if need_grad else getattr(self.fun, "value_only", None)
         v, g = (vo(x), None) if vo is not None else self.fun(x)
-        self.n += 1
         v = float(v)
+        self._record(x, v)
+        return v, g
+
+    def _record(self, x: np.ndarray, v: float) -> None:
+        """Count one evaluation of ``x`` with value ``v``: best point, first hit, depth stop."""
+        self.n += 1
         if v < self.best_v:
             self.best_v, self.best_x = v, x.copy()
         if v < self.hit_below:
@@ -103,19 +111,55 @@ class _Tracker:
             self.last_free = x
         if v <= -self.min_depth:
             raise _Stop
-        return v, g
+
+    def values(self, X: np.ndarray) -> list[float]:
+        """Values (no gradients) of the rows of ``X (m, k)``, as ``[value(x, need_grad=False)[0] ...]``.
+
+        With ``fun.values`` the rows are evaluated :attr:`batch` at a time (None: all at once) and
+        then recorded one by one, in row order, with the same checks before each as
+        :meth:`value`: the evaluation count, the best point, the first hit and every stop
+        (depth, cap, deadline) come out as with one call per row. Rows past a stop are at most
+        computed, never counted. Without ``fun.values`` it is exactly one :meth:`value` per row.
+        """
+        many = getattr(self.fun, "values", None)
+        if many is None or len(X) == 0:
+            return [self.value(x, need_grad=False)[0] for x in X]
+        Xc = _clip(np.asarray(X, dtype=float), self.lo, self.hi)
+        step = len(Xc) if self.batch is None or self.batch < 1 else int(self.batch)
+        out: list[float] = []
+        for s in range(0, len(Xc), step):
+            self._check_limits()
+            rows = Xc[s : s + step]
+            if self.max_evaluations is not None:
+                rows = rows[: max(1, self.max_evaluations - self.n)]
+            vals = many(rows)
+            for i, v in enumerate(vals):
+                if i:
+                    self._check_limits()
+                v = float(v)
+                self._record(rows[i], v)
+                out.append(v)
+        return out
 
     def value_and_grad(self, x: np.ndarray) -> tuple[float, np.ndarray]:
         v, g = self.value(x)
         if g is None:  # forward differences, stepping inwards at the bounds
             g = np.empty(len(x))
+            steps = []
             for i in range(len(x)):
                 h = self.fd_step[i]
                 xi = x.copy()
                 xi[i] = x[i] + h if x[i] + h <= self.hi[i] else x[i] - h
-                vi, _ = self.value(xi)
+                steps.append(xi)
+            vals = self.values(np.array(steps)) if steps else []
+            for i, (xi, vi) in enumerate(zip(steps, vals)):
                 g[i] = (vi - v) / (xi[i] - x[i])
         return v, np.asarray(g, dtype=float)
+
+
+def _clip(x: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """``np.clip(x, lo, hi)`` (the same values, NaN included) without its Python-level overhead."""
+    return np.minimum(np.maximum(x, lo), hi)
 
 
 def minimize_signed_distance(
@@ -137,6 +181,7 @@ def minimize_signed_distance(
     method: str = "spg",
     stall: int | None = STALL_ITERATIONS,
     stall_tol: float = STALL_TOL,
+    probe_batch: int | None = None,
 ) -> SearchResult:
     """Look for ``x`` within ``bounds`` with ``fun(x) < 0`` (a collision), as deep as ``min_depth``.
 
@@ -174,6 +219,9 @@ def minimize_signed_distance(
             within this many iterations while still collision-free: it sits in a local minimum
             (see :data:`STALL_ITERATIONS`); None = run every restart to ``max_iter``.
         stall_tol: [m] see ``stall``.
+        probe_batch: With ``fun.values``: evaluate a restart's probes (and a finite-difference
+            gradient's points) this many per call (None: all in one call). The result is the
+            same for every value (tested): only the grouping of the computation changes.
     """
     bounds = np.asarray(bounds, dtype=float).reshape(-1, 2)
     lo, hi = bounds[:, 0].copy(), bounds[:, 1].copy()
@@ -181,6 +229,7 @@ def minimize_signed_distance(
     fd_step = np.maximum(1e-6, 1e-4 * (hi - lo))
     pieces = list(fun) if isinstance(fun, (list, tuple)) else [fun]
     tr = _Tracker(pieces[0], lo, hi, min_depth, deadline, max_evaluations, fd_step, hit_below)
+    tr.batch = probe_batch
     if starts is None:
         given = np.empty((0, k))
     else:
@@ -200,11 +249,11 @@ def minimize_signed_distance(
             before = tr.best_v
             tr.fun = pieces[r % len(pieces)]
             if r < len(given):
-                x0 = np.clip(given[r], lo, hi)
+                x0 = _clip(given[r], lo, hi)
                 tr.fun = pieces[0]
             else:
                 cand = lo + (hi - lo) * rng.random((max(1, probes), k))
-                vals = [tr.value(c, need_grad=False)[0] for c in cand]
+                vals = tr.values(cand)
                 x0 = cand[int(np.argmin(vals))]
             if method == "spg":
                 _spg(tr, x0, lo, hi, max_iter, stall, stall_tol)
@@ -267,9 +316,9 @@ def _spg(
     deepened to ``min_depth`` as before.
     """
     width = float(np.max(hi - lo)) if len(lo) else 1.0
-    x = np.clip(np.asarray(x0, float), lo, hi)
+    x = _clip(np.asarray(x0, float), lo, hi)
     f, g = tr.value_and_grad(x)
-    gn = float(np.max(np.abs(g))) if len(g) else 0.0
+    gn = float(np.abs(g).max()) if len(g) else 0.0
     if gn == 0.0:
         return
     a_max = 10.0 * width / gn
@@ -279,8 +328,8 @@ def _spg(
     for it in range(max_iter):
         if stall is not None and run_best >= tr.hit_below and it - run_best_at >= stall:
             return
-        d = np.clip(x - a * g, lo, hi) - x
-        if float(np.max(np.abs(d))) < 1e-9:
+        d = _clip(x - a * g, lo, hi) - x
+        if float(np.abs(d).max()) < 1e-9:
             return
         gd = float(g @ d)
         fmax = max(hist[-10:])

@@ -118,7 +118,19 @@ class PairSearcher:
                 pd = by_poses(pose.T1, pose.T2, k) if element is None else by_poses(pose.T1, pose.T2, k, element)
                 return float(pd.distance)
 
+            def values(X: np.ndarray) -> list[float]:
+                """``[value_only(x) for x in X]`` for the rows of ``X (m, len(cols))`` in one call."""
+                Q = np.repeat(base[None, :], len(X), axis=0)
+                Q[:, cols] = X
+                out = []
+                for q in Q.tolist():
+                    pose = path_forward(path, q, frames=False)
+                    pd = by_poses(pose.T1, pose.T2, k) if element is None else by_poses(pose.T1, pose.T2, k, element)
+                    out.append(float(pd.distance))
+                return out
+
             f.value_only = value_only  # type: ignore[attr-defined]
+            f.values = values  # type: ignore[attr-defined]
 
         return f, cols
 
