@@ -80,7 +80,9 @@ def main() -> int:
         return 0
     sides = [("this", HERE)] + ([("baseline", Path(a.baseline).resolve())] if a.baseline else [])
     print(f"load average at start: {os.getloadavg()[0]:.2f}\n")
-    print("| robot | checkout | candidates | falsified | evaluations | search CPU [s] | wall [s] | CPU/eval [us] | digest |")
+    print(
+        "| robot | checkout | candidates | falsified | evaluations | search CPU [s] | wall [s] | CPU/eval [us] | digest |"
+    )
     print("|---|---|---|---|---|---|---|---|---|")
     for robot in a.robots.split(","):
         best: dict[str, dict] = {}
@@ -99,7 +101,9 @@ def main() -> int:
         if a.baseline:
             t, b = best["this"], best["baseline"]
             same = "same results" if t["digest"] == b["digest"] else "RESULTS DIFFER"
-            print(f"| {robot} | this / baseline | | | | {t['cpu'] / b['cpu']:.3f} | {t['wall'] / b['wall']:.3f} | | {same} |")
+            print(
+                f"| {robot} | this / baseline | | | | {t['cpu'] / b['cpu']:.3f} | {t['wall'] / b['wall']:.3f} | | {same} |"
+            )
     print(f"\nload average at end: {os.getloadavg()[0]:.2f}")
     return 0
 

@@ -100,6 +100,7 @@ def search_options(opts: AuditOptions) -> SearchOptions:
         min_depth=opts.min_depth,
         margin=opts.margin,
         decomposition=opts.decomposition,
+        max_evaluations=opts.max_evaluations,
     )
 
 
@@ -350,8 +351,16 @@ def audit_srdf(
             Diagnostic(
                 "warning",
                 "audit-budget",
-                f"the time budget ({opts.budget_s} s) cut the targeted search short for some pairs; raise --budget-s "
-                "for a complete (and reproducible) search",
+                (
+                    f"the time budget ({opts.budget_s} s) cut the targeted search short for some pairs; raise --budget-s "
+                    "for a complete (and reproducible) search"
+                )
+                if opts.max_evaluations is None
+                else (
+                    f"the time budget ({opts.budget_s} s) or the evaluation cap ({opts.max_evaluations} per pair) "
+                    "cut the targeted search short for some pairs; raise --budget-s (the time cap is what makes "
+                    "runs differ) or --max-evaluations for a complete search"
+                ),
             )
         )
     timing["total"] = time.perf_counter() - t0

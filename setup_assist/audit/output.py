@@ -81,6 +81,8 @@ def report_to_dict(report: AuditReport, *, timing: bool = True) -> dict:
         "entries": [e.to_dict() for e in report.entries],
         "diagnostics": [d.to_dict() for d in report.diagnostics],
     }
+    if o.max_evaluations is not None:  # written only when set: reports without the cap keep their bytes
+        doc["max_evaluations"] = o.max_evaluations
     if timing:
         doc["timing"] = {k: round(v, 3) for k, v in report.timing.items()}
     return doc

@@ -92,6 +92,9 @@ class AuditOptions:
             improvement while it stays more than 5 cm apart (see
             :func:`~setup_assist.collision.search.minimize.minimize_signed_distance`).
         executor: Where stage 1's sampling runs (:mod:`setup_assist.executors`; None = local, ``jobs``).
+        max_evaluations: Cap on each pair's distance evaluations in the targeted search (None =
+            none). Unlike ``budget_s`` it gives the same report on any machine under any load; a
+            pair it cuts short is ``budget_exhausted`` too (see docs/audit.md).
     """
 
     samples: int = 10_000
@@ -109,6 +112,7 @@ class AuditOptions:
     decomposition: Any = field(default=None, compare=False, repr=False)
     patience: int = 4
     executor: Any = field(default=None, compare=False, repr=False)
+    max_evaluations: int | None = None
 
     def __post_init__(self) -> None:
         if self.samples < 0:
@@ -123,6 +127,8 @@ class AuditOptions:
             raise ValueError("restarts must be >= 0 and max_iter >= 1")
         if self.budget_s is not None and not self.budget_s >= 0.0:
             raise ValueError(f"budget_s must be >= 0, got {self.budget_s}")
+        if self.max_evaluations is not None and self.max_evaluations < 1:
+            raise ValueError(f"max_evaluations must be >= 1, got {self.max_evaluations}")
         if self.jobs is not None and self.jobs < 1:
             raise ValueError(f"jobs must be >= 1, got {self.jobs}")
         if not 0.0 < self.min_collision_fraction <= 1.0:

@@ -32,6 +32,13 @@ exit codes: 0 no unsafe entry, 1 some entry is unsafe, 2 usage error or unreadab
 """
 
 
+def _at_least_one(text: str) -> int:
+    v = _positive_int(text)
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {v}")
+    return v
+
+
 def _positive_int(text: str) -> int:
     try:
         v = int(text)
@@ -71,6 +78,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=60.0,
         metavar="T",
         help="time cap of the targeted search [s] (default 60)",
+    )
+    g.add_argument(
+        "--max-evaluations",
+        type=_at_least_one,
+        default=None,
+        metavar="N",
+        help="cap on each pair's distance evaluations in the targeted search (default: none); unlike "
+        "--budget-s the same on any machine and load: with --budget-s far above the run time, the report "
+        "is reproducible",
     )
     g.add_argument(
         "--restarts",
@@ -156,6 +172,7 @@ def run(args: argparse.Namespace) -> int:
         margin=args.margin,
         restarts=args.restarts,
         budget_s=args.budget_s,
+        max_evaluations=args.max_evaluations,
         jobs=args.jobs,
         check_user=args.check_user,
         min_collision_fraction=args.min_collision_fraction,

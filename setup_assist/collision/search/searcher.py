@@ -178,14 +178,26 @@ class PairSearcher:
         )
 
     def _minimize(
-        self, checker: Any, k: int, rng, *, restarts: int, starts=None, min_depth: float, deadline, pieces: bool = True
+        self,
+        checker: Any,
+        k: int,
+        rng,
+        *,
+        restarts: int,
+        starts=None,
+        min_depth: float,
+        deadline,
+        pieces: bool = True,
+        spent: int = 0,
     ) -> tuple:
         """Targeted search of pair ``k`` on ``checker``; the result's value is the pair's distance at its ``x``.
 
         With ``pieces`` (and 2..:data:`MAX_PIECES` shape pairs), restarts cycle over the shape
-        pairs, each followed on its own (see :func:`minimize_signed_distance`).
+        pairs, each followed on its own (see :func:`minimize_signed_distance`). ``spent``:
+        evaluations the pair already used (counted against ``options.max_evaluations``).
         """
         f, cols = self._objective(checker, k)
+        cap = self.options.max_evaluations
         fun: Any = f
         elems = checker.element_pairs(k) if pieces and hasattr(checker, "element_pairs") else []
         if 1 < len(elems) <= MAX_PIECES:
@@ -201,6 +213,7 @@ class PairSearcher:
             deadline=deadline,
             hit_below=self.tol,
             patience=self.options.patience,
+            max_evaluations=None if cap is None else max(0, cap - spent),
         )
         if fun is not f and not res.hit:  # a piece's value bounds the pair's distance from above
             res = replace(res, value=min(res.value, f(res.x)[0]), evaluations=res.evaluations + 1)
@@ -238,7 +251,7 @@ class PairSearcher:
         )
 
     def refine_on_mesh(
-        self, k: int, q_start: np.ndarray, rng, deadline
+        self, k: int, q_start: np.ndarray, rng, deadline, spent: int = 0
     ) -> tuple[np.ndarray | None, float, np.ndarray, int, bool]:
         """Search the mesh geometry from ``q_start``: ``(witness q or None, best value, best q, evaluations, exhausted)``."""
         cols = np.array(self.path(k).columns, dtype=np.int64)
@@ -251,6 +264,7 @@ class PairSearcher:
             min_depth=0.0,
             deadline=deadline,
             pieces=False,
+            spent=spent,
         )
         q = self.full(k, res.x)
         if res.hit and self.collides_mesh(k, q):
@@ -293,7 +307,7 @@ class PairSearcher:
                 return Outcome(min_distance=res.value, closest=tuple(q), evaluations=evals, exhausted=exhausted)
             else:  # a near miss on the search geometry: measure it on the mesh geometry
                 hull_q = None
-                wq, v, bq, n, ex = self.refine_on_mesh(k, q, rng, deadline)
+                wq, v, bq, n, ex = self.refine_on_mesh(k, q, rng, deadline, evals)
                 evals += n
                 exhausted |= ex
                 if wq is not None:
@@ -301,7 +315,7 @@ class PairSearcher:
                 return Outcome(min_distance=v, closest=tuple(bq), evaluations=evals, exhausted=exhausted)
         # a witness on the search geometry that the mesh geometry does not confirm
         hull_contact = self.search_contact(k, hull_q)
-        wq, v, bq, n, ex = self.refine_on_mesh(k, hull_q, rng, deadline)
+        wq, v, bq, n, ex = self.refine_on_mesh(k, hull_q, rng, deadline, evals)
         evals += n
         exhausted |= ex
         if wq is not None:

@@ -26,6 +26,11 @@ class SearchOptions:
         margin: [m] a collision-free pair closer than this on the search geometry is re-measured
             on the meshes (a near miss).
         decomposition: For the ``decomposed`` geometry: the convex decomposition (``.pieces``).
+        max_evaluations: Cap on one pair's distance evaluations (the search and the mesh
+            refinement together; a search that follows single shape pairs adds one final
+            evaluation of the whole pair); None = only ``restarts`` x ``max_iter`` bound it. A
+            capped search is marked ``exhausted``, like one cut by a deadline, but unlike a
+            time cap the count does not depend on the machine or its load.
     """
 
     seed: int = 0
@@ -36,6 +41,7 @@ class SearchOptions:
     min_depth: float = 1e-3
     margin: float = 0.005
     decomposition: Any = field(default=None, compare=False, repr=False)
+    max_evaluations: int | None = None
 
 
 @dataclass(frozen=True, slots=True)
