@@ -112,6 +112,10 @@ class CoalBackend:
         self._reqs: dict[float, Any] = {}
         self._dreq = coal.DistanceRequest()  # configuration only: safe to share between queries
         self._dreq.enable_signed_distance = True
+        # Poses handed to coal, refilled per query (like ``_res``: one query at a time per backend).
+        # Setting a transform's rotation and translation costs 0.6 us, building one 3 us: the
+        # targeted search's distance query went from 12.6 to 7 us on tiago (the values are the same).
+        self._tf = (coal.Transform3s(), coal.Transform3s())
 
     def _request(self, margin: float) -> Any:
         req = self._reqs.get(margin)
@@ -152,7 +156,10 @@ class CoalBackend:
         """See :meth:`Backend.collide_rel`."""
         res = self._res
         res.clear()
-        hit = self._coal.collide(ga, self._identity, gb, self._coal.Transform3s(R, t), self._request(margin), res) > 0
+        tf = self._tf[1]
+        tf.setRotation(R)
+        tf.setTranslation(t)
+        hit = self._coal.collide(ga, self._identity, gb, tf, self._request(margin), res) > 0
         if hit:
             return True, 0.0
         lb = res.distance_lower_bound + margin  # coal reports the bound relative to the margin
@@ -168,14 +175,14 @@ class CoalBackend:
         """See :meth:`Backend.distance`."""
         coal = self._coal
         res = coal.DistanceResult()
-        coal.distance(ga, _coal_tf(coal, Ta), gb, _coal_tf(coal, Tb), self._dreq, res)
+        tfa, tfb = self._tf
+        Ta, Tb = np.asarray(Ta, dtype=np.float64), np.asarray(Tb, dtype=np.float64)
+        tfa.setRotation(Ta[:3, :3])
+        tfa.setTranslation(Ta[:3, 3])
+        tfb.setRotation(Tb[:3, :3])
+        tfb.setTranslation(Tb[:3, 3])
+        coal.distance(ga, tfa, gb, tfb, self._dreq, res)
         return float(res.min_distance), np.array(res.getNearestPoint1()), np.array(res.getNearestPoint2())
-
-
-def _coal_tf(coal: Any, T: np.ndarray) -> Any:
-    """A coal transform from a ``(4, 4)`` pose (the bindings copy strided views correctly, tested)."""
-    T = np.asarray(T, dtype=np.float64)
-    return coal.Transform3s(T[:3, :3], T[:3, 3])
 
 
 class FclBackend:

@@ -187,3 +187,41 @@ def test_audit_evaluation_cap_reproducible(demo_model, tmp_path):
     assert "max_evaluations" not in plain  # reports without the cap keep their bytes
     with pytest.raises(ValueError):
         AuditOptions(max_evaluations=0)
+
+
+def test_coal_distance_with_refilled_transforms_equals_fresh_ones():
+    """The backend refills two coal transforms per query: the same bits as new transforms, no carry-over."""
+    coal = pytest.importorskip("coal")
+    from setup_assist.collision.backends import make_backend
+
+    be = make_backend("coal")
+    rng = np.random.default_rng(7)
+    pts = coal.StdVec_Vec3s()
+    for v in rng.normal(size=(30, 3)) * [0.1, 0.05, 0.2]:
+        pts.append(v)
+    geoms = [coal.Box(0.2, 0.1, 0.3), coal.Capsule(0.05, 0.2), coal.Convex.convexHull(pts, False, None)]
+    req = coal.DistanceRequest()
+    req.enable_signed_distance = True
+
+    def pose():
+        q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+        T = np.eye(4)
+        T[:3, :3], T[:3, 3] = q, rng.normal(size=3) * 0.15
+        return T
+
+    n_pen = 0
+    for i in range(300):
+        ga, gb = geoms[i % 3], geoms[(i + 1 + i // 3) % 3]
+        Ta, Tb = pose(), pose()
+        if i % 2:  # a collision query in between refills the same transforms
+            be.collide_rel(ga, gb, Ta[:3, :3], Ta[:3, 3], 0.0)
+        d, p1, p2 = be.distance(ga, Ta, gb, Tb)  # strided views of the poses
+        res = coal.DistanceResult()
+        tfa = coal.Transform3s(np.ascontiguousarray(Ta[:3, :3]), Ta[:3, 3].copy())
+        tfb = coal.Transform3s(np.ascontiguousarray(Tb[:3, :3]), Tb[:3, 3].copy())
+        coal.distance(ga, tfa, gb, tfb, req, res)
+        assert d == res.min_distance  # bit for bit
+        assert p1.tobytes() == np.asarray(res.getNearestPoint1()).tobytes()
+        assert p2.tobytes() == np.asarray(res.getNearestPoint2()).tobytes()
+        n_pen += d < 0
+    assert 0 < n_pen < 300  # penetrating and separated poses both checked
