@@ -127,3 +127,27 @@ def decomposition_from_args(args: argparse.Namespace, model):
 
     with progress_bar("decompose meshes", enabled=show_progress(args), unit="mesh") as cb:
         return decompose_robot(model, DecomposeOptions(jobs=getattr(args, "jobs", None)), on_progress=cb)
+
+
+def add_ci_arguments(group) -> None:
+    """``--format text|github`` and ``--sarif OUT`` (validate, audit, batch; docs/validate-ci.md)."""
+    group.add_argument(
+        "--format",
+        choices=("text", "github"),
+        default="text",
+        help="github: also print GitHub Actions annotations (::error file=...,line=...::) for every finding and "
+        "append a Markdown summary to $GITHUB_STEP_SUMMARY when it is set (default text)",
+    )
+    group.add_argument(
+        "--sarif", metavar="OUT.sarif", help="write the findings as SARIF 2.1.0 (code scanning), one rule per check id"
+    )
+
+
+def write_ci_outputs(args: argparse.Namespace, findings: list, rules: list, *, tool: str, title: str) -> None:
+    """Emit what ``--format github`` / ``--sarif`` ask for (:mod:`setup_assist.ci_formats`)."""
+    if args.format == "text" and not args.sarif:
+        return
+    from setup_assist.ci_formats import emit_ci_outputs
+    from setup_assist.fileio import write_output
+
+    emit_ci_outputs(findings, rules, tool=tool, title=title, fmt=args.format, sarif=args.sarif, write=write_output)

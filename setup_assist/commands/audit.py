@@ -27,6 +27,7 @@ EXAMPLES = """\
   setup-assist audit robot.urdf my_robot_moveit_config --json audit.json --junit audit.xml
   setup-assist audit robot.urdf robot.srdf --samples 100000 --budget-s 300 --fix robot.fixed.srdf
   setup-assist audit robot.urdf robot.srdf --report audit.html
+  setup-assist audit robot.urdf robot.srdf --format github --sarif audit.sarif   # annotations + code scanning
   setup-assist audit panda.urdf panda_moveit_config            # the SRDF MoveIt loads (launch file, .srdf.xacro)
 exit codes: 0 no unsafe entry, 1 some entry is unsafe, 2 usage error or unreadable input
 """
@@ -88,6 +89,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     o = parser.add_argument_group("results")
     o.add_argument("--json", metavar="OUT", help="write the JSON report to OUT ('-' for stdout)")
     o.add_argument("--junit", metavar="OUT.xml", help="write a JUnit XML report (one testcase per entry)")
+    from setup_assist.commands._common import add_ci_arguments  # --format github, --sarif (issue 25)
+
+    add_ci_arguments(o)
     parser.add_argument(
         "--srdf",
         dest="srdf_file",
@@ -172,6 +176,12 @@ def run(args: argparse.Namespace) -> int:
         sys.stdout.write(format_table(report))
     if args.junit:
         write_output(args.junit, format_junit(report))
+    if args.format != "text" or args.sarif:  # annotations, step summary, SARIF (setup_assist/ci_formats.py)
+        from setup_assist.ci_formats import audit_rules, findings_from_audit
+        from setup_assist.commands._common import write_ci_outputs
+
+        found = findings_from_audit(report_to_dict(report, timing=False))
+        write_ci_outputs(args, found, audit_rules(), tool="audit", title=f"setup-assist audit {path}")
     write_report_from_args(args, model, srdf=srdf, audit=report, decomposition=decomposition)
     if args.fix:
         new, removed = fixed_srdf_text(text, report)

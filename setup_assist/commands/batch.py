@@ -16,6 +16,7 @@ EXAMPLES = """\
   setup-assist batch fleet.yaml -o out/fleet --only arm_long --force
   setup-assist batch fleet.yaml -o out/fleet --executor dask --scheduler tcp://10.0.0.5:8786
   setup-assist batch fleet.yaml -o out/fleet --json - -q      # summary as JSON on stdout
+  setup-assist batch fleet.yaml -o out/fleet --format github --sarif fleet.sarif   # annotations + code scanning
 exit codes: 0 every robot passed, 1 some robot failed (or a bad manifest: 2), 3 an internal error
 manifest format and CI recipes: docs/scale.md
 """
@@ -44,6 +45,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--jobs", "-j", type=_pos_int, default=None, metavar="J", help="local worker processes (default: all cores)"
     )
     add_executor_arguments(g)
+    from setup_assist.commands._common import add_ci_arguments  # --format github, --sarif (issue 25)
+
+    add_ci_arguments(parser.add_argument_group("CI"))
 
 
 def run(args: argparse.Namespace) -> int:
@@ -83,6 +87,12 @@ def run(args: argparse.Namespace) -> int:
             f"{c['total']} robots: {c['ok']} ok, {c['failed']} failed, {c['error']} internal errors, "
             f"{c['skipped']} unchanged; see {Path(args.output) / 'index.html'}"
         )
+    if args.format != "text" or args.sarif:  # every robot's validate/audit findings (setup_assist/ci_formats.py)
+        from setup_assist.ci_formats import batch_findings
+        from setup_assist.commands._common import write_ci_outputs
+
+        found, rules = batch_findings(Path(args.output), [r.to_dict() for r in results])
+        write_ci_outputs(args, found, rules, tool="batch", title=f"setup-assist batch {args.manifest}")
     if any(r.status == "error" for r in results):
         return 3
     return 1 if any(r.status != "ok" for r in results if not (r.skipped and r.status == "skipped")) else 0

@@ -14,6 +14,7 @@ EXAMPLES = """\
   setup-assist validate panda_moveit_config --package-path /path/to/share --junit validate.xml --json validate.json
   setup-assist validate PKG --strict --queries 20 --seed 1
   setup-assist validate PKG --no-dynamic            # static checks only (seconds)
+  setup-assist validate PKG --format github --sarif validate.sarif   # annotations + code scanning (GitHub)
   setup-assist validate dual_arm_panda_moveit_config --urdf config/panda.urdf.xacro --srdf config/panda.srdf
 exit codes: 0 no errors (and no warnings with --strict), 1 findings, 2 usage error or unreadable package
 """
@@ -29,6 +30,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     o.add_argument("--strict", action="store_true", help="warnings fail too (exit 1)")
     o.add_argument("--no-info", action="store_true", help="leave info findings out of the text report")
+    from setup_assist.commands._common import add_ci_arguments  # --format github, --sarif (issue 25)
+
+    add_ci_arguments(o)
     d = parser.add_argument_group("dynamic checks")
     d.add_argument(
         "--dynamic", dest="dynamic", action="store_true", default=True, help="plan with the package (default)"
@@ -81,6 +85,13 @@ def run(args: argparse.Namespace) -> int:
         emit_json(report.to_dict(), args.json)
     if args.junit:
         write_output(args.junit, to_junit(report, strict=args.strict))
+    if args.format != "text" or args.sarif:  # annotations, step summary, SARIF (setup_assist/ci_formats.py)
+        from setup_assist.ci_formats import findings_from_validate, validate_rules
+        from setup_assist.commands._common import write_ci_outputs
+
+        doc = report.to_dict()
+        found = findings_from_validate(doc, show_info=not args.no_info)
+        write_ci_outputs(args, found, validate_rules(doc), tool="validate", title=f"setup-assist validate {args.package}")
     if not args.quiet and not to_stdout(args.json):
         sys.stdout.write(format_text(report, show_info=not args.no_info))
     return report.exit_code(strict=args.strict)
