@@ -27,7 +27,7 @@ from setup_assist.errors import SetupAssistError
 from setup_assist.signals import Terminated, install_handlers, quiet_shutdown, restore_handlers
 
 #: Subcommands in pipeline order; modules that are not present are skipped.
-COMMANDS = ("inspect", "decompose", "collisions", "generate", "plan", "validate", "audit", "report", "batch")
+COMMANDS = ("inspect", "decompose", "collisions", "generate", "plan", "validate", "audit", "report", "batch", "hook")
 
 EXIT_OK, EXIT_FINDINGS, EXIT_USAGE, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 

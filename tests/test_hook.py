@@ -1,0 +1,41 @@
+"""``setup-assist hook``: changed files -> the config packages they are in."""
+
+from __future__ import annotations
+
+from setup_assist.cli import main
+from setup_assist.commands.hook import package_root, packages_of
+
+
+def _pkg(root, name, marker=".setup_assistant"):
+    d = root / name
+    (d / "config").mkdir(parents=True)
+    (d / marker).write_text("x\n")
+    return d
+
+
+def test_files_map_to_their_package_roots_once(tmp_path):
+    a = _pkg(tmp_path / "src", "a_moveit_config")
+    b = _pkg(tmp_path / "src", "b_moveit_config", marker="package.xml")
+    (a / "config" / "a.srdf").write_text("")
+    files = [a / "config" / "a.srdf", a / "package.xml", b / "config" / "kinematics.yaml", tmp_path / "README.md"]
+    assert packages_of([str(f) for f in files]) == [a, b]
+    assert package_root(tmp_path / "README.md") is None
+    # package.xml without config/ is a description package, not a config package
+    (tmp_path / "desc").mkdir()
+    (tmp_path / "desc" / "package.xml").write_text("")
+    assert package_root(tmp_path / "desc" / "urdf.xacro") is None
+
+
+def test_no_package_among_the_files_exits_0(tmp_path, capsys):
+    (tmp_path / "README.md").write_text("")
+    assert main(["hook", "--run", "validate", str(tmp_path / "README.md")]) == 0
+    assert main(["hook", "--run", "audit", str(tmp_path / "README.md")]) == 0
+    assert "no MoveIt config package among the 1 file(s)" in capsys.readouterr().out
+    assert main(["hook", "--run", "validate", "--arg=queries", str(tmp_path / "README.md")]) == 2
+
+
+def test_broken_package_fails_the_validate_hook(tmp_path, capsys):
+    pkg = _pkg(tmp_path, "x_moveit_config")
+    (pkg / ".setup_assistant").write_text("moveit_setup_assistant_config: [\n")  # YAML that does not parse
+    assert main(["hook", "--run", "validate", str(pkg / ".setup_assistant")]) == 1
+    assert "yaml-parse" in capsys.readouterr().out
