@@ -1,27 +1,38 @@
-"""The templates ship inside the wheel, and ``generate`` renders from an installed copy."""
+"""The wheel works on its own: built as a user builds it (``python -m build``), installed with
+``--no-deps`` into a fresh venv outside the checkout, it runs generate -> validate -> plan -> report
+on an example-robot-data robot from a directory outside the checkout.
+
+The fresh venv gets the lock's packages without a download: one ``.pth`` file puts the project
+venv's site-packages on its path (after its own, so the installed wheel wins) and replays that
+site's other ``.pth`` files (cmeel's, for coal and pinocchio) except the editable install's, so
+the checkout itself is never importable. A template or asset left outside ``setup_assist/`` fails
+here.
+"""
 
 from __future__ import annotations
 
-import importlib.util
 import os
 import subprocess
 import sys
+import sysconfig
+import time
 import zipfile
 from pathlib import Path
 
 import pytest
 from emit_helpers import REPO
 
+pytestmark = pytest.mark.erd
+
 
 @pytest.fixture(scope="module")
 def wheel(tmp_path_factory) -> Path:
+    pytest.importorskip("build", reason="the wheel test needs 'build' (the test extra)")
+    pytest.importorskip("hatchling", reason="the wheel test needs 'hatchling' (the test extra)")
     out = tmp_path_factory.mktemp("wheel")
-    cmd = [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(out), str(REPO)]
-    if importlib.util.find_spec("hatchling") is not None:
-        cmd.insert(4, "--no-build-isolation")
-    r = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
-    if r.returncode != 0:
-        pytest.skip(f"cannot build the wheel here (needs hatchling): {r.stderr.strip()[-300:]}")
+    cmd = [sys.executable, "-m", "build", "--wheel", "--no-isolation", "--outdir", str(out), str(REPO)]
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=300, cwd=out)
+    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
     (whl,) = out.glob("setup_assist-*.whl")
     return whl
 
@@ -34,21 +45,95 @@ def test_wheel_contains_every_template(wheel):
     assert templates, "no templates in the source tree"
     missing = [t for t in templates if f"setup_assist/templates/{t}" not in names]
     assert not missing, f"templates missing from the wheel: {missing}"
+    assert not [n for n in names if n.startswith(("tests/", "robots/", "benchmarks/"))]
 
 
-def test_generate_from_the_installed_wheel(wheel, tmp_path, demo_xacro):
-    site = tmp_path / "site"
-    zipfile.ZipFile(wheel).extractall(site)
-    out = tmp_path / "pkg"
-    code = (
-        "import sys, setup_assist, setup_assist.resources as r\n"
-        f"assert setup_assist.__file__.startswith({str(site)!r}), setup_assist.__file__\n"
-        f"assert str(r.templates_dir()) == {str(site / 'setup_assist' / 'templates')!r}, r.templates_dir()\n"
-        "from setup_assist.cli import main\n"
-        f"sys.exit(main(['generate', {str(demo_xacro)!r}, '-o', {str(out)!r}, '--samples', '200', '-q', '--jobs', '1']))\n"
+def _lock_site_pth(site: Path) -> str:
+    """A ``.pth`` text: ``site`` on the path, then the lines of its own ``.pth`` files (paths made
+    absolute) except those of an editable install."""
+    lines = [str(site)]
+    for pth in sorted(site.glob("*.pth")):
+        if "editable" in pth.name or pth.stem.lower().replace("-", "_").endswith("setup_assist"):
+            continue
+        for line in pth.read_text(encoding="utf-8").splitlines():
+            if not line.strip() or line.startswith("#"):
+                continue
+            lines.append(line if line.startswith(("import ", "import\t")) else str((site / line).resolve()))
+    return "\n".join(lines) + "\n"
+
+
+@pytest.fixture(scope="module")
+def fresh_venv(wheel, tmp_path_factory) -> Path:
+    """A venv outside the checkout with the wheel installed (``--no-deps``) over the lock's packages."""
+    t0 = time.perf_counter()
+    venv = tmp_path_factory.mktemp("fresh") / "venv"
+    subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True, timeout=120)
+    py = venv / "bin" / "python"
+    fresh_site = Path(
+        subprocess.run(
+            [str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout.strip()
     )
-    env = {**os.environ, "PYTHONPATH": str(site)}
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300, cwd=tmp_path)
+    (fresh_site / "_setup_assist_lock.pth").write_text(_lock_site_pth(Path(sysconfig.get_paths()["purelib"])))
+    r = subprocess.run(
+        [str(py), "-m", "pip", "install", "-q", "--no-deps", "--no-index", "--ignore-installed", str(wheel)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env={**os.environ, "PIP_DISABLE_PIP_VERSION_CHECK": "1"},
+    )
     assert r.returncode == 0, r.stderr
-    assert (out / "config/demo_arm.srdf").is_file() and (out / ".setup_assistant").is_file()
-    assert len(list((out / "launch").glob("*.launch.py"))) == 8
+    print(f"fresh venv with the wheel in {time.perf_counter() - t0:.1f} s")
+    return venv
+
+
+def test_installed_wheel_runs_the_pipeline_outside_the_checkout(fresh_venv, erd, tmp_path):
+    r = erd("panda")
+    cli = fresh_venv / "bin" / "setup-assist"
+    assert cli.is_file(), "the wheel installs no setup-assist console script"
+    work = tmp_path / "work"
+    work.mkdir()
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
+
+    def run(*args: str) -> subprocess.CompletedProcess:
+        p = subprocess.run([str(cli), *args], capture_output=True, text=True, timeout=300, cwd=work, env=env)
+        assert p.returncode == 0, f"setup-assist {' '.join(args)}:\n{p.stdout[-3000:]}\n{p.stderr[-3000:]}"
+        return p
+
+    # the installed copy runs, not the checkout, and its templates are the wheel's
+    code = (
+        "import setup_assist, setup_assist.resources as r, sys; "
+        "print(setup_assist.__file__); print(r.templates_dir()); print('\\n'.join(sys.path))"
+    )
+    p = subprocess.run(
+        [str(fresh_venv / "bin" / "python"), "-c", code], capture_output=True, text=True, cwd=work, env=env, check=True
+    )
+    mod, templates, *path = p.stdout.splitlines()
+    assert mod.startswith(str(fresh_venv)) and templates.startswith(str(fresh_venv)), p.stdout
+    assert str(REPO) not in path, "the checkout is importable from the fresh venv"
+    assert run("--version").stdout.startswith("setup-assist ")
+
+    share = ["--package-path", str(r.share)]
+    pkg = work / "panda_moveit_config"
+    run("generate", str(r.urdf), "-o", str(pkg), *share, "--samples", "2000", "--jobs", "1", "-q")
+    assert (pkg / "config" / "panda.srdf").is_file() and len(list((pkg / "launch").glob("*.launch.py"))) == 8
+    v = run("validate", str(pkg), *share, "--queries", "2", "--junit", "validate.xml")
+    assert "OK: 0 error(s)" in v.stdout and (work / "validate.xml").is_file()
+    run(
+        "plan",
+        str(pkg),
+        *share,
+        "--group",
+        "arm",
+        "--goal-joints",
+        "panda_joint1=0.5,panda_joint4=-1.5",
+        "--json",
+        "plan.json",
+    )
+    assert '"success": true' in (work / "plan.json").read_text()
+    run("report", str(r.urdf), *share, "--package", str(pkg), "-o", "report.html")
+    html = (work / "report.html").read_text()
+    assert html.lower().startswith("<!doctype html>") and "panda_link0" in html and "data:image/png;base64," in html
