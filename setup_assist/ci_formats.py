@@ -362,3 +362,47 @@ def batch_findings(out: Path, results: list[dict]) -> tuple[list[CiFinding], lis
                     )
                 )
     return findings, rules
+
+
+def merge_sarif(logs: list[dict]) -> dict:
+    """One log with one run from several of :func:`sarif_log`'s (code scanning rejects several runs
+    of one tool and category): the union of the rules, every result re-indexed."""
+    rules: dict[str, dict] = {}
+    results: list[dict] = []
+    base_ids: dict = {}
+    driver: dict = {}
+    for log in logs:
+        for run in log.get("runs", []):
+            driver = driver or {k: v for k, v in run["tool"]["driver"].items() if k != "rules"}
+            base_ids.update(run.get("originalUriBaseIds", {}))
+            own = run["tool"]["driver"].get("rules", [])
+            for r in own:
+                rules.setdefault(r["id"], r)
+            for res in run.get("results", []):
+                results.append(dict(res))
+    ids = list(rules)
+    for res in results:
+        res["ruleIndex"] = ids.index(res["ruleId"])
+    run = {"tool": {"driver": {**driver, "rules": [rules[i] for i in ids]}}, "results": results}
+    if not driver:
+        run["tool"]["driver"] = {"name": "setup-assist", "version": __version__, "rules": []}
+    if base_ids:
+        run["originalUriBaseIds"] = base_ids
+    return {"$schema": SARIF_SCHEMA, "version": "2.1.0", "runs": [run]}
+
+
+def merge_sarif_files(out: str, inputs: list[str]) -> int:
+    """Write :func:`merge_sarif` of the SARIF files ``inputs`` to ``out``; the number of results."""
+    import json
+
+    merged = merge_sarif([json.loads(Path(p).read_text(encoding="utf-8")) for p in inputs])
+    Path(out).write_text(json.dumps(merged, indent=2) + "\n", encoding="utf-8")
+    return len(merged["runs"][0]["results"])
+
+
+if __name__ == "__main__":  # python -m setup_assist.ci_formats merge OUT IN... (the composite action)
+    import sys
+
+    if len(sys.argv) < 4 or sys.argv[1] != "merge":
+        sys.exit("usage: python -m setup_assist.ci_formats merge OUT.sarif IN.sarif...")
+    sys.stdout.write(f"{sys.argv[2]}: {merge_sarif_files(sys.argv[2], sys.argv[3:])} result(s)\n")

@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+import sysconfig
+import time
 from pathlib import Path
 
 import pytest
@@ -66,8 +71,6 @@ def erd_model(erd):
     return get
 
 
-
-
 @pytest.fixture(scope="session")
 def dask_client():
     """A real two-worker Dask cluster on loopback (worker processes, one thread each), shared by
@@ -98,3 +101,60 @@ def check_sarif():
         assert not errors, "\n".join(f"{list(e.absolute_path)}: {e.message}" for e in errors[:10])
 
     return check
+
+
+# --- the wheel, built and installed as a user would (tests/emit/test_emit_wheel.py, tests/test_action.py)
+
+
+@pytest.fixture(scope="session")
+def wheel(tmp_path_factory) -> Path:
+    pytest.importorskip("build", reason="the wheel test needs 'build' (the test extra)")
+    pytest.importorskip("hatchling", reason="the wheel test needs 'hatchling' (the test extra)")
+    out = tmp_path_factory.mktemp("wheel")
+    cmd = [sys.executable, "-m", "build", "--wheel", "--no-isolation", "--outdir", str(out), str(REPO)]
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=300, cwd=out)
+    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
+    (whl,) = out.glob("setup_assist-*.whl")
+    return whl
+
+
+def _lock_site_pth(site: Path) -> str:
+    """A ``.pth`` text: ``site`` on the path, then the lines of its own ``.pth`` files (paths made
+    absolute) except those of an editable install."""
+    lines = [str(site)]
+    for pth in sorted(site.glob("*.pth")):
+        if "editable" in pth.name or pth.stem.lower().replace("-", "_").endswith("setup_assist"):
+            continue
+        for line in pth.read_text(encoding="utf-8").splitlines():
+            if not line.strip() or line.startswith("#"):
+                continue
+            lines.append(line if line.startswith(("import ", "import\t")) else str((site / line).resolve()))
+    return "\n".join(lines) + "\n"
+
+
+@pytest.fixture(scope="session")
+def fresh_venv(wheel, tmp_path_factory) -> Path:
+    """A venv outside the checkout with the wheel installed (``--no-deps``) over the lock's packages."""
+    t0 = time.perf_counter()
+    venv = tmp_path_factory.mktemp("fresh") / "venv"
+    subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True, timeout=120)
+    py = venv / "bin" / "python"
+    fresh_site = Path(
+        subprocess.run(
+            [str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout.strip()
+    )
+    (fresh_site / "_setup_assist_lock.pth").write_text(_lock_site_pth(Path(sysconfig.get_paths()["purelib"])))
+    r = subprocess.run(
+        [str(py), "-m", "pip", "install", "-q", "--no-deps", "--no-index", "--ignore-installed", str(wheel)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env={**os.environ, "PIP_DISABLE_PIP_VERSION_CHECK": "1"},
+    )
+    assert r.returncode == 0, r.stderr
+    print(f"fresh venv with the wheel in {time.perf_counter() - t0:.1f} s")
+    return venv

@@ -31,7 +31,6 @@ def test_no_package_among_the_files_exits_0(tmp_path, capsys):
     assert main(["hook", "--run", "validate", str(tmp_path / "README.md")]) == 0
     assert main(["hook", "--run", "audit", str(tmp_path / "README.md")]) == 0
     assert "no MoveIt config package among the 1 file(s)" in capsys.readouterr().out
-    assert main(["hook", "--run", "validate", "--arg=queries", str(tmp_path / "README.md")]) == 2
 
 
 def test_broken_package_fails_the_validate_hook(tmp_path, capsys):

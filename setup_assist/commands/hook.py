@@ -56,7 +56,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         action="append",
         default=[],
         metavar="=OPT",
-        help="any other option of validate/audit, passed on as written (give it as --arg=--queries=5)",
+        help="any other option (or option value) of validate/audit, passed on in order after the others "
+        "(write it with '=': --arg=--queries=5, or --arg=--queries --arg=5)",
     )
 
 
@@ -99,10 +100,7 @@ def _run_command(module, argv: list[str]) -> int:
 def run(args: argparse.Namespace) -> int:
     """Run validate/audit on each package of ``args.files``; the worst exit code."""
     from setup_assist.commands import audit, validate
-    from setup_assist.errors import UsageError
 
-    if any(not a.startswith("-") for a in args.arg):
-        raise UsageError("--arg takes an option, written as --arg=--name=value")
     common = [x for p in args.package_path for x in ("--package-path", p)]
     common += [x for a in args.xacro_arg for x in ("--xacro-arg", a)]
     if args.quiet:

@@ -5,36 +5,20 @@ on an example-robot-data robot from a directory outside the checkout.
 The fresh venv gets the lock's packages without a download: one ``.pth`` file puts the project
 venv's site-packages on its path (after its own, so the installed wheel wins) and replays that
 site's other ``.pth`` files (cmeel's, for coal and pinocchio) except the editable install's, so
-the checkout itself is never importable. A template or asset left outside ``setup_assist/`` fails
-here.
+the checkout itself is never importable (fixtures ``wheel`` and ``fresh_venv`` in tests/conftest.py).
+A template or asset left outside ``setup_assist/`` fails here.
 """
 
 from __future__ import annotations
 
 import os
 import subprocess
-import sys
-import sysconfig
-import time
 import zipfile
-from pathlib import Path
 
 import pytest
 from emit_helpers import REPO
 
 pytestmark = pytest.mark.erd
-
-
-@pytest.fixture(scope="module")
-def wheel(tmp_path_factory) -> Path:
-    pytest.importorskip("build", reason="the wheel test needs 'build' (the test extra)")
-    pytest.importorskip("hatchling", reason="the wheel test needs 'hatchling' (the test extra)")
-    out = tmp_path_factory.mktemp("wheel")
-    cmd = [sys.executable, "-m", "build", "--wheel", "--no-isolation", "--outdir", str(out), str(REPO)]
-    r = subprocess.run(cmd, capture_output=True, text=True, timeout=300, cwd=out)
-    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
-    (whl,) = out.glob("setup_assist-*.whl")
-    return whl
 
 
 def test_wheel_contains_every_template(wheel):
@@ -46,48 +30,6 @@ def test_wheel_contains_every_template(wheel):
     missing = [t for t in templates if f"setup_assist/templates/{t}" not in names]
     assert not missing, f"templates missing from the wheel: {missing}"
     assert not [n for n in names if n.startswith(("tests/", "robots/", "benchmarks/"))]
-
-
-def _lock_site_pth(site: Path) -> str:
-    """A ``.pth`` text: ``site`` on the path, then the lines of its own ``.pth`` files (paths made
-    absolute) except those of an editable install."""
-    lines = [str(site)]
-    for pth in sorted(site.glob("*.pth")):
-        if "editable" in pth.name or pth.stem.lower().replace("-", "_").endswith("setup_assist"):
-            continue
-        for line in pth.read_text(encoding="utf-8").splitlines():
-            if not line.strip() or line.startswith("#"):
-                continue
-            lines.append(line if line.startswith(("import ", "import\t")) else str((site / line).resolve()))
-    return "\n".join(lines) + "\n"
-
-
-@pytest.fixture(scope="module")
-def fresh_venv(wheel, tmp_path_factory) -> Path:
-    """A venv outside the checkout with the wheel installed (``--no-deps``) over the lock's packages."""
-    t0 = time.perf_counter()
-    venv = tmp_path_factory.mktemp("fresh") / "venv"
-    subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True, timeout=120)
-    py = venv / "bin" / "python"
-    fresh_site = Path(
-        subprocess.run(
-            [str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
-            capture_output=True,
-            text=True,
-            check=True,
-        ).stdout.strip()
-    )
-    (fresh_site / "_setup_assist_lock.pth").write_text(_lock_site_pth(Path(sysconfig.get_paths()["purelib"])))
-    r = subprocess.run(
-        [str(py), "-m", "pip", "install", "-q", "--no-deps", "--no-index", "--ignore-installed", str(wheel)],
-        capture_output=True,
-        text=True,
-        timeout=300,
-        env={**os.environ, "PIP_DISABLE_PIP_VERSION_CHECK": "1"},
-    )
-    assert r.returncode == 0, r.stderr
-    print(f"fresh venv with the wheel in {time.perf_counter() - t0:.1f} s")
-    return venv
 
 
 def test_installed_wheel_runs_the_pipeline_outside_the_checkout(fresh_venv, erd, tmp_path):
