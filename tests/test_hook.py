@@ -38,3 +38,21 @@ def test_broken_package_fails_the_validate_hook(tmp_path, capsys):
     (pkg / ".setup_assistant").write_text("moveit_setup_assistant_config: [\n")  # YAML that does not parse
     assert main(["hook", "--run", "validate", str(pkg / ".setup_assistant")]) == 1
     assert "yaml-parse" in capsys.readouterr().out
+
+
+def test_documented_local_hooks_match_the_hooks_file():
+    """docs/validate-ci.md's ``repo: local`` snippet has the entry and files of .pre-commit-hooks.yaml."""
+    import re
+    from pathlib import Path
+
+    import yaml
+
+    repo = Path(__file__).resolve().parents[1]
+    hooks = {h["id"]: h for h in yaml.safe_load((repo / ".pre-commit-hooks.yaml").read_text())}
+    blocks = re.findall(r"```yaml\n(.*?)```", (repo / "docs" / "validate-ci.md").read_text(), re.S)
+    (local,) = [yaml.safe_load(b) for b in blocks if "repo: local" in b]
+    documented = {h["id"]: h for h in local["repos"][0]["hooks"]}
+    assert documented.keys() == hooks.keys()
+    for hid, h in hooks.items():
+        for key in ("entry", "files", "require_serial"):
+            assert documented[hid][key] == h[key], (hid, key)
