@@ -158,3 +158,11 @@ def fresh_venv(wheel, tmp_path_factory) -> Path:
     assert r.returncode == 0, r.stderr
     print(f"fresh venv with the wheel in {time.perf_counter() - t0:.1f} s")
     return venv
+
+
+def pytest_collection_modifyitems(config, items):
+    """Every test of the shared Dask cluster on one xdist worker (``--dist loadgroup``), so a
+    parallel run starts one LocalCluster, not one per worker."""
+    for item in items:
+        if "dask_client" in getattr(item, "fixturenames", ()):
+            item.add_marker(pytest.mark.xdist_group("dask"))

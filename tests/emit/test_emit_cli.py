@@ -88,6 +88,7 @@ def test_unknown_distro_and_bad_numbers(tmp_path, demo_xacro, capsys):
 
 
 
+@pytest.mark.serial  # a wall-time bound: run alone (./dev test's second pass)
 def test_dev_demo_command_default_samples(tmp_path, capsys):
     """What ``./dev demo`` runs (default 100000 samples), timed."""
     import time

@@ -67,6 +67,7 @@ def test_demo_robot_concave_meshes_decompose_close_to_their_volume(demo_model, t
     assert res.diagnostics == ()
 
 
+@pytest.mark.serial  # a wall-time bound: run alone (./dev test's second pass)
 def test_second_run_comes_from_the_cache(demo_model, tmp_path, count_jobs):
     opts = DecomposeOptions(cache_dir=tmp_path / "cache")
     t0 = time.perf_counter()
@@ -124,6 +125,7 @@ def test_identical_meshes_are_decomposed_once(load_tiny, count_jobs):
     assert _same_pieces({0: res.pieces[("a", 0)]}, {0: res.pieces[("b", 0)]})
 
 
+@pytest.mark.serial  # a wall-time bound: run alone (./dev test's second pass)
 def test_time_budget_falls_back_to_the_hull_in_bounded_time(load_tiny, tmp_path):
     model = load_tiny({"u": (u_shape(), None), "b": (box(), None)})
     opts = DecomposeOptions(cache_dir=tmp_path / "c", time_budget_s=0.01, jobs=1)
@@ -185,6 +187,7 @@ def test_bad_meshes_decompose_or_fall_back_with_a_diagnostic(load_tiny):
         assert r.pieces == mir.pieces
 
 
+@pytest.mark.serial  # a wall-time bound: run alone (./dev test's second pass)
 def test_open_mesh_that_cannot_be_repaired_is_handled_within_the_budget(load_tiny):
     v, f = u_shape()
     t = v[f]
