@@ -56,3 +56,9 @@ def test_documented_local_hooks_match_the_hooks_file():
     for hid, h in hooks.items():
         for key in ("entry", "files", "require_serial"):
             assert documented[hid][key] == h[key], (hid, key)
+
+
+def test_github_format_refuses_json_on_stdout(tmp_path, capsys):
+    pkg = _pkg(tmp_path, "x_moveit_config")
+    rc = main(["validate", str(pkg), "--no-dynamic", "--format", "github", "--json", "-"])
+    assert rc == 2 and "give --json a file" in capsys.readouterr().err

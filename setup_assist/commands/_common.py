@@ -147,6 +147,10 @@ def write_ci_outputs(args: argparse.Namespace, findings: list, rules: list, *, t
     """Emit what ``--format github`` / ``--sarif`` ask for (:mod:`setup_assist.ci_formats`)."""
     if args.format == "text" and not args.sarif:
         return
+    if args.format == "github" and to_stdout(getattr(args, "json", None)):
+        from setup_assist.errors import UsageError
+
+        raise UsageError("--format github writes annotations to stdout: give --json a file, not '-'")
     from setup_assist.ci_formats import emit_ci_outputs
     from setup_assist.fileio import write_output
 
