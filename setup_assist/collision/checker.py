@@ -60,6 +60,7 @@ from setup_assist.collision.shapes import (
     robot_shapes,
 )
 from setup_assist.model.kinematics import Kinematics
+from setup_assist.model.pinchain import pinocchio_chain
 from setup_assist.model.types import RobotModel
 
 log = logging.getLogger(__name__)
@@ -427,36 +428,10 @@ class _PinPath:
         import coal
         import pinocchio as pin
 
-        model, kin = chk.model, chk.kin
-        pm = pin.Model()
-        joint_of: dict[str, int] = {model.root_link: 0}  # link -> pinocchio joint id
-        in_joint: dict[str, np.ndarray] = {model.root_link: np.eye(4)}  # link pose in that joint's frame
-        order: list[str] = []
-        children: dict[str, list] = {}
-        for j in model.joints:
-            children.setdefault(j.parent, []).append(j)
-        stack = [model.root_link]
-        while stack:
-            ln = stack.pop()
-            for j in reversed(children.get(ln, [])):
-                place = in_joint[ln] @ j.origin
-                if j.is_single_dof:
-                    ax = np.asarray(j.axis, dtype=np.float64)
-                    jm = (
-                        pin.JointModelPrismaticUnaligned(ax)
-                        if j.type == "prismatic"
-                        else pin.JointModelRevoluteUnaligned(ax)
-                    )
-                    jid = pm.addJoint(joint_of[ln], jm, pin.SE3(place), j.name)
-                    joint_of[j.child] = jid
-                    in_joint[j.child] = np.eye(4)
-                    order.append(j.name)
-                else:  # fixed (floating/planar are held at identity, as in Kinematics)
-                    joint_of[j.child] = joint_of[ln]
-                    in_joint[j.child] = place
-                stack.append(j.child)
-        cols = {n: i for i, n in enumerate(kin.joint_names)}
-        self._perm = np.array([cols[n] for n in order], dtype=np.int64)
+        kin = chk.kin
+        chain = pinocchio_chain(chk.model, kin)
+        pm, joint_of, in_joint = chain.model, chain.joint_of, chain.in_joint
+        self._perm = chain.perm
         self._kin = kin
         gm = pin.GeometryModel()
         eng = chk._engine

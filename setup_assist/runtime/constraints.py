@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from setup_assist.errors import PlanningError
+from setup_assist.model.pinchain import pinocchio_chain
 
 EPS = float(np.finfo(float).eps)
 #: Up to this many states, :meth:`PathConstraints.satisfied` uses pinocchio's per-state FK of the
@@ -297,31 +298,10 @@ class LinkPoses:
     def _build(self) -> None:
         import pinocchio as pin
 
-        model, kin = self.pm.model, self.pm.kin
-        pmod = pin.Model()
-        joint_of: dict[str, int] = {model.root_link: 0}
-        in_joint: dict[str, np.ndarray] = {model.root_link: np.eye(4)}
-        order: list[str] = []
-        children: dict[str, list] = {}
-        for j in model.joints:
-            children.setdefault(j.parent, []).append(j)
-        stack = [model.root_link]
-        while stack:
-            ln = stack.pop()
-            for j in reversed(children.get(ln, [])):
-                place = in_joint[ln] @ j.origin
-                if j.is_single_dof:
-                    ax = np.asarray(j.axis, dtype=np.float64)
-                    jm = pin.JointModelPrismaticUnaligned(ax) if j.type == "prismatic" else pin.JointModelRevoluteUnaligned(ax)
-                    joint_of[j.child] = pmod.addJoint(joint_of[ln], jm, pin.SE3(place), j.name)
-                    in_joint[j.child] = np.eye(4)
-                    order.append(j.name)
-                else:
-                    joint_of[j.child] = joint_of[ln]
-                    in_joint[j.child] = place
-                stack.append(j.child)
-        cols = {n: i for i, n in enumerate(kin.joint_names)}
-        self._perm = np.array([cols[n] for n in order], dtype=np.int64)
+        kin = self.pm.kin
+        chain = pinocchio_chain(self.pm.model, kin)
+        pmod, joint_of, in_joint = chain.model, chain.joint_of, chain.in_joint
+        self._perm = chain.perm
         names = kin.link_names
         self._where = [(k, joint_of[names[k]], in_joint[names[k]]) for k in self.links]
         self._pin, self._pmod, self._pdata = pin, pmod, pmod.createData()
