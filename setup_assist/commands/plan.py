@@ -250,7 +250,7 @@ def run(args: argparse.Namespace) -> int:
     if args.attach and not args.scene:
         raise UsageError("--attach needs --scene: the objects it attaches are world objects of the scene file")
     if args.scene:
-        from setup_assist.runtime.request import state_from
+        from setup_assist.runtime.robot import state_from
 
         q0 = state_from(pm, args.group, start, pm.start_state())
         frames = tuple({v.parent_frame for v in pm.srdf.virtual_joints} | {pm.model.root_link, "world"})
@@ -416,7 +416,7 @@ def _sensed_world(args: argparse.Namespace, pm, start, world):
         return world, None
     from dataclasses import replace
 
-    from setup_assist.runtime.request import state_from
+    from setup_assist.runtime.robot import state_from
     from setup_assist.runtime.scene import PlanningScene
 
     q0 = state_from(pm, args.group, start, pm.start_state())
@@ -506,10 +506,11 @@ def _run_sequence(args: argparse.Namespace) -> int:
     """``--sequence``: plan the items with Pilz, blend them, print or write the trajectories."""
     from setup_assist.errors import UsageError
     from setup_assist.runtime import StateValidity, ValidityOptions, load_planning_model
-    from setup_assist.runtime.pilz.sequence import plan_sequence, state_from
+    from setup_assist.runtime.pilz.sequence import plan_sequence
     from setup_assist.runtime.pilz.sequence_file import load_sequence
     from setup_assist.runtime.pilz.sequence_req import resolve_sequence
     from setup_assist.runtime.request import parse_joint_values
+    from setup_assist.runtime.robot import state_from
     from setup_assist.runtime.scene import load_scene, resolve_frames
 
     for attr, flag in _SEQUENCE_CONFLICTS:

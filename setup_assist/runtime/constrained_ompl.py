@@ -32,6 +32,8 @@ import math
 
 import numpy as np
 
+from setup_assist.runtime.ompl_planners import weak_call
+
 #: Projection targets ``tolerance × (1 - MARGIN)`` so that blends and chords stay inside.
 MARGIN = 0.15
 #: Newton's stopping residual of the projection (OMPL's default 1e-4; the margin leaves room).
@@ -168,19 +170,6 @@ def _region_excess(r, P: np.ndarray) -> np.ndarray:
     return out
 
 
-def _weak_call(obj, method: str):
-    """A callable running ``obj.<method>(...)`` that does not keep ``obj`` alive (no cycle through C++)."""
-    import weakref
-
-    ref = weakref.ref(obj)
-
-    def call(*args):
-        target = ref()
-        return False if target is None else getattr(target, method)(*args)
-
-    return call
-
-
 def make_ompl_constraint(penalty: ConstraintPenalty, n: int):
     """An ``ompl.base.Constraint`` evaluating ``penalty`` (function and finite-difference Jacobian)."""
     import ompl.base as ob
@@ -227,7 +216,7 @@ class ProjectedProblem:
         self.space.setLongestValidSegmentFraction(min(max(lvsf, 1e-9), 0.999))
         self.si = ob.ConstrainedSpaceInformation(self.space)
         self.ss = og.SimpleSetup(self.si)
-        self.ss.setStateValidityChecker(_weak_call(self, "_state_valid"))
+        self.ss.setStateValidityChecker(weak_call(self, "_state_valid"))
         self.seg = lvsf * amb.getMaximumExtent()
         # the projection's own step: a fraction of the segment length, so geodesics are dense
         self.space.setDelta(max(1e-3, min(0.05, self.seg)))

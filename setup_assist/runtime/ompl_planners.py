@@ -265,3 +265,17 @@ def make_planner(si, name: str, config: dict):
     except Exception:  # noqa: BLE001 - cosmetic
         pass
     return planner
+
+
+def weak_call(obj, method: str):
+    """A callable running ``obj.<method>(...)`` that does not keep ``obj`` alive (OMPL holds its
+    callbacks in C++: a strong reference would make a cycle the garbage collector cannot see)."""
+    import weakref
+
+    ref = weakref.ref(obj)
+
+    def call(*args):
+        target = ref()
+        return False if target is None else getattr(target, method)(*args)
+
+    return call

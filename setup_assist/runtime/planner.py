@@ -26,7 +26,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from setup_assist.errors import PlanningError
-from setup_assist.runtime.ompl_planners import MOVEIT_PLANNER_TYPES, PLANNERS, clock_note, make_planner, type_name
+from setup_assist.runtime.ompl_planners import (
+    MOVEIT_PLANNER_TYPES,
+    PLANNERS,
+    clock_note,
+    make_planner,
+    type_name,
+    weak_call,
+)
 from setup_assist.runtime.robot import OMPL_DEFAULTS, PlanningModel
 from setup_assist.runtime.simplify import simplify_cap, simplify_path
 from setup_assist.runtime.timing import JointTrajectory, sample_positions
@@ -270,7 +277,7 @@ class _Problem:
         self.si = self.ss.getSpaceInformation()
         # OMPL (C++) holds these callbacks: they reach this object only through a weak reference,
         # so no reference cycle runs through C++ and everything is freed when planning ends
-        self.ss.setStateValidityChecker(_weak_call(self, "_state_valid"))
+        self.ss.setStateValidityChecker(weak_call(self, "_state_valid"))
         self.seg = lvsf * space.getMaximumExtent()
         self._mv = _make_motion_validator(self.si, self)
         self.si.setMotionValidator(self._mv)
@@ -303,23 +310,10 @@ class _Problem:
         return s
 
 
-def _weak_call(obj, method: str):
-    """A callable running ``obj.<method>(...)`` that does not keep ``obj`` alive."""
-    import weakref
-
-    ref = weakref.ref(obj)
-
-    def call(*args):
-        target = ref()
-        return False if target is None else getattr(target, method)(*args)
-
-    return call
-
-
 def _make_motion_validator(si, problem: _Problem):
     import ompl.base as ob
 
-    motion_valid = _weak_call(problem, "motion_valid")
+    motion_valid = weak_call(problem, "motion_valid")
 
     class _BatchMotionValidator(ob.MotionValidator):
         """All states of a motion checked in one batch (OMPL's DiscreteMotionValidator spacing)."""

@@ -16,6 +16,7 @@ from setup_assist.errors import PlanningError, UsageError
 from setup_assist.runtime.cartesian import CartesianResult, cartesian_path
 from setup_assist.runtime.ik import IKOptions, pose_from_xyzq, solve_ik
 from setup_assist.runtime.planner import PlanOptions, PlanResult, check_endpoint, plan
+from setup_assist.runtime.robot import state_from
 
 
 def parse_joint_values(text: str, flag: str = "--start-joints") -> dict[str, float]:
@@ -50,23 +51,6 @@ def parse_pose(text: str) -> np.ndarray:
         return pose_from_xyzq(vals)
     except PlanningError as e:
         raise UsageError(f"--goal-pose: {e.message}") from None
-
-
-def state_from(pm, group: str, spec: str | dict | None, base: np.ndarray) -> np.ndarray:
-    """Full configuration for a named pose, a ``{joint: value}`` dict, or None (``base``)."""
-    if spec is None:
-        return base.copy()
-    if isinstance(spec, str):
-        return pm.named_state(group, spec, base)
-    q = base.copy()
-    names = pm.model.active_joint_names
-    for j, v in spec.items():
-        if j not in names:
-            raise PlanningError(
-                f"unknown joint '{j}'; joints of group '{group}': {', '.join(pm.group(group).variables)}"
-            )
-        q[names.index(j)] = v
-    return pm.wrap_continuous(q)
 
 
 @dataclass(frozen=True)

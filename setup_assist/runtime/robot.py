@@ -244,3 +244,33 @@ __all__ = [
     "read_ompl",
     "resolve_group",
 ]
+
+
+def state_from(pm: PlanningModel, group: str, spec: str | dict | None, base: np.ndarray) -> np.ndarray:
+    """Full configuration for a named pose, a ``{joint: value}`` dict, or None (``base``).
+
+    Raises:
+        PlanningError: an unknown pose or joint (the message lists the group's).
+    """
+    if spec is None:
+        return base.copy()
+    if isinstance(spec, str):
+        return pm.named_state(group, spec, base)
+    q = base.copy()
+    names = pm.model.active_joint_names
+    for j, v in spec.items():
+        if j not in names:
+            raise PlanningError(
+                f"unknown joint '{j}'; joints of group '{group}': {', '.join(pm.group(group).variables)}"
+            )
+        q[names.index(j)] = v
+    return pm.wrap_continuous(q)
+
+
+def with_values(pm: PlanningModel, q: np.ndarray, values: dict) -> np.ndarray:
+    """``q`` with the joints of ``values`` set (no wrapping, no checks: names come from the package)."""
+    out = np.array(q, dtype=float)
+    names = pm.model.active_joint_names
+    for j, v in values.items():
+        out[names.index(j)] = v
+    return out

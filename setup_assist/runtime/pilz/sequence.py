@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from setup_assist.runtime.pilz.blend import BlendContext, BlendError, Chunk, blend
+from setup_assist.runtime.robot import state_from
 from setup_assist.runtime.timing import JointTrajectory
 
 #: moveit_msgs/MoveItErrorCodes
@@ -254,23 +255,6 @@ def plan_sequence(pm, seq, validity=None, *, start=None, velocity_scaling=None, 
         True, "success", "SUCCESS", "", None, tuple(out), tuple(facts), time.perf_counter() - t0, tuple(notes),
         {"blend_radii": radii}, multi,
     )  # fmt: skip
-
-
-def state_from(pm, group: str, spec, base: np.ndarray) -> np.ndarray:
-    """Full configuration for a named pose, a ``{joint: value}`` dict, or None (``base``)."""
-    from setup_assist.errors import PlanningError
-
-    if spec is None:
-        return base.copy()
-    if isinstance(spec, str):
-        return pm.named_state(group, spec, base)
-    q = base.copy()
-    names = pm.model.active_joint_names
-    for j, v in spec.items():
-        if j not in names:
-            raise PlanningError(f"unknown joint '{j}'; joints of group '{group}': {', '.join(pm.group(group).variables)}")
-        q[names.index(j)] = v
-    return pm.wrap_continuous(q)
 
 
 def _join(chunks: list[Chunk], names) -> JointTrajectory:

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from setup_assist.runtime.robot import with_values
 from setup_assist.runtime.task.failures import TaskFailure
 
 OPEN_NAMES = ("open", "opened", "hand_open", "gripper_open", "release")
@@ -307,14 +308,6 @@ def _state_values(pm, group: str, name: str) -> dict:
     return {v: float(q[names.index(v)]) for v in pm.groups[group].variables}
 
 
-def _with(pm, q0: np.ndarray, values: dict) -> np.ndarray:
-    q = np.array(q0, dtype=float)
-    names = pm.model.active_joint_names
-    for j, v in values.items():
-        q[names.index(j)] = v
-    return q
-
-
 def _hand_geometry(pm, hg, link: str, open_q: dict, close_q: dict, approach_axis, notes: list[str]) -> dict:
     model = pm.model
     hand_joints = {j for j in hg.joints if model.joint(j).type != "fixed"}
@@ -327,8 +320,8 @@ def _hand_geometry(pm, hg, link: str, open_q: dict, close_q: dict, approach_axis
     if len(fingers) < 1:
         raise TaskFailure("task-hand-geometry", "generate grasp pose", f"hand group '{hg.name}' has no moving link with collision geometry (fingers)", path=pm.layout.srdf_path, line=hg.line)
     q0 = pm.start_state()
-    T_open = pm.kin.forward(_with(pm, q0, open_q)[None])[0]
-    T_close = pm.kin.forward(_with(pm, q0, close_q)[None])[0]
+    T_open = pm.kin.forward(with_values(pm, q0, open_q)[None])[0]
+    T_close = pm.kin.forward(with_values(pm, q0, close_q)[None])[0]
     Tl_inv = np.linalg.inv(T_open[model.link_index(link)])
     Tl_inv_c = np.linalg.inv(T_close[model.link_index(link)])
 

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from setup_assist.runtime.ik import IKOptions, solve_ik
+from setup_assist.runtime.robot import state_from, with_values
 from setup_assist.runtime.task.failures import TaskFailure
 from setup_assist.runtime.task.grasps import UP, Grasp, grasp_candidates, order_by_wrist_turn
 from setup_assist.runtime.task.hand import Hand, resolve_hand
@@ -33,7 +34,6 @@ from setup_assist.runtime.task.stages import (
     relative_move,
     time_path,
     tip_pose,
-    with_values,
 )
 
 log = logging.getLogger(__name__)
@@ -185,7 +185,6 @@ def touching(obj, world, tol: float = 0.002) -> tuple[str, ...]:
 
 def task_world(pm, spec: TaskSpec) -> list:
     """The task's world: its scene file's objects, frames resolved at the task's start state."""
-    from setup_assist.runtime.request import state_from
     from setup_assist.runtime.scene import load_scene, resolve_frames
 
     if not spec.scene:
@@ -214,7 +213,6 @@ def solve_task(pm, spec: TaskSpec, world, *, validity_options=None) -> TaskSolut
 
 def _solve(pm, spec: TaskSpec, world, validity_options, sol: TaskSolution) -> None:
     from setup_assist.errors import PlanningError
-    from setup_assist.runtime.request import state_from
     from setup_assist.runtime.scene import PlanningScene, object_id
     from setup_assist.runtime.validity import ValidityOptions
 

@@ -105,15 +105,6 @@ class StageResult:
         return out
 
 
-def with_values(pm, q: np.ndarray, values: dict) -> np.ndarray:
-    """``q`` with the joints of ``values`` set."""
-    out = np.array(q, dtype=float)
-    names = pm.model.active_joint_names
-    for j, v in values.items():
-        out[names.index(j)] = v
-    return out
-
-
 def time_path(pm, group: str, P: np.ndarray) -> JointTrajectory | None:
     """TOTG of a group's path (None for a path that does not move)."""
     g = pm.group(group)
