@@ -88,7 +88,6 @@ def test_unknown_distro_and_bad_numbers(tmp_path, demo_xacro, capsys):
 
 
 
-@pytest.mark.serial  # a wall-time bound: run alone (./dev test's second pass)
 def test_dev_demo_command_default_samples(tmp_path, capsys):
     """What ``./dev demo`` runs (default 100000 samples), timed."""
     import time
@@ -105,4 +104,5 @@ def test_dev_demo_command_default_samples(tmp_path, capsys):
     dt = time.perf_counter() - t0
     assert rc == 0
     assert "ACM: computed from 100000 samples" in capsys.readouterr().out
+    # ~1 s alone on 2 cores: the bound holds beside the other tests of a parallel run (./dev test)
     assert dt < 30, f"./dev demo took {dt:.1f} s"

@@ -67,7 +67,6 @@ def test_demo_robot_concave_meshes_decompose_close_to_their_volume(demo_model, t
     assert res.diagnostics == ()
 
 
-@pytest.mark.serial  # a wall-time bound: run alone (./dev test's second pass)
 def test_second_run_comes_from_the_cache(demo_model, tmp_path, count_jobs):
     opts = DecomposeOptions(cache_dir=tmp_path / "cache")
     t0 = time.perf_counter()
@@ -81,7 +80,7 @@ def test_second_run_comes_from_the_cache(demo_model, tmp_path, count_jobs):
     assert count_jobs == [5]  # no new job: nothing decomposed
     assert _same_pieces(first.pieces, second.pieces)
     assert [r.to_dict(timing=False) for r in first.reports] == [r.to_dict(timing=False) for r in second.reports]
-    assert t_second < 0.5 * t_first
+    assert t_second < 0.5 * t_first  # ~1.5 s of CoACD against a few ms of cache reads
 
 
 def test_other_options_or_no_cache_recompute(load_tiny, tmp_path, count_jobs):
@@ -125,13 +124,12 @@ def test_identical_meshes_are_decomposed_once(load_tiny, count_jobs):
     assert _same_pieces({0: res.pieces[("a", 0)]}, {0: res.pieces[("b", 0)]})
 
 
-@pytest.mark.serial  # a wall-time bound: run alone (./dev test's second pass)
 def test_time_budget_falls_back_to_the_hull_in_bounded_time(load_tiny, tmp_path):
     model = load_tiny({"u": (u_shape(), None), "b": (box(), None)})
     opts = DecomposeOptions(cache_dir=tmp_path / "c", time_budget_s=0.01, jobs=1)
     t0 = time.perf_counter()
     res = decompose_robot(model, opts)
-    assert time.perf_counter() - t0 < 15.0
+    assert time.perf_counter() - t0 < 15.0  # ~2 s alone: catches a hang, not a slow machine
     r = res.report("u", 0)
     assert r.method == "hull" and r.fallback_kind == "timeout" and "time budget of 0.01 s" in r.fallback
     assert r.pieces == 1 and r.union_volume == pytest.approx(r.hull_volume)
@@ -187,7 +185,6 @@ def test_bad_meshes_decompose_or_fall_back_with_a_diagnostic(load_tiny):
         assert r.pieces == mir.pieces
 
 
-@pytest.mark.serial  # a wall-time bound: run alone (./dev test's second pass)
 def test_open_mesh_that_cannot_be_repaired_is_handled_within_the_budget(load_tiny):
     v, f = u_shape()
     t = v[f]
@@ -195,7 +192,7 @@ def test_open_mesh_that_cannot_be_repaired_is_handled_within_the_budget(load_tin
     model = load_tiny({"shell": ((v, f[~back]), None)})
     t0 = time.perf_counter()
     res = decompose_robot(model, DecomposeOptions(use_cache=False, time_budget_s=3.0, fidelity_samples=300))
-    assert time.perf_counter() - t0 < 20.0
+    assert time.perf_counter() - t0 < 20.0  # ~4 s alone (the 3 s budget): catches a hang
     r = res.report("shell", 0)
     codes = [d.code for d in r.diagnostics]
     assert not r.watertight and r.original_volume is None and r.hull_ratio is None and "mesh-not-watertight" in codes

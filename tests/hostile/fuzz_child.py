@@ -1,7 +1,8 @@
 """Runs fuzz cases in-process, one after the other, and reports each as a JSON line.
 
-Usage: ``python fuzz_child.py CASES.json`` where the file holds a list of
-``{"id": str, "dir": case directory, "out": output directory, "argv": [...], "timeout": s}``.
+Usage: ``python fuzz_child.py`` reading cases from stdin, one JSON line each,
+``{"id": str, "dir": case directory, "out": output directory, "argv": [...], "timeout": s}``, until
+end of input (the parent hands the next case to whichever child is free).
 
 For each case it snapshots the case directory (every entry outside ``out``: kind, size, mtime,
 content hash of regular files), runs ``setup_assist.cli.main(argv)`` with stdout/stderr captured
@@ -87,15 +88,16 @@ def run_case(case: dict) -> dict:
     }
 
 
-def main_child(path: str) -> None:
-    cases = json.loads(Path(path).read_text())
+def main_child() -> None:
+    cases = sys.stdin
     real = os.fdopen(os.dup(1), "w", buffering=1)
     signal.signal(signal.SIGALRM, _alarm)
-    for case in cases:
+    for line in cases:
+        case = json.loads(line)
         real.write(json.dumps({"start": case["id"]}) + "\n")
         real.write(json.dumps(run_case(case)) + "\n")
     real.close()
 
 
 if __name__ == "__main__":
-    main_child(sys.argv[1])
+    main_child()

@@ -79,44 +79,69 @@ def _limit_memory() -> None:  # runs in the child before exec
 def run_in_children(cases: list[dict], tmp: Path, workers: int = 2) -> list[dict]:
     """Run ``cases`` (see ``fuzz_child.py``) in ``workers`` child processes, each limited to
     :data:`MEMORY_LIMIT` of address space; a child killed by a signal is reported for the case it
-    was in, and a new one runs the rest. Returns the results in the order of ``cases``."""
+    was in, and a new one takes its place. Returns the results in the order of ``cases``.
+
+    One thread per child hands it the next case as soon as it answers the last one, so the children
+    share the work whatever each case costs (a fixed split left one child with every ``collisions``
+    case) and no child blocks on a full pipe. ``tmp`` is unused (kept for the callers)."""
+    import contextlib
+    import queue
+    import threading
+
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")]),
            "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}  # fmt: skip
+    todo: queue.SimpleQueue = queue.SimpleQueue()
+    for c in cases:
+        todo.put(c)
     results: dict[str, dict] = {}
-    queues = [cases[k::workers] for k in range(workers)]
-    procs: list[tuple[subprocess.Popen, list[dict], Path]] = []
 
-    def start(k: int, todo: list[dict]) -> None:
-        f = tmp / f"cases{k}_{len(results)}.json"
-        f.write_text(json.dumps(todo))
-        p = subprocess.Popen(
-            [sys.executable, str(HERE / "fuzz_child.py"), str(f)],
-            stdout=subprocess.PIPE,
-            stderr=subprocess.DEVNULL,
-            env=env,
-            preexec_fn=_limit_memory,
-            text=True,
-        )
-        procs.append((p, todo, f))
+    def died(case: dict, rc: int) -> dict:
+        return {"id": case["id"], "rc": f"process died (returncode {rc})", "traceback": False,
+                "changed": [], "seconds": None, "stderr": ""}  # fmt: skip
 
-    for k, q in enumerate(queues):
-        if q:
-            start(k, q)
-    while procs:
-        p, todo, f = procs.pop(0)
-        started = None
-        for line in p.stdout:
-            msg = json.loads(line)
-            if "start" in msg:
-                started = msg["start"]
-            else:
-                results[msg["id"]] = msg
-                started = None
-        rc = p.wait()
-        if started is not None:  # the process died inside a case
-            results[started] = {"id": started, "rc": f"process died (returncode {rc})", "traceback": False,
-                                "changed": [], "seconds": None, "stderr": ""}  # fmt: skip
-        rest = [c for c in todo if c["id"] not in results]
-        if rest:
-            start(len(procs), rest)
+    def feed() -> None:
+        p = None
+        try:
+            while True:
+                try:
+                    case = todo.get_nowait()
+                except queue.Empty:
+                    return
+                if p is None:
+                    p = subprocess.Popen(
+                        [sys.executable, str(HERE / "fuzz_child.py")],
+                        stdin=subprocess.PIPE,
+                        stdout=subprocess.PIPE,
+                        stderr=subprocess.DEVNULL,
+                        env=env,
+                        preexec_fn=_limit_memory,
+                        text=True,
+                    )
+                answer = None
+                try:
+                    p.stdin.write(json.dumps(case) + "\n")
+                    p.stdin.flush()
+                    for line in p.stdout:
+                        msg = json.loads(line)
+                        if "start" not in msg:
+                            answer = msg
+                            break
+                except BrokenPipeError:
+                    pass
+                if answer is None:  # the process died inside the case: a new one runs the rest
+                    results[case["id"]] = died(case, p.wait())
+                    p = None
+                else:
+                    results[answer["id"]] = answer
+        finally:
+            if p is not None:
+                with contextlib.suppress(BrokenPipeError):
+                    p.stdin.close()
+                p.wait()
+
+    threads = [threading.Thread(target=feed) for _ in range(workers)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
     return [results[c["id"]] for c in cases]

@@ -97,7 +97,6 @@ def _make_cases(tmp: Path, sources: list[dict]) -> list[dict]:
 
 
 @pytest.mark.slow
-@pytest.mark.serial  # a per-case wall-time limit, two child processes: run alone (./dev test's second pass)
 def test_fuzzed_urdfs_and_srdfs_never_crash_hang_or_write_outside(tmp_path, demo_model):
     sources = _sources(demo_model)
     cases = _make_cases(tmp_path, sources)
