@@ -166,3 +166,16 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if "dask_client" in getattr(item, "fixturenames", ()):
             item.add_marker(pytest.mark.xdist_group("dask"))
+
+
+def pytest_deselected(items):
+    """For ``./dev test``: the ids of the tests marked ``serial`` that ``-m "not serial"`` left out,
+    to ``$SETUP_ASSIST_SERIAL_LIST``, so its serial pass runs only when there are some. Every xdist
+    worker collects the same items; each writes the whole list (atomically) and the last one stays."""
+    out = os.environ.get("SETUP_ASSIST_SERIAL_LIST")
+    serial = [i.nodeid for i in items if i.get_closest_marker("serial") is not None]
+    if not out or not serial:
+        return
+    tmp = Path(f"{out}.{os.getpid()}")
+    tmp.write_text("".join(f"{n}\n" for n in serial), encoding="utf-8")
+    os.replace(tmp, out)
