@@ -17,6 +17,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+# one worker builds the module's tiago package (a 13 s generate) for all its tests
+pytestmark = pytest.mark.xdist_group("tiago_pkg")
+
 PILLAR = (0.3, 0.3, 2.0)  # box at the origin, standing on the floor
 TUCK = {
     "torso_lift_joint": 0.2, "arm_1_joint": 0.2, "arm_2_joint": -1.34, "arm_3_joint": -0.2, "arm_4_joint": 1.94,
@@ -117,15 +120,31 @@ class _Independent:
                 self.geoms.append((link.name, geom, np.eye(4) if c.origin is None else np.asarray(c.origin, float)))
         self.box = fcl.CollisionObject(fcl.Box(*PILLAR), fcl.Transform(np.eye(3), np.array([0, 0, PILLAR[2] / 2])))
         self.fcl = fcl
+        # the joints parents first, for link_poses
+        self._joints, known, rest = [], {self.u.base_link}, list(self.u.robot.joints)
+        while rest:
+            ready = [j for j in rest if j.parent in known]
+            assert ready, "the URDF's joints do not form a tree below its root"
+            self._joints += ready
+            known |= {j.child for j in ready}
+            rest = [j for j in rest if j.child not in known]
+
+    def link_poses(self, joints: dict) -> dict[str, np.ndarray]:
+        """Every link's pose in the URDF root frame: yourdfpy's joint transforms (``update_cfg`` sets
+        the configuration, mimic joints included), chained down the tree once, not once per link."""
+        self.u.update_cfg({k: v for k, v in joints.items() if k in self.u.actuated_joint_names})
+        T = {self.u.base_link: np.eye(4)}
+        for j in self._joints:
+            T[j.child] = T[j.parent] @ self.u._forward_kinematics_joint(j)[0]
+        return T
 
     def hits(self, base: np.ndarray, joints: dict) -> list[str]:
         fcl = self.fcl
-        self.u.update_cfg({k: v for k, v in joints.items() if k in self.u.actuated_joint_names})
-        root = self.u.base_link
-        Tb = base @ np.linalg.inv(self.u.get_transform("base_footprint", root))
+        L = self.link_poses(joints)
+        Tb = base @ np.linalg.inv(L["base_footprint"])
         out = []
         for name, geom, origin in self.geoms:
-            T = Tb @ self.u.get_transform(name, root) @ origin
+            T = Tb @ L[name] @ origin
             o = fcl.CollisionObject(geom, fcl.Transform(T[:3, :3], T[:3, 3]))
             if fcl.collide(o, self.box, fcl.CollisionRequest(), fcl.CollisionResult()) > 0:
                 out.append(name)
@@ -170,6 +189,11 @@ def test_base_and_arm_around_a_pillar(tiago_pkg, tmp_path):
     # independent collision check of every output point against the pillar
     model = load_robot(r.urdf, LoadOptions(package_paths=r.package_paths, load_meshes=False))
     ind = _Independent(model.urdf_xml, Path(r.package_paths[0]))
+    # the chained link poses are yourdfpy's own scene-graph transforms (checked at the middle point)
+    p = d["points"][len(B) // 2]
+    L = ind.link_poses({**TUCK, **dict(zip(d["joint_names"], p["positions"]))})
+    for name, _, _ in ind.geoms:
+        assert np.allclose(L[name], ind.u.get_transform(name, ind.u.base_link), atol=1e-12), name
     for T, p in zip(B, d["points"]):
         joints = {**TUCK, **dict(zip(d["joint_names"], p["positions"]))}
         assert not ind.hits(T, joints), (T[:3, 3], ind.hits(T, joints))
