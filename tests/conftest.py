@@ -160,12 +160,19 @@ def fresh_venv(wheel, tmp_path_factory) -> Path:
     return venv
 
 
+#: session fixtures too costly to build on every xdist worker: their tests share one worker
+#: (``--dist loadgroup``), the first fixture a test uses naming the group
+ONE_WORKER = {"dask_client": "dask", "wheel": "wheel"}  # one LocalCluster; one wheel build + venv
+
+
 def pytest_collection_modifyitems(config, items):
-    """Every test of the shared Dask cluster on one xdist worker (``--dist loadgroup``), so a
-    parallel run starts one LocalCluster, not one per worker."""
+    """Every test of the shared Dask cluster on one xdist worker, so a parallel run starts one
+    LocalCluster, not one per worker; likewise the tests of the built wheel (:data:`ONE_WORKER`)."""
     for item in items:
-        if "dask_client" in getattr(item, "fixturenames", ()):
-            item.add_marker(pytest.mark.xdist_group("dask"))
+        names = getattr(item, "fixturenames", ())
+        group = next((g for f, g in ONE_WORKER.items() if f in names), None)
+        if group is not None and item.get_closest_marker("xdist_group") is None:
+            item.add_marker(pytest.mark.xdist_group(group))
 
 
 def pytest_deselected(items):
