@@ -1,7 +1,7 @@
 """Print the totals of pytest JUnit XML files as one closing line: ``total: N passed, N failed, N skipped``.
 
-``./dev test`` runs the suite in two passes (the parallel one, then the tests marked ``serial``);
-this adds them up, so the run ends with one line that counts every test. ``failed`` includes
+``./dev test`` runs the suite in parallel, then, when some are marked ``serial``, those in a second
+pass; this adds the passes up, so the run ends with one line that counts every test. ``failed`` includes
 errors (a fixture that failed). Files that do not exist (a pass that collected nothing) count 0.
 """
 
