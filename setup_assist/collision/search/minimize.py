@@ -13,7 +13,7 @@ over a box, so it can be tested on analytic functions.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Generator
 from dataclasses import dataclass
 
 import numpy as np
@@ -23,6 +23,31 @@ import numpy as np
 #: finite differences), and a ``fun.values(X (m, k)) -> list[float]`` attribute evaluates many
 #: points in one call, each value exactly ``value_only`` of its row (see :meth:`_Tracker.values`).
 DistanceFunction = Callable[[np.ndarray], "tuple[float, np.ndarray | None]"]
+
+#: What the search's coroutines (:func:`search_steps`) yield: ``("one", fun, x, need_grad)``
+#: asks for ``(value, gradient or None)`` of one point (``fun.value_only`` when no gradient is
+#: needed and it exists, else ``fun(x)``), ``("many", fun, X, False)`` for ``fun.values(X)``.
+Request = tuple
+Steps = Generator[Request, object, "SearchResult"]
+
+
+def answer(req: Request):
+    """The answer to one request of :func:`search_steps`, computed by calling its function."""
+    kind, fun, x, need_grad = req
+    if kind == "many":
+        return fun.values(x)
+    vo = None if need_grad else getattr(fun, "value_only", None)
+    return (vo(x), None) if vo is not None else fun(x)
+
+
+def drive(steps: Generator, evaluate: Callable[[Request], object] = answer):
+    """Run a coroutine of the search to its end, answering each request with ``evaluate``; its result."""
+    try:
+        req = next(steps)
+        while True:
+            req = steps.send(evaluate(req))
+    except StopIteration as e:
+        return e.value
 
 
 @dataclass(frozen=True, slots=True)
@@ -89,11 +114,11 @@ class _Tracker:
             self.exhausted = True
             raise _Stop
 
-    def value(self, x: np.ndarray, need_grad: bool = True) -> tuple[float, np.ndarray | None]:
+    def value(self, x: np.ndarray, need_grad: bool = True):
+        """Coroutine: ``(value, gradient or None)`` of ``x`` (clipped), recorded."""
         self._check_limits()
         x = _clip(x, self.lo, self.hi)
-        vo = None if need_grad else getattr(self.fun, "value_only", None)
-        v, g = (vo(x), None) if vo is not None else self.fun(x)
+        v, g = yield ("one", self.fun, x, need_grad)
         v = float(v)
         self._record(x, v)
         return v, g
@@ -112,8 +137,8 @@ class _Tracker:
         if v <= -self.min_depth:
             raise _Stop
 
-    def values(self, X: np.ndarray) -> list[float]:
-        """Values (no gradients) of the rows of ``X (m, k)``, as ``[value(x, need_grad=False)[0] ...]``.
+    def values(self, X: np.ndarray):
+        """Coroutine: values (no gradients) of the rows of ``X (m, k)``, as ``[value(x, need_grad=False)[0] ...]``.
 
         With ``fun.values`` the rows are evaluated :attr:`batch` at a time (None: all at once) and
         then recorded one by one, in row order, with the same checks before each as
@@ -123,7 +148,10 @@ class _Tracker:
         """
         many = getattr(self.fun, "values", None)
         if many is None or len(X) == 0:
-            return [self.value(x, need_grad=False)[0] for x in X]
+            one = []
+            for x in X:
+                one.append((yield from self.value(x, need_grad=False))[0])
+            return one
         Xc = _clip(np.asarray(X, dtype=float), self.lo, self.hi)
         step = len(Xc) if self.batch is None or self.batch < 1 else int(self.batch)
         out: list[float] = []
@@ -132,7 +160,7 @@ class _Tracker:
             rows = Xc[s : s + step]
             if self.max_evaluations is not None:
                 rows = rows[: max(1, self.max_evaluations - self.n)]
-            vals = many(rows)
+            vals = yield ("many", self.fun, rows, False)
             for i, v in enumerate(vals):
                 if i:
                     self._check_limits()
@@ -141,8 +169,9 @@ class _Tracker:
                 out.append(v)
         return out
 
-    def value_and_grad(self, x: np.ndarray) -> tuple[float, np.ndarray]:
-        v, g = self.value(x)
+    def value_and_grad(self, x: np.ndarray):
+        """Coroutine: value and gradient (forward differences when ``fun`` gives none)."""
+        v, g = yield from self.value(x)
         if g is None:  # forward differences, stepping inwards at the bounds
             g = np.empty(len(x))
             steps = []
@@ -151,7 +180,7 @@ class _Tracker:
                 xi = x.copy()
                 xi[i] = x[i] + h if x[i] + h <= self.hi[i] else x[i] - h
                 steps.append(xi)
-            vals = self.values(np.array(steps)) if steps else []
+            vals = (yield from self.values(np.array(steps))) if steps else []
             for i, (xi, vi) in enumerate(zip(steps, vals)):
                 g[i] = (vi - v) / (xi[i] - x[i])
         return v, np.asarray(g, dtype=float)
@@ -223,6 +252,60 @@ def minimize_signed_distance(
             gradient's points) this many per call (None: all in one call). The result is the
             same for every value (tested): only the grouping of the computation changes.
     """
+    return drive(
+        search_steps(
+            fun,
+            bounds,
+            rng,
+            restarts=restarts,
+            max_iter=max_iter,
+            probes=probes,
+            min_depth=min_depth,
+            starts=starts,
+            deadline=deadline,
+            max_evaluations=max_evaluations,
+            hit_below=hit_below,
+            patience=patience,
+            improve_tol=improve_tol,
+            patience_above=patience_above,
+            method=method,
+            stall=stall,
+            stall_tol=stall_tol,
+            probe_batch=probe_batch,
+        )
+    )
+
+
+def search_steps(
+    fun: DistanceFunction | list,
+    bounds: np.ndarray,
+    rng: np.random.Generator,
+    *,
+    restarts: int = 32,
+    max_iter: int = 60,
+    probes: int = 8,
+    min_depth: float = 1e-3,
+    starts: np.ndarray | None = None,
+    deadline: float | None = None,
+    max_evaluations: int | None = None,
+    hit_below: float = 0.0,
+    patience: int | None = 4,
+    improve_tol: float = 1e-3,
+    patience_above: float = 0.05,
+    method: str = "spg",
+    stall: int | None = STALL_ITERATIONS,
+    stall_tol: float = STALL_TOL,
+    probe_batch: int | None = None,
+) -> Steps:
+    """:func:`minimize_signed_distance` as a coroutine: it yields the evaluations it needs.
+
+    Each request (see :data:`Request`) is answered by ``send`` with what :func:`answer` would
+    compute; the search's decisions depend only on those answers, so a driver may compute
+    them in any grouping (many pairs' searches in lockstep, one vectorised call per step)
+    and the result is the same as :func:`minimize_signed_distance`'s. Its return value (the
+    ``StopIteration``'s) is the :class:`SearchResult`. ``method="lbfgsb"`` answers its own
+    requests (scipy calls back): only the restarts' probes are yielded.
+    """
     bounds = np.asarray(bounds, dtype=float).reshape(-1, 2)
     lo, hi = bounds[:, 0].copy(), bounds[:, 1].copy()
     k = len(lo)
@@ -242,7 +325,7 @@ def minimize_signed_distance(
             started = 1
             for piece in pieces:
                 tr.fun = piece
-                tr.value(np.zeros(0))
+                yield from tr.value(np.zeros(0))
             restarts = 0
         for r in range(restarts):
             started += 1
@@ -253,10 +336,10 @@ def minimize_signed_distance(
                 tr.fun = pieces[0]
             else:
                 cand = lo + (hi - lo) * rng.random((max(1, probes), k))
-                vals = tr.values(cand)
+                vals = yield from tr.values(cand)
                 x0 = cand[int(np.argmin(vals))]
             if method == "spg":
-                _spg(tr, x0, lo, hi, max_iter, stall, stall_tol)
+                yield from _spg(tr, x0, lo, hi, max_iter, stall, stall_tol)
             else:
                 from scipy.optimize import minimize  # imported only here: 0.3 s, more than a whole spg search
 
@@ -287,7 +370,7 @@ def minimize_signed_distance(
 def _local(minimize, tr: _Tracker, x0: np.ndarray, bounds: np.ndarray, max_iter: int) -> None:
     """One bounded L-BFGS-B run from ``x0`` (``_Stop`` propagates)."""
     minimize(
-        tr.value_and_grad,
+        lambda x: drive(tr.value_and_grad(x)),
         x0,
         jac=True,
         method="L-BFGS-B",
@@ -304,8 +387,8 @@ def _spg(
     max_iter: int,
     stall: int | None = None,
     stall_tol: float = STALL_TOL,
-) -> None:
-    """Spectral projected gradient with a non-monotone line search (Birgin, Martinez, Raydan 2000).
+):
+    """Coroutine: spectral projected gradient with a non-monotone line search (Birgin, Martinez, Raydan 2000).
 
     Projected steps ``P(x - a g) - x`` with the Barzilai-Borwein step length ``a = s·s / s·y``;
     a step is accepted when it is below the largest of the last 10 values plus an Armijo term.
@@ -317,7 +400,7 @@ def _spg(
     """
     width = float(np.max(hi - lo)) if len(lo) else 1.0
     x = _clip(np.asarray(x0, float), lo, hi)
-    f, g = tr.value_and_grad(x)
+    f, g = yield from tr.value_and_grad(x)
     gn = float(np.abs(g).max()) if len(g) else 0.0
     if gn == 0.0:
         return
@@ -336,7 +419,7 @@ def _spg(
         lam = 1.0
         while True:
             xn = x + lam * d
-            fn, gn_vec = tr.value_and_grad(xn)
+            fn, gn_vec = yield from tr.value_and_grad(xn)
             if fn <= fmax + 1e-4 * lam * gd or lam < 1e-6:
                 break
             # safeguarded quadratic interpolation of the step

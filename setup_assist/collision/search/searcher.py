@@ -22,7 +22,8 @@ import numpy as np
 from setup_assist.collision.backends import CONTACT_TOLERANCE
 from setup_assist.collision.search.checking import LazyChecker, make_checker
 from setup_assist.collision.search.kinpath import PairPath, distance_gradient, pair_path, path_forward
-from setup_assist.collision.search.minimize import minimize_signed_distance
+from setup_assist.collision.search.lockstep import Lockstep
+from setup_assist.collision.search.minimize import drive, search_steps
 from setup_assist.collision.search.types import Contact, Outcome, SearchOptions, Task
 from setup_assist.model import Kinematics, RobotModel
 
@@ -131,6 +132,7 @@ class PairSearcher:
 
             f.value_only = value_only  # type: ignore[attr-defined]
             f.values = values  # type: ignore[attr-defined]
+            f.lockstep = (by_poses, k, element)  # type: ignore[attr-defined] # what :class:`.Lockstep` batches
 
         return f, cols
 
@@ -177,7 +179,11 @@ class PairSearcher:
             depth, str(ps.element1), str(ps.element2), self.geometry, self.geometry if depth is not None else ""
         )
 
-    def _minimize(
+    def _minimize(self, *args, **kw) -> tuple:
+        """:meth:`_minimize_steps` run to its end, one evaluation at a time."""
+        return drive(self._minimize_steps(*args, **kw))
+
+    def _minimize_steps(
         self,
         checker: Any,
         k: int,
@@ -190,7 +196,7 @@ class PairSearcher:
         pieces: bool = True,
         spent: int = 0,
     ) -> tuple:
-        """Targeted search of pair ``k`` on ``checker``; the result's value is the pair's distance at its ``x``.
+        """Coroutine (see :func:`.search_steps`): targeted search of pair ``k`` on ``checker``; the result's value is the pair's distance at its ``x``.
 
         With ``pieces`` (and 2..:data:`MAX_PIECES` shape pairs), restarts cycle over the shape
         pairs, each followed on its own (see :func:`minimize_signed_distance`). ``spent``:
@@ -202,7 +208,7 @@ class PairSearcher:
         elems = checker.element_pairs(k) if pieces and hasattr(checker, "element_pairs") else []
         if 1 < len(elems) <= MAX_PIECES:
             fun = [self._objective(checker, k, e)[0] for e in elems]
-        res = minimize_signed_distance(
+        res = yield from search_steps(
             fun,
             self.bounds[cols],
             rng,
@@ -216,7 +222,8 @@ class PairSearcher:
             max_evaluations=None if cap is None else max(0, cap - spent),
         )
         if fun is not f and not res.hit:  # a piece's value bounds the pair's distance from above
-            res = replace(res, value=min(res.value, f(res.x)[0]), evaluations=res.evaluations + 1)
+            v = yield ("one", f, res.x, False)  # the value of f(res.x) (tested equal), no gradient
+            res = replace(res, value=min(res.value, v[0]), evaluations=res.evaluations + 1)
         return res, cols
 
     def push_in(self, k: int, x_hit: np.ndarray, x_prev: np.ndarray | None) -> np.ndarray:
@@ -250,12 +257,13 @@ class PairSearcher:
             witness=tuple(q), contact=self.contact(k, q), found_by="targeted", evaluations=evals, exhausted=exhausted
         )
 
-    def refine_on_mesh(
-        self, k: int, q_start: np.ndarray, rng, deadline, spent: int = 0
-    ) -> tuple[np.ndarray | None, float, np.ndarray, int, bool]:
-        """Search the mesh geometry from ``q_start``: ``(witness q or None, best value, best q, evaluations, exhausted)``."""
+    def refine_on_mesh(self, k: int, q_start: np.ndarray, rng, deadline, spent: int = 0):
+        """Coroutine: search the mesh geometry from ``q_start``.
+
+        Returns ``(witness q or None, best value, best q, evaluations, exhausted)``.
+        """
         cols = np.array(self.path(k).columns, dtype=np.int64)
-        res, _ = self._minimize(
+        res, _ = yield from self._minimize_steps(
             self.mesh,
             k,
             rng,
@@ -274,6 +282,26 @@ class PairSearcher:
 
     def run(self, task: Task, deadline: float | None) -> Outcome:
         """Everything stages 2-4 do for one pair."""
+        return drive(self.run_steps(task, deadline))
+
+    def run_many(self, tasks: list[Task], deadline: float | None = None) -> list[Outcome]:
+        """``[self.run(t, deadline) for t in tasks]``, the searches of all tasks in lockstep.
+
+        Without a deadline every pair's search (:meth:`run_steps`) advances one request at a
+        time and the requests of all pairs are evaluated together (:class:`.Lockstep`: the
+        path kinematics and the gradient vectorised over all points); each pair's decisions
+        depend only on its own answers, which are bit-identical to one call per point, so the
+        outcomes are exactly those of :meth:`run` whatever the grouping (tested). With a
+        deadline the pairs run one after the other (the time limit's per-pair clock).
+        """
+        if deadline is not None:
+            return [self.run(t, deadline) for t in tasks]
+        lock = Lockstep(self)
+        lock.prepare([t.index for t in tasks])
+        return lock.run([self.run_steps(t, None) for t in tasks])
+
+    def run_steps(self, task: Task, deadline: float | None):
+        """Coroutine (see :func:`.search_steps`) of :meth:`run`: its requests are the pair's evaluations."""
         k = task.index
         rng = pair_rng(self.options.seed, task.link1, task.link2)
         same = self.search is self.mesh
@@ -286,7 +314,7 @@ class PairSearcher:
                 return Outcome(witness=tuple(q), contact=self.contact(k, q), found_by=task.stage1_by)
             hull_q, found_by = q, task.stage1_by
         else:
-            res, cols = self._minimize(
+            res, cols = yield from self._minimize_steps(
                 self.search, k, rng, restarts=self.options.restarts, min_depth=self.options.min_depth, deadline=deadline
             )
             evals += res.evaluations
@@ -307,7 +335,7 @@ class PairSearcher:
                 return Outcome(min_distance=res.value, closest=tuple(q), evaluations=evals, exhausted=exhausted)
             else:  # a near miss on the search geometry: measure it on the mesh geometry
                 hull_q = None
-                wq, v, bq, n, ex = self.refine_on_mesh(k, q, rng, deadline, evals)
+                wq, v, bq, n, ex = yield from self.refine_on_mesh(k, q, rng, deadline, evals)
                 evals += n
                 exhausted |= ex
                 if wq is not None:
@@ -315,7 +343,7 @@ class PairSearcher:
                 return Outcome(min_distance=v, closest=tuple(bq), evaluations=evals, exhausted=exhausted)
         # a witness on the search geometry that the mesh geometry does not confirm
         hull_contact = self.search_contact(k, hull_q)
-        wq, v, bq, n, ex = self.refine_on_mesh(k, hull_q, rng, deadline, evals)
+        wq, v, bq, n, ex = yield from self.refine_on_mesh(k, hull_q, rng, deadline, evals)
         evals += n
         exhausted |= ex
         if wq is not None:

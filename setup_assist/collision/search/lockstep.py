@@ -1,0 +1,141 @@
+"""Many pairs' targeted searches in lockstep: one vectorised evaluation of all their points per step.
+
+Every pair's search is a coroutine (:meth:`~.searcher.PairSearcher.run_steps`, built on
+:func:`~.minimize.search_steps`) that yields the evaluations it needs, in its own fixed order.
+:class:`Lockstep` advances all of them together: it collects one request from each active
+search, evaluates all their points at once (the path kinematics and the gradient vectorised
+over every point, :mod:`.kinbatch`; the distance query per point) and sends each search its
+answers. A search's decisions depend only on its own answers, and those are bit-identical to
+one call per point, so every pair's outcome (evaluations, points, bits) is the same whatever
+the grouping, the order of the pairs or the process (tested: tests/collision/test_lockstep.py).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Generator
+from typing import Any
+
+import numpy as np
+
+from setup_assist.collision.search.kinbatch import PathTable, forward, gradients
+from setup_assist.collision.search.minimize import answer
+
+#: Below this many points in a step they are evaluated one call per point (the same numbers):
+#: the vectorised path costs a fixed ~0.3 ms per call (measured on tiago's paths).
+MIN_POINTS = 8
+
+
+class Lockstep:
+    """Runs coroutines of one :class:`~.searcher.PairSearcher` in lockstep (see the module docstring)."""
+
+    def __init__(self, searcher: Any):
+        self.searcher = searcher
+        self.table: PathTable | None = None
+        self.row: dict[int, int] = {}
+        self.steps = 0  # evaluation calls made (one per step with enough points)
+        self.points = 0  # points evaluated in those calls
+
+    def prepare(self, ks: list[int]) -> None:
+        """Pack the paths of pairs ``ks`` (pair indices of the searcher) into the table (once, not per step)."""
+        new = [k for k in dict.fromkeys(ks) if k not in self.row]
+        if new:
+            known = sorted(self.row, key=self.row.__getitem__)
+            allk = known + new
+            self.table = PathTable([self.searcher.path(k) for k in allk])
+            self.row = {k: i for i, k in enumerate(allk)}
+
+    def run(self, coroutines: list[Generator]) -> list:
+        """The return values of ``coroutines``, each driven to its end."""
+        results: list = [None] * len(coroutines)
+        pending: dict[int, tuple] = {}
+        for i, co in enumerate(coroutines):
+            try:
+                pending[i] = next(co)
+            except StopIteration as e:
+                results[i] = e.value
+        while pending:
+            items = list(pending.items())
+            answers = self.evaluate([r for _, r in items])
+            for (i, _), a in zip(items, answers):
+                try:
+                    pending[i] = coroutines[i].send(a)
+                except StopIteration as e:
+                    results[i] = e.value
+                    del pending[i]
+        return results
+
+    def evaluate(self, requests: list[tuple]) -> list:
+        """The answers to ``requests`` (:data:`~.minimize.Request`), each what :func:`.answer` gives."""
+        out: list = [None] * len(requests)
+        batch = []  # (request index, its point rows)
+        n = 0
+        for ri, req in enumerate(requests):
+            kind, fun, x, _ = req
+            if getattr(fun, "lockstep", None) is None:
+                out[ri] = answer(req)
+                continue
+            m = len(x) if kind == "many" else 1
+            batch.append(ri)
+            n += m
+        if n < MIN_POINTS:
+            for ri in batch:
+                out[ri] = answer(requests[ri])
+            return out
+        self.prepare([requests[ri][1].lockstep[1] for ri in batch])
+        table = self.table
+        assert table is not None
+        pid = np.empty(n, dtype=np.int64)
+        X = np.zeros((n, table.K + 1))
+        owner = []  # per point: (its function's lockstep tuple)
+        grad_rows: list[int] = []
+        i = 0
+        for ri in batch:
+            kind, fun, x, need = requests[ri]
+            lk = fun.lockstep
+            row = self.row[lk[1]]
+            if kind == "many":
+                m = len(x)
+                pid[i : i + m] = row
+                X[i : i + m, : x.shape[1]] = x
+                owner.extend([lk] * m)
+            else:
+                m = 1
+                pid[i] = row
+                X[i, : len(x)] = x
+                owner.append(lk)
+                if need:
+                    grad_rows.append(i)
+            i += m
+        T1, T2, W, O = forward(table, pid, X)
+        dist: list[float] = []
+        pds = []
+        for j, (by_poses, k, element) in enumerate(owner):
+            pd = by_poses(T1[j], T2[j], k) if element is None else by_poses(T1[j], T2[j], k, element)
+            dist.append(float(pd.distance))
+            pds.append(pd)
+        grads: dict[int, np.ndarray | None] = {}
+        if grad_rows:
+            gr = np.array(grad_rows, dtype=np.int64)
+            sel = np.concatenate([gr, gr + n])
+            g = gradients(
+                table,
+                pid[gr],
+                W[sel],
+                O[sel],
+                np.array([dist[j] for j in grad_rows]),
+                np.array([pds[j].point1 for j in grad_rows], dtype=np.float64).reshape(-1, 3),
+                np.array([pds[j].point2 for j in grad_rows], dtype=np.float64).reshape(-1, 3),
+            )
+            grads = dict(zip(grad_rows, g))
+        self.steps += 1
+        self.points += n
+        i = 0
+        for ri in batch:
+            kind, fun, x, need = requests[ri]
+            if kind == "many":
+                out[ri] = dist[i : i + len(x)]
+                i += len(x)
+            else:
+                out[ri] = (dist[i], grads.get(i) if need else None)
+                i += 1
+        return out
