@@ -21,6 +21,28 @@ ProgressCallback = Callable[[int, int], None]
 _W: dict[str, Any] = {}
 
 
+#: Pairs per lockstep group, at most (a group's searches advance together; results do not depend on it).
+LOCKSTEP_GROUP = 512
+#: Groups per worker (pairs differ a lot in cost: several groups per worker balance the load).
+GROUPS_PER_JOB = 4
+
+
+def _lockstep() -> bool:
+    """Whether the searches may run in lockstep: no time limit (its clock is per pair)."""
+    return _W["deadline"] is None and _W["per_pair_s"] is None
+
+
+def _worker_run_group(tasks: list[Task]) -> list[Outcome]:
+    """:meth:`~.searcher.PairSearcher.run_many` of ``tasks`` (no time limit)."""
+    return _W["searcher"].run_many(tasks, None)
+
+
+def _groups(tasks: list[Task], n_groups: int) -> list[list[Task]]:
+    """``tasks`` cut into about ``n_groups`` consecutive runs (at most :data:`LOCKSTEP_GROUP` each)."""
+    size = max(1, min(LOCKSTEP_GROUP, -(-len(tasks) // max(1, n_groups))))
+    return [tasks[i : i + size] for i in range(0, len(tasks), size)]
+
+
 def _worker_run(task: Task) -> Outcome:
     searcher: PairSearcher = _W["searcher"]
     deadline = _W["deadline"]
@@ -79,6 +101,12 @@ def _run_inline(tasks: list[Task], on_progress: ProgressCallback | None) -> list
     if on_progress:
         on_progress(0, len(tasks))
     out = []
+    if _lockstep():
+        for group in _groups(tasks, 8 if on_progress else 1):
+            out.extend(_worker_run_group(group))
+            if on_progress:
+                on_progress(len(out), len(tasks))
+        return out
     for i, t in enumerate(tasks):
         out.append(_worker_run(t))
         if on_progress:
@@ -96,6 +124,12 @@ def _run_pool(tasks: list[Task], jobs: int, on_progress: ProgressCallback | None
         pool = mp.get_context("fork").Pool(jobs, initializer=pool_initializer, initargs=(os.getpid(), _worker_init))
     try:
         out = []
+        if _lockstep():
+            for rs in pool.imap(_worker_run_group, _groups(tasks, GROUPS_PER_JOB * jobs), chunksize=1):
+                out.extend(rs)
+                if on_progress:
+                    on_progress(len(out), len(tasks))
+            return out
         for i, r in enumerate(pool.imap(_worker_run, tasks, chunksize=1)):
             out.append(r)
             if on_progress:
