@@ -42,7 +42,7 @@ def _check_kinematics(model, n_pairs, seed):
         q = model.default_configuration().copy()
         q[cols] = x
         Q.append(q)
-    T1, T2, W, O = forward(table, pid, X)
+    T1, T2, Ax, Pt = forward(table, pid, X)
     poses = [path_forward(paths[pid[i]], Q[i]) for i in range(n)]
     for i, p in enumerate(poses):
         assert T1[i].tobytes() == p.T1.tobytes() and T2[i].tobytes() == p.T2.tobytes()
@@ -54,7 +54,7 @@ def _check_kinematics(model, n_pairs, seed):
     d[::5] *= 1.5  # points that do not match the distance
     d[1::9] = -0.002  # penetrating
     d[2::11] = 0.0
-    got = gradients(table, pid, W, O, d, P1, P2)
+    got = gradients(table, pid, Ax, Pt, d, P1, P2)
     nones = 0
     for i, p in enumerate(poses):
         ref = distance_gradient(paths[pid[i]], p, P1[i], P2[i], float(d[i]))

@@ -73,13 +73,17 @@ class PathTable:
                 self.E[r] = np.reshape(tail[0], (3, 3))
                 self.et[r] = tail[1]
                 self.length[r] = len(moving)
-        self.A0 = np.concatenate([self.M0, self.Ot[..., None], self.Oa[..., None]], axis=3)  # (rows, L, 3, 5)
-        self.Et = np.concatenate([self.E, self.et[..., None]], axis=2)  # (rows, 3, 4)
+        # points-last copies for :func:`forward`: (L, 3, 5, rows) [M0 | Ot | Oa], (L, 3, 3, rows), (3, 4, rows)
+        A0 = np.concatenate([self.M0, self.Ot[..., None], self.Oa[..., None]], axis=3)
+        self.A0 = np.ascontiguousarray(A0.transpose(1, 2, 3, 0))
+        self.M1 = np.ascontiguousarray(self.M1.transpose(1, 2, 3, 0))
+        self.M2 = np.ascontiguousarray(self.M2.transpose(1, 2, 3, 0))
+        self.Et = np.ascontiguousarray(np.concatenate([self.E, self.et[..., None]], axis=2).transpose(1, 2, 0))
 
 
 def _rot_times(R: np.ndarray, B: np.ndarray) -> np.ndarray:
-    """``R @ B`` for stacks ``(m, 3, 3) x (m, 3, c)``, each entry ``r0 * b0 + r1 * b3 + r2 * b6`` (left to right)."""
-    return (R[:, :, 0, None] * B[:, None, 0, :] + R[:, :, 1, None] * B[:, None, 1, :]) + R[:, :, 2, None] * B[:, None, 2, :]
+    """``R @ B`` for ``R (3, 3, m)``, ``B (3, c, m)`` (points last), each entry ``r0 * b0 + r1 * b3 + r2 * b6``."""
+    return (R[:, 0, None] * B[None, 0] + R[:, 1, None] * B[None, 1]) + R[:, 2, None] * B[None, 2]
 
 
 def _map(fn, v: np.ndarray) -> np.ndarray:
@@ -97,13 +101,15 @@ def forward(table: PathTable, pid: np.ndarray, X: np.ndarray) -> tuple[np.ndarra
             ``path.columns`` order, the rest anything finite).
 
     Returns:
-        ``(T1, T2, W, O)``: ``(n, 4, 4)`` poses of link1 / link2, bit-identical to
-        :func:`~.kinpath.path_forward`'s, and ``(2n, L, 3)`` axis and point of every joint slot
-        (rows ``0..n-1`` link1's side, ``n..2n-1`` link2's; the moving joints right-aligned).
+        ``(T1, T2, Ax, Pt)``: ``(n, 4, 4)`` poses of link1 / link2, bit-identical to
+        :func:`~.kinpath.path_forward`'s, and ``(L, 3, 2n)`` axis and a point on it of every
+        joint slot (columns ``0..n-1`` link1's side, ``n..2n-1`` link2's; the moving joints
+        right-aligned in ``L``).
 
     Per joint ``O Rot(a, v) = c M0 + s M1 + (1 - c) M2`` is formed for all slots at once; the
     chain then takes one stacked product per slot, ``R [b | Ot | Oa]``: the new rotation, the
     translation's increment and the joint's axis, from the same products as ``path_forward``.
+    The points are the arrays' last axis (long, contiguous inner loops).
     """
     n = len(pid)
     rows = np.concatenate([2 * pid, 2 * pid + 1])
@@ -111,54 +117,45 @@ def forward(table: PathTable, pid: np.ndarray, X: np.ndarray) -> tuple[np.ndarra
     m, L = 2 * n, table.L
     kind = table.kind[rows]
     v = table.mult[rows] * X[pt[:, None], table.colpos[rows]] + table.off[rows]  # (m, L)
-    B = table.A0[rows]  # (m, L, 3, 5): [M0 | Ot | Oa]
-    rev = np.flatnonzero(kind.ravel() == _REV)
-    if len(rev):
-        vr = v.ravel()[rev]
+    B = table.A0[..., rows]  # (L, 3, 5, m): [M0 | Ot | Oa] per slot, a copy
+    rj, rr = np.nonzero(kind.T == _REV)
+    if len(rj):
+        vr = v[rr, rj]
         c = _map(math.cos, vr)[:, None, None]
         sn = _map(math.sin, vr)[:, None, None]
-        fl = _flat(rows, L)[rev]
-        Bf = B.reshape(m * L, 3, 5)  # a view: B is a fresh copy
-        M1, M2 = table.M1.reshape(-1, 3, 3)[fl], table.M2.reshape(-1, 3, 3)[fl]
-        Bf[rev, :, :3] = (c * Bf[rev, :, :3] + sn * M1) + (1.0 - c) * M2
+        tr = rows[rr]
+        B[rj, :, :3, rr] = (c * B[rj, :, :3, rr] + sn * table.M1[rj, :, :, tr]) + (1.0 - c) * table.M2[rj, :, :, tr]
     pris = kind == _PRIS
     pris_slots = set(np.flatnonzero(pris.any(axis=0)).tolist())
-    R = np.zeros((m, 3, 3))
-    R[:, 0, 0] = R[:, 1, 1] = R[:, 2, 2] = 1.0
-    t = np.zeros((m, 3))
-    W = np.empty((m, L, 3))
-    O = np.empty((m, L, 3))
+    R = np.zeros((3, 3, m))
+    R[0, 0] = R[1, 1] = R[2, 2] = 1.0
+    t = np.zeros((3, m))
+    Ax = np.zeros((L, 3, m))
+    Pt = np.zeros((L, 3, m))
     first = L - int(table.length[rows].max()) if m else L  # slots before it are padding in every row
-    W[:, :first] = 0.0
-    O[:, :first] = 0.0
     for j in range(first, L):
-        P = _rot_times(R, B[:, j])
-        R = P[:, :, :3]
-        t = P[:, :, 3] + t
-        w = P[:, :, 4]
+        P = _rot_times(R, B[j])
+        R = P[:, :3]
+        t = P[:, 3] + t
+        w = P[:, 4]
         if j in pris_slots:
             ip = np.flatnonzero(pris[:, j])
-            t[ip] = t[ip] + w[ip] * v[ip, j, None]
-        W[:, j] = w
-        O[:, j] = t
-    P = _rot_times(R, table.Et[rows])
+            t[:, ip] = t[:, ip] + w[:, ip] * v[ip, j]
+        Ax[j] = w
+        Pt[j] = t
+    P = _rot_times(R, table.Et[..., rows])
     T = np.zeros((m, 4, 4))
     T[:, 3, 3] = 1.0
-    T[:, :3, :3] = P[:, :, :3]
-    T[:, :3, 3] = P[:, :, 3] + t
-    return T[:n], T[n:], W, O
-
-
-def _flat(rows: np.ndarray, L: int) -> np.ndarray:
-    """Indices into ``(rows * L)``-flattened slot arrays of the ``(len(rows), L)`` slots of ``rows``."""
-    return (rows[:, None] * L + np.arange(L)[None, :]).ravel()
+    T[:, :3, :3] = P[:, :3].transpose(2, 0, 1)
+    T[:, :3, 3] = (P[:, 3] + t).T
+    return T[:n], T[n:], Ax, Pt
 
 
 def gradients(
     table: PathTable,
     pid: np.ndarray,
-    W: np.ndarray,
-    O: np.ndarray,
+    Ax: np.ndarray,
+    Pt: np.ndarray,
     distance: np.ndarray,
     P1: np.ndarray,
     P2: np.ndarray,
@@ -167,7 +164,7 @@ def gradients(
 
     Args:
         table, pid: As for :func:`forward`.
-        W, O: ``(2n, L, 3)`` from :func:`forward` for the same points.
+        Ax, Pt: ``(L, 3, 2n)`` from :func:`forward` for the same points.
         distance: ``(n,)`` signed distances.
         P1, P2: ``(n, 3)`` closest points on link1 / link2 (the poses' frame).
 
@@ -181,20 +178,24 @@ def gradients(
     valid = ~(d <= 1e-9) & ~(norm < 1e-9) & ~(np.abs(norm - d) > 1e-4 + 1e-3 * d)
     rows = np.concatenate([2 * pid, 2 * pid + 1])
     with np.errstate(all="ignore"):
-        nv = dx / d[:, None]
-        nn = np.concatenate([nv, nv])[:, None, :]  # (2n, 1, 3)
-        r = np.concatenate([P1, P2])[:, None, :] - O  # (2n, L, 3)
-        a = W
-        vx = a[:, :, 1] * r[:, :, 2] - a[:, :, 2] * r[:, :, 1]
-        vy = a[:, :, 2] * r[:, :, 0] - a[:, :, 0] * r[:, :, 2]
-        vz = a[:, :, 0] * r[:, :, 1] - a[:, :, 1] * r[:, :, 0]
-        pris = table.kind[rows] == _PRIS
+        nv = (dx / d[:, None]).T  # (3, n)
+        nn = np.concatenate([nv, nv], axis=1)  # (3, 2n)
+        r = np.concatenate([P1, P2]).T[None] - Pt  # (L, 3, 2n)
+        a = Ax
+        vx = a[:, 1] * r[:, 2] - a[:, 2] * r[:, 1]
+        vy = a[:, 2] * r[:, 0] - a[:, 0] * r[:, 2]
+        vz = a[:, 0] * r[:, 1] - a[:, 1] * r[:, 0]
+        pris = (table.kind[rows] == _PRIS).T  # (L, 2n)
         if pris.any():
-            vx, vy, vz = np.where(pris, a[:, :, 0], vx), np.where(pris, a[:, :, 1], vy), np.where(pris, a[:, :, 2], vz)
-        term = table.sm[rows] * ((nn[:, :, 0] * vx + nn[:, :, 1] * vy) + nn[:, :, 2] * vz)
+            vx, vy, vz = np.where(pris, a[:, 0], vx), np.where(pris, a[:, 1], vy), np.where(pris, a[:, 2], vz)
+        term = table.sm[rows].T * ((nn[0] * vx + nn[1] * vy) + nn[2] * vz)  # (L, 2n)
     colpos = table.colpos[rows]
     G = np.zeros((n, table.K + 1))
     at = np.arange(n)[:, None]
-    np.add.at(G, (at, np.concatenate([colpos[:n], colpos[n:]], axis=1)), np.concatenate([term[:n], term[n:]], axis=1))
+    np.add.at(
+        G,
+        (at, np.concatenate([colpos[:n], colpos[n:]], axis=1)),
+        np.concatenate([term[:, :n].T, term[:, n:].T], axis=1),
+    )
     ncols = table.ncols[pid]
     return [G[i, : ncols[i]].copy() if valid[i] else None for i in range(n)]

@@ -106,7 +106,7 @@ class Lockstep:
                 if need:
                     grad_rows.append(i)
             i += m
-        T1, T2, W, O = forward(table, pid, X)
+        T1, T2, Ax, Pt = forward(table, pid, X)
         dist: list[float] = []
         pds = []
         for j, (by_poses, k, element) in enumerate(owner):
@@ -120,8 +120,8 @@ class Lockstep:
             g = gradients(
                 table,
                 pid[gr],
-                W[sel],
-                O[sel],
+                Ax[..., sel],
+                Pt[..., sel],
                 np.array([dist[j] for j in grad_rows]),
                 np.array([pds[j].point1 for j in grad_rows], dtype=np.float64).reshape(-1, 3),
                 np.array([pds[j].point2 for j in grad_rows], dtype=np.float64).reshape(-1, 3),
