@@ -80,6 +80,32 @@ class _PoseDistance:
             raise ValueError(f"pair ({link1}, {link2}) has no shapes")
         return best
 
+    def distances(self, queries: list[tuple[str, str, np.ndarray, np.ndarray, tuple[int, int] | None]]) -> list[tuple]:
+        """``(distance, point1, point2)`` of :meth:`distance` for each ``(link1, link2, T1, T2, element)``.
+
+        The same backend queries in the same order and the same choice of the closest shape
+        pair (the first strictly smallest), without building a :class:`PairDistance` per query.
+        """
+        dist = self.backend.distance
+        by_link = self.by_link
+        out = []
+        for link1, link2, T1, T2, element in queries:
+            la, lb = by_link.get(link1, []), by_link.get(link2, [])
+            if element is not None:
+                la, lb = [la[element[0]]], [lb[element[1]]]
+            placed = [(gb, T2 if ob is None else T2 @ ob) for _, gb, ob in lb]
+            best = None
+            for _, ga, oa in la:
+                Ta = T1 if oa is None else T1 @ oa
+                for gb, Tb in placed:
+                    d, p1, p2 = dist(ga, Ta, gb, Tb)
+                    if best is None or d < best[0]:
+                        best = (float(d), p1, p2)
+            if best is None:
+                raise ValueError(f"pair ({link1}, {link2}) has no shapes")
+            out.append(best)
+        return out
+
 
 class PairChecker:
     """Collision and distance queries on ``pairs`` (caller's order) on one geometry.
@@ -133,6 +159,15 @@ class PairChecker:
         """
         a, b = self.pairs[pair_index]
         return self._dist.distance(a, b, T1, T2, element)
+
+    def distances_link_poses(self, queries: list[tuple[np.ndarray, np.ndarray, int, tuple[int, int] | None]]) -> list[tuple]:
+        """``(distance, point1, point2)`` of :meth:`distance_link_poses` for each ``(T1, T2, pair_index, element)``.
+
+        The same numbers (the same backend queries), many at once: the lockstep search's
+        narrow phase (:mod:`.lockstep`).
+        """
+        pairs = self.pairs
+        return self._dist.distances([(*pairs[k], T1, T2, e) for T1, T2, k, e in queries])
 
     def distance(self, q: np.ndarray, pair_index: int) -> PairDistance:
         """Pair ``pair_index`` at configuration ``q`` ``(n_dof,)``; points in the root frame."""

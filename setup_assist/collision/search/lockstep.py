@@ -86,7 +86,7 @@ class Lockstep:
         assert table is not None
         pid = np.empty(n, dtype=np.int64)
         X = np.zeros((n, table.K + 1))
-        owner = []  # per point: (its function's lockstep tuple)
+        owner = []  # per point: its function's ``(checker, pair index, element)``
         grad_rows: list[int] = []
         i = 0
         for ri in batch:
@@ -107,12 +107,21 @@ class Lockstep:
                     grad_rows.append(i)
             i += m
         T1, T2, Ax, Pt = forward(table, pid, X)
-        dist: list[float] = []
-        pds = []
-        for j, (by_poses, k, element) in enumerate(owner):
-            pd = by_poses(T1[j], T2[j], k) if element is None else by_poses(T1[j], T2[j], k, element)
-            dist.append(float(pd.distance))
-            pds.append(pd)
+        res: list = [None] * n
+        groups: dict[int, tuple[Any, list[int]]] = {}
+        for j, (checker, _, _) in enumerate(owner):
+            groups.setdefault(id(checker), (checker, []))[1].append(j)
+        for checker, idx in groups.values():
+            qs = [(T1[j], T2[j], owner[j][1], owner[j][2]) for j in idx]
+            many = getattr(checker, "distances_link_poses", None)
+            if many is None:  # a checker with the one-query form only: the same numbers
+                one = checker.distance_link_poses
+                many = lambda qs, one=one: [  # noqa: E731
+                    (float(pd.distance), pd.point1, pd.point2) for pd in (one(*q) for q in qs)
+                ]
+            for j, r in zip(idx, many(qs)):
+                res[j] = r
+        dist = [r[0] for r in res]
         grads: dict[int, np.ndarray | None] = {}
         if grad_rows:
             gr = np.array(grad_rows, dtype=np.int64)
@@ -123,8 +132,8 @@ class Lockstep:
                 Ax[..., sel],
                 Pt[..., sel],
                 np.array([dist[j] for j in grad_rows]),
-                np.array([pds[j].point1 for j in grad_rows], dtype=np.float64).reshape(-1, 3),
-                np.array([pds[j].point2 for j in grad_rows], dtype=np.float64).reshape(-1, 3),
+                np.array([res[j][1] for j in grad_rows], dtype=np.float64).reshape(-1, 3),
+                np.array([res[j][2] for j in grad_rows], dtype=np.float64).reshape(-1, 3),
             )
             grads = dict(zip(grad_rows, g))
         self.steps += 1

@@ -132,7 +132,7 @@ class PairSearcher:
 
             f.value_only = value_only  # type: ignore[attr-defined]
             f.values = values  # type: ignore[attr-defined]
-            f.lockstep = (by_poses, k, element)  # type: ignore[attr-defined] # what :class:`.Lockstep` batches
+            f.lockstep = (checker, k, element)  # type: ignore[attr-defined] # what :class:`.Lockstep` batches
 
         return f, cols
 
