@@ -160,7 +160,9 @@ class PairChecker:
         a, b = self.pairs[pair_index]
         return self._dist.distance(a, b, T1, T2, element)
 
-    def distances_link_poses(self, queries: list[tuple[np.ndarray, np.ndarray, int, tuple[int, int] | None]]) -> list[tuple]:
+    def distances_link_poses(
+        self, queries: list[tuple[np.ndarray, np.ndarray, int, tuple[int, int] | None]]
+    ) -> list[tuple]:
         """``(distance, point1, point2)`` of :meth:`distance_link_poses` for each ``(T1, T2, pair_index, element)``.
 
         The same numbers (the same backend queries), many at once: the lockstep search's
