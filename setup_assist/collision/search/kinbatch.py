@@ -112,9 +112,13 @@ def forward(table: PathTable, pid: np.ndarray, X: np.ndarray) -> tuple[np.ndarra
     The points are the arrays' last axis (long, contiguous inner loops).
     """
     n = len(pid)
+    m, L = 2 * n, table.L
     rows = np.concatenate([2 * pid, 2 * pid + 1])
     pt = np.concatenate([np.arange(n), np.arange(n)])
-    m, L = 2 * n, table.L
+    # rows by chain length, longest first: at slot j the rows whose joints have begun are a prefix
+    order = np.argsort(-table.length[rows], kind="stable")
+    rows, pt = rows[order], pt[order]
+    lengths = table.length[rows].tolist()
     kind = table.kind[rows]
     v = table.mult[rows] * X[pt[:, None], table.colpos[rows]] + table.off[rows]  # (m, L)
     B = table.A0[..., rows]  # (L, 3, 5, m): [M0 | Ot | Oa] per slot, a copy
@@ -132,22 +136,30 @@ def forward(table: PathTable, pid: np.ndarray, X: np.ndarray) -> tuple[np.ndarra
     t = np.zeros((3, m))
     Ax = np.zeros((L, 3, m))
     Pt = np.zeros((L, 3, m))
-    first = L - int(table.length[rows].max()) if m else L  # slots before it are padding in every row
-    for j in range(first, L):
-        P = _rot_times(R, B[j])
-        R = P[:, :3]
-        t = P[:, 3] + t
+    active = 0
+    for j in range(L):
+        while active < m and lengths[active] >= L - j:
+            active += 1
+        if not active:
+            continue  # padding in every row: the identity, exactly
+        a = active
+        P = _rot_times(R[..., :a], B[j][..., :a])
+        R[..., :a] = P[:, :3]
+        t[:, :a] = P[:, 3] + t[:, :a]
         w = P[:, 4]
         if j in pris_slots:
-            ip = np.flatnonzero(pris[:, j])
+            ip = np.flatnonzero(pris[:a, j])
             t[:, ip] = t[:, ip] + w[:, ip] * v[ip, j]
-        Ax[j] = w
-        Pt[j] = t
+        Ax[j, :, :a] = w
+        Pt[j, :, :a] = t[:, :a]
     P = _rot_times(R, table.Et[..., rows])
     T = np.zeros((m, 4, 4))
     T[:, 3, 3] = 1.0
     T[:, :3, :3] = P[:, :3].transpose(2, 0, 1)
     T[:, :3, 3] = (P[:, 3] + t).T
+    inv = np.empty(m, dtype=np.int64)
+    inv[order] = np.arange(m)
+    T, Ax, Pt = T[inv], Ax[..., inv], Pt[..., inv]
     return T[:n], T[n:], Ax, Pt
 
 

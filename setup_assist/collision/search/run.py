@@ -22,7 +22,7 @@ _W: dict[str, Any] = {}
 
 
 #: Pairs per lockstep group, at most (a group's searches advance together; results do not depend on it).
-LOCKSTEP_GROUP = 512
+LOCKSTEP_GROUP = 4096
 #: Groups per worker (pairs differ a lot in cost: several groups per worker balance the load).
 GROUPS_PER_JOB = 2
 
