@@ -140,3 +140,16 @@ def test_run_searches_lockstep_equals_time_limited_path(erd_model):
     progress = []
     assert run_searches(s, tasks, on_progress=lambda d, t: progress.append(d)) == lock
     assert progress[0] == 0 and progress[-1] == len(tasks) and progress == sorted(progress)
+    assert run_searches(s, tasks, jobs=2) == lock  # forked workers, round-robin groups
+
+
+def test_groups_deal_round_robin_and_ungroup_restores_order(monkeypatch):
+    from setup_assist.collision.search import run as run_mod
+
+    tasks = [Task(i, f"a{i}", f"b{i}", None, None) for i in range(11)]
+    for n in (1, 2, 4, 11, 30):
+        groups = run_mod._groups(tasks, n)
+        assert len(groups) == min(n, 11) and sorted(t.index for g in groups for t in g) == list(range(11))
+        assert run_mod._ungroup([[t.index for t in g] for g in groups]) == list(range(11))
+    monkeypatch.setattr(run_mod, "LOCKSTEP_GROUP", 3)
+    assert max(len(g) for g in run_mod._groups(tasks, 1)) <= 3

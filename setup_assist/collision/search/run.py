@@ -38,9 +38,23 @@ def _worker_run_group(tasks: list[Task]) -> list[Outcome]:
 
 
 def _groups(tasks: list[Task], n_groups: int) -> list[list[Task]]:
-    """``tasks`` cut into about ``n_groups`` consecutive runs (at most :data:`LOCKSTEP_GROUP` each)."""
-    size = max(1, min(LOCKSTEP_GROUP, -(-len(tasks) // max(1, n_groups))))
-    return [tasks[i : i + size] for i in range(0, len(tasks), size)]
+    """``tasks`` dealt into ``n_groups`` groups (at least, so that none exceeds :data:`LOCKSTEP_GROUP`).
+
+    Dealt round-robin (group ``g`` holds tasks ``g, g + G, ...``), so neighbouring pairs, which
+    often cost alike (the same links), spread over the groups and the workers finish together;
+    :func:`_ungroup` puts the outcomes back in task order.
+    """
+    g = max(1, min(len(tasks), max(n_groups, -(-len(tasks) // LOCKSTEP_GROUP))))
+    return [tasks[i::g] for i in range(g)]
+
+
+def _ungroup(results: list[list[Outcome]]) -> list[Outcome]:
+    """The outcomes of :func:`_groups`' groups, in the order of the tasks."""
+    g = len(results)
+    out: list[Outcome] = [None] * sum(len(r) for r in results)  # type: ignore[list-item]
+    for i, r in enumerate(results):
+        out[i::g] = r
+    return out
 
 
 def _worker_run(task: Task) -> Outcome:
@@ -102,11 +116,12 @@ def _run_inline(tasks: list[Task], on_progress: ProgressCallback | None) -> list
         on_progress(0, len(tasks))
     out = []
     if _lockstep():
-        for group in _groups(tasks, 8 if on_progress else 1):
-            out.extend(_worker_run_group(group))
+        done: list[list[Outcome]] = []
+        for group in _groups(tasks, 4 if on_progress else 1):
+            done.append(_worker_run_group(group))
             if on_progress:
-                on_progress(len(out), len(tasks))
-        return out
+                on_progress(sum(map(len, done)), len(tasks))
+        return _ungroup(done)
     for i, t in enumerate(tasks):
         out.append(_worker_run(t))
         if on_progress:
@@ -125,11 +140,12 @@ def _run_pool(tasks: list[Task], jobs: int, on_progress: ProgressCallback | None
     try:
         out = []
         if _lockstep():
+            done: list[list[Outcome]] = []
             for rs in pool.imap(_worker_run_group, _groups(tasks, GROUPS_PER_JOB * jobs), chunksize=1):
-                out.extend(rs)
+                done.append(rs)
                 if on_progress:
-                    on_progress(len(out), len(tasks))
-            return out
+                    on_progress(sum(map(len, done)), len(tasks))
+            return _ungroup(done)
         for i, r in enumerate(pool.imap(_worker_run, tasks, chunksize=1)):
             out.append(r)
             if on_progress:
