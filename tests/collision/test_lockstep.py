@@ -153,3 +153,16 @@ def test_groups_deal_round_robin_and_ungroup_restores_order(monkeypatch):
         assert run_mod._ungroup([[t.index for t in g] for g in groups]) == list(range(11))
     monkeypatch.setattr(run_mod, "LOCKSTEP_GROUP", 3)
     assert max(len(g) for g in run_mod._groups(tasks, 1)) <= 3
+
+
+@pytest.mark.erd
+def test_collides_mesh_checks_one_pair_with_the_same_answer(erd_model):
+    """``collides_mesh`` asks the mesh checker for its pair only: the same bit as checking all pairs."""
+    m = erd_model("panda")
+    pairs = _moving_pairs(m, 20, seed=7)
+    s = make_searcher(m, pairs, "hull", SearchOptions())
+    b = m.bounds
+    Q = b[:, 0] + (b[:, 1] - b[:, 0]) * np.random.default_rng(8).random((40, len(b)))
+    full = s.mesh.collide(Q)
+    got = np.array([[s.collides_mesh(k, q) for k in range(len(pairs))] for q in Q])
+    assert np.array_equal(got, full) and full.any() and not full.all()

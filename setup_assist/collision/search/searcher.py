@@ -142,7 +142,7 @@ class PairSearcher:
         return q
 
     def collides_mesh(self, k: int, q: np.ndarray) -> bool:
-        return bool(self.mesh.collide(np.asarray(q, float)[None, :])[0, k])
+        return bool(self.mesh.collide(np.asarray(q, float)[None, :], only=[k])[0, 0])  # this pair only
 
     def contact(self, k: int, q: np.ndarray) -> Contact:
         """Elements and depth of a mesh-verified witness, the depth measured on the meshes too.
