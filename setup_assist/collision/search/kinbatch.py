@@ -24,6 +24,8 @@ import numpy as np
 from setup_assist.collision.search.kinpath import _REVOLUTE, PairPath, _compile
 
 _PAD, _REV, _PRIS = 0, 1, 2
+#: Where the 9 entries of the rotation sit in a flat 3x5 ``[M0 | Ot | Oa]``.
+_ROT = np.array([0, 1, 2, 5, 6, 7, 10, 11, 12])
 
 
 class PathTable:
@@ -73,11 +75,10 @@ class PathTable:
                 self.E[r] = np.reshape(tail[0], (3, 3))
                 self.et[r] = tail[1]
                 self.length[r] = len(moving)
-        # points-last copies for :func:`forward`: (L, 3, 5, rows) [M0 | Ot | Oa], (L, 3, 3, rows), (3, 4, rows)
-        A0 = np.concatenate([self.M0, self.Ot[..., None], self.Oa[..., None]], axis=3)
-        self.A0 = np.ascontiguousarray(A0.transpose(1, 2, 3, 0))
-        self.M1 = np.ascontiguousarray(self.M1.transpose(1, 2, 3, 0))
-        self.M2 = np.ascontiguousarray(self.M2.transpose(1, 2, 3, 0))
+        # for :func:`forward`: per (row, slot) the 3x5 [M0 | Ot | Oa] flat, M0..M2 flat by row * L + slot,
+        # and the tail [E | et] points-last (3, 4, rows)
+        self.A0 = np.concatenate([self.M0, self.Ot[..., None], self.Oa[..., None]], axis=3).reshape(rows, L, 15)
+        self.M0f, self.M1f, self.M2f = (M.reshape(rows * L, 9) for M in (self.M0, self.M1, self.M2))
         self.Et = np.ascontiguousarray(np.concatenate([self.E, self.et[..., None]], axis=2).transpose(1, 2, 0))
 
 
@@ -121,14 +122,16 @@ def forward(table: PathTable, pid: np.ndarray, X: np.ndarray) -> tuple[np.ndarra
     lengths = table.length[rows].tolist()
     kind = table.kind[rows]
     v = table.mult[rows] * X[pt[:, None], table.colpos[rows]] + table.off[rows]  # (m, L)
-    B = table.A0[..., rows]  # (L, 3, 5, m): [M0 | Ot | Oa] per slot, a copy
-    rj, rr = np.nonzero(kind.T == _REV)
-    if len(rj):
-        vr = v[rr, rj]
-        c = _map(math.cos, vr)[:, None, None]
-        sn = _map(math.sin, vr)[:, None, None]
-        tr = rows[rr]
-        B[rj, :, :3, rr] = (c * B[rj, :, :3, rr] + sn * table.M1[rj, :, :, tr]) + (1.0 - c) * table.M2[rj, :, :, tr]
+    G = table.A0[rows]  # (m, L, 15): [M0 | Ot | Oa] per slot, a copy
+    rev = np.flatnonzero(kind.ravel() == _REV)  # (row, slot) entries of revolute joints, flat
+    if len(rev):
+        vr = v.ravel()[rev]
+        c = _map(math.cos, vr)[:, None]
+        sn = _map(math.sin, vr)[:, None]
+        ti = rows[rev // L] * L + rev % L  # the same entries in the table
+        rod = (c * table.M0f[ti] + sn * table.M1f[ti]) + (1.0 - c) * table.M2f[ti]
+        G.reshape(m * L, 15)[rev[:, None], _ROT] = rod
+    B = np.ascontiguousarray(G.reshape(m, L, 3, 5).transpose(1, 2, 3, 0))  # (L, 3, 5, m), points last
     pris = kind == _PRIS
     pris_slots = set(np.flatnonzero(pris.any(axis=0)).tolist())
     R = np.zeros((3, 3, m))
