@@ -126,16 +126,22 @@ def test_lockstep_equals_one_pair_at_a_time_tiago_with_cap(erd_model, monkeypatc
 
 
 @pytest.mark.erd
-def test_run_searches_lockstep_equals_time_limited_path(erd_model):
+def test_run_searches_lockstep_equals_time_limited_path(erd_model, monkeypatch):
     """``run_searches`` without a time limit (lockstep) and with a limit that never binds (per pair)."""
+    from setup_assist.collision.search import run as run_mod
+
+    monkeypatch.setattr(run_mod, "LOCKSTEP_MIN_TASKS", 1)
     m = erd_model("panda")
     pairs = _moving_pairs(m, 9, seed=6)
     s = make_searcher(m, pairs, "hull", SearchOptions(restarts=4))
+    calls = []
+    plain_run_many = s.run_many
+    s.run_many = lambda ts, deadline=None: calls.append(len(ts)) or plain_run_many(ts, deadline)
     tasks = _tasks(pairs)
     lock = run_searches(s, tasks)
     seen = []
     per_pair = run_searches(s, tasks, per_pair_s=1e9, on_progress=lambda d, t: seen.append((d, t)))
-    assert lock == per_pair
+    assert lock == per_pair and calls  # the first run went through the lockstep groups
     assert seen[0] == (0, len(tasks)) and seen[-1] == (len(tasks), len(tasks))
     progress = []
     assert run_searches(s, tasks, on_progress=lambda d, t: progress.append(d)) == lock

@@ -22,7 +22,7 @@ from setup_assist.collision.search.minimize import answer
 
 #: Below this many points in a step they are evaluated one call per point (the same numbers):
 #: the vectorised path costs a fixed ~0.3 ms per call (measured on tiago's paths).
-MIN_POINTS = 16
+MIN_POINTS = 32
 
 
 class Lockstep:

@@ -25,11 +25,14 @@ _W: dict[str, Any] = {}
 LOCKSTEP_GROUP = 4096
 #: Groups per worker (pairs differ a lot in cost: several groups per worker balance the load).
 GROUPS_PER_JOB = 2
+#: Fewer tasks than this run one after the other: a step of a few pairs has too few points to
+#: vectorise (panda's 22 candidates: 1.1x the CPU in lockstep), and the outcomes are the same.
+LOCKSTEP_MIN_TASKS = 48
 
 
-def _lockstep() -> bool:
-    """Whether the searches may run in lockstep: no time limit (its clock is per pair)."""
-    return _W["deadline"] is None and _W["per_pair_s"] is None
+def _lockstep(n_tasks: int) -> bool:
+    """Whether the searches run in lockstep: no time limit (its clock is per pair), enough pairs."""
+    return _W["deadline"] is None and _W["per_pair_s"] is None and n_tasks >= LOCKSTEP_MIN_TASKS
 
 
 def _worker_run_group(tasks: list[Task]) -> list[Outcome]:
@@ -115,7 +118,7 @@ def _run_inline(tasks: list[Task], on_progress: ProgressCallback | None) -> list
     if on_progress:
         on_progress(0, len(tasks))
     out = []
-    if _lockstep():
+    if _lockstep(len(tasks)):
         done: list[list[Outcome]] = []
         for group in _groups(tasks, 4 if on_progress else 1):
             done.append(_worker_run_group(group))
@@ -139,7 +142,7 @@ def _run_pool(tasks: list[Task], jobs: int, on_progress: ProgressCallback | None
         pool = mp.get_context("fork").Pool(jobs, initializer=pool_initializer, initargs=(os.getpid(), _worker_init))
     try:
         out = []
-        if _lockstep():
+        if _lockstep(len(tasks)):
             done: list[list[Outcome]] = []
             for rs in pool.imap(_worker_run_group, _groups(tasks, GROUPS_PER_JOB * jobs), chunksize=1):
                 done.append(rs)
