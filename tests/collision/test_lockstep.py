@@ -103,6 +103,9 @@ def _check_lockstep(model, pairs, options, monkeypatch):
         assert got == one
     monkeypatch.setattr(lockstep_mod, "MIN_POINTS", 1)  # every step vectorised, however small
     assert s.run_many(tasks[::2]) == one[::2]
+    monkeypatch.setattr(lockstep_mod, "CELLS", 40)  # steps cut into calls of a point or two
+    monkeypatch.setattr(lockstep_mod, "TABLE_CELLS", 50)  # groups of a few pairs
+    assert s.run_many(tasks) == one
     return one
 
 
@@ -172,3 +175,18 @@ def test_collides_mesh_checks_one_pair_with_the_same_answer(erd_model):
     full = s.mesh.collide(Q)
     got = np.array([[s.collides_mesh(k, q) for k in range(len(pairs))] for q in Q])
     assert np.array_equal(got, full) and full.any() and not full.all()
+
+
+def test_groups_bound_the_table():
+    from setup_assist.collision.search.lockstep import groups
+
+    assert groups([]) == []
+    assert groups([3, 3, 3], cells=100) == [(0, 3)]
+    assert groups([3, 3, 3], cells=12) == [(0, 2), (2, 3)]  # 2 pairs x 2 rows x 3 slots
+    assert groups([1, 50, 1, 1], cells=100) == [(0, 1), (1, 2), (2, 4)]  # one long path alone
+    assert groups([0, 0], cells=2) == [(0, 1), (1, 2)]  # a pair without joints still takes a slot
+    for cells in (4, 10, 37, 1000):
+        sl = [int(v) for v in np.random.default_rng(cells).integers(0, 9, 40)]
+        runs = groups(sl, cells=cells)
+        assert runs[0][0] == 0 and runs[-1][1] == 40 and all(a[1] == b[0] for a, b in zip(runs, runs[1:]))
+        assert all(b - a == 1 or 2 * (b - a) * max(1, *sl[a:b]) <= cells for a, b in runs)

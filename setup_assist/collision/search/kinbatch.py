@@ -28,6 +28,12 @@ _PAD, _REV, _PRIS = 0, 1, 2
 _ROT = np.array([0, 1, 2, 5, 6, 7, 10, 11, 12])
 
 
+def slots(path: PairPath) -> int:
+    """Moving joints on the longer side of ``path`` (its joint slots in a :class:`PathTable`)."""
+    sides = path.compiled or (_compile(path.steps1), _compile(path.steps2))
+    return max(len(side[0]) for side in sides)
+
+
 class PathTable:
     """The compiled paths of ``paths`` as arrays (see the module docstring).
 

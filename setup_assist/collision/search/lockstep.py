@@ -23,6 +23,26 @@ from setup_assist.collision.search.minimize import answer
 #: Below this many points in a step they are evaluated one call per point (the same numbers):
 #: the vectorised path costs a fixed ~0.3 ms per call (measured on tiago's paths).
 MIN_POINTS = 32
+#: (row, joint slot) cells of one vectorised call, and of one group's :class:`~.kinbatch.PathTable`,
+#: at most: a call's arrays take about 300 bytes per cell, a table's about 450 (a 15-joint
+#: side: 2,184 points per call, 4,369 pairs per group; a 500-link chain: 65 points, 131 pairs).
+CELLS = 1 << 16
+TABLE_CELLS = 1 << 17
+
+
+def groups(slots: list[int], cells: int = TABLE_CELLS) -> list[tuple[int, int]]:
+    """``[(start, stop), ...]``: consecutive runs of pairs whose table (2 rows per pair, the
+    run's longest side as slots, ``slots[i]`` for pair ``i``) stays within ``cells``."""
+    out, start, longest = [], 0, 1
+    for i, s in enumerate(slots):
+        longest_i = max(longest, s, 1)
+        if i > start and 2 * (i - start + 1) * longest_i > cells:
+            out.append((start, i))
+            start, longest_i = i, max(s, 1)
+        longest = longest_i
+    if slots:
+        out.append((start, len(slots)))
+    return out
 
 
 class Lockstep:
@@ -106,38 +126,16 @@ class Lockstep:
                 if need:
                     grad_rows.append(i)
             i += m
-        T1, T2, Ax, Pt = forward(table, pid, X)
         res: list = [None] * n
-        groups: dict[int, tuple[Any, list[int]]] = {}
-        for j, (checker, _, _) in enumerate(owner):
-            groups.setdefault(id(checker), (checker, []))[1].append(j)
-        for checker, idx in groups.values():
-            qs = [(T1[j], T2[j], owner[j][1], owner[j][2]) for j in idx]
-            many = getattr(checker, "distances_link_poses", None)
-            if many is None:  # a checker with the one-query form only: the same numbers
-                one = checker.distance_link_poses
-                many = lambda qs, one=one: [  # noqa: E731
-                    (float(pd.distance), pd.point1, pd.point2) for pd in (one(*q) for q in qs)
-                ]
-            for j, r in zip(idx, many(qs)):
-                res[j] = r
-        dist = [r[0] for r in res]
         grads: dict[int, np.ndarray | None] = {}
-        if grad_rows:
-            gr = np.array(grad_rows, dtype=np.int64)
-            sel = np.concatenate([gr, gr + n])
-            g = gradients(
-                table,
-                pid[gr],
-                Ax[..., sel],
-                Pt[..., sel],
-                np.array([dist[j] for j in grad_rows]),
-                np.array([res[j][1] for j in grad_rows], dtype=np.float64).reshape(-1, 3),
-                np.array([res[j][2] for j in grad_rows], dtype=np.float64).reshape(-1, 3),
-            )
-            grads = dict(zip(grad_rows, g))
+        size = max(1, CELLS // (2 * table.L))  # points per vectorised call: bounded memory
+        for c0 in range(0, n, size):
+            c1 = min(n, c0 + size)
+            part = [j - c0 for j in grad_rows if c0 <= j < c1]
+            self._compute(table, pid[c0:c1], X[c0:c1], owner[c0:c1], part, c0, res, grads)
         self.steps += 1
         self.points += n
+        dist = [r[0] for r in res]
         i = 0
         for ri in batch:
             kind, fun, x, need = requests[ri]
@@ -148,3 +146,35 @@ class Lockstep:
                 out[ri] = (dist[i], grads.get(i) if need else None)
                 i += 1
         return out
+
+    @staticmethod
+    def _compute(table, pid, X, owner, grad_rows, at, res, grads) -> None:
+        """Distances (and gradients of ``grad_rows``) of one slice of a step's points, into ``res[at + j]``."""
+        n = len(pid)
+        T1, T2, Ax, Pt = forward(table, pid, X)
+        by_checker: dict[int, tuple[Any, list[int]]] = {}
+        for j, (checker, _, _) in enumerate(owner):
+            by_checker.setdefault(id(checker), (checker, []))[1].append(j)
+        for checker, idx in by_checker.values():
+            qs = [(T1[j], T2[j], owner[j][1], owner[j][2]) for j in idx]
+            many = getattr(checker, "distances_link_poses", None)
+            if many is None:  # a checker with the one-query form only: the same numbers
+                one = checker.distance_link_poses
+                many = lambda qs, one=one: [  # noqa: E731
+                    (float(pd.distance), pd.point1, pd.point2) for pd in (one(*q) for q in qs)
+                ]
+            for j, r in zip(idx, many(qs)):
+                res[at + j] = r
+        if grad_rows:
+            gr = np.array(grad_rows, dtype=np.int64)
+            sel = np.concatenate([gr, gr + n])
+            g = gradients(
+                table,
+                pid[gr],
+                Ax[..., sel],
+                Pt[..., sel],
+                np.array([res[at + j][0] for j in grad_rows]),
+                np.array([res[at + j][1] for j in grad_rows], dtype=np.float64).reshape(-1, 3),
+                np.array([res[at + j][2] for j in grad_rows], dtype=np.float64).reshape(-1, 3),
+            )
+            grads.update(zip((at + j for j in grad_rows), g))

@@ -21,8 +21,9 @@ import numpy as np
 
 from setup_assist.collision.backends import CONTACT_TOLERANCE
 from setup_assist.collision.search.checking import LazyChecker, make_checker
+from setup_assist.collision.search.kinbatch import slots
 from setup_assist.collision.search.kinpath import PairPath, distance_gradient, pair_path, path_forward
-from setup_assist.collision.search.lockstep import Lockstep
+from setup_assist.collision.search.lockstep import Lockstep, groups
 from setup_assist.collision.search.minimize import drive, search_steps
 from setup_assist.collision.search.types import Contact, Outcome, SearchOptions, Task
 from setup_assist.model import Kinematics, RobotModel
@@ -296,9 +297,12 @@ class PairSearcher:
         """
         if deadline is not None:
             return [self.run(t, deadline) for t in tasks]
-        lock = Lockstep(self)
-        lock.prepare([t.index for t in tasks])
-        return lock.run([self.run_steps(t, None) for t in tasks])
+        out: list[Outcome] = []
+        for a, b in groups([slots(self.path(t.index)) for t in tasks]):  # bounded table memory
+            lock = Lockstep(self)
+            lock.prepare([t.index for t in tasks[a:b]])
+            out.extend(lock.run([self.run_steps(t, None) for t in tasks[a:b]]))
+        return out
 
     def run_steps(self, task: Task, deadline: float | None):
         """Coroutine (see :func:`.search_steps`) of :meth:`run`: its requests are the pair's evaluations."""
