@@ -104,28 +104,31 @@ class Lockstep:
         self.prepare([requests[ri][1].lockstep[1] for ri in batch])
         table = self.table
         assert table is not None
-        pid = np.empty(n, dtype=np.int64)
-        X = np.zeros((n, table.K + 1))
         owner = []  # per point: its function's ``(checker, pair index, element)``
         grad_rows: list[int] = []
+        block_row, block_len, xs = [], [], []
         i = 0
         for ri in batch:
             kind, fun, x, need = requests[ri]
             lk = fun.lockstep
-            row = self.row[lk[1]]
-            if kind == "many":
-                m = len(x)
-                pid[i : i + m] = row
-                X[i : i + m, : x.shape[1]] = x
-                owner.extend([lk] * m)
-            else:
-                m = 1
-                pid[i] = row
-                X[i, : len(x)] = x
+            m = len(x) if kind == "many" else 1
+            block_row.append(self.row[lk[1]])
+            block_len.append(m)
+            xs.append(x.ravel())
+            if m == 1:
                 owner.append(lk)
-                if need:
+                if need and kind == "one":
                     grad_rows.append(i)
+            else:
+                owner.extend([lk] * m)
             i += m
+        pid = np.repeat(np.array(block_row, dtype=np.int64), block_len)
+        kp = table.ncols[pid]  # each point's columns, in the order of its x
+        X = np.zeros((n, table.K + 1))
+        flat = np.concatenate(xs)
+        if len(flat):
+            starts = np.cumsum(kp) - kp
+            X[np.repeat(np.arange(n), kp), np.arange(len(flat)) - np.repeat(starts, kp)] = flat
         res: list = [None] * n
         grads: dict[int, np.ndarray | None] = {}
         size = max(1, CELLS // (2 * table.L))  # points per vectorised call: bounded memory
