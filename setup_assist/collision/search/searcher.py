@@ -180,10 +180,6 @@ class PairSearcher:
             depth, str(ps.element1), str(ps.element2), self.geometry, self.geometry if depth is not None else ""
         )
 
-    def _minimize(self, *args, **kw) -> tuple:
-        """:meth:`_minimize_steps` run to its end, one evaluation at a time."""
-        return drive(self._minimize_steps(*args, **kw))
-
     def _minimize_steps(
         self,
         checker: Any,
