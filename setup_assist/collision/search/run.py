@@ -21,6 +21,45 @@ ProgressCallback = Callable[[int, int], None]
 _W: dict[str, Any] = {}
 
 
+#: Pairs per lockstep group, at most (a group's searches advance together; results do not depend on it).
+LOCKSTEP_GROUP = 4096
+#: Groups per worker (pairs differ a lot in cost: several groups per worker balance the load).
+GROUPS_PER_JOB = 2
+#: Fewer tasks than this run one after the other: a step of a few pairs has too few points to
+#: vectorise (panda's 22 candidates: 1.1x the CPU in lockstep), and the outcomes are the same.
+LOCKSTEP_MIN_TASKS = 48
+
+
+def _lockstep(n_tasks: int) -> bool:
+    """Whether the searches run in lockstep: no time limit (its clock is per pair), enough pairs."""
+    return _W["deadline"] is None and _W["per_pair_s"] is None and n_tasks >= LOCKSTEP_MIN_TASKS
+
+
+def _worker_run_group(tasks: list[Task]) -> list[Outcome]:
+    """:meth:`~.searcher.PairSearcher.run_many` of ``tasks`` (no time limit)."""
+    return _W["searcher"].run_many(tasks, None)
+
+
+def _groups(tasks: list[Task], n_groups: int) -> list[list[Task]]:
+    """``tasks`` dealt into ``n_groups`` groups (at least, so that none exceeds :data:`LOCKSTEP_GROUP`).
+
+    Dealt round-robin (group ``g`` holds tasks ``g, g + G, ...``), so neighbouring pairs, which
+    often cost alike (the same links), spread over the groups and the workers finish together;
+    :func:`_ungroup` puts the outcomes back in task order.
+    """
+    g = max(1, min(len(tasks), max(n_groups, -(-len(tasks) // LOCKSTEP_GROUP))))
+    return [tasks[i::g] for i in range(g)]
+
+
+def _ungroup(results: list[list[Outcome]]) -> list[Outcome]:
+    """The outcomes of :func:`_groups`' groups, in the order of the tasks."""
+    g = len(results)
+    out: list[Outcome] = [None] * sum(len(r) for r in results)  # type: ignore[list-item]
+    for i, r in enumerate(results):
+        out[i::g] = r
+    return out
+
+
 def _worker_run(task: Task) -> Outcome:
     searcher: PairSearcher = _W["searcher"]
     deadline = _W["deadline"]
@@ -79,6 +118,13 @@ def _run_inline(tasks: list[Task], on_progress: ProgressCallback | None) -> list
     if on_progress:
         on_progress(0, len(tasks))
     out = []
+    if _lockstep(len(tasks)):
+        done: list[list[Outcome]] = []
+        for group in _groups(tasks, 4 if on_progress else 1):
+            done.append(_worker_run_group(group))
+            if on_progress:
+                on_progress(sum(map(len, done)), len(tasks))
+        return _ungroup(done)
     for i, t in enumerate(tasks):
         out.append(_worker_run(t))
         if on_progress:
@@ -96,6 +142,13 @@ def _run_pool(tasks: list[Task], jobs: int, on_progress: ProgressCallback | None
         pool = mp.get_context("fork").Pool(jobs, initializer=pool_initializer, initargs=(os.getpid(), _worker_init))
     try:
         out = []
+        if _lockstep(len(tasks)):
+            done: list[list[Outcome]] = []
+            for rs in pool.imap(_worker_run_group, _groups(tasks, GROUPS_PER_JOB * jobs), chunksize=1):
+                done.append(rs)
+                if on_progress:
+                    on_progress(sum(map(len, done)), len(tasks))
+            return _ungroup(done)
         for i, r in enumerate(pool.imap(_worker_run, tasks, chunksize=1)):
             out.append(r)
             if on_progress:
