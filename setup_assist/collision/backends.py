@@ -184,6 +184,33 @@ class CoalBackend:
         coal.distance(ga, tfa, gb, tfb, self._dreq, res)
         return float(res.min_distance), np.array(res.getNearestPoint1()), np.array(res.getNearestPoint2())
 
+    def distances_posed(self, ga: list, Ta: np.ndarray, gb: list, Tb: np.ndarray) -> list[tuple]:
+        """``[distance(ga[i], Ta[i], gb[i], Tb[i]) ...]`` for ``Ta``/``Tb`` ``(m, 4, 4)``, in order.
+
+        The same coal queries with the same inputs (rotations and translations are copied, not
+        computed), so the same answers bit for bit (tested: tests/collision/test_search_exact.py);
+        about 2 us less per query than :meth:`distance` (the targeted search's narrow phase):
+        the poses are sliced into contiguous arrays once per call, the wrapper's lookups and
+        copies are made once, and coal's fresh nearest-point arrays are returned as they are.
+        """
+        coal = self._coal
+        dist, result, req = coal.distance, coal.DistanceResult, self._dreq
+        tfa, tfb = self._tf
+        Ta, Tb = np.asarray(Ta, dtype=np.float64), np.asarray(Tb, dtype=np.float64)
+        Ra, ta = np.ascontiguousarray(Ta[:, :3, :3]), np.ascontiguousarray(Ta[:, :3, 3])
+        Rb, tb = np.ascontiguousarray(Tb[:, :3, :3]), np.ascontiguousarray(Tb[:, :3, 3])
+        set_ra, set_ta, set_rb, set_tb = tfa.setRotation, tfa.setTranslation, tfb.setRotation, tfb.setTranslation
+        out = []
+        for a, ra, pa, b, rb, pb in zip(ga, Ra, ta, gb, Rb, tb):
+            res = result()
+            set_ra(ra)
+            set_ta(pa)
+            set_rb(rb)
+            set_tb(pb)
+            dist(a, tfa, b, tfb, req, res)
+            out.append((float(res.min_distance), res.getNearestPoint1(), res.getNearestPoint2()))
+        return out
+
 
 class FclBackend:
     """python-fcl (FCL 0.7)."""

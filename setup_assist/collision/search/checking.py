@@ -85,25 +85,45 @@ class _PoseDistance:
 
         The same backend queries in the same order and the same choice of the closest shape
         pair (the first strictly smallest), without building a :class:`PairDistance` per query.
+        With a backend that answers many posed queries at once (``distances_posed``, coal) all
+        the queries' shape pairs go to it in one call, in that same order.
         """
-        dist = self.backend.distance
         by_link = self.by_link
-        out = []
+        ga_l: list = []
+        gb_l: list = []
+        Ta_l: list = []
+        Tb_l: list = []
+        counts = []
         for link1, link2, T1, T2, element in queries:
             la, lb = by_link.get(link1, []), by_link.get(link2, [])
             if element is not None:
                 la, lb = [la[element[0]]], [lb[element[1]]]
+            if not la or not lb:
+                raise ValueError(f"pair ({link1}, {link2}) has no shapes")
             placed = [(gb, T2 if ob is None else T2 @ ob) for _, gb, ob in lb]
-            best = None
             for _, ga, oa in la:
                 Ta = T1 if oa is None else T1 @ oa
                 for gb, Tb in placed:
-                    d, p1, p2 = dist(ga, Ta, gb, Tb)
-                    if best is None or d < best[0]:
-                        best = (float(d), p1, p2)
-            if best is None:
-                raise ValueError(f"pair ({link1}, {link2}) has no shapes")
-            out.append(best)
+                    ga_l.append(ga)
+                    Ta_l.append(Ta)
+                    gb_l.append(gb)
+                    Tb_l.append(Tb)
+            counts.append(len(la) * len(lb))
+        many = getattr(self.backend, "distances_posed", None)
+        if many is not None and ga_l:
+            answers = many(ga_l, np.array(Ta_l), gb_l, np.array(Tb_l))
+        else:
+            dist = self.backend.distance
+            answers = [dist(*q) for q in zip(ga_l, Ta_l, gb_l, Tb_l)]
+        out = []
+        i = 0
+        for c in counts:
+            best = answers[i]
+            for r in answers[i + 1 : i + c]:
+                if r[0] < best[0]:
+                    best = r
+            out.append(best if type(best[0]) is float else (float(best[0]), best[1], best[2]))
+            i += c
         return out
 
 
