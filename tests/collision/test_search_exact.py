@@ -92,3 +92,25 @@ def test_batched_narrow_phase_keeps_the_first_strict_minimum(erd_model):
     finally:
         dist.backend = real
     assert calls == [len(chk.element_pairs(k))] and d == 0.25 and p1.tolist() == [0.0, 0.0, 0.0]
+
+
+def test_tiny_step_test_equals_numpy_abs_max():
+    """SPG's end-of-run test ``_tiny`` is ``np.abs(d).max() < 1e-9`` on every input, specials included."""
+    from setup_assist.collision.search.minimize import _tiny
+
+    rng = np.random.default_rng(11)
+    edge = np.array([1e-9, -1e-9, np.nextafter(1e-9, 0), -np.nextafter(1e-9, 0), np.nextafter(1e-9, 1)])
+    special = np.array([0.0, -0.0, np.inf, -np.inf, np.nan, 5e-324, 1e-10, -3e-10])
+    pool = np.concatenate([edge, special, rng.normal(size=50) * 1e-9, rng.normal(size=50)])
+    agree = {True: 0, False: 0}
+    for _ in range(20_000):
+        k = int(rng.integers(1, 21))
+        d = (
+            pool[rng.integers(0, len(pool), k)]
+            if rng.random() < 0.7
+            else rng.normal(size=k) * 10.0 ** rng.integers(-12, 0)
+        )
+        want = float(np.abs(d).max()) < 1e-9
+        assert _tiny(d.tolist()) is want, d
+        agree[want] += 1
+    assert min(agree.values()) > 1000  # both answers were exercised

@@ -191,6 +191,16 @@ def _clip(x: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     return np.minimum(np.maximum(x, lo), hi)
 
 
+def _tiny(d: list[float]) -> bool:
+    """``float(np.abs(d).max()) < 1e-9`` for a non-empty list, exactly: ``-1e-9 < v < 1e-9`` is
+    ``abs(v) < 1e-9`` for every float (signed zeros and infinities included) and False for NaN,
+    as a NaN makes numpy's maximum NaN and the comparison False."""
+    for v in d:
+        if not -1e-9 < v < 1e-9:
+            return False
+    return True
+
+
 def minimize_signed_distance(
     fun: DistanceFunction,
     bounds: np.ndarray,
@@ -412,13 +422,13 @@ def _spg(
         if stall is not None and run_best >= tr.hit_below and it - run_best_at >= stall:
             return
         d = _clip(x - a * g, lo, hi) - x
-        if float(np.abs(d).max()) < 1e-9:
+        if _tiny(d.tolist()):  # ``np.abs(d).max() < 1e-9``, NaN included, for a tenth of the time
             return
         gd = float(g @ d)
         fmax = max(hist[-10:])
         lam = 1.0
         while True:
-            xn = x + lam * d
+            xn = x + d if lam == 1.0 else x + lam * d  # 1.0 * d is d, bit for bit (NaN included)
             fn, gn_vec = yield from tr.value_and_grad(xn)
             if fn <= fmax + 1e-4 * lam * gd or lam < 1e-6:
                 break
