@@ -54,10 +54,20 @@ class _PoseDistance:
         """``shapes`` and their backend ``geoms`` (the stage checker's own: no second build)."""
         self.backend = backend
         self.by_link: dict[str, list[tuple[Any, Any, np.ndarray | None]]] = {}
+        self._plans: dict[tuple, tuple[list, list]] = {}  # see :meth:`_plan`
         for s, g in zip(shapes, geoms):
             if s.body in links:
                 o = np.asarray(s.origin, dtype=np.float64)
                 self.by_link.setdefault(s.body, []).append((s, g, None if np.array_equal(o, np.eye(4)) else o))
+
+    def _plan(self, link1: str, link2: str, element: tuple[int, int] | None) -> tuple[list, list]:
+        """The shapes ``(la, lb)`` of a query (``element``: one shape of each), as :meth:`distance` takes them."""
+        la, lb = self.by_link.get(link1, []), self.by_link.get(link2, [])
+        if element is not None:
+            la, lb = [la[element[0]]], [lb[element[1]]]
+        if not la or not lb:
+            raise ValueError(f"pair ({link1}, {link2}) has no shapes")
+        return la, lb
 
     def n_elements(self, link: str) -> int:
         return len(self.by_link.get(link, []))
@@ -88,33 +98,38 @@ class _PoseDistance:
         With a backend that answers many posed queries at once (``distances_posed``, coal) all
         the queries' shape pairs go to it in one call, in that same order.
         """
-        by_link = self.by_link
-        ga_l: list = []
-        gb_l: list = []
-        Ta_l: list = []
-        Tb_l: list = []
+        plans = self._plans
+        items: list[tuple] = []  # (ga, Ta, gb, Tb) of every shape pair, in the queries' order
+        add = items.append
         counts = []
         for link1, link2, T1, T2, element in queries:
-            la, lb = by_link.get(link1, []), by_link.get(link2, [])
-            if element is not None:
-                la, lb = [la[element[0]]], [lb[element[1]]]
-            if not la or not lb:
-                raise ValueError(f"pair ({link1}, {link2}) has no shapes")
+            key = (link1, link2, element)
+            plan = plans.get(key)
+            if plan is None:
+                plan = plans[key] = self._plan(link1, link2, element)
+            la, lb = plan
+            if len(la) == 1 and len(lb) == 1:  # nearly every query of the search (one shape each)
+                (_, ga, oa), (_, gb, ob) = la[0], lb[0]
+                add((ga, T1 if oa is None else T1 @ oa, gb, T2 if ob is None else T2 @ ob))
+                counts.append(1)
+                continue
             placed = [(gb, T2 if ob is None else T2 @ ob) for _, gb, ob in lb]
             for _, ga, oa in la:
                 Ta = T1 if oa is None else T1 @ oa
                 for gb, Tb in placed:
-                    ga_l.append(ga)
-                    Ta_l.append(Ta)
-                    gb_l.append(gb)
-                    Tb_l.append(Tb)
+                    add((ga, Ta, gb, Tb))
             counts.append(len(la) * len(lb))
+        if not items:
+            return []
+        ga_l, Ta_l, gb_l, Tb_l = zip(*items)
         many = getattr(self.backend, "distances_posed", None)
-        if many is not None and ga_l:
+        if many is not None:
             answers = many(ga_l, np.array(Ta_l), gb_l, np.array(Tb_l))
         else:
             dist = self.backend.distance
             answers = [dist(*q) for q in zip(ga_l, Ta_l, gb_l, Tb_l)]
+        if len(answers) == len(counts):  # one shape pair per query
+            return [r if type(r[0]) is float else (float(r[0]), r[1], r[2]) for r in answers]
         out = []
         i = 0
         for c in counts:
