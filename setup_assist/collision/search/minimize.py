@@ -116,8 +116,9 @@ class _Tracker:
 
     def value(self, x: np.ndarray, need_grad: bool = True):
         """Coroutine: ``(value, gradient or None)`` of ``x`` (clipped), recorded."""
-        self._check_limits()
-        x = _clip(x, self.lo, self.hi)
+        if self.max_evaluations is not None or self.deadline is not None:
+            self._check_limits()
+        x = np.minimum(np.maximum(x, self.lo), self.hi)  # _clip, inlined: one evaluation each
         v, g = yield ("one", self.fun, x, need_grad)
         v = float(v)
         self._record(x, v)
