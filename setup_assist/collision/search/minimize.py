@@ -116,8 +116,9 @@ class _Tracker:
 
     def value(self, x: np.ndarray, need_grad: bool = True):
         """Coroutine: ``(value, gradient or None)`` of ``x`` (clipped), recorded."""
-        self._check_limits()
-        x = _clip(x, self.lo, self.hi)
+        if self.max_evaluations is not None or self.deadline is not None:
+            self._check_limits()
+        x = np.minimum(np.maximum(x, self.lo), self.hi)  # _clip, inlined: one evaluation each
         v, g = yield ("one", self.fun, x, need_grad)
         v = float(v)
         self._record(x, v)
@@ -189,6 +190,16 @@ class _Tracker:
 def _clip(x: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     """``np.clip(x, lo, hi)`` (the same values, NaN included) without its Python-level overhead."""
     return np.minimum(np.maximum(x, lo), hi)
+
+
+def _tiny(d: list[float]) -> bool:
+    """``float(np.abs(d).max()) < 1e-9`` for a non-empty list, exactly: ``-1e-9 < v < 1e-9`` is
+    ``abs(v) < 1e-9`` for every float (signed zeros and infinities included) and False for NaN,
+    as a NaN makes numpy's maximum NaN and the comparison False."""
+    for v in d:
+        if not -1e-9 < v < 1e-9:
+            return False
+    return True
 
 
 def minimize_signed_distance(
@@ -412,13 +423,13 @@ def _spg(
         if stall is not None and run_best >= tr.hit_below and it - run_best_at >= stall:
             return
         d = _clip(x - a * g, lo, hi) - x
-        if float(np.abs(d).max()) < 1e-9:
+        if _tiny(d.tolist()):  # ``np.abs(d).max() < 1e-9``, NaN included, for a tenth of the time
             return
         gd = float(g @ d)
         fmax = max(hist[-10:])
         lam = 1.0
         while True:
-            xn = x + lam * d
+            xn = x + d if lam == 1.0 else x + lam * d  # 1.0 * d is d, bit for bit (NaN included)
             fn, gn_vec = yield from tr.value_and_grad(xn)
             if fn <= fmax + 1e-4 * lam * gd or lam < 1e-6:
                 break
