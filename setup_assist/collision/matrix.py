@@ -68,6 +68,9 @@ CHUNK = 1000
 ALWAYS_SLICES = 2
 #: Tasks per worker per round (load balance; chunks are grouped into tasks, results do not change).
 TASKS_PER_WORKER = 8
+#: What the falsification's workers import beyond the sampling's (scipy.spatial: 0.35 s of a cold
+#: Dask worker's first search task); a remote executor preloads them during the sampling.
+SEARCH_MODULES = ("setup_assist.collision.search.remote", "scipy.spatial")
 REASONS = ("Adjacent", "Default", "Always", "Never")
 #: Restarts of the targeted search per Never candidate (its patience: ``safety.FALSIFY_PATIENCE``): exactly the audit's
 #: defaults, so an audit of the SRDF repeats this search (same generator per pair) and cannot
@@ -459,10 +462,12 @@ def _compute(
     def run_round(session, rnd: RoundData, chunks: list[tuple[int, int, int, int]]) -> Tally:
         """Every chunk of the round, grouped into tasks, folded in chunk order as results stream in."""
         nonlocal done
-        groups = chunk_groups(range(len(chunks)), TASKS_PER_WORKER * session.workers)
+        per_worker = getattr(session, "tasks_per_worker", TASKS_PER_WORKER)
+        groups = chunk_groups(range(len(chunks)), per_worker * session.workers)
         tasks = [tuple(chunks[i] for i in g) for g in groups]
+        work = [sum(c[3] - c[2] for c in t) / CHUNK for t in tasks]  # a remote session runs small rounds here
         acc = None
-        for t in session.map(run_chunks, tasks, rnd):
+        for t in session.map(run_chunks, tasks, rnd, work=work):
             acc = t if acc is None else acc.fold(t, cap)
             if rnd.phase == PHASE_MAIN:
                 done += t.samples
@@ -472,7 +477,8 @@ def _compute(
         return acc
 
     try:
-        with executor.session(ctx, max_tasks=max(n_chunks, 1)) as session:
+        preload = SEARCH_MODULES if opts.falsify else ()  # a remote worker imports them meanwhile
+        with executor.session(ctx, max_tasks=max(n_chunks, 1), preload=preload) as session:
             # Always: batches of 200 until one adds no new Always pair
             limit = opts.always_limit
             batch = 0

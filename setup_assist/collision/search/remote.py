@@ -26,11 +26,23 @@ from dataclasses import dataclass
 from typing import Any
 
 from setup_assist.collision.search.searcher import make_searcher
-from setup_assist.executors import WARM_CONTEXTS, chunk_groups, single_threaded_blas
+from setup_assist.executors import WARM_CONTEXTS, single_threaded_blas
 from setup_assist.model import RobotModel
 
 #: Tasks per worker (pairs differ a lot in cost: more, smaller tasks balance the load).
 TASKS_PER_WORKER = 6
+
+
+def strided_groups(n: int, n_groups: int) -> list[list[int]]:
+    """``range(n)`` in at most ``n_groups`` groups, each every ``n_groups``-th index.
+
+    Costly pairs come in runs (a gripper's links against one another, next in name order):
+    consecutive groups put a run in one task, which then ends the session alone (on talos the
+    dearest of 12 consecutive groups cost 2.6x the mean); a stride spreads each run over every
+    task. Which worker searches which pair does not change a result.
+    """
+    g = max(1, min(int(n_groups), n))
+    return [list(range(k, n, g)) for k in range(g)] if n else []
 
 
 @dataclass(frozen=True)
@@ -82,11 +94,14 @@ def run_on_executor(
     if not tasks:
         return []
     ctx = search_context(searcher.model, list(searcher.pairs), searcher.geometry, searcher.options)
-    out: list = []
+    got: list = [None] * len(tasks)
+    done = 0
     with executor.session(ctx, max_tasks=len(tasks)) as session:
-        groups = chunk_groups(range(len(tasks)), TASKS_PER_WORKER * session.workers)
-        for res in session.map(search_tasks, [tuple(tasks[i] for i in g) for g in groups]):
-            out.extend(res)
+        groups = strided_groups(len(tasks), TASKS_PER_WORKER * session.workers)
+        for res, g in zip(session.map(search_tasks, [tuple(tasks[i] for i in g) for g in groups]), groups):
+            for i, r in zip(g, res):
+                got[i] = r
+            done += len(g)
             if on_progress:
-                on_progress(len(out), len(tasks))
-    return out
+                on_progress(done, len(tasks))
+    return got

@@ -31,14 +31,32 @@ from __future__ import annotations
 import argparse
 import hashlib
 import logging
-import os
 import pickle
+import time
 from collections import OrderedDict
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from typing import Any, Protocol
 
 from setup_assist.errors import UsageError
+from setup_assist.executors.local import (
+    LocalExecutor,
+    chunk_groups,
+    default_jobs,
+    make_process_pool,
+    single_threaded_blas,
+    tune_malloc,
+)
+
+__all__ = [
+    "DaskExecutor",
+    "LocalExecutor",
+    "chunk_groups",
+    "default_jobs",
+    "make_process_pool",
+    "single_threaded_blas",
+    "tune_malloc",
+]
 
 log = logging.getLogger(__name__)
 
@@ -46,21 +64,16 @@ EXECUTORS = ("local", "dask")
 DASK_HINT = "the dask executor needs dask and distributed: pip install 'setup-assist[dask]' (or 'dask[distributed]')"
 
 
-def default_jobs() -> int:
-    """Every core this process may use."""
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # pragma: no cover - not Linux
-        return max(1, os.cpu_count() or 1)
-
-
 class Session(Protocol):
     """A running computation with its context in place on every worker."""
 
     workers: int
 
-    def map(self, fn: Callable, tasks: list, shared: Any = None) -> Iterator[Any]:
-        """``fn(context, shared, task)`` for every task; results in task order, as they come."""
+    def map(self, fn: Callable, tasks: list, shared: Any = None, *, work: list[float] | None = None) -> Iterator[Any]:
+        """``fn(context, shared, task)`` for every task; results in task order, as they come.
+
+        ``work``: each task's size in any unit proportional to its cost (a hint: a remote
+        session runs a map whose work is below one round trip to the cluster in this process)."""
 
 
 class Executor(Protocol):
@@ -68,111 +81,11 @@ class Executor(Protocol):
 
     name: str
 
-    def session(self, context: Any, *, max_tasks: int | None = None):
-        """Context manager: a :class:`Session` with ``context`` on every worker."""
+    def session(self, context: Any, *, max_tasks: int | None = None, preload: tuple[str, ...] = ()):
+        """Context manager: a :class:`Session` with ``context`` on every worker.
 
-
-# ---------------------------------------------------------------------------------------------
-# local: forked processes (the context is inherited, never pickled)
-
-_CTX: dict[str, Any] = {}
-
-
-def _local_call(item: tuple[Callable, Any, Any]) -> Any:
-    fn, shared, task = item
-    return fn(_CTX["context"], shared, task)
-
-
-class _InlineSession:
-    workers = 1
-
-    def __init__(self, context: Any) -> None:
-        self.context = context
-
-    def map(self, fn: Callable, tasks: list, shared: Any = None) -> Iterator[Any]:
-        for t in tasks:
-            yield fn(self.context, shared, t)
-
-
-class _PoolSession:
-    def __init__(self, pool, workers: int) -> None:
-        self.pool = pool
-        self.workers = workers
-
-    def map(self, fn: Callable, tasks: list, shared: Any = None) -> Iterator[Any]:
-        if len(tasks) <= 1:
-            for t in tasks:
-                yield _local_call((fn, shared, t))
-            return
-        # imap streams results in order: nothing waits in memory beyond the pool's queue
-        yield from self.pool.imap(_local_call, [(fn, shared, t) for t in tasks], chunksize=1)
-
-
-def make_process_pool(jobs: int, initializer: Callable | None = None):
-    """A forked ``multiprocessing`` pool of ``jobs`` workers, or None where there is no fork.
-
-    The one place sampling pools are created (so signal handling can wrap it). The garbage
-    collector is frozen while forking so the children do not touch (and copy) inherited pages.
-    """
-    import gc
-    import multiprocessing as mp
-
-    try:
-        ctx = mp.get_context("fork")
-    except ValueError:  # pragma: no cover - no fork (Windows): run inline
-        log.warning("no 'fork' start method on this platform: computing in one process")
-        return None
-    from setup_assist.signals import forking, pool_initializer
-
-    gc.freeze()
-    try:
-        # workers ignore Ctrl-C, die on terminate() and with this process (setup_assist.signals)
-        with forking():
-            return ctx.Pool(jobs, initializer=pool_initializer, initargs=(os.getpid(), initializer))
-    finally:
-        gc.unfreeze()
-
-
-class LocalExecutor:
-    """Worker processes on this machine (``jobs``; None = every core, 1 = inline)."""
-
-    name = "local"
-
-    def __init__(self, jobs: int | None = None) -> None:
-        if jobs is not None and int(jobs) < 1:
-            raise UsageError(f"--jobs must be >= 1, got {jobs}")
-        self.jobs = int(jobs) if jobs else default_jobs()
-
-    @contextmanager
-    def session(self, context: Any, *, max_tasks: int | None = None) -> Iterator[Session]:
-        jobs = self.jobs if max_tasks is None else max(1, min(self.jobs, int(max_tasks)))
-        if jobs <= 1:
-            yield _InlineSession(context)
-            return
-        _CTX["context"] = context  # inherited by the forked workers
-        pool = make_process_pool(jobs)
-        try:
-            if pool is None:  # pragma: no cover - no fork
-                yield _InlineSession(context)
-            else:
-                yield _PoolSession(pool, jobs)
-        finally:
-            if pool is not None:
-                pool.terminate()
-                pool.join()
-            _CTX.clear()
-
-    def close(self) -> None:
-        """Nothing to release (pools live only as long as a session)."""
-
-    def __enter__(self) -> LocalExecutor:
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.close()
-
-    def __repr__(self) -> str:
-        return f"LocalExecutor(jobs={self.jobs})"
+        ``preload``: modules a later session's tasks import; remote workers import them in the
+        background (a cold worker then does it while this process computes)."""
 
 
 # ---------------------------------------------------------------------------------------------
@@ -180,49 +93,6 @@ class LocalExecutor:
 
 
 _PREPARED: dict[str, Any] = {}
-
-
-def single_threaded_blas():
-    """A context limiting BLAS to one thread (``threadpoolctl``), or a no-op without it.
-
-    The collision engine's and the targeted search's matrix products are small: OpenBLAS's
-    thread pool gains nothing on them, and its spinning threads fight the worker processes for
-    the cores (threaded OpenBLAS cost about 50 % more CPU time on talos' sampling; the panda
-    audit's L-BFGS-B search, thousands of tiny calls, ran 3-10x slower on a busy 2-core machine).
-    """
-    try:
-        from threadpoolctl import threadpool_limits
-    except ImportError:  # pragma: no cover - optional
-        import contextlib
-
-        return contextlib.nullcontext()
-    return threadpool_limits(limits=1, user_api="blas")
-
-
-_MALLOC_TUNED: dict[str, tuple[int, int]] = {}
-
-
-def tune_malloc(mmap_threshold: int = 64 << 20, trim_threshold: int = 128 << 20) -> None:
-    """Keep numpy's temporary arrays below ``mmap_threshold`` on the heap (glibc ``mallopt``).
-
-    glibc serves every allocation above its mmap threshold (128 KB until the adaptive rule
-    raises it) with a fresh ``mmap``, and page-faults it in again on every use: the collision
-    engine's per-slice arrays (a few MB) then cost 1.1 million minor faults and 1.6 s of system
-    time per 200,000 talos samples, 11 % of the wall time; with 64 MB, 29,000 faults, 0.1 s, and
-    the same peak memory (160 vs 163 MB). Inherited by forked workers;
-    elsewhere than glibc nothing happens. Repeated calls with the same thresholds do nothing.
-    """
-    if _MALLOC_TUNED.get("thresholds") == (mmap_threshold, trim_threshold):
-        return
-    _MALLOC_TUNED["thresholds"] = (mmap_threshold, trim_threshold)
-    try:
-        import ctypes
-
-        libc = ctypes.CDLL("libc.so.6")
-        libc.mallopt(-3, int(mmap_threshold))  # M_MMAP_THRESHOLD
-        libc.mallopt(-1, int(trim_threshold))  # M_TRIM_THRESHOLD
-    except (OSError, AttributeError):  # pragma: no cover - not glibc
-        pass
 
 
 def _prepare_worker() -> None:
@@ -303,6 +173,15 @@ def _warm_up(fingerprint: str, context: Any) -> bool:
     return True
 
 
+def _preload(modules: tuple[str, ...]) -> bool:
+    """Task: import ``modules`` on this worker (a later session's first task then does not)."""
+    import importlib
+
+    for m in modules:
+        importlib.import_module(m)
+    return True
+
+
 def _has_warm(fingerprint: str) -> bool:
     """Whether this worker keeps the context ``fingerprint`` (run through ``client.run``)."""
     return fingerprint in _WARM
@@ -337,34 +216,98 @@ def _dask_call(context: Any, fingerprint: str, shared: Any, fn: Callable, task: 
     return fn(context, shared, task)
 
 
+def _dask_timed(context: Any, fingerprint: str, shared: Any, fn: Callable, task: Any) -> tuple[Any, float]:
+    """:func:`_dask_call` and the seconds it took (the session learns its tasks' cost from them)."""
+    t = time.perf_counter()
+    out = _dask_call(context, fingerprint, shared, fn, task)
+    return out, time.perf_counter() - t
+
+
+#: A round trip to the cluster (submit, run, gather) [s] before a session has measured one.
+ROUND_TRIP_S = 0.03
+
+
 class _DaskSession:
-    def __init__(self, client, context_future, workers: int, fingerprint: str, warm: list[str] | None) -> None:
+    """Tasks on the cluster; a map too small to pay for a round trip runs in this process.
+
+    Each map of the sampling is a round (the next one needs its result), so a round trip per
+    round is a fixed cost: 20-50 ms on a loopback cluster, more than the first rounds' work. A
+    map that gives its ``work`` runs here instead when its estimated time (work times the seconds
+    per unit measured on earlier maps of the same function, here or on the workers) is below what
+    the round trip would save. Results are the same: a task is a pure function of its inputs.
+    """
+
+    #: Tasks per worker thread the sampling cuts a round into (fewer than locally: a Dask task
+    #: costs a few milliseconds of scheduling and transfer; the scheduler's stealing balances).
+    tasks_per_worker = 4
+
+    def __init__(self, client, context_future, workers: int, fingerprint: str, warm: list[str] | None, context: Any):
         self.client = client
         self.context = context_future
         self.workers = workers
         self.fingerprint = fingerprint
         self.warm = warm  # workers that keep the context (tasks go only there), or None
+        self.local = context  # the context itself, for maps run in this process
+        self.round_trip = ROUND_TRIP_S
+        self.unit_s: dict[Callable, float] = {}  # seconds per unit of work, per function
 
-    def map(self, fn: Callable, tasks: list, shared: Any = None) -> Iterator[Any]:
+    def _run_here(self, fn: Callable, work: float) -> bool:
+        u = self.unit_s.get(fn)
+        if u is None:  # nothing measured yet: only a map of at most one unit (the first, small rounds)
+            return work <= 1.0
+        gain = self.workers / (self.workers - 1) if self.workers > 1 else 1.0
+        return u * work <= self.round_trip * gain
+
+    def map(self, fn: Callable, tasks: list, shared: Any = None, *, work: list[float] | None = None) -> Iterator[Any]:
         if not tasks:
             return
+        total = float(sum(work)) if work is not None else None
+        if total is not None and self._run_here(fn, total):
+            spent = 0.0
+            for t in tasks:
+                t0 = time.perf_counter()
+                out = fn(self.local, shared, t)
+                spent += time.perf_counter() - t0
+                yield out
+            self.unit_s[fn] = spent / max(total, 1e-9)
+            log.debug("inline %s work %.2f %.3f s", fn.__name__, total, spent)
+            return
+        yield from self._remote(fn, tasks, shared, total)
+
+    def _remote(self, fn: Callable, tasks: list, shared: Any, total: float | None) -> Iterator[Any]:
         client = self.client
+        t0 = time.perf_counter()
         # the round's shared data goes to the cluster once, not once per task
         sh = client.scatter(shared, broadcast=True, hash=False) if shared is not None else None
         where = {"workers": self.warm, "allow_other_workers": False} if self.warm else {}
         futures = [
-            client.submit(_dask_call, self.context, self.fingerprint, sh, fn, t, pure=False, retries=2, **where)
+            client.submit(_dask_timed, self.context, self.fingerprint, sh, fn, t, pure=False, retries=2, **where)
             for t in tasks
         ]
+        spent, i = 0.0, 0
         try:
-            for f in futures:
-                yield f.result()
-                f.release()
+            while i < len(futures):  # in task order; every result already finished in one gather
+                futures[i].exception()  # waits (gathers nothing); a task's error is raised below
+                j = i + 1
+                while j < len(futures) and futures[j].done():
+                    j += 1
+                got = client.gather(futures[i:j])
+                for f in futures[i:j]:
+                    f.release()
+                i = j
+                for out, secs in got:
+                    spent += secs
+                    yield out
         finally:
-            for f in futures:
+            for f in futures[i:]:  # only on an early exit (an error, a caller that stopped reading)
                 f.cancel()
             if sh is not None:
                 sh.release()
+        if total:
+            self.unit_s[fn] = spent / total
+        overhead = time.perf_counter() - t0 - spent / max(1, self.workers)
+        self.round_trip = max(0.005, 0.5 * self.round_trip + 0.5 * overhead)
+        log.debug("remote %s work %s spent %.3f overhead %.3f", fn.__name__, total, spent, overhead)
 
 
 class DaskExecutor:
@@ -412,7 +355,9 @@ class DaskExecutor:
         return max(1, sum(int(ws.get(w, {}).get("nthreads", 1)) for w in workers))
 
     @contextmanager
-    def session(self, context: Any, *, max_tasks: int | None = None) -> Iterator[Session]:
+    def session(
+        self, context: Any, *, max_tasks: int | None = None, preload: tuple[str, ...] = ()
+    ) -> Iterator[Session]:
         client = self.client()
         if not client.scheduler_info().get("workers"):
             client.wait_for_workers(1, timeout=self.timeout)
@@ -436,8 +381,17 @@ class DaskExecutor:
                 client.gather(ups)
             except Exception as e:  # noqa: BLE001 - a worker gone: it is simply not warm
                 log.debug("warming the workers: %s", e)
+            if preload:  # not waited for: a worker imports them while this process runs the first, small rounds
+                from distributed import fire_and_forget
+
+                fire_and_forget(
+                    [
+                        client.submit(_preload, preload, workers=[w], allow_other_workers=False, pure=False)
+                        for w in sorted(client.scheduler_info().get("workers", {}))
+                    ]
+                )
         try:
-            yield _DaskSession(client, fut, threads, fp, warm)
+            yield _DaskSession(client, fut, threads, fp, warm, context)
         finally:
             if fut is not None:
                 fut.release()
@@ -514,15 +468,3 @@ def executor_from_args(args: argparse.Namespace) -> LocalExecutor | DaskExecutor
 def resolve(executor: Any, jobs: int | None) -> Any:
     """``executor`` if given, else a :class:`LocalExecutor` of ``jobs``."""
     return executor if executor is not None else LocalExecutor(jobs)
-
-
-def chunk_groups(items: Iterable[int], n_groups: int) -> list[list[int]]:
-    """Split ``items`` into at most ``n_groups`` contiguous, nearly equal runs (order kept)."""
-    items = list(items)
-    n = max(1, min(int(n_groups), len(items)))
-    out, start = [], 0
-    for k in range(n):
-        size = len(items) // n + (1 if k < len(items) % n else 0)
-        out.append(items[start : start + size])
-        start += size
-    return [g for g in out if g]
