@@ -80,6 +80,7 @@ cm = compute_collision_matrix(model, opts, _progress)
 wall = time.perf_counter() - t
 sampling = sampled[0] - t
 cpu = time.process_time() - c0
+client_cpu = cpu
 if executor.startswith("dask"):
     use = client.run(_usage)
     worker_rss = max(r for r, _ in use.values())
@@ -93,7 +94,7 @@ kids = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
 d = cm.to_json(); d.pop("elapsed_s")
 import hashlib
 acm = sorted((p.link1, p.link2, p.reason) for p in cm.pairs)
-print("RESULT " + json.dumps({"wall": wall, "sampling": sampling, "cpu": cpu, "peak_kb": max(me, kids, worker_rss), "client_kb": me,
+print("RESULT " + json.dumps({"wall": wall, "sampling": sampling, "cpu": cpu, "client_cpu": client_cpu, "peak_kb": max(me, kids, worker_rss), "client_kb": me,
       "counts": cm.counts(), "digest": hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:12],
       "acm": hashlib.sha256(json.dumps(acm).encode()).hexdigest()[:12]}))
 """
@@ -138,10 +139,10 @@ def main() -> int:
     rows: dict[tuple[str, int, str], dict] = {}
     print(f"\nbest of {args.reps} run(s) per case (wall time); CPU and memory of that run")
     print(
-        "\n| robot | samples | executor | wall [s] | of which sampling [s] | CPU [s] (all processes) | peak RSS [MB] "
-        "| JSON digest | ACM digest |"
+        "\n| robot | samples | executor | wall [s] | of which sampling [s] | CPU [s] (all processes) "
+        "| of which this process [s] | peak RSS [MB] | JSON digest | ACM digest |"
     )
-    print("|---|---:|---|---:|---:|---:|---:|---|---|")
+    print("|---|---:|---|---:|---:|---:|---:|---:|---|---|")
     for robot, n in cases:
         for _rep in range(args.reps):  # executors interleaved: a burst of load hits each one alike
             for ex in execs:
@@ -156,7 +157,7 @@ def main() -> int:
             res = rows[(robot, n, ex)]
             print(
                 f"| {robot} | {n:,} | {ex} | {res['wall']:.1f} | {res['sampling']:.1f} | {res['cpu']:.1f} "
-                f"| {res['peak_kb'] / 1024:.0f} "
+                f"| {res.get('client_cpu', float('nan')):.1f} | {res['peak_kb'] / 1024:.0f} "
                 f"| {res['digest']} | {res['acm']} |",
                 flush=True,
             )
@@ -185,7 +186,9 @@ def main() -> int:
                 print(f"| {robot} {n:,}: dask-2-warm CPU / local CPU | {w['cpu'] / loc['cpu']:.2f} |")
             if "dask-2-warm" in r and "dask-2" in r:
                 w, cold = r["dask-2-warm"], r["dask-2"]
-                print(f"| {robot} {n:,}: dask-2-warm wall / dask-2 wall (second run vs first) | {w['wall'] / cold['wall']:.2f} |")
+                print(
+                    f"| {robot} {n:,}: dask-2-warm wall / dask-2 wall (second run vs first) | {w['wall'] / cold['wall']:.2f} |"
+                )
             if "baseline" in r and "local" in r:
                 print(
                     f"| {robot} {n:,}: local wall / baseline wall | {r['local']['wall'] / r['baseline']['wall']:.2f} |"

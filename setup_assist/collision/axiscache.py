@@ -47,7 +47,10 @@ class AxisCache:
         self._sc_local = center
         self._axes: dict[int, tuple[np.ndarray, ...]] = {}
         self._flat = None
-        self.axis_counts = np.zeros(3, dtype=np.int64)  # [tested, cleared by the O(1) bound, by exact support]
+        #: [tested, cleared by the O(1) bound, by exact support, probed, cleared by the probe]
+        self.axis_counts = np.zeros(5, dtype=np.int64)
+        self._probe_col: dict[int, int] = {}  # shape pair -> column of its probe axis
+        self._votes: dict[int, np.ndarray] = {}  # shape pair -> cells each axis cleared since the table was set
 
     def __bool__(self) -> bool:
         return bool(self._axes)
@@ -126,14 +129,15 @@ class AxisCache:
         gap = np.full(m, -np.inf)
         if m == 0 or not self._axes:
             return clear, np.maximum(gap, 0.0)
-        row0, U_all, hA_all = self._flat_axes()
-        order = np.argsort(spg, kind="stable")
-        sorted_g = spg[order]
-        starts = np.flatnonzero(np.r_[True, sorted_g[1:] != sorted_g[:-1]])
-        ends = np.r_[starts[1:], m]
+        row0, U_all, hA_all, M_all, n2_all, c_all, probe = self._flat_axes()
         # B's sphere centre in A's frame, and R row-major, per cell
         P = trel + np.einsum("mij,mj->mi", Rrel, self._sc_local[sb])
         Rf = Rrel.reshape(m, 9)
+        todo = self._probe(spg, sb, P, Rf, marg, probe, U_all, M_all, n2_all, c_all, clear, gap)
+        order = todo[np.argsort(spg[todo], kind="stable")]
+        sorted_g = spg[order]
+        starts = np.flatnonzero(np.r_[True, sorted_g[1:] != sorted_g[:-1]]) if len(order) else np.zeros(0, np.int64)
+        ends = np.r_[starts[1:], len(order)]
         row = np.full(m, -1, dtype=np.int64)  # the best axis of each cell, as a flat-table row
         for st, en in zip(starts.tolist(), ends.tolist()):
             g = int(sorted_g[st])
@@ -152,8 +156,14 @@ class AxisCache:
             bound -= c
             bound -= lip
             j = bound.argmax(axis=1)
-            gap[idx] = bound[np.arange(len(idx)), j]
+            best = bound[np.arange(len(idx)), j]
+            gap[idx] = best
             row[idx] = j + row0[g]
+            ok = best > marg[idx]
+            if ok.any():  # votes for the axis that clears most of this shape pair's cells (the next probe)
+                v = np.bincount(j[ok], minlength=len(c))
+                old = self._votes.get(g)
+                self._votes[g] = v if old is None or len(old) != len(v) else old + v
         cells = np.flatnonzero(row >= 0)
         if len(cells) == 0:
             return clear, np.maximum(gap, 0.0)
@@ -177,17 +187,60 @@ class AxisCache:
         clear[cells] = gap[cells] > marg[cells]
         return clear, np.maximum(gap, 0.0)
 
+    def _probe(self, spg, sb, P, Rf, marg, probe, U_all, M_all, n2_all, c_all, clear, gap) -> np.ndarray:
+        """The O(1) bound of one axis per cell, every cell at once: its shape pair's *probe*, the
+        axis that cleared most of that pair's cells in an earlier call. A cell it clears is
+        cleared by the bound over all axes too (their maximum is at least this one), so only
+        the rest need the per-shape-pair products of :meth:`test`; which axis is the probe
+        changes no answer. Sets ``clear``/``gap`` of the cleared cells; returns the others."""
+        pr = probe[spg]
+        cp = np.flatnonzero(pr >= 0)
+        if len(cp) == 0:
+            return np.arange(len(spg))
+        r = pr[cp]
+        lip = np.einsum("ij,ij->i", Rf[cp], M_all[r])
+        lip *= 2.0
+        lip += n2_all[r]
+        np.maximum(lip, 0.0, out=lip)
+        np.sqrt(lip, out=lip)
+        lip *= self._sr[sb[cp]]
+        bound = np.einsum("ij,ij->i", P[cp], U_all[r])
+        bound -= c_all[r]
+        bound -= lip
+        ok = bound > marg[cp]
+        hit = cp[ok]
+        clear[hit] = True
+        gap[hit] = bound[ok]
+        self.axis_counts[3] += len(cp)
+        self.axis_counts[4] += len(hit)
+        return np.flatnonzero(~clear)
+
     def _flat_axes(self):
-        """The axis cache's axes and ``h_A`` as flat tables, and each shape pair's first row
-        (built once per :meth:`set_axes`)."""
+        """The axis cache's per-entry tables, flat, each shape pair's first row, and each shape
+        pair's probe row (-1: no entries; built once per :meth:`set_axes`, when the probes are
+        chosen from the votes of the calls since the previous table)."""
         if self._flat is None:
             row0: dict[int, int] = {}
+            probe = np.full(len(self._spa), -1, dtype=np.int64)
             r = 0
+            for g, v in self._votes.items():  # the probes stay fixed while a table is in use
+                self._probe_col[g] = int(v.argmax())
+            self._votes = {}
             for g, e in self._axes.items():
                 row0[g] = r
+                col = int(self._probe_col.get(g, 0))
+                probe[g] = r + (col if col < len(e[0]) else 0)
                 r += len(e[0])
             entries = list(self._axes.values())
-            self._flat = (row0, np.vstack([e[1] for e in entries]), np.concatenate([e[6] for e in entries]))
+            self._flat = (
+                row0,
+                np.vstack([e[1] for e in entries]),
+                np.concatenate([e[6] for e in entries]),
+                np.ascontiguousarray(np.hstack([e[3] for e in entries]).T),  # (rows, 9)
+                np.concatenate([e[4] for e in entries]),
+                np.concatenate([e[5] for e in entries]),
+                probe,
+            )
         return self._flat
 
 
