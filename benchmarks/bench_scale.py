@@ -9,7 +9,8 @@ collision matrix, each in a fresh process:
 * ``dask-2-warm``: the same cluster of 2 after one untimed run of the same computation: the
   second ``collisions`` on a warm cluster (the workers keep the contexts, docs/scale.md);
 * ``baseline`` (with ``--baseline DIR``): the local executor of another checkout (e.g. the
-  lead's ``/work/main`` before this change), measured in the same run so figures compare.
+  lead's ``/work/main`` before this change), measured in the same run so figures compare;
+  ``--baseline-executors dask-2,dask-2-warm`` adds that checkout's ``base/dask-2`` etc. too.
 
 Wall time is the matrix computation alone (model loading excluded), and of it the sampling
 (until the last progress call; the rest is the post-pass: the targeted search of the Never
@@ -25,6 +26,8 @@ Run::
     .venv/bin/python benchmarks/bench_scale.py                         # every case
     .venv/bin/python benchmarks/bench_scale.py --quick                 # 10x fewer samples
     .venv/bin/python benchmarks/bench_scale.py --baseline /work/main   # plus the old code, same run
+    .venv/bin/python benchmarks/bench_scale.py --cases panda:1000000 --executors local,dask-2 \
+        --baseline /work/main --baseline-executors dask-2                # old and new Dask, interleaved
     .venv/bin/python benchmarks/bench_scale.py --reps 3                # fastest of 3 runs per case
     .venv/bin/python benchmarks/bench_scale.py --cases talos:100000 --executors local,dask-2,dask-2-warm
 """
@@ -123,6 +126,9 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="10x fewer samples (a smoke run)")
     ap.add_argument("--baseline", type=Path, help="another checkout to measure with the local executor too")
+    ap.add_argument(
+        "--baseline-executors", default="", help="with --baseline: its executors besides local (base/EXEC rows)"
+    )
     ap.add_argument("--only", choices=("panda", "talos"), help="one robot only")
     ap.add_argument("--cases", help="comma-separated ROBOT:SAMPLES instead of the default cases (e.g. talos:100000)")
     ap.add_argument(
@@ -136,6 +142,8 @@ def main() -> int:
     chosen = [(c.split(":")[0], int(c.split(":")[1])) for c in args.cases.split(",")] if args.cases else CASES
     cases = [(r, n // 10 if args.quick else n) for r, n in chosen if not args.only or r == args.only]
     execs = [e for e in args.executors.split(",") if e in EXECUTORS] + (["baseline"] if args.baseline else [])
+    if args.baseline:
+        execs += [f"base/{e}" for e in args.baseline_executors.split(",") if e in EXECUTORS and e != "local"]
     rows: dict[tuple[str, int, str], dict] = {}
     print(f"\nbest of {args.reps} run(s) per case (wall time); CPU and memory of that run")
     print(
@@ -146,8 +154,9 @@ def main() -> int:
     for robot, n in cases:
         for _rep in range(args.reps):  # executors interleaved: a burst of load hits each one alike
             for ex in execs:
-                checkout = args.baseline if ex == "baseline" else REPO
-                res = run_one(robot, n, "local" if ex == "baseline" else ex, checkout)
+                base = ex == "baseline" or ex.startswith("base/")
+                checkout = args.baseline if base else REPO
+                res = run_one(robot, n, "local" if ex == "baseline" else ex.removeprefix("base/"), checkout)
                 best = rows.get((robot, n, ex))
                 if best is not None and res["digest"] != best["digest"]:
                     raise RuntimeError(f"{robot} {n} {ex}: a repetition gave another result")
@@ -189,6 +198,9 @@ def main() -> int:
                 print(
                     f"| {robot} {n:,}: dask-2-warm wall / dask-2 wall (second run vs first) | {w['wall'] / cold['wall']:.2f} |"
                 )
+            for ex in [e for e in r if e.startswith("base/") and e[5:] in r]:
+                print(f"| {robot} {n:,}: {ex[5:]} wall / {ex} wall | {r[ex[5:]]['wall'] / r[ex]['wall']:.2f} |")
+                print(f"| {robot} {n:,}: {ex[5:]} CPU / {ex} CPU | {r[ex[5:]]['cpu'] / r[ex]['cpu']:.2f} |")
             if "baseline" in r and "local" in r:
                 print(
                     f"| {robot} {n:,}: local wall / baseline wall | {r['local']['wall'] / r['baseline']['wall']:.2f} |"
@@ -197,7 +209,7 @@ def main() -> int:
                 print(
                     f"| {robot} {n:,}: local peak / baseline peak | {r['local']['peak_kb'] / r['baseline']['peak_kb']:.2f} |"
                 )
-            same = len({x["digest"] for ex, x in r.items() if ex != "baseline"}) == 1
+            same = len({x["digest"] for ex, x in r.items() if ex != "baseline" and not ex.startswith("base/")}) == 1
             print(f"| {robot} {n:,}: identical JSON across executors | {'yes' if same else 'NO'} |")
             if "baseline" in r:
                 same = len({x["acm"] for x in r.values()}) == 1

@@ -68,8 +68,9 @@ CHUNK = 1000
 ALWAYS_SLICES = 2
 #: Tasks per worker per round (load balance; chunks are grouped into tasks, results do not change).
 TASKS_PER_WORKER = 8
-#: What the falsification's workers import beyond the sampling's (scipy.spatial: 0.35 s of a cold
-#: Dask worker's first search task); a remote executor preloads them during the sampling.
+#: What a remote worker imports for the sampling's and the falsification's tasks (scipy.spatial:
+#: 0.35 s of a cold Dask worker's first search task); preloaded while this process builds the engine.
+WORKER_MODULES = ("setup_assist.collision.sampling",)
 SEARCH_MODULES = ("setup_assist.collision.search.remote", "scipy.spatial")
 REASONS = ("Adjacent", "Default", "Always", "Never")
 #: Restarts of the targeted search per Never candidate (its patience: ``safety.FALSIFY_PATIENCE``): exactly the audit's
@@ -404,6 +405,10 @@ def _compute(
     model: RobotModel, opts: CollisionOptions, on_progress: Callable[[int, int], None] | None
 ) -> CollisionMatrix:
     t0 = time.perf_counter()
+    executor = resolve(opts.executor, opts.jobs)
+    preload = getattr(executor, "preload", None)
+    if preload is not None:  # a remote worker imports meanwhile
+        preload(WORKER_MODULES + (opts.backend,) + (SEARCH_MODULES if opts.falsify else ()))
     diags: list[Diagnostic] = []
     shapes, fallbacks = robot_shapes(model, opts.geometry, opts.decomposition)
     if fallbacks:
@@ -448,7 +453,6 @@ def _compute(
 
     n_chunks = (opts.samples + CHUNK - 1) // CHUNK
     ctx = SamplingContext(engine, np.asarray(bounds, dtype=np.float64), int(opts.seed))
-    executor = resolve(opts.executor, opts.jobs)
     # refuse before memory runs out (remote executors' workers use their own machines' memory)
     local_jobs = max(1, min(int(getattr(executor, "jobs", 1) or 1), max(n_chunks, 1)))
     check_pair_budget(
@@ -477,8 +481,7 @@ def _compute(
         return acc
 
     try:
-        preload = SEARCH_MODULES if opts.falsify else ()  # a remote worker imports them meanwhile
-        with executor.session(ctx, max_tasks=max(n_chunks, 1), preload=preload) as session:
+        with executor.session(ctx, max_tasks=max(n_chunks, 1)) as session:
             # Always: batches of 200 until one adds no new Always pair
             limit = opts.always_limit
             batch = 0

@@ -81,11 +81,11 @@ class Executor(Protocol):
 
     name: str
 
-    def session(self, context: Any, *, max_tasks: int | None = None, preload: tuple[str, ...] = ()):
-        """Context manager: a :class:`Session` with ``context`` on every worker.
+    def session(self, context: Any, *, max_tasks: int | None = None):
+        """Context manager: a :class:`Session` with ``context`` on every worker."""
 
-        ``preload``: modules a later session's tasks import; remote workers import them in the
-        background (a cold worker then does it while this process computes)."""
+    def preload(self, modules: tuple[str, ...]) -> None:
+        """Have the workers import ``modules`` in the background (remote executors; not waited for)."""
 
 
 # ---------------------------------------------------------------------------------------------
@@ -178,7 +178,10 @@ def _preload(modules: tuple[str, ...]) -> bool:
     import importlib
 
     for m in modules:
-        importlib.import_module(m)
+        try:
+            importlib.import_module(m)
+        except ImportError:  # the task that needs it reports it
+            pass
     return True
 
 
@@ -355,9 +358,7 @@ class DaskExecutor:
         return max(1, sum(int(ws.get(w, {}).get("nthreads", 1)) for w in workers))
 
     @contextmanager
-    def session(
-        self, context: Any, *, max_tasks: int | None = None, preload: tuple[str, ...] = ()
-    ) -> Iterator[Session]:
+    def session(self, context: Any, *, max_tasks: int | None = None) -> Iterator[Session]:
         client = self.client()
         if not client.scheduler_info().get("workers"):
             client.wait_for_workers(1, timeout=self.timeout)
@@ -373,23 +374,14 @@ class DaskExecutor:
             log.debug("context %s warm on %d worker(s)", fp[:12], len(warm))
         else:
             fut, warm, threads = client.scatter(context, broadcast=True, hash=False), None, self.n_workers()
-            ups = [
-                client.submit(_warm_up, fp, fut, workers=[w], allow_other_workers=False, pure=False)
+            ups = [  # allowed elsewhere: a worker that died meanwhile must not leave the gather waiting
+                client.submit(_warm_up, fp, fut, workers=[w], allow_other_workers=True, pure=False)
                 for w in sorted(client.scheduler_info().get("workers", {}))
             ]
             try:
                 client.gather(ups)
             except Exception as e:  # noqa: BLE001 - a worker gone: it is simply not warm
                 log.debug("warming the workers: %s", e)
-            if preload:  # not waited for: a worker imports them while this process runs the first, small rounds
-                from distributed import fire_and_forget
-
-                fire_and_forget(
-                    [
-                        client.submit(_preload, preload, workers=[w], allow_other_workers=False, pure=False)
-                        for w in sorted(client.scheduler_info().get("workers", {}))
-                    ]
-                )
         try:
             yield _DaskSession(client, fut, threads, fp, warm, context)
         finally:
@@ -404,6 +396,22 @@ class DaskExecutor:
                 client.run(_restore_worker)
             except Exception as e:  # noqa: BLE001 - best effort: a worker may be gone
                 log.debug("could not restore the workers' profilers: %s", e)
+
+    def preload(self, modules: tuple[str, ...]) -> None:
+        """One task per worker importing ``modules``, not waited for: a cold worker imports what
+        the computation's tasks need while this process prepares them (shapes, hulls, engine)."""
+        if not modules:
+            return
+        client = self.client()
+        try:
+            from distributed import fire_and_forget
+
+            ws = sorted(client.scheduler_info().get("workers", {}))
+            fire_and_forget(
+                [client.submit(_preload, tuple(modules), workers=[w], allow_other_workers=True, pure=False) for w in ws]
+            )
+        except Exception as e:  # noqa: BLE001 - only an optimisation
+            log.debug("could not preload the workers: %s", e)
 
     def close(self) -> None:
         """Disconnect (only a client this executor opened)."""

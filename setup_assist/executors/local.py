@@ -94,7 +94,7 @@ class LocalExecutor:
         self.jobs = int(jobs) if jobs else default_jobs()
 
     @contextmanager
-    def session(self, context: Any, *, max_tasks: int | None = None, preload: tuple[str, ...] = ()) -> Iterator[Any]:
+    def session(self, context: Any, *, max_tasks: int | None = None) -> Iterator[Any]:
         jobs = self.jobs if max_tasks is None else max(1, min(self.jobs, int(max_tasks)))
         if jobs <= 1:
             yield _InlineSession(context)
@@ -111,6 +111,9 @@ class LocalExecutor:
                 pool.terminate()
                 pool.join()
             _CTX.clear()
+
+    def preload(self, modules: tuple[str, ...]) -> None:
+        """Nothing to do: forked workers inherit this process's modules."""
 
     def close(self) -> None:
         """Nothing to release (pools live only as long as a session)."""
