@@ -41,3 +41,34 @@ def test_strided_groups_cover_every_task_once_and_spread_runs():
     assert g == [[0, 4, 8], [1, 5, 9], [2, 6], [3, 7]]
     assert sorted(i for grp in strided_groups(387, 12) for i in grp) == list(range(387))
     assert strided_groups(3, 12) == [[0], [1], [2]] and strided_groups(0, 4) == []
+
+
+@pytest.mark.slow
+def test_remote_lockstep_groups_give_the_local_outcomes(demo_model, dask_client, monkeypatch):
+    """From LOCKSTEP_MIN_TASKS pairs on the workers search their strided groups in lockstep."""
+    from setup_assist.collision.search import remote
+    from setup_assist.collision.search.falsify import falsify_pairs
+    from setup_assist.executors import DaskExecutor
+
+    pairs = sorted({(a, b) for a, b in remote_pairs(demo_model)})[:9]
+    local = falsify_pairs(demo_model, pairs, jobs=1)
+    monkeypatch.setattr(remote, "LOCKSTEP_MIN_TASKS", 2)
+    from setup_assist import executors
+
+    asked = []
+    real = executors._DaskSession.map
+
+    def spy(self, fn, tasks, shared=None, **kw):  # in this process: what the session is asked to run
+        asked.append((fn.__name__, shared, len(tasks)))
+        return real(self, fn, tasks, shared, **kw)
+
+    monkeypatch.setattr(executors._DaskSession, "map", spy)
+    assert falsify_pairs(demo_model, pairs, executor=DaskExecutor(dask_client)) == local
+    assert asked == [("search_tasks", True, 2 * remote.LOCKSTEP_TASKS_PER_WORKER)], asked
+
+
+def remote_pairs(model):
+    """Link pairs of the demo arm's links with collision geometry."""
+    from itertools import combinations
+
+    return combinations(sorted(model.collision_links), 2)

@@ -6,8 +6,8 @@ included), the pairs, the geometry and the options. On first use each worker bui
 checkers and :class:`~setup_assist.collision.search.searcher.PairSearcher` from it and keeps them,
 keyed by the context's content fingerprint, for the session's later tasks and for later runs
 of the same search (the last :data:`~setup_assist.executors.WARM_CONTEXTS`; the executor then
-ships nothing either). Each task is a run of consecutive pairs; results come back in task
-order.
+ships nothing either). Each task is a strided group of pairs (:func:`strided_groups`), searched in lockstep from
+:data:`LOCKSTEP_MIN_TASKS` pairs on as locally; outcomes come back in the pairs' order.
 
 Determinism: a pair's search depends only on the seed, the pair and the geometry (its own
 generator; no time limit; coal's answers settled per process, see
@@ -31,6 +31,10 @@ from setup_assist.model import RobotModel
 
 #: Tasks per worker (pairs differ a lot in cost: more, smaller tasks balance the load).
 TASKS_PER_WORKER = 6
+#: From this many pairs on, the searches run in lockstep (as locally, ``run.LOCKSTEP_MIN_TASKS``),
+#: in this many tasks per worker (larger groups vectorise better; strided, they cost alike).
+LOCKSTEP_MIN_TASKS = 48
+LOCKSTEP_TASKS_PER_WORKER = 2
 
 
 def strided_groups(n: int, n_groups: int) -> list[list[int]]:
@@ -79,10 +83,11 @@ def _searcher(ctx: SearchContext) -> Any:
 
 
 def search_tasks(ctx: SearchContext, shared: Any, tasks: tuple) -> list:
-    """Worker side: the outcomes of consecutive pair tasks, in order."""
+    """Worker side: the outcomes of pair tasks, in order (``shared``: True to run them in
+    lockstep, :meth:`~.searcher.PairSearcher.run_many`, the same outcomes)."""
     s = _searcher(ctx)
     with single_threaded_blas():
-        return [s.run(t, None) for t in tasks]
+        return s.run_many(list(tasks), None) if shared else [s.run(t, None) for t in tasks]
 
 
 def run_on_executor(
@@ -97,8 +102,11 @@ def run_on_executor(
     got: list = [None] * len(tasks)
     done = 0
     with executor.session(ctx, max_tasks=len(tasks)) as session:
-        groups = strided_groups(len(tasks), TASKS_PER_WORKER * session.workers)
-        for res, g in zip(session.map(search_tasks, [tuple(tasks[i] for i in g) for g in groups]), groups):
+        lockstep = len(tasks) >= LOCKSTEP_MIN_TASKS
+        per = LOCKSTEP_TASKS_PER_WORKER if lockstep else TASKS_PER_WORKER
+        groups = strided_groups(len(tasks), per * session.workers)
+        todo = [tuple(tasks[i] for i in g) for g in groups]
+        for res, g in zip(session.map(search_tasks, todo, lockstep or None), groups):
             for i, r in zip(g, res):
                 got[i] = r
             done += len(g)
