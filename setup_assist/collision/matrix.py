@@ -68,6 +68,10 @@ CHUNK = 1000
 ALWAYS_SLICES = 2
 #: Tasks per worker per round (load balance; chunks are grouped into tasks, results do not change).
 TASKS_PER_WORKER = 8
+#: What a remote worker imports for the sampling's and the falsification's tasks (scipy.spatial:
+#: 0.35 s of a cold Dask worker's first search task); preloaded while this process builds the engine.
+WORKER_MODULES = ("setup_assist.collision.sampling",)
+SEARCH_MODULES = ("setup_assist.collision.search.remote", "scipy.spatial")
 REASONS = ("Adjacent", "Default", "Always", "Never")
 #: Restarts of the targeted search per Never candidate (its patience: ``safety.FALSIFY_PATIENCE``): exactly the audit's
 #: defaults, so an audit of the SRDF repeats this search (same generator per pair) and cannot
@@ -401,6 +405,10 @@ def _compute(
     model: RobotModel, opts: CollisionOptions, on_progress: Callable[[int, int], None] | None
 ) -> CollisionMatrix:
     t0 = time.perf_counter()
+    executor = resolve(opts.executor, opts.jobs)
+    preload = getattr(executor, "preload", None)
+    if preload is not None:  # a remote worker imports meanwhile
+        preload(WORKER_MODULES + (opts.backend,) + (SEARCH_MODULES if opts.falsify else ()))
     diags: list[Diagnostic] = []
     shapes, fallbacks = robot_shapes(model, opts.geometry, opts.decomposition)
     if fallbacks:
@@ -445,7 +453,6 @@ def _compute(
 
     n_chunks = (opts.samples + CHUNK - 1) // CHUNK
     ctx = SamplingContext(engine, np.asarray(bounds, dtype=np.float64), int(opts.seed))
-    executor = resolve(opts.executor, opts.jobs)
     # refuse before memory runs out (remote executors' workers use their own machines' memory)
     local_jobs = max(1, min(int(getattr(executor, "jobs", 1) or 1), max(n_chunks, 1)))
     check_pair_budget(
@@ -459,10 +466,12 @@ def _compute(
     def run_round(session, rnd: RoundData, chunks: list[tuple[int, int, int, int]]) -> Tally:
         """Every chunk of the round, grouped into tasks, folded in chunk order as results stream in."""
         nonlocal done
-        groups = chunk_groups(range(len(chunks)), TASKS_PER_WORKER * session.workers)
+        per_worker = getattr(session, "tasks_per_worker", TASKS_PER_WORKER)
+        groups = chunk_groups(range(len(chunks)), per_worker * session.workers)
         tasks = [tuple(chunks[i] for i in g) for g in groups]
+        work = [sum(c[3] - c[2] for c in t) / CHUNK for t in tasks]  # a remote session runs small rounds here
         acc = None
-        for t in session.map(run_chunks, tasks, rnd):
+        for t in session.map(run_chunks, tasks, rnd, work=work):
             acc = t if acc is None else acc.fold(t, cap)
             if rnd.phase == PHASE_MAIN:
                 done += t.samples
