@@ -35,7 +35,7 @@ def test_a_small_map_runs_in_the_client_and_a_large_one_on_the_workers(dask_clie
 
 
 def test_strided_groups_cover_every_task_once_and_spread_runs():
-    from setup_assist.collision.search.remote import strided_groups
+    from setup_assist.collision.search.lockstep import strided_groups
 
     g = strided_groups(10, 4)
     assert g == [[0, 4, 8], [1, 5, 9], [2, 6], [3, 7]]
@@ -64,7 +64,7 @@ def test_remote_lockstep_groups_give_the_local_outcomes(demo_model, dask_client,
 
     monkeypatch.setattr(executors._DaskSession, "map", spy)
     assert falsify_pairs(demo_model, pairs, executor=DaskExecutor(dask_client)) == local
-    assert asked == [("search_tasks", True, 2 * remote.LOCKSTEP_TASKS_PER_WORKER)], asked
+    assert asked == [("search_tasks", True, 2 * remote.GROUPS_PER_WORKER)], asked
 
 
 def remote_pairs(model):

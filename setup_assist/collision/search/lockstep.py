@@ -29,6 +29,26 @@ MIN_POINTS = 32
 CELLS = 1 << 16
 TABLE_CELLS = 1 << 17
 
+#: Fewer pairs than this are searched one after the other, locally and on Dask workers: a step of
+#: a few pairs has too few points to vectorise (panda's 22 candidates: 1.1x the CPU in lockstep),
+#: and the outcomes are the same.
+MIN_TASKS = 48
+#: Lockstep groups per worker (local pool process or Dask worker thread): pairs differ a lot in
+#: cost, so a few groups per worker balance the load; larger groups vectorise better.
+GROUPS_PER_WORKER = 2
+
+
+def strided_groups(n: int, n_groups: int) -> list[list[int]]:
+    """``range(n)`` in at most ``n_groups`` groups, group ``k`` holding ``k, k + G, k + 2G, ...``.
+
+    Costly pairs come in runs (a gripper's links against one another, next in name order):
+    consecutive groups put a run in one group, which then ends the search alone (on talos the
+    dearest of 12 consecutive groups cost 2.6x the mean); a stride spreads each run over every
+    group. Which group or worker searches a pair does not change its outcome.
+    """
+    g = max(1, min(int(n_groups), n))
+    return [list(range(k, n, g)) for k in range(g)] if n else []
+
 
 def groups(slots: list[int], cells: int = TABLE_CELLS) -> list[tuple[int, int]]:
     """``[(start, stop), ...]``: consecutive runs of pairs whose table (2 rows per pair, the

@@ -6,8 +6,8 @@ included), the pairs, the geometry and the options. On first use each worker bui
 checkers and :class:`~setup_assist.collision.search.searcher.PairSearcher` from it and keeps them,
 keyed by the context's content fingerprint, for the session's later tasks and for later runs
 of the same search (the last :data:`~setup_assist.executors.WARM_CONTEXTS`; the executor then
-ships nothing either). Each task is a strided group of pairs (:func:`strided_groups`), searched in lockstep from
-:data:`LOCKSTEP_MIN_TASKS` pairs on as locally; outcomes come back in the pairs' order.
+ships nothing either). Each task is a strided group of pairs (:func:`~.lockstep.strided_groups`), searched in lockstep from
+:data:`~.lockstep.MIN_TASKS` pairs on as locally; outcomes come back in the pairs' order.
 
 Determinism: a pair's search depends only on the seed, the pair and the geometry (its own
 generator; no time limit; coal's answers settled per process, see
@@ -25,28 +25,15 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+from setup_assist.collision.search.lockstep import GROUPS_PER_WORKER, strided_groups
+from setup_assist.collision.search.lockstep import MIN_TASKS as LOCKSTEP_MIN_TASKS
 from setup_assist.collision.search.searcher import make_searcher
 from setup_assist.executors import WARM_CONTEXTS, single_threaded_blas
 from setup_assist.model import RobotModel
 
-#: Tasks per worker (pairs differ a lot in cost: more, smaller tasks balance the load).
+#: Tasks per worker for searches one after the other (pairs differ a lot in cost: more, smaller
+#: tasks balance the load); in lockstep, :data:`~.lockstep.GROUPS_PER_WORKER`.
 TASKS_PER_WORKER = 6
-#: From this many pairs on, the searches run in lockstep (as locally, ``run.LOCKSTEP_MIN_TASKS``),
-#: in this many tasks per worker (larger groups vectorise better; strided, they cost alike).
-LOCKSTEP_MIN_TASKS = 48
-LOCKSTEP_TASKS_PER_WORKER = 2
-
-
-def strided_groups(n: int, n_groups: int) -> list[list[int]]:
-    """``range(n)`` in at most ``n_groups`` groups, each every ``n_groups``-th index.
-
-    Costly pairs come in runs (a gripper's links against one another, next in name order):
-    consecutive groups put a run in one task, which then ends the session alone (on talos the
-    dearest of 12 consecutive groups cost 2.6x the mean); a stride spreads each run over every
-    task. Which worker searches which pair does not change a result.
-    """
-    g = max(1, min(int(n_groups), n))
-    return [list(range(k, n, g)) for k in range(g)] if n else []
 
 
 @dataclass(frozen=True)
@@ -103,7 +90,7 @@ def run_on_executor(
     done = 0
     with executor.session(ctx, max_tasks=len(tasks)) as session:
         lockstep = len(tasks) >= LOCKSTEP_MIN_TASKS
-        per = LOCKSTEP_TASKS_PER_WORKER if lockstep else TASKS_PER_WORKER
+        per = GROUPS_PER_WORKER if lockstep else TASKS_PER_WORKER
         groups = strided_groups(len(tasks), per * session.workers)
         todo = [tuple(tasks[i] for i in g) for g in groups]
         for res, g in zip(session.map(search_tasks, todo, lockstep or None), groups):

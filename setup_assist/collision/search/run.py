@@ -11,6 +11,8 @@ from collections.abc import Callable
 from typing import Any
 
 from setup_assist.collision.search import remote
+from setup_assist.collision.search.lockstep import GROUPS_PER_WORKER, strided_groups
+from setup_assist.collision.search.lockstep import MIN_TASKS as LOCKSTEP_MIN_TASKS
 from setup_assist.collision.search.searcher import PairSearcher
 from setup_assist.collision.search.types import Outcome, Task
 from setup_assist.executors import single_threaded_blas
@@ -23,11 +25,6 @@ _W: dict[str, Any] = {}
 
 #: Pairs per lockstep group, at most (a group's searches advance together; results do not depend on it).
 LOCKSTEP_GROUP = 4096
-#: Groups per worker (pairs differ a lot in cost: several groups per worker balance the load).
-GROUPS_PER_JOB = 2
-#: Fewer tasks than this run one after the other: a step of a few pairs has too few points to
-#: vectorise (panda's 22 candidates: 1.1x the CPU in lockstep), and the outcomes are the same.
-LOCKSTEP_MIN_TASKS = 48
 
 
 def _lockstep(n_tasks: int) -> bool:
@@ -41,14 +38,10 @@ def _worker_run_group(tasks: list[Task]) -> list[Outcome]:
 
 
 def _groups(tasks: list[Task], n_groups: int) -> list[list[Task]]:
-    """``tasks`` dealt into ``n_groups`` groups (at least, so that none exceeds :data:`LOCKSTEP_GROUP`).
-
-    Dealt round-robin (group ``g`` holds tasks ``g, g + G, ...``), so neighbouring pairs, which
-    often cost alike (the same links), spread over the groups and the workers finish together;
-    :func:`_ungroup` puts the outcomes back in task order.
-    """
-    g = max(1, min(len(tasks), max(n_groups, -(-len(tasks) // LOCKSTEP_GROUP))))
-    return [tasks[i::g] for i in range(g)]
+    """``tasks`` in :func:`~.lockstep.strided_groups` of at least ``n_groups`` groups, none over
+    :data:`LOCKSTEP_GROUP` tasks; :func:`_ungroup` puts the outcomes back in task order."""
+    n = len(tasks)
+    return [[tasks[i] for i in g] for g in strided_groups(n, max(n_groups, -(-n // LOCKSTEP_GROUP)))]
 
 
 def _ungroup(results: list[list[Outcome]]) -> list[Outcome]:
@@ -144,7 +137,7 @@ def _run_pool(tasks: list[Task], jobs: int, on_progress: ProgressCallback | None
         out = []
         if _lockstep(len(tasks)):
             done: list[list[Outcome]] = []
-            for rs in pool.imap(_worker_run_group, _groups(tasks, GROUPS_PER_JOB * jobs), chunksize=1):
+            for rs in pool.imap(_worker_run_group, _groups(tasks, GROUPS_PER_WORKER * jobs), chunksize=1):
                 done.append(rs)
                 if on_progress:
                     on_progress(sum(map(len, done)), len(tasks))
