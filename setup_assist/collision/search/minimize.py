@@ -203,7 +203,23 @@ def _tiny(d: list[float]) -> bool:
 
 
 def minimize_signed_distance(
-    fun: DistanceFunction,
+    fun: DistanceFunction | list, bounds: np.ndarray, rng: np.random.Generator, **options
+) -> SearchResult:
+    """Look for ``x`` within ``bounds`` with ``fun(x) < 0`` (a collision), as deep as ``min_depth``.
+
+    Each restart evaluates ``probes`` uniform points, starts L-BFGS-B from the best one and
+    runs at most ``max_iter`` iterations. The search stops at the first restart that ends in
+    collision (after pushing the penetration towards ``min_depth``), after ``restarts``
+    restarts, or at ``deadline`` / ``max_evaluations``.
+
+    The keyword ``options`` and their defaults are :func:`search_steps`'; this drives its
+    coroutine with one evaluation per request (see :func:`drive`).
+    """
+    return drive(search_steps(fun, bounds, rng, **options))
+
+
+def search_steps(
+    fun: DistanceFunction | list,
     bounds: np.ndarray,
     rng: np.random.Generator,
     *,
@@ -222,13 +238,15 @@ def minimize_signed_distance(
     stall: int | None = STALL_ITERATIONS,
     stall_tol: float = STALL_TOL,
     probe_batch: int | None = None,
-) -> SearchResult:
-    """Look for ``x`` within ``bounds`` with ``fun(x) < 0`` (a collision), as deep as ``min_depth``.
+) -> Steps:
+    """:func:`minimize_signed_distance` as a coroutine: it yields the evaluations it needs.
 
-    Each restart evaluates ``probes`` uniform points, starts L-BFGS-B from the best one and
-    runs at most ``max_iter`` iterations. The search stops at the first restart that ends in
-    collision (after pushing the penetration towards ``min_depth``), after ``restarts``
-    restarts, or at ``deadline`` / ``max_evaluations``.
+    Each request (see :data:`Request`) is answered by ``send`` with what :func:`answer` would
+    compute; the search's decisions depend only on those answers, so a driver may compute
+    them in any grouping (many pairs' searches in lockstep, one vectorised call per step)
+    and the result is the same as :func:`minimize_signed_distance`'s. Its return value (the
+    ``StopIteration``'s) is the :class:`SearchResult`. ``method="lbfgsb"`` answers its own
+    requests (scipy calls back): only the restarts' probes are yielded.
 
     Args:
         fun: Signed distance and optional gradient; or a list of such functions whose minimum
@@ -262,60 +280,6 @@ def minimize_signed_distance(
         probe_batch: With ``fun.values``: evaluate a restart's probes (and a finite-difference
             gradient's points) this many per call (None: all in one call). The result is the
             same for every value (tested): only the grouping of the computation changes.
-    """
-    return drive(
-        search_steps(
-            fun,
-            bounds,
-            rng,
-            restarts=restarts,
-            max_iter=max_iter,
-            probes=probes,
-            min_depth=min_depth,
-            starts=starts,
-            deadline=deadline,
-            max_evaluations=max_evaluations,
-            hit_below=hit_below,
-            patience=patience,
-            improve_tol=improve_tol,
-            patience_above=patience_above,
-            method=method,
-            stall=stall,
-            stall_tol=stall_tol,
-            probe_batch=probe_batch,
-        )
-    )
-
-
-def search_steps(
-    fun: DistanceFunction | list,
-    bounds: np.ndarray,
-    rng: np.random.Generator,
-    *,
-    restarts: int = 32,
-    max_iter: int = 60,
-    probes: int = 8,
-    min_depth: float = 1e-3,
-    starts: np.ndarray | None = None,
-    deadline: float | None = None,
-    max_evaluations: int | None = None,
-    hit_below: float = 0.0,
-    patience: int | None = 4,
-    improve_tol: float = 1e-3,
-    patience_above: float = 0.05,
-    method: str = "spg",
-    stall: int | None = STALL_ITERATIONS,
-    stall_tol: float = STALL_TOL,
-    probe_batch: int | None = None,
-) -> Steps:
-    """:func:`minimize_signed_distance` as a coroutine: it yields the evaluations it needs.
-
-    Each request (see :data:`Request`) is answered by ``send`` with what :func:`answer` would
-    compute; the search's decisions depend only on those answers, so a driver may compute
-    them in any grouping (many pairs' searches in lockstep, one vectorised call per step)
-    and the result is the same as :func:`minimize_signed_distance`'s. Its return value (the
-    ``StopIteration``'s) is the :class:`SearchResult`. ``method="lbfgsb"`` answers its own
-    requests (scipy calls back): only the restarts' probes are yielded.
     """
     bounds = np.asarray(bounds, dtype=float).reshape(-1, 2)
     lo, hi = bounds[:, 0].copy(), bounds[:, 1].copy()
