@@ -234,12 +234,7 @@ class ProjectedProblem:
 
     def motion_valid(self, s1, s2) -> bool:
         """The straight joint-space line checked at OMPL's resolution (the simplifier's shortcut test)."""
-        a, b = np.asarray(self.values(s1)), np.asarray(self.values(s2))
-        k = max(1, int(math.ceil(float(np.linalg.norm(b - a)) / self.seg)))
-        t = np.arange(1, k + 1)[:, None] / k
-        Q = np.repeat(self.base[None], k, axis=0)
-        Q[:, self.idx] = a + (b - a) * t
-        return bool(np.all(self.validity.valid(Q)))
+        return self.validity.line_valid(self.base, self.idx, self.values(s1), self.values(s2), self.seg)
 
     def state(self, x):
         s = self.space.allocState()

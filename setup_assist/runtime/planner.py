@@ -294,14 +294,7 @@ class _Problem:
         return bool(self.validity.valid(self.full(s[0 : self.n])[None])[0])
 
     def motion_valid(self, s1, s2) -> bool:
-        a = np.asarray(s1[0 : self.n])
-        b = np.asarray(s2[0 : self.n])
-        d = float(np.linalg.norm(b - a))
-        k = max(1, int(math.ceil(d / self.seg)))
-        t = np.arange(1, k + 1)[:, None] / k
-        Q = np.repeat(self.base[None], k, axis=0)
-        Q[:, self.idx] = a + (b - a) * t
-        return bool(np.all(self.validity.valid(Q)))
+        return self.validity.line_valid(self.base, self.idx, s1[0 : self.n], s2[0 : self.n], self.seg)
 
     def state(self, x):
         s = self.space.allocState()

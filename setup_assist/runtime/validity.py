@@ -14,6 +14,7 @@ re-check, Cartesian paths, Pilz, the IK collision filter) goes through this clas
 from __future__ import annotations
 
 import logging
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -119,6 +120,17 @@ class StateValidity:
         if self._octomap is not None and (~hit).any():  # 22b
             hit[~hit] = self._octomap.hits(Q[~hit])
         return hit
+
+    def line_valid(self, base: np.ndarray, idx, a: np.ndarray, b: np.ndarray, seg: float) -> bool:
+        """Whether the straight joint-space line from ``a`` to ``b`` (the values of the joints
+        ``idx``; the others as in ``base``) is valid at ``k = ceil(|b - a| / seg)`` (at least 1)
+        evenly spaced states, ``a`` itself excluded: OMPL's discrete motion check."""
+        a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+        k = max(1, int(math.ceil(float(np.linalg.norm(b - a)) / seg)))
+        t = np.arange(1, k + 1)[:, None] / k
+        Q = np.repeat(base[None], k, axis=0)
+        Q[:, idx] = a + (b - a) * t
+        return bool(np.all(self.valid(Q)))
 
     def first_invalid(self, Q: np.ndarray) -> int:
         """Index of the first invalid row of ``Q`` (-1 if all are valid)."""
