@@ -203,13 +203,18 @@ def _ply_binary(data: bytes, body: int, path: str, elements, vi: int, endian: st
         off += n * sum(np.dtype(t).itemsize for _, t in props)
     _, n, props, _ = elements[vi]
     dt = np.dtype([(pn, endian + t) for pn, t in props])
+    arr = _records(data, dt, n, off, path, "vertices")
+    return np.stack([arr[a].astype(np.float64) for a in "xyz"], axis=1)
+
+
+def _records(data: bytes, dt: np.dtype, n: int, off: int, path: str, what: str) -> np.ndarray:
+    """``n`` binary records of ``dt`` at byte ``off`` of ``data``; a clear error when the file ends first."""
     need = n * dt.itemsize
     if off + need > len(data):
         have = max(0, (len(data) - off) // dt.itemsize)
-        raise _err(path, f"truncated: {n} vertices of {dt.itemsize} bytes need {need} bytes here, the file has "
-                   f"{len(data) - off} ({have} whole vertices)", offset=off)
-    arr = np.frombuffer(data, dtype=dt, count=n, offset=off)
-    return np.stack([arr[a].astype(np.float64) for a in "xyz"], axis=1)
+        raise _err(path, f"truncated: {n} {what} of {dt.itemsize} bytes need {need} bytes here, the file has "
+                   f"{len(data) - off} ({have} whole {what})", offset=off)
+    return np.frombuffer(data, dtype=dt, count=n, offset=off)
 
 
 def _ascii_table(rows: list[bytes], ncols: int, order: list[int], path: str, first_line: int) -> np.ndarray:
@@ -306,12 +311,7 @@ def _read_pcd(data: bytes, path: str) -> PointCloud:
         pts = _ascii_table(rows[:n], ncols, order, path, dno + 1)
     elif kind == "binary":
         dt = np.dtype([(f, "<" + t, (c,)) if c > 1 else (f, "<" + t) for f, t, c in dts])
-        need = n * dt.itemsize
-        if body + need > len(data):
-            have = max(0, (len(data) - body) // dt.itemsize)
-            raise _err(path, f"truncated: {n} points of {dt.itemsize} bytes need {need} bytes here, the file has "
-                       f"{len(data) - body} ({have} whole points)", offset=body)
-        arr = np.frombuffer(data, dtype=dt, count=n, offset=body)
+        arr = _records(data, dt, n, body, path, "points")
         pts = np.stack([np.asarray(arr[a], dtype=np.float64).reshape(n, -1)[:, 0] for a in "xyz"], axis=1)
     else:
         raise _err(path, f"unknown DATA {kind!r} (ascii, binary)", dno)
